@@ -1,0 +1,6 @@
+# fourdface: run from the repository root, e.g.
+#   snakemake --cores 2 results/exp1_classification.csv
+# The workflow itself lives in workflow/ (Snakemake-catalog layout).
+
+
+include: "workflow/Snakefile"

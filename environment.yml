@@ -1,0 +1,28 @@
+# Conda environment for users who prefer conda: `conda env create -f environment.yml`,
+# then `conda activate fourdface`. The same dependencies as pyproject.toml (the canonical
+# install; tests/test_packaging.py keeps the two in step). Packages that conda-forge does
+# not carry come from PyPI in the pip section, which also installs fourdface itself.
+name: fourdface
+channels:
+  - conda-forge
+  - bioconda
+  - nodefaults
+dependencies:
+  - python>=3.11
+  - pip
+  - numpy>=1.26
+  - scipy>=1.11
+  - pandas>=2.1
+  - pyyaml>=6.0
+  - jsonschema>=4.18
+  - matplotlib>=3.8
+  - snakemake>=8.20
+  # test extras
+  - pytest>=8.0
+  - hypothesis>=6.90
+  - ruff>=0.6
+  - pytest-benchmark>=4.0
+  - pip:
+      - opencv-contrib-python-headless>=4.8
+      - pympi-ling>=1.70
+      - -e .

@@ -1,0 +1,110 @@
+"""Configuration: presets, schema validation and the messages a bad key or value gives."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import yaml
+
+from fourdface.config import DEFAULT_CONFIG, data_root, deep_merge, load_config, resolve_config
+from fourdface.errors import ConfigError
+
+
+@pytest.fixture
+def raw() -> dict:
+    return yaml.safe_load(DEFAULT_CONFIG.read_text())
+
+
+@pytest.mark.parametrize("preset", ["tiny", "default", "thesis"])
+def test_every_preset_resolves(preset: str) -> None:
+    config = load_config(preset=preset)
+    assert config["preset"] == preset
+    assert data_root(config).as_posix() == f"data/synthetic/{preset}"
+
+
+def test_default_preset_is_default(raw: dict) -> None:
+    assert raw["preset"] == "default"
+    assert load_config()["preset"] == "default"
+
+
+def test_thesis_preset_has_thesis_sizes() -> None:
+    synth = load_config(preset="thesis")["synth"]
+    assert synth["fps"] == 60  # 3.2
+    assert synth["vertices"] == 30000  # 3.3.1
+    validated = {s: sum(c) for s, c in synth["psych_validated"].items()}
+    rejected = {s: sum(c) for s, c in synth["psych_unvalidated"].items()}
+    assert validated == {"A": 9, "B": 9, "C": 12, "D": 12}  # Table 3.1
+    assert sum(validated.values()) + sum(rejected.values()) == 107  # Table 3.1
+
+
+def test_thesis_protocol_values() -> None:
+    config = load_config(preset="default")
+    assert config["track"] == {
+        "features": ["texture"],
+        "measure": "lincomb",
+        "coefficient": 2,
+        "buffer": 10,
+        "rings": 8,
+        "descriptor_size": 21,
+    }
+    assert config["aam"]["energy"] == 0.95
+    assert config["clean"]["uv_perimeter_threshold_scale"] == 10.0
+    assert (config["exp2"]["degree"], config["exp2"]["n_pcs"]) == (14, 3)
+    assert config["exp2"]["amplitudes"] == [30, 70, 100, 130, 170]
+    assert (config["exp3"]["degree"], config["exp3"]["k"]) == (7, 15)
+    assert (config["exp4"]["psych_degree"], config["exp4"]["convo_degree"]) == (6, 7)
+    assert config["interactions"]["window_s"] == 2.0
+
+
+def test_preset_merges_deeply(raw: dict) -> None:
+    tiny = resolve_config(raw, "tiny")
+    assert tiny["synth"]["fps"] == raw["presets"]["tiny"]["synth"]["fps"]
+    assert tiny["synth"]["views"] == raw["synth"]["views"]  # untouched base value
+
+
+def test_unknown_preset_names_the_choices(raw: dict) -> None:
+    with pytest.raises(ConfigError, match=r"preset: unknown preset 'huge'; available: default"):
+        resolve_config(raw, "huge")
+
+
+def test_unknown_key_is_named(raw: dict) -> None:
+    bad = deep_merge(raw, {"track": {"ringz": 8}})
+    with pytest.raises(ConfigError, match=r"track: unknown key\(s\) 'ringz'"):
+        resolve_config(bad)
+
+
+def test_bad_value_is_named(raw: dict) -> None:
+    bad = deep_merge(raw, {"track": {"measure": "cosine"}})
+    with pytest.raises(ConfigError, match=r"track\.measure: 'cosine' is not one of"):
+        resolve_config(bad)
+
+
+def test_bad_value_in_a_preset_is_named(raw: dict) -> None:
+    bad = copy.deepcopy(raw)
+    bad["presets"]["tiny"]["synth"]["fps"] = 0
+    with pytest.raises(ConfigError, match=r"presets\.tiny\.synth\.fps: 0 is less than"):
+        resolve_config(bad, "tiny")
+
+
+def test_missing_key_is_named(raw: dict) -> None:
+    bad = copy.deepcopy(raw)
+    del bad["aam"]["energy"]
+    with pytest.raises(ConfigError, match=r"aam: 'energy' is missing"):
+        resolve_config(bad)
+
+
+def test_preset_cannot_nest_presets(raw: dict) -> None:
+    bad = copy.deepcopy(raw)
+    bad["presets"]["tiny"]["presets"] = {}
+    with pytest.raises(ConfigError, match=r"presets\.tiny: a preset cannot set presets"):
+        resolve_config(bad, "tiny")
+
+
+def test_unreadable_config_file(tmp_path) -> None:
+    path = tmp_path / "c.yaml"
+    path.write_text("a: [unclosed")
+    with pytest.raises(ConfigError, match=r"c\.yaml: not valid YAML"):
+        load_config(path)
+    with pytest.raises(ConfigError, match=r"cannot read configuration"):
+        load_config(tmp_path / "absent.yaml")

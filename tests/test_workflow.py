@@ -1,0 +1,75 @@
+"""The Snakemake workflow: lint-clean, and it plans a job graph for every preset."""
+
+from __future__ import annotations
+
+import subprocess
+
+import pytest
+
+from fourdface.config import load_config
+from fourdface.io.manifest import chunks
+from fourdface.synth import plan_manifest
+
+
+def snakemake(repo, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        ["snakemake", *args], cwd=repo, capture_output=True, text=True, timeout=300
+    )
+
+
+def dry_run(repo, target: str, **config: str) -> subprocess.CompletedProcess:
+    pairs = [f"{k}={v}" for k, v in config.items()]
+    return snakemake(repo, "-n", "--quiet=rules", target, "--config", *pairs)
+
+
+def job_counts(stdout: str) -> dict[str, int]:
+    """The "Job stats" table of a dry run, as {rule: count}."""
+    rows = (line.split() for line in stdout.splitlines())
+    return {r[0]: int(r[1]) for r in rows if len(r) == 2 and r[1].isdigit()}
+
+
+def test_lint_clean(repo) -> None:
+    result = snakemake(repo, "--lint")
+    output = result.stdout + result.stderr
+    assert result.returncode == 0, output
+    assert "Congratulations, your workflow is in a good condition!" in output
+
+
+@pytest.mark.parametrize("preset", ["tiny", "default", "thesis"])
+def test_dry_run_plans_experiment1(repo, preset: str) -> None:
+    result = dry_run(repo, "results/exp1_classification.csv", preset=preset)
+    assert result.returncode == 0, result.stdout + result.stderr
+    config = load_config(preset=preset)
+    manifest = plan_manifest(config)
+    n_chunks = sum(len(chunks(s.n_frames, config["chunk_frames"])) for s in manifest.sequences)
+    counts = job_counts(result.stdout)
+    assert counts["clean_chunk"] == counts["register_chunk"] == n_chunks
+    assert counts["track_sequence"] == len(manifest.sequences)
+    # one AAM per target subject and data set, from the other subjects' frames (7.3)
+    n_targets = sum(len({s.subject for s in manifest.select(d)}) for d in ("psych", "convo"))
+    assert counts["aam_without_subject"] == n_targets
+    assert counts["experiment1"] == 1
+
+
+def test_bad_config_stops_the_workflow_naming_the_key(repo) -> None:
+    result = snakemake(repo, "-n", "--config", "chunk_frames=0")
+    assert result.returncode != 0
+    assert "chunk_frames: 0 is less than the minimum of 1" in result.stdout + result.stderr
+
+
+def test_real_data_root_is_planned_from_its_manifest(repo, tmp_path) -> None:
+    root = tmp_path / "captures"
+    root.mkdir()
+    (root / "manifest.yaml").write_text(
+        "format: fourdface-manifest/1\nfps: 60\nsubjects: [A, B]\nsequences:\n"
+        "  - {dataset: psych, sequence: A_01, subject: A, n_frames: 130, path: psych/A_01}\n"
+        "  - {dataset: psych, sequence: B_01, subject: B, n_frames: 70, path: psych/B_01}\n"
+    )
+    target = "work/default/clean/psych/A_01/qc.csv"
+    result = dry_run(repo, target, data_root=str(root))
+    assert result.returncode != 0  # the frames themselves are the input
+    assert "captures/psych/A_01" in result.stdout + result.stderr
+    (root / "psych" / "A_01").mkdir(parents=True)
+    result = dry_run(repo, target, data_root=str(root))
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert job_counts(result.stdout) == {"clean_chunk": 3, "clean_qc": 1, "total": 4}
