@@ -286,3 +286,12 @@ def test_table_without_required_columns_is_refused(tmp_path: Path) -> None:
     table = pd.DataFrame({"tier": ["Smile"], "start": [0], "end_ms": [5], "value": [""]})
     with pytest.raises(CaptureFormatError, match="start_ms"):
         write_eaf(tmp_path / "a.eaf", table)
+
+
+def test_fixed_date_makes_the_file_byte_reproducible(tmp_path: Path) -> None:
+    annotations = {"Smile": [(0, 1200, "smile")]}
+    date = "2014-05-20T10:00:00+01:00"
+    first = write_eaf(tmp_path / "a.eaf", annotations, date=date).read_bytes()
+    second = write_eaf(tmp_path / "b.eaf", annotations, date=date).read_bytes()
+    assert first == second
+    assert date.encode() in first

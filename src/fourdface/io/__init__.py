@@ -19,10 +19,13 @@ from fourdface.io.landmarks import (
     write_landmarks,
 )
 from fourdface.io.manifest import Manifest, Sequence, read_manifest, write_manifest
+from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.texture import read_texture, write_texture
 
 __all__ = [
     "CCDB_TIERS",
     "LANDMARK_NAMES",
+    "CaptureMesh",
     "EafAnnotations",
     "Manifest",
     "Sequence",
@@ -34,8 +37,12 @@ __all__ = [
     "read_landmark_track",
     "read_landmarks",
     "read_manifest",
+    "read_obj",
+    "read_texture",
     "write_eaf",
     "write_landmark_track",
     "write_landmarks",
     "write_manifest",
+    "write_obj",
+    "write_texture",
 ]

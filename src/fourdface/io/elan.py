@@ -189,6 +189,7 @@ def write_eaf(
     tiers: Sequence[str] = CCDB_TIERS,
     media_url: str | Path | None = None,
     author: str = "fourdface",
+    date: str | None = None,
 ) -> Path:
     """Write annotations as an ELAN ``.eaf`` file (EAF 2.8, opens in ELAN).
 
@@ -212,6 +213,9 @@ def write_eaf(
         absolute ``file://`` URL, a string as given.
     author
         The document's author attribute.
+    date
+        The document's DATE attribute (ISO 8601, e.g. ``2014-05-20T10:00:00+01:00``);
+        ``None`` for the current time. A fixed date makes the file byte-reproducible.
 
     Returns
     -------
@@ -239,6 +243,8 @@ def write_eaf(
             element=unknown[0],
         )
     eaf = pympi.Elan.Eaf(author=author)
+    if date is not None:
+        eaf.adocument["DATE"] = date
     eaf.remove_tier("default")
     for tier in tiers:
         eaf.add_tier(tier)
