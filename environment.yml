@@ -1,7 +1,7 @@
-# Conda environment for users who prefer conda: `conda env create -f environment.yml`,
-# then `conda activate fourdface`. The same dependencies as pyproject.toml (the canonical
-# install; tests/test_packaging.py keeps the two in step). Packages that conda-forge does
-# not carry come from PyPI in the pip section, which also installs fourdface itself.
+# Conda environment: `conda env create -f environment.yml && conda activate fourdface &&
+# pip install --no-deps -e .`; `snakemake --use-conda` builds it for every rule too. The
+# same dependencies as pyproject.toml (the canonical install; tests/test_packaging.py keeps
+# the two in step); packages conda-forge does not carry come from PyPI (pip section).
 name: fourdface
 channels:
   - conda-forge
@@ -25,4 +25,3 @@ dependencies:
   - pip:
       - opencv-contrib-python-headless>=4.8
       - pympi-ling>=1.70
-      - -e .

@@ -35,6 +35,21 @@ synth:
   # Colour cameras whose views make up the atlas: 3 (left, centre, right) as the CCDb
   # systems (3.2); 2 as a two-pod Di4D system.
   views: 3
+  # Image format of the atlas: bmp as 3dMD writes it (3.3.1); jpg (as Di4D writes it)
+  # keeps the smaller presets' data sets small.
+  texture_format: bmp
+  # Measurement noise of the active-stereo surface along its normal, mm.
+  noise_mm: 0.15
+  # Expected number of each raw-capture defect per frame (Poisson means; thesis 4.1-4.4).
+  defects:
+    small_components: 1.5
+    isolated_vertices: 3.0
+    non_manifold_edges: 2.0
+    non_manifold_vertices: 2.0
+    duplicate_faces: 1.0
+    degenerate_faces: 1.0
+    pinched_holes: 0.7
+    holes_with_faces: 0.7
   # Validated psych smiles per subject: D-closed, D-open, ND-closed, ND-open (Table 3.1).
   psych_validated:
     A: [3, 4, 2, 0]
@@ -168,16 +183,18 @@ presets:
   tiny:
     chunk_frames: 20
     synth:
-      fps: 10
-      vertices: 1500
-      atlas_size: 512
+      fps: 8
+      vertices: 1000
+      atlas_size: 384
+      texture_format: jpg
       psych_validated:
-        A: [2, 1, 2, 1]
-        B: [2, 1, 2, 1]
-        C: [2, 1, 2, 1]
-        D: [2, 1, 2, 1]
+        A: [1, 1, 1, 1]
+        B: [1, 1, 1, 1]
+        C: [1, 1, 1, 1]
+        D: [1, 1, 1, 1]
+      psych_duration_s: {mean: 3.5, sd: 0.8, min: 2.5, max: 5.0}
       conversations: 2
-      conversation_s: 20.0
+      conversation_s: 15.0
     utm: {size: 256}
     register: {texture_size: 128}
     exp1:
@@ -192,9 +209,10 @@ presets:
   default:
     chunk_frames: 60
     synth:
-      fps: 20
-      vertices: 4000
-      atlas_size: 1024
+      fps: 15
+      vertices: 3000
+      atlas_size: 768
+      texture_format: jpg
       conversations: 6
       conversation_s: 30.0
     utm: {size: 512}

@@ -9,6 +9,7 @@ import pytest
 
 from fourdface import __version__
 from fourdface.cli import main
+from fourdface.config import load_config
 
 
 def test_version(capsys) -> None:
@@ -36,7 +37,7 @@ def test_console_script_is_installed() -> None:
 
 def test_config_prints_one_key(capsys) -> None:
     assert main(["config", "--preset", "tiny", "synth.fps"]) == 0
-    assert capsys.readouterr().out.strip() == "10"
+    assert capsys.readouterr().out.strip() == str(load_config(preset="tiny")["synth"]["fps"])
 
 
 def test_config_bad_preset_is_an_error(capsys) -> None:

@@ -108,3 +108,11 @@ def test_unreadable_config_file(tmp_path) -> None:
         load_config(path)
     with pytest.raises(ConfigError, match=r"cannot read configuration"):
         load_config(tmp_path / "absent.yaml")
+
+
+def test_a_preset_replaces_tables_keyed_by_subject(raw: dict) -> None:
+    bad = copy.deepcopy(raw)
+    bad["presets"]["tiny"]["synth"]["psych_validated"] = {"A": [1, 1, 1, 1], "B": [1, 1, 1, 1]}
+    tiny = resolve_config(bad, "tiny")
+    assert sorted(tiny["synth"]["psych_validated"]) == ["A", "B"]
+    assert tiny["synth"]["defects"] == raw["synth"]["defects"]  # a section still merges

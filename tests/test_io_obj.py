@@ -717,6 +717,23 @@ def test_spacing_comments_and_relative_indices_do_not_change_the_mesh(
     assert_same_mesh(read_obj(messy), read_obj(clean))
 
 
+def test_faces_parsed_on_a_second_pass_keep_their_file_order(tmp_path: Path) -> None:
+    """Hypothesis's find: 15 clean quads (too few for a block) and one with a trailing space.
+
+    Both groups are retried together after tidying; that retry used to see the rows grouped
+    by skeleton (line 15 last), so the quads of lines 15 and 16 swapped places.
+    """
+    head = "v 0 0 0\nvt 0 0\nvn 0 0 0\nvn 0 0 0\n"
+    quads = ["f 1/1/1 1/1/1 1/1/1 1/1/1"] * 15 + ["f 1/1/1 1/1/1 1/1/1 1/1/2"]
+    clean = read_obj(write(tmp_path, "clean.obj", head + "\n".join(quads) + "\n"))
+    quads[14] += " "
+    messy = read_obj(write(tmp_path, "messy.obj", head + "\n".join(quads) + "\n"))
+    expected = np.zeros((32, 3), dtype=np.int64)
+    expected[-1, 2] = 1
+    assert_same(clean.face_normals, expected)
+    assert_same_mesh(messy, clean)
+
+
 @st.composite
 def corruptions(draw: st.DrawFn, text: str) -> str:
     """A random corruption of ``text``: a changed, deleted or inserted run, or a cut."""

@@ -18,9 +18,8 @@ def test_environment_yml_mirrors_pyproject(repo) -> None:
     env = yaml.safe_load((repo / "environment.yml").read_text())
     conda = [d for d in env["dependencies"] if isinstance(d, str)]
     pip = next(d["pip"] for d in env["dependencies"] if isinstance(d, dict))
-    have = (_names(conda) | _names([p for p in pip if not p.startswith("-e")])) - {"python", "pip"}
+    have = (_names(conda) | _names(pip)) - {"python", "pip"}
     assert have == wanted
-    assert "-e ." in pip
 
 
 def test_readme_starts_with_the_two_commands(repo) -> None:

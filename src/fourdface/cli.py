@@ -77,6 +77,21 @@ def cmd_manifest(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_synth(args: argparse.Namespace) -> int:
+    """Generate the synthetic 4D capture data set of a preset into a data root."""
+    import logging
+
+    from fourdface.config import load_config
+    from fourdface.synth.generate import generate_dataset
+
+    overrides = {"seed": args.seed} if args.seed is not None else None
+    config = load_config(args.configfile, args.preset, overrides)
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
+    manifest = generate_dataset(config, args.out, jobs=args.jobs)
+    print(f"{args.out}: {len(manifest.sequences)} sequences, {manifest.n_frames} frames")
+    return 0
+
+
 def cmd_demosaic(args: argparse.Namespace) -> int:
     """Colour-reconstruct a raw Bayer camera image (thesis 3.2.1)."""
     from fourdface.io.bayer import demosaic_file
@@ -112,6 +127,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--check", action="store_true", help="also check every frame folder")
     p.add_argument("--json", action="store_true", help="print the manifest as JSON")
     p.set_defaults(func=cmd_manifest)
+
+    p = sub.add_parser("synth", help="generate the synthetic 4D capture data set of a preset")
+    _add_preset(p)
+    p.add_argument("--seed", type=int, default=None, help="seed (default: the config's)")
+    p.add_argument("--out", type=Path, required=True, help="data root to write")
+    p.add_argument("--jobs", type=int, default=1, help="sequences generated in parallel")
+    p.set_defaults(func=cmd_synth)
 
     p = sub.add_parser("demosaic", help="colour-reconstruct a raw Bayer image (thesis 3.2.1)")
     p.add_argument("input", type=Path, help="raw single-channel image (BMP, PNG, TIFF)")

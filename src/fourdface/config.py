@@ -71,12 +71,23 @@ def _check(instance: Any, schema: dict[str, Any], *, source: str, prefix: str = 
         raise ConfigError(f"invalid configuration ({source}):\n  " + "\n  ".join(lines))
 
 
-def deep_merge(base: Mapping[str, Any], override: Mapping[str, Any]) -> dict[str, Any]:
-    """Recursively merge ``override`` into a copy of ``base`` (dicts merge, all else replaces)."""
+def deep_merge(
+    base: Mapping[str, Any], override: Mapping[str, Any], schema: Mapping[str, Any] | None = None
+) -> dict[str, Any]:
+    """Recursively merge ``override`` into a copy of ``base``.
+
+    Sections (objects with named ``properties`` in ``schema``) merge key by key; anything
+    else replaces, including tables keyed by data such as the per-subject smile counts
+    (``additionalProperties`` objects), so a preset with two subjects has two subjects.
+    Without a schema every mapping merges.
+    """
     merged = copy.deepcopy(dict(base))
+    properties = (schema or {}).get("properties", {})
     for key, value in override.items():
-        if isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
-            merged[key] = deep_merge(merged[key], value)
+        sub = properties.get(key) if schema is not None else None
+        mergeable = schema is None or (sub is not None and "properties" in sub)
+        if mergeable and isinstance(value, Mapping) and isinstance(merged.get(key), Mapping):
+            merged[key] = deep_merge(merged[key], value, sub)
         else:
             merged[key] = copy.deepcopy(value)
     return merged
@@ -124,7 +135,7 @@ def resolve_config(
             f"{', '.join(sorted(forbidden))}"
         )
     _check(overrides, _relaxed(schema), source=source, prefix=f"presets.{name}")
-    merged = deep_merge({k: v for k, v in raw.items() if k != "presets"}, overrides)
+    merged = deep_merge({k: v for k, v in raw.items() if k != "presets"}, overrides, schema)
     merged["preset"] = name
     merged["presets"] = copy.deepcopy(dict(presets))
     _check(merged, schema, source=f"{source}, preset {name!r}")
@@ -157,7 +168,7 @@ def load_config(
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: expected a mapping of configuration keys")
     if overrides:
-        raw = deep_merge(raw, overrides)
+        raw = deep_merge(raw, overrides, load_schema())
     return resolve_config(raw, preset, source=str(path))
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from typing import Any
 
 from fourdface.errors import FourDFaceError
@@ -28,3 +29,24 @@ def stage_not_built(smk: Any, stage: str, *, issue: int) -> None:
         f"rule {smk.rule}: {stage} is not built yet (issue #{issue}); the job graph is "
         "planned, but this stage cannot run until that issue lands"
     )
+
+
+def log_to_rule_log(smk: Any) -> logging.Logger:
+    """Send the library's progress messages (logger ``fourdface``) to the rule's log file.
+
+    Parameters
+    ----------
+    smk
+        The ``snakemake`` object of the rule script; its first ``log`` file is used.
+
+    Returns
+    -------
+    logging.Logger
+        The ``fourdface`` logger.
+    """
+    logger = logging.getLogger("fourdface")
+    logger.setLevel(logging.INFO)
+    handler = logging.FileHandler(str(smk.log[0]), mode="w")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(name)s: %(message)s"))
+    logger.addHandler(handler)
+    return logger

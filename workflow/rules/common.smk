@@ -1,5 +1,6 @@
 # Configuration, the data root's manifest, and the paths every rule shares.
 
+import os
 from pathlib import Path
 
 from fourdface.config import data_root, is_synthetic, resolve_config, work_dir
@@ -18,9 +19,11 @@ SYNTHETIC = is_synthetic(CFG)
 # The job graph comes from the manifest alone (planned from the config for synthetic data).
 MANIFEST = plan_manifest(CFG) if SYNTHETIC else read_manifest(DATA)
 CHUNK = CFG["chunk_frames"]
-# The software of every rule: the conda environment environment.yml creates (used with
-# --use-conda; without it, rules run in the environment snakemake runs in).
-CONDA_ENV = "fourdface"
+# The software of every rule: environment.yml, built by `snakemake --use-conda` (without
+# it, rules run in the environment snakemake runs in). The library itself is this
+# checkout's src/, which jobs find through PYTHONPATH unless the caller set one.
+CONDA_ENV = "../../environment.yml"
+os.environ.setdefault("PYTHONPATH", str(Path(workflow.basedir).parent / "src"))
 
 
 wildcard_constraints:
@@ -131,3 +134,26 @@ def experiment1_inputs(wildcards):
         inputs[f"{dataset}_registered"] = registered_chunks(dataset)
         inputs[f"{dataset}_annotations"] = dataset_annotations(dataset)
     return inputs
+
+
+def synthetic_data_root(wildcards):
+    """Every file and folder of the synthetic data root."""
+    files = [DATA / "manifest.yaml", DATA / "psych" / "labels.csv"]
+    for seq in MANIFEST.sequences:
+        files += [
+            DATA / seq.path,
+            DATA / "annotations" / seq.dataset / f"{seq.sequence}.csv",
+            DATA / "truth" / seq.dataset / seq.sequence,
+        ]
+    return files + dataset_annotations("convo")
+
+
+def synthetic_smile_inputs(wildcards):
+    """The psych frames and ground truth of the first subject, with the labels."""
+    seqs = MANIFEST.select("psych", MANIFEST.subjects[0])
+    return {
+        "labels": DATA / "psych" / "labels.csv",
+        "manifest": DATA / "manifest.yaml",
+        "frames": [DATA / s.path for s in seqs],
+        "truth": [DATA / "truth" / "psych" / s.sequence for s in seqs],
+    }

@@ -5,6 +5,11 @@ SYNTH_PARAMS = {"synth": CFG["synth"], "seed": CFG["seed"], "preset": PRESET}
 
 if SYNTHETIC:
 
+    rule synth_all:
+        default_target: False
+        input:
+            synthetic_data_root,
+
     rule synth_manifest:
         output:
             manifest=DATA / "manifest.yaml",

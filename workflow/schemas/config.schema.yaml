@@ -56,7 +56,8 @@ properties:
   synth:
     type: object
     additionalProperties: false
-    required: [fps, vertices, atlas_size, views, psych_validated, psych_unvalidated,
+    required: [fps, vertices, atlas_size, views, texture_format, noise_mm, defects,
+               psych_validated, psych_unvalidated,
                psych_duration_s, conversations, conversation_s, fc_duration_s,
                bc_duration_s, bc_offset_frames_60fps, annotator_noise_pct_iod,
                au6_difference]
@@ -65,6 +66,24 @@ properties:
       vertices: {type: integer, minimum: 300}
       atlas_size: {type: integer, minimum: 64, maximum: 16384}
       views: {enum: [2, 3]}
+      texture_format: {enum: [bmp, png, jpg]}
+      noise_mm: {type: number, minimum: 0}
+      defects:
+        type: object
+        description: Expected defects of each kind per raw frame (Poisson means).
+        additionalProperties: false
+        required: [small_components, isolated_vertices, non_manifold_edges,
+                   non_manifold_vertices, duplicate_faces, degenerate_faces, pinched_holes,
+                   holes_with_faces]
+        properties:
+          small_components: {type: number, minimum: 0}
+          isolated_vertices: {type: number, minimum: 0}
+          non_manifold_edges: {type: number, minimum: 0}
+          non_manifold_vertices: {type: number, minimum: 0}
+          duplicate_faces: {type: number, minimum: 0}
+          degenerate_faces: {type: number, minimum: 0}
+          pinched_holes: {type: number, minimum: 0}
+          holes_with_faces: {type: number, minimum: 0}
       psych_validated:
         type: object
         description: Validated smile counts per subject (subject name -> 4 counts).

@@ -1,5 +1,12 @@
-"""Rule synth_manifest: planned, built by issue #3."""
+"""Rule synth_manifest: the synthetic data root's manifest and psych labels."""
 
-from fourdface.workflow import stage_not_built
+from fourdface.io.manifest import write_manifest
+from fourdface.synth.annotate import write_labels
+from fourdface.synth.plan import plan_manifest
+from fourdface.workflow import log_to_rule_log
 
-stage_not_built(snakemake, "synthetic data generation", issue=3)
+log = log_to_rule_log(snakemake)
+config = snakemake.params.synth
+write_manifest(plan_manifest(config), snakemake.output.manifest)
+write_labels(config, snakemake.output.labels)
+log.info("wrote %s and %s", snakemake.output.manifest, snakemake.output.labels)

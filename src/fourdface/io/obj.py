@@ -610,6 +610,8 @@ def _parse_faces(lines: _Lines, path: Path) -> _Polygons:
     bodies = lines.bodies
     blocks, slow = _parse_face_blocks(bodies, list(range(len(bodies))))
     if slow:
+        # ``slow`` is grouped by skeleton, not in file order; blocks need ascending rows.
+        slow.sort()
         tidy = list(bodies)
         for row in slow:
             tidy[row] = " ".join(bodies[row].partition("#")[0].split())
@@ -622,6 +624,9 @@ def _parse_faces(lines: _Lines, path: Path) -> _Polygons:
 
 def _parse_face_blocks(bodies: list[str], rows: list[int]) -> tuple[list[_FaceBlock], list[int]]:
     """Vectorised parse of the records ``bodies[rows]``, one block per clean skeleton.
+
+    ``rows`` must be ascending: each block keeps them in the given order as its
+    :attr:`_FaceBlock.rows`, and its corners in that order.
 
     Returns
     -------

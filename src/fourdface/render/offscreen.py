@@ -1,0 +1,156 @@
+"""A small offscreen renderer for textured meshes.
+
+One headless OpenGL context per process (EGL; Mesa's llvmpipe renders on the CPU where
+there is no GPU), shared by every caller. :func:`render_textured_mesh` draws a mesh with
+per-corner texture coordinates, as captures and cleaned frames carry them, seams included.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import moderngl
+import numpy as np
+import numpy.typing as npt
+from scipy.spatial.transform import Rotation
+
+from fourdface.errors import FourDFaceError
+
+
+class RenderContextError(FourDFaceError, RuntimeError):
+    """No headless OpenGL context could be created."""
+
+
+@cache
+def gl_context() -> moderngl.Context:
+    """The process's headless OpenGL 3.3+ context (created on first use)."""
+    try:
+        return moderngl.create_standalone_context(backend="egl")
+    except Exception as exc:  # moderngl raises plain Exception subclasses per backend
+        raise RenderContextError(
+            f"cannot create a headless OpenGL context through EGL ({exc}); install Mesa's "
+            "EGL (Debian: libegl1 libgl1-mesa-dri) or run where a GPU driver provides it"
+        ) from exc
+
+
+_VERTEX = """
+#version 330
+uniform mat3 rotation;
+uniform vec3 centre;
+uniform float scale;
+uniform float aspect;
+in vec3 in_position;
+in vec3 in_normal;
+in vec2 in_uv;
+out vec3 normal;
+out vec2 uv;
+void main() {
+    vec3 p = rotation * (in_position - centre) * scale;
+    gl_Position = vec4(p.x * aspect, p.y, -p.z * 0.5, 1.0);
+    normal = rotation * in_normal;
+    uv = in_uv;
+}
+"""
+_FRAGMENT = """
+#version 330
+uniform sampler2D image;
+uniform float ambient;
+in vec3 normal;
+in vec2 uv;
+out vec4 colour;
+void main() {
+    float light = ambient + (1.0 - ambient) * abs(normalize(normal).z);
+    colour = vec4(texture(image, uv).rgb * light, 1.0);
+}
+"""
+
+
+@cache
+def _program() -> moderngl.Program:
+    return gl_context().program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
+
+
+def render_textured_mesh(
+    vertices: npt.ArrayLike,
+    faces: npt.ArrayLike,
+    corner_uv: npt.ArrayLike,
+    texture: npt.ArrayLike,
+    *,
+    size: tuple[int, int] = (512, 512),
+    yaw_deg: float = 0.0,
+    background: tuple[int, int, int] = (40, 40, 40),
+    ambient: float = 0.35,
+) -> npt.NDArray[np.uint8]:
+    """Render a textured mesh with an orthographic camera looking along -z.
+
+    Parameters
+    ----------
+    vertices
+        ``(n, 3)`` positions, mm (y up, z towards the camera).
+    faces
+        ``(m, 3)`` triangles.
+    corner_uv
+        ``(m, 3, 2)`` texture coordinates of each face corner (OBJ convention: v up).
+    texture
+        ``(H, W, 3) uint8`` RGB image, row 0 at the top.
+    size
+        ``(width, height)`` of the image, pixels.
+    yaw_deg
+        Rotation of the mesh about the vertical axis before viewing, degrees (positive
+        turns the face towards the image's left).
+    background
+        RGB of uncovered pixels.
+    ambient
+        Share of light that does not depend on the surface's orientation (a head light
+        gives the rest).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(height, width, 3) uint8`` RGB, row 0 at the top; the mesh fills the image's
+        shorter side with a small margin.
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    uv = np.asarray(corner_uv, dtype=np.float64).reshape(-1, 2)
+    image = np.ascontiguousarray(np.asarray(texture, dtype=np.uint8)[::-1])
+    corners = v[f]  # (m, 3, 3)
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+    attributes = np.concatenate(
+        [corners.reshape(-1, 3), np.repeat(normal, 3, axis=0), uv], axis=1
+    ).astype("f4")
+    rotation = Rotation.from_euler("y", -yaw_deg, degrees=True).as_matrix()
+    turned = v[np.unique(f)] @ rotation.T
+    low, high = turned.min(axis=0), turned.max(axis=0)
+    width, height = size
+    half = 0.5 * (high - low) * 1.05
+    scale = 1.0 / max(half[0] * height / width, half[1], 1e-9)
+    centre = rotation.T @ (0.5 * (low + high))
+    ctx, program = gl_context(), _program()
+    program["rotation"].write(rotation.T.astype("f4").tobytes())  # column-major
+    program["centre"].value = tuple(centre)
+    program["scale"].value = float(scale)
+    program["aspect"].value = height / width
+    program["ambient"].value = float(ambient)
+    resources = [
+        tex := ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes()),
+        vbo := ctx.buffer(attributes.tobytes()),
+        vao := ctx.vertex_array(program, [(vbo, "3f 3f 2f", "in_position", "in_normal", "in_uv")]),
+        colour := ctx.renderbuffer((width, height), 4),
+        depth := ctx.depth_renderbuffer((width, height)),
+        fbo := ctx.framebuffer([colour], depth),
+    ]
+    try:
+        tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        tex.use(0)
+        fbo.use()
+        fbo.clear(*(c / 255.0 for c in background), 1.0, depth=1.0)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.disable(moderngl.CULL_FACE)
+        vao.render(moderngl.TRIANGLES)
+        pixels = np.frombuffer(fbo.read(components=3), dtype=np.uint8)
+    finally:
+        for resource in reversed(resources):
+            resource.release()
+    return pixels.reshape(height, width, 3)[::-1].copy()

@@ -1,0 +1,1277 @@
+"""Procedural head-and-shoulders surfaces of synthetic subjects, with exact material charts.
+
+Every subject's skin is one sheet parametrised by a *canonical chart*: a point ``st = (s, t)``
+of the square ``[-1, 1]^2`` names the same material point of the skin on every subject and
+in every expression (the same landmark, the same spot on the cheek). Identities differ in
+where that point sits in space (their proportions); expressions move it. Registration and
+tracking errors can therefore be measured exactly by comparing canonical coordinates.
+
+Conventions
+-----------
+Chart
+    ``s`` is horizontal, ``t`` vertical. ``s < 0`` is the subject's right side, which a
+    frontal camera shows on the left of its image; ``s = 0`` is the midline and
+    ``s = +-1`` lies just behind the ears (110 degrees round the head). ``t = -1`` is the
+    upper chest, ``t = +1`` the top of the forehead (hairline). The landmarks sit at fixed
+    chart points, :data:`LANDMARK_ST`. Key rows: upper chest ``T_CHEST = -1``, base of the
+    neck ``T_NECK_BASE``, throat ``T_THROAT``, chin ``T_CHIN``, mouth slit ``T_MOUTH``, nose
+    tip ``T_NOSE_TIP``, eye line ``T_EYE``, hairline ``T_HAIRLINE = 1``.
+Space
+    Millimetres in a head-centred frame: the origin is midway between the ear canals
+    (tragion level), ``x`` points to the subject's left, ``y`` up, ``z`` forward (out of
+    the face, towards a frontal camera, which looks along ``-z``). With a neutral pose the
+    nose tip is near ``z = +110``, the eyes near ``y = +10``, the mouth near ``y = -50``,
+    the ears at ``x = +-75``.
+Pose
+    :attr:`Expression.rotation` (a rotation vector, radians) and
+    :attr:`Expression.translation` (mm) move the head rigidly about the origin:
+    ``x' = R x + T`` for every point at or above the throat (``t >= T_THROAT``; that is
+    the whole face, ears and upper neck). Down the neck the rotation fades smoothly to
+    none at the base of the neck (``t <= T_NECK_BASE``); the translation applies
+    everywhere. Positive rotation about ``x`` nods the face down, about ``y`` turns it to
+    the subject's left, about ``z`` tilts the top of the head towards the subject's right.
+
+Structure of the surface
+    The skin is a radial height field round a vertical axis: a chart point maps to an
+    angle ``theta`` round the head and a height ``y`` (identity-specific, smooth and
+    monotone warps of ``s`` and ``t``), and a radius made of a base cross-section (head,
+    neck and shoulders) plus anatomical relief (brow ridges, eye sockets, nose, cheekbones,
+    lips, chin, ears, neck). Two chart regions are not skin: the *eye slits*
+    (:func:`eyeball_region`), whose points lie on the eyeballs, and the *mouth lens*
+    (:func:`mouth_region`), a thin lens between the inner lip contours whose points span
+    the mouth opening (a narrow crease when the lips touch, the dark mouth interior when
+    they part). The surface is smooth (C1) everywhere except across the borders of these
+    two regions.
+"""
+
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass, field, fields
+from functools import lru_cache
+
+import numpy as np
+import numpy.typing as npt
+from scipy.interpolate import PchipInterpolator
+
+from fourdface.io.landmarks import LANDMARK_NAMES
+from fourdface.synth.plan import stream
+
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+
+# --------------------------------------------------------------------------------------
+# The canonical chart (shared by every subject)
+# --------------------------------------------------------------------------------------
+
+THETA_MAX = float(np.deg2rad(110.0))
+"""Angle round the head (radians from the midline) at ``s = +-1``."""
+_THETA_LINEAR = 0.7  # share of the linear term of the template angle map (denser face)
+
+T_CHEST = -1.0
+T_NECK_BASE = -0.80
+T_THROAT = -0.52
+T_MENTON = -0.42
+T_CHIN = -0.31
+T_MOUTH = -0.072
+T_SUBNASALE = 0.101
+T_ALAR = 0.125
+T_NOSE_TIP = 0.165
+T_EYE = 0.457
+T_NASION = 0.525
+T_BROW = 0.585
+T_HAIRLINE = 1.0
+
+S_EYE = 0.296  # eye centre
+W_EYE = 0.144  # half-width of the eye slit (inner corner S_EYE - W_EYE, outer S_EYE + W_EYE)
+_EYE_TILT = 0.008  # outer corner this much higher than the eye line (inner this much lower)
+_EYE_UP = 0.043  # height of the upper lid margin above the eye axis
+_EYE_LO = 0.030  # depth of the lower lid margin below it
+_EYE_POWER = 1.25  # margin shape (1 - u^2)^p: C1 where the margins meet at the corners
+_EYE_BONE_UP = 0.10  # eye_*_upper: on the supraorbital rim, this far above T_EYE
+_EYE_BONE_LO = 0.085  # eye_*_lower: on the infraorbital rim, this far below T_EYE
+
+S_ALAR = 0.135  # outermost point of the nostril wings
+S_MOUTH_INNER = 0.215  # ends of the mouth lens (inner lip corners)
+S_MOUTH_OUTER = 0.228  # outer lip corners (cheilion)
+LENS_HALF_HEIGHT = 0.022  # half-height of the mouth lens at the midline
+_LENS_BLEND = 0.06  # how far from the lens its closing warp fades out
+S_BOW = 0.055  # Cupid's bow peaks
+_VERMILION_UP = 0.062  # upper vermilion border above T_MOUTH at the midline
+_VERMILION_LO = 0.072  # lower vermilion border below T_MOUTH at the midline
+
+NASOLABIAL_SEGMENT = ((0.155, 0.125), (0.285, -0.1))
+"""Chart ``(|s|, t)`` of the upper and lower ends of the nasolabial folds."""
+
+S_EAR = 0.875
+T_EAR = 0.40
+S_NOSTRIL, T_NOSTRIL = 0.034, 0.127  # nostril centres
+NOSTRIL_AXES = (0.019, 0.012)  # nostril semi-axes (chart units)
+
+_LIDS_TOP = 0.52  # above every upper lid margin: brow motion starts here
+_TMJ = np.array([0.0, -2.0, 10.0])  # jaw hinge axis (along x) through this point, mm
+_JAW_MAX = 0.26  # jaw rotation at AU26 = 1, radians (~25 mm at the incisors)
+_SPEECH_JAW = 0.10  # jaw rotation at speech jaw = 1, radians
+
+
+def vermilion_upper(s: FloatArray) -> FloatArray:
+    """Height of the upper vermilion border above ``T_MOUTH`` (chart units), shape ``s``."""
+    s = np.asarray(s, dtype=np.float64)
+    u = np.maximum(1.0 - (s / S_MOUTH_OUTER) ** 2, 0.0)
+    bow = 1.0 + 0.12 * (_g1(s - S_BOW, 0.03) + _g1(s + S_BOW, 0.03)) - 0.08
+    return _VERMILION_UP * u**0.6 * bow
+
+
+def vermilion_lower(s: FloatArray) -> FloatArray:
+    """Depth of the lower vermilion border below ``T_MOUTH`` (chart units), shape ``s``."""
+    s = np.asarray(s, dtype=np.float64)
+    return _VERMILION_LO * np.maximum(1.0 - (s / S_MOUTH_OUTER) ** 2, 0.0) ** 0.7
+
+
+def lens_half_height(s: FloatArray) -> FloatArray:
+    """Half-height of the mouth lens at ``s`` (chart units): C1, zero beyond the corners."""
+    s = np.asarray(s, dtype=np.float64)
+    return LENS_HALF_HEIGHT * np.maximum(1.0 - (s / S_MOUTH_INNER) ** 2, 0.0) ** 2
+
+
+def eye_margins(s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The lid margins of the neutral eye slit above and below ``s``.
+
+    Parameters
+    ----------
+    s
+        Chart abscissae, any shape (both eyes: the slit of the eye on that side).
+
+    Returns
+    -------
+    u, upper, lower
+        ``u``: position across the slit, -1 at the inner corner, +1 at the outer corner;
+        ``upper``/``lower``: chart ``t`` of the upper and lower lid margins (equal outside
+        ``|u| < 1``, where there is no slit).
+    """
+    u = (np.abs(s) - S_EYE) / W_EYE
+    axis = T_EYE + _EYE_TILT * u
+    q = np.maximum(1.0 - u * u, 0.0) ** _EYE_POWER
+    return u, axis + _EYE_UP * q * (1.0 - 0.15 * u), axis - _EYE_LO * q * (1.0 + 0.1 * u)
+
+
+def eyeball_region(st: npt.ArrayLike) -> BoolArray:
+    """Chart points of the eye slits: they lie on the eyeballs, not on skin.
+
+    Parameters
+    ----------
+    st
+        Shape ``(N, 2)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(N,)``, bool.
+    """
+    s, t = _split(st)
+    out = np.zeros(s.size, dtype=bool)
+    idx = _box(s, t, (S_EYE - W_EYE, S_EYE + W_EYE, T_EYE - 0.05, T_EYE + 0.06))
+    u, upper, lower = eye_margins(s[idx])
+    out[idx] = (np.abs(u) < 1.0) & (t[idx] < upper) & (t[idx] > lower)
+    return out
+
+
+def mouth_region(st: npt.ArrayLike) -> BoolArray:
+    """Chart points of the mouth lens, strictly between the inner lip contours.
+
+    Parameters
+    ----------
+    st
+        Shape ``(N, 2)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(N,)``, bool.
+    """
+    s, t = _split(st)
+    return np.abs(t - T_MOUTH) < lens_half_height(s)
+
+
+def nostril_region(st: npt.ArrayLike) -> BoolArray:
+    """Chart points inside the nostril openings (no surface in a capture).
+
+    Parameters
+    ----------
+    st
+        Shape ``(N, 2)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(N,)``, bool.
+    """
+    s, t = _split(st)
+    return _nostril_rho2(s, t) < 0.55
+
+
+def face_region(st: npt.ArrayLike) -> BoolArray:
+    """The face area used for evaluation (the registration mask region).
+
+    It is the chart region bounded by a rounded rectangle that runs from just below the
+    hairline (``t = 0.90``) to the jaw line and chin, and sideways to the front of the
+    ears (``|s| <= 0.62``, about 55 degrees round the head, past the outer eye corners
+    and the cheekbones). Eyes and mouth are included (see :func:`hole_mask` for where a
+    capture has no surface).
+
+    Parameters
+    ----------
+    st
+        Shape ``(N, 2)``.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(N,)``, bool.
+    """
+    s, t = _split(st)
+    box = (s / 0.62) ** 4 + ((t - 0.245) / 0.655) ** 4 <= 1.0
+    return box & (t >= jaw_line(s) + 0.03)
+
+
+def jaw_line(s: FloatArray) -> FloatArray:
+    """Chart ``t`` of the head/neck boundary (under the chin, along the jaw), shape ``s``."""
+    s2 = np.asarray(s, dtype=np.float64) ** 2
+    return -0.47 + 0.33 * s2 + 0.22 * s2 * s2
+
+
+def _landmark_st() -> FloatArray:
+    """Canonical coordinates of the 28 landmarks, in scheme order."""
+    out = {}
+    for side, sign in (("r", -1.0), ("l", 1.0)):
+        inner, outer = S_EYE - W_EYE, S_EYE + W_EYE
+        out[f"eye_{side}_outer"] = (sign * outer, T_EYE + _EYE_TILT)
+        out[f"eye_{side}_inner"] = (sign * inner, T_EYE - _EYE_TILT)
+        out[f"eye_{side}_upper"] = (sign * S_EYE, T_EYE + _EYE_BONE_UP)
+        out[f"eye_{side}_lower"] = (sign * S_EYE, T_EYE - _EYE_BONE_LO)
+        out[f"nose_alar_{side}"] = (sign * S_ALAR, T_ALAR)
+        out[f"lip_corner_{side}"] = (sign * S_MOUTH_OUTER, T_MOUTH)
+        out[f"lip_inner_corner_{side}"] = (sign * S_MOUTH_INNER, T_MOUTH)
+        bow = np.array([sign * S_BOW])
+        out[f"lip_upper_{side}"] = (sign * S_BOW, T_MOUTH + vermilion_upper(bow)[0])
+        out[f"lip_lower_{side}"] = (sign * S_BOW, T_MOUTH - vermilion_lower(bow)[0])
+        out[f"lip_inner_upper_{side}"] = (sign * S_BOW, T_MOUTH + lens_half_height(bow)[0])
+        out[f"lip_inner_lower_{side}"] = (sign * S_BOW, T_MOUTH - lens_half_height(bow)[0])
+    mid = np.zeros(1)
+    out["nose_tip"] = (0.0, T_NOSE_TIP)
+    out["lip_upper_mid"] = (0.0, T_MOUTH + vermilion_upper(mid)[0])
+    out["lip_lower_mid"] = (0.0, T_MOUTH - vermilion_lower(mid)[0])
+    out["lip_inner_upper_mid"] = (0.0, T_MOUTH + LENS_HALF_HEIGHT)
+    out["lip_inner_lower_mid"] = (0.0, T_MOUTH - LENS_HALF_HEIGHT)
+    out["chin"] = (0.0, T_CHIN)
+    return np.array([out[name] for name in LANDMARK_NAMES], dtype=np.float64)
+
+
+# --------------------------------------------------------------------------------------
+# Identities
+# --------------------------------------------------------------------------------------
+
+SUBJECTS: dict[str, str] = {"A": "male", "B": "male", "C": "female", "D": "female"}
+"""The four subjects of the thesis's captures (3.3) and their sex."""
+
+RGB = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Identity:
+    """One synthetic subject: proportions (mm unless noted) and appearance.
+
+    Lengths are anthropometric: vertical ones along ``y``, widths full (both sides). The
+    vertical lengths, ``eye_spacing``, ``eye_width`` (so the inter-ocular distance
+    ``eye_spacing + 2 eye_width``), ``nose_width`` and ``mouth_width`` are exact on the
+    neutral face's landmarks; the other widths and depths scale cross-sections and relief.
+    Appearance colours are linear RGB in ``[0, 1]``; they drive
+    :mod:`fourdface.synth.texture`.
+    """
+
+    name: str
+    sex: str
+    seed: int
+    forehead_height: float  # hairline to nasion
+    nose_length: float  # nasion to subnasale
+    upper_lip_height: float  # subnasale to the mouth slit (stomion)
+    lower_face_height: float  # stomion to menton (bottom of the chin)
+    neck_length: float  # throat to the base of the neck (sternal notch)
+    eye_level: float  # height of the eye line above the ear canals
+    eye_spacing: float  # inner eye corners (endocanthion to endocanthion)
+    eye_width: float  # one eye, inner to outer corner
+    nose_width: float  # alar width
+    mouth_width: float  # lip corner to lip corner
+    head_width: float  # across the head at the ears (no ears)
+    face_width: float  # across the cheekbones (bizygomatic)
+    jaw_width: float  # across the jaw angles (bigonial)
+    face_depth: float  # depth of the face's midline in front of the ear canals
+    nose_projection: float  # nose tip ahead of the face
+    brow_ridge: float  # supraorbital ridge prominence
+    cheekbone: float  # zygomatic prominence
+    chin_projection: float  # chin prominence
+    upper_lip_fullness: float  # scale of the upper vermilion (1 = average male)
+    lower_lip_fullness: float  # scale of the lower vermilion
+    forehead_slope: float  # how far the hairline sits behind the brow
+    eye_depth: float  # depth of the eye sockets
+    neck_width: float  # across the neck
+    shoulder_width: float  # across the shoulders
+    ear_length: float
+    ear_height: float  # ear raised (+) or lowered (-) from its average height
+    ear_protrusion: float  # how far the ear rim stands out from the head
+    skin_rgb: RGB
+    lip_rgb: RGB
+    hair_rgb: RGB
+    iris_rgb: RGB
+    clothing_rgb: RGB
+    freckles: float  # 0-1, density of freckles
+    stubble: float  # 0-1, beard shadow (0 for the female subjects)
+    brow_density: float  # 0-1, eyebrow hair density
+    long_hair: bool  # hair over the temples and behind the ears down to the neck
+
+    @property
+    def texture_seed(self) -> int:
+        """A 32-bit seed of this identity's skin texture noise."""
+        return zlib.crc32(f"{self.name}/{self.sex}/{self.seed}".encode())
+
+
+# (male mean, female mean, sd) of each shape parameter, mm (anthropometric norms of adults).
+_SHAPE_STATS: dict[str, tuple[float, float, float]] = {
+    "forehead_height": (62.0, 58.0, 5.0),
+    "nose_length": (56.0, 51.0, 3.5),
+    "upper_lip_height": (23.0, 21.0, 2.0),
+    "lower_face_height": (46.0, 41.0, 3.0),
+    "neck_length": (60.0, 55.0, 5.0),
+    "eye_level": (10.0, 9.0, 2.0),
+    "eye_spacing": (33.0, 31.5, 2.2),
+    "eye_width": (30.0, 29.0, 1.4),
+    "nose_width": (36.0, 32.0, 2.4),
+    "mouth_width": (53.0, 49.0, 3.0),
+    "head_width": (150.0, 142.0, 5.0),
+    "face_width": (140.0, 130.0, 5.0),
+    "jaw_width": (108.0, 96.0, 5.0),
+    "face_depth": (92.0, 88.0, 3.0),
+    "nose_projection": (22.0, 19.0, 2.0),
+    "brow_ridge": (5.0, 2.5, 1.0),
+    "cheekbone": (4.0, 4.5, 1.0),
+    "chin_projection": (6.0, 5.0, 1.5),
+    "upper_lip_fullness": (1.0, 1.15, 0.12),
+    "lower_lip_fullness": (1.0, 1.1, 0.12),
+    "forehead_slope": (14.0, 10.0, 3.0),
+    "eye_depth": (7.0, 6.5, 1.0),
+    "neck_width": (116.0, 100.0, 6.0),
+    "shoulder_width": (370.0, 330.0, 15.0),
+    "ear_length": (63.0, 58.0, 3.0),
+    "ear_height": (0.0, 0.0, 3.0),
+    "ear_protrusion": (17.0, 15.0, 3.0),
+}
+_TEMPLATE = {name: stats[0] for name, stats in _SHAPE_STATS.items()}  # the average male
+
+_SKIN_TONES: tuple[RGB, ...] = (
+    (0.87, 0.70, 0.60),
+    (0.80, 0.61, 0.50),
+    (0.74, 0.55, 0.42),
+    (0.62, 0.44, 0.32),
+    (0.45, 0.31, 0.23),
+)
+_HAIR_COLOURS: tuple[RGB, ...] = (
+    (0.05, 0.04, 0.04),
+    (0.16, 0.10, 0.06),
+    (0.30, 0.19, 0.10),
+    (0.58, 0.44, 0.27),
+    (0.42, 0.19, 0.09),
+)
+_IRIS_COLOURS: tuple[RGB, ...] = (
+    (0.30, 0.17, 0.08),
+    (0.42, 0.33, 0.17),
+    (0.28, 0.40, 0.26),
+    (0.33, 0.46, 0.62),
+)
+
+
+def make_identity(name: str, sex: str, seed: int) -> Identity:
+    """Draw one identity, deterministically from ``(name, sex, seed)``.
+
+    Shape parameters are normal around the sex's anthropometric mean (clipped to +-2 sd)
+    and drawn independently, so identities differ in proportions, not only in scale; the
+    eye width is then nudged so that the inter-ocular distance lies in 86-102 mm. Hair and
+    iris colours are drawn among those common with the drawn skin tone.
+
+    Parameters
+    ----------
+    name
+        Subject name (any string).
+    sex
+        ``"male"`` or ``"female"``.
+    seed
+        Data-set seed.
+
+    Returns
+    -------
+    Identity
+    """
+    if sex not in ("male", "female"):
+        raise ValueError(f"sex must be 'male' or 'female', got {sex!r}")
+    rng = stream(seed, "identity", name, sex)
+    female = sex == "female"
+    shape = {}
+    for key, (male_mean, female_mean, sd) in _SHAPE_STATS.items():
+        z = float(np.clip(rng.normal(), -2.0, 2.0))
+        shape[key] = (female_mean if female else male_mean) + sd * z
+    iod = shape["eye_spacing"] + 2.0 * shape["eye_width"]
+    shape["eye_width"] += 0.5 * float(np.clip(iod, 86.0, 102.0) - iod)
+    tone = int(rng.integers(len(_SKIN_TONES)))
+    skin = np.array(_SKIN_TONES[tone]) * rng.uniform(0.95, 1.05, 3)
+    lip = skin * np.array([0.88, 0.66, 0.68]) + np.array([0.04, 0.0, 0.01])
+    if female:
+        lip = lip * np.array([1.04, 0.92, 0.96])
+    # darker skin goes with darker hair and eyes
+    hair_choices = len(_HAIR_COLOURS) if tone < 2 else (3 if tone == 2 else 2)
+    iris_choices = len(_IRIS_COLOURS) if tone < 2 else (3 if tone == 2 else 1)
+    hair = np.array(_HAIR_COLOURS[rng.integers(hair_choices)]) * rng.uniform(0.85, 1.15)
+    iris = np.array(_IRIS_COLOURS[rng.integers(iris_choices)]) * rng.uniform(0.85, 1.1)
+    hue = rng.uniform(0.0, 2.0 * np.pi)
+    clothing = 0.35 + 0.25 * np.cos(hue + np.array([0.0, 2.1, 4.2]))
+    return Identity(
+        name=name,
+        sex=sex,
+        seed=seed,
+        **shape,
+        skin_rgb=_rgb(skin),
+        lip_rgb=_rgb(lip),
+        hair_rgb=_rgb(hair),
+        iris_rgb=_rgb(iris),
+        clothing_rgb=_rgb(clothing),
+        freckles=float(rng.uniform(0.0, 1.0) ** 2),
+        stubble=0.0 if female else float(rng.uniform(0.35, 0.95)),
+        brow_density=float(rng.uniform(0.55, 1.0) * (0.8 if female else 1.0)),
+        long_hair=female or bool(rng.uniform() < 0.15),
+    )
+
+
+def identity_for(subject: str, seed: int) -> Identity:
+    """The identity of a named subject.
+
+    Subjects ``A``-``D`` have the sex of :data:`SUBJECTS`; any other name gets a sex drawn
+    deterministically from the name.
+
+    Parameters
+    ----------
+    subject
+        Subject name.
+    seed
+        Data-set seed.
+
+    Returns
+    -------
+    Identity
+    """
+    sex = SUBJECTS.get(subject)
+    if sex is None:
+        sex = ("male", "female")[zlib.crc32(subject.encode()) % 2]
+    return make_identity(subject, sex, seed)
+
+
+# --------------------------------------------------------------------------------------
+# Expressions
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(eq=False)
+class Expression:
+    """Facial action units (intensities in ``[0, 1]``), speech shape and rigid head pose.
+
+    Attributes
+    ----------
+    au1_2
+        Inner + outer brow raiser (AU1+2): brows and forehead skin up to ~8 mm.
+    au6
+        Cheek raiser (AU6): cheeks up ~3 mm and forward ~1.5 mm, lower lids up ~2.4 mm
+        and bunched (the eye slit narrows from below), crow's feet (albedo).
+    au12
+        Lip corner puller (AU12): corners up ~7 mm, out ~4 mm and back ~4 mm along the
+        zygomatic direction, cheeks bulge, nasolabial folds deepen.
+    au25
+        Lips part (AU25): upper lip up ~2 mm, lower lip down ~2.5 mm.
+    au26
+        Jaw drop (AU26): the mandible rotates ~15 degrees about the jaw hinge.
+    au45
+        Blink (AU45): 1 closes the lids.
+    speech
+        Shape ``(3,)``: speech articulation ``(jaw, round, spread)`` in ``[0, 1]``: jaw
+        opening (up to ~6 degrees), lip rounding/protrusion ("oo") and lip spreading
+        ("ee").
+    rotation
+        Shape ``(3,)``: head rotation vector, radians (see the module's pose convention).
+    translation
+        Shape ``(3,)``: head translation, mm.
+    """
+
+    au1_2: float = 0.0
+    au6: float = 0.0
+    au12: float = 0.0
+    au25: float = 0.0
+    au26: float = 0.0
+    au45: float = 0.0
+    speech: FloatArray = field(default_factory=lambda: np.zeros(3))
+    rotation: FloatArray = field(default_factory=lambda: np.zeros(3))
+    translation: FloatArray = field(default_factory=lambda: np.zeros(3))
+
+    @classmethod
+    def neutral(cls) -> Expression:
+        """No action, no speech, identity pose."""
+        return cls()
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Expression):
+            return NotImplemented
+        return all(
+            np.array_equal(getattr(self, f.name), getattr(other, f.name)) for f in fields(self)
+        )
+
+    @property
+    def pose(self) -> tuple[FloatArray, FloatArray]:
+        """``(rotation (3,), translation (3,))``."""
+        return np.asarray(self.rotation, dtype=np.float64), np.asarray(
+            self.translation, dtype=np.float64
+        )
+
+    def intensities(self) -> dict[str, float]:
+        """Action-unit and speech values clipped to ``[0, 1]``, by name."""
+        out = {f.name: float(np.clip(getattr(self, f.name), 0.0, 1.0)) for f in _AU_FIELDS}
+        jaw, round_, spread = np.clip(np.asarray(self.speech, dtype=np.float64), 0.0, 1.0)
+        out.update(jaw=float(jaw), round=float(round_), spread=float(spread))
+        return out
+
+
+_AU_FIELDS = tuple(f for f in fields(Expression) if f.name.startswith("au"))
+
+
+# --------------------------------------------------------------------------------------
+# The public surface functions
+# --------------------------------------------------------------------------------------
+
+
+def surface(
+    identity: Identity, st: npt.ArrayLike, expression: Expression | None = None
+) -> FloatArray:
+    """3D positions of material points.
+
+    Parameters
+    ----------
+    identity
+        The subject.
+    st
+        Canonical chart coordinates, shape ``(N, 2)``, in ``[-1, 1]^2``.
+    expression
+        Action units, speech and pose; ``None`` is :meth:`Expression.neutral`.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(N, 3)``, float64, mm, head-centred frame (see the module docstring).
+    """
+    s, t = _split(st)
+    expr = expression if expression is not None else Expression.neutral()
+    amounts = expr.intensities()
+    out = np.empty((s.size, 3))
+    lens = np.abs(t - T_MOUTH) < lens_half_height(s)
+    skin = ~lens
+    eyeball = eyeball_region(np.column_stack([s[skin], t[skin]]))
+    out[skin] = _skin(identity, s[skin], t[skin], amounts, eyeball)
+    if lens.any():
+        out[lens] = _lens_points(identity, s[lens], t[lens], amounts)
+    return _apply_pose(out, t, expr)
+
+
+def hole_mask(
+    identity: Identity, st: npt.ArrayLike, expression: Expression | None = None
+) -> BoolArray:
+    """Where a real active-stereo capture has no surface.
+
+    True on the eyeballs (the whole eye slit: 3dMD eyes are holes or noise; any per-frame
+    variability is the caller's), inside the nostrils, and in the mouth lens wherever the
+    lips are apart by more than 1 mm (the dark mouth interior). Surfaces hidden from the
+    cameras (under the chin, behind the ears) are left to the caller's visibility test.
+
+    Parameters
+    ----------
+    identity
+        The subject.
+    st
+        Shape ``(N, 2)``.
+    expression
+        ``None`` is neutral.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(N,)``, bool.
+    """
+    s, t = _split(st)
+    expr = expression if expression is not None else Expression.neutral()
+    points = np.column_stack([s, t])
+    out = eyeball_region(points) | nostril_region(points)
+    lens = np.flatnonzero(np.abs(t - T_MOUTH) < lens_half_height(s))
+    if lens.size:
+        upper, lower = _inner_lips(identity, s[lens], expr.intensities())
+        out[lens] = np.linalg.norm(upper - lower, axis=1) > 1.0
+    return out
+
+
+def landmarks(identity: Identity, expression: Expression | None = None) -> FloatArray:
+    """The 28 landmarks of the scheme (thesis 5.5.1), shape ``(28, 3)``, mm."""
+    return surface(identity, LANDMARK_ST, expression)
+
+
+def inter_ocular_distance(identity: Identity) -> float:
+    """Distance between the outer eye corners of the neutral face, mm."""
+    lm = landmarks(identity)
+    right, left = LANDMARK_NAMES.index("eye_r_outer"), LANDMARK_NAMES.index("eye_l_outer")
+    return float(np.linalg.norm(lm[left] - lm[right]))
+
+
+# --------------------------------------------------------------------------------------
+# Identity profiles: the smooth warps of the chart and the cross-sections
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Profiles:
+    """Per-identity interpolants, functions of chart ``t`` (columns in the comments)."""
+
+    head: PchipInterpolator  # y, head half-width, head front half-depth
+    neck: PchipInterpolator  # neck half-width, neck front half-depth, neck centre z
+    warp: PchipInterpolator  # amplitudes of the four horizontal warp bumps
+    ear_y: float  # height of the ear centre before the ear shift
+
+
+_WARP_S = (S_EYE - W_EYE, S_EYE + W_EYE, S_ALAR, S_MOUTH_OUTER)
+_WARP_SIGMA = (0.07, 0.1, 0.06, 0.09)
+_WARP_ROWS = (T_EYE, T_EYE, T_SUBNASALE, T_MOUTH)
+_WARP_LANDMARKS = (
+    (S_EYE - W_EYE, T_EYE - _EYE_TILT),
+    (S_EYE + W_EYE, T_EYE + _EYE_TILT),
+    (S_ALAR, T_ALAR),
+    (S_MOUTH_OUTER, T_MOUTH),
+)
+_WARP_SPAN = (-0.16, 0.585)  # the warp is the identity outside these rows
+_ROW_KNOTS = np.array(
+    [
+        *(-1.0, -0.92, -0.80, -0.66, -0.52, -0.42, -0.31, -0.16),
+        *(-0.072, 0.101, 0.25, 0.457, 0.585, 0.8, 1.0),
+    ]
+)
+
+
+def _template_theta(s: FloatArray) -> FloatArray:
+    """Angle round the head of chart abscissa ``s`` before identity warps, radians."""
+    return THETA_MAX * s * (_THETA_LINEAR + (1.0 - _THETA_LINEAR) * s * s)
+
+
+def _warp_basis(s: FloatArray, k: int) -> FloatArray:
+    """Odd smooth bump pair of warp knot ``k``: the shape of a local widening."""
+    s0, sigma = _WARP_S[k], _WARP_SIGMA[k]
+    return _g1(s - s0, sigma) - _g1(s + s0, sigma)
+
+
+def _vertical_knots(p: dict[str, float]) -> tuple[list[float], list[float]]:
+    """The anatomical rows (chart t) and their heights (mm) of a parameter set."""
+    eye = p["eye_level"]
+    nasion = eye + 9.0
+    subnasale = nasion - p["nose_length"]
+    stomion = subnasale - p["upper_lip_height"]
+    menton = stomion - p["lower_face_height"]
+    throat = menton - 12.0
+    neck_base = throat - p["neck_length"]
+    ts = [T_CHEST, T_NECK_BASE, T_THROAT, T_MENTON, T_MOUTH, T_SUBNASALE, T_EYE, T_HAIRLINE]
+    ys = [neck_base - 75.0, neck_base, throat, menton, stomion, subnasale, eye]
+    return ts, [*ys, nasion + p["forehead_height"]]
+
+
+def _head_table(p: dict[str, float]) -> FloatArray:
+    """Height, head half-width and front half-depth at :data:`_ROW_KNOTS`, (15, 3) mm."""
+    ts, ys = _vertical_knots(p)
+    y = PchipInterpolator(ts, ys)(_ROW_KNOTS)
+    widths = np.array([p["jaw_width"] / 108.0, p["face_width"] / 140.0, p["head_width"] / 150.0])
+    # share of the jaw, face and head widths in the head's width at each row
+    mix = np.array(
+        [[1, 0, 0]] * 7
+        + [[0.7, 0.3, 0], [0.4, 0.6, 0], [0, 1, 0], [0, 1, 0], [0, 0.5, 0.5]]
+        + [[0, 0, 1]] * 3
+    )
+    a_head = np.array([48, 48, 48, 49, 50, 52, 55, 59, 62, 66, 70, 73, 73, 71.5, 69.0])
+    b_head = np.array([60, 60, 60, 60, 62, 74, 83, 84, 85, 87, 86, 84, 89, 89, 89.0])
+    b_head *= p["face_depth"] / 92.0
+    b_head[-2] -= 0.3 * p["forehead_slope"]
+    b_head[-1] -= p["forehead_slope"]
+    return np.column_stack([y, a_head * (mix @ widths), b_head])
+
+
+def _neck_table(p: dict[str, float]) -> FloatArray:
+    """Neck/shoulder half-width, front half-depth and centre ``z`` at the rows, (15, 3) mm."""
+    a_neck = np.array([180, 150, 72, 57, 55, 56, 57, 58, 59, 60, 61, 62, 62, 62, 62.0])
+    a_neck[:2] *= p["shoulder_width"] / 370.0
+    a_neck[2:] *= p["neck_width"] / 116.0
+    b_neck = np.array([92, 80, 55, 55, 56, 57, 58, 59, 60, 61, 62, 62, 62, 62, 62.0])
+    b_neck *= p["neck_width"] / 116.0
+    z_neck = np.array([-2, -6, -14, -15, -14, -13, -12, -11, -10, -10, -10, -10, -10, -10, -10.0])
+    return np.column_stack([a_neck, b_neck, z_neck])
+
+
+def _warp_table(amplitude: FloatArray) -> FloatArray:
+    """Per-row amplitudes of the four horizontal warp bumps, (15, 4).
+
+    The eye row widens or narrows at the inner and outer eye corners, the nose row at the
+    alae, the mouth row at the lip corners; rows outside :data:`_WARP_SPAN` keep the
+    template angles.
+    """
+    table = np.zeros((_ROW_KNOTS.size, 4))
+    for k, row in enumerate(_WARP_ROWS):
+        table[np.argmin(np.abs(_ROW_KNOTS - row)), k] = amplitude[k]
+    return table
+
+
+def _fit_warp(identity: Identity, head: PchipInterpolator, neck: PchipInterpolator) -> _Profiles:
+    """Profiles whose warp puts the warp landmarks at the identity's half-widths exactly.
+
+    Diagonal Newton iterations on the four bump amplitudes (the bumps barely overlap).
+    """
+    target = np.array(
+        [
+            identity.eye_spacing / 2,
+            identity.eye_spacing / 2 + identity.eye_width,
+            identity.nose_width / 2,
+            identity.mouth_width / 2,
+        ]
+    )
+    s, t = np.array(_WARP_LANDMARKS).T
+    lid = np.ones(4, dtype=bool)
+    ear_y = float(head(np.array([T_EAR]))[0, 0])
+
+    def profiles(amplitude: FloatArray) -> _Profiles:
+        warp = PchipInterpolator(_ROW_KNOTS, _warp_table(amplitude), axis=0)
+        return _Profiles(head=head, neck=neck, warp=warp, ear_y=ear_y)
+
+    def x(amplitude: FloatArray) -> FloatArray:
+        return _neutral(identity, s, t, lid, 1.0, profiles(amplitude))[0][:, 0]
+
+    amplitude = np.zeros(4)
+    step = 1e-4
+    for _ in range(4):
+        now = x(amplitude)
+        slope = (x(amplitude + step) - now) / step
+        amplitude = amplitude + (target - now) / slope
+    return profiles(amplitude)
+
+
+@lru_cache(maxsize=64)
+def _profiles(identity: Identity) -> _Profiles:
+    p = {name: getattr(identity, name) for name in _SHAPE_STATS}
+    head = PchipInterpolator(_ROW_KNOTS, _head_table(p), axis=0)
+    neck = PchipInterpolator(_ROW_KNOTS, _neck_table(p), axis=0)
+    return _fit_warp(identity, head, neck)
+
+
+# --------------------------------------------------------------------------------------
+# Geometry of the skin
+# --------------------------------------------------------------------------------------
+
+
+def _skin(
+    identity: Identity,
+    s: FloatArray,
+    t: FloatArray,
+    amounts: dict[str, float],
+    eyeball: BoolArray,
+) -> FloatArray:
+    """Positions (before the head pose) of chart points outside the mouth lens, (n, 3).
+
+    The skin slides over the neutral face: a material point goes where the neutral face
+    has the chart point displaced by the expression's flow, then bulges along the radial
+    direction and follows the jaw. Eyeball points do not slide.
+    """
+    tc = _close_lens(s, t)
+    ds, dt = _flow(s, tc, amounts)
+    ds[eyeball] = 0.0
+    dt[eyeball] = 0.0
+    lip_scale = 1.0 - 0.25 * amounts["au12"] - 0.15 * amounts["spread"] + 0.2 * amounts["round"]
+    points, radial = _neutral(identity, s + ds, tc + dt, ~eyeball, lip_scale)
+    points += radial * _bulge(s, tc, amounts)[:, None]
+    return _jaw(points, s, t, amounts)
+
+
+def _close_lens(s: FloatArray, t: FloatArray) -> FloatArray:
+    """Chart ``t`` with the mouth lens squeezed out: both inner lip contours map to T_MOUTH.
+
+    Monotone in ``t`` on each side of the lens and the identity farther than
+    ``LENS_HALF_HEIGHT + _LENS_BLEND`` from the mouth slit.
+    """
+    out = t.copy()
+    idx = _box(s, t, (0.0, S_MOUTH_INNER, T_MOUTH - 0.09, T_MOUTH + 0.09))
+    d = t[idx] - T_MOUTH
+    keep = 1.0 - _smoothstep((np.abs(d) - LENS_HALF_HEIGHT) / _LENS_BLEND)
+    out[idx] -= np.sign(d) * lens_half_height(s[idx]) * keep
+    return out
+
+
+def _neutral(
+    identity: Identity,
+    s: FloatArray,
+    t: FloatArray,
+    lid: BoolArray,
+    lip_scale: float,
+    prof: _Profiles | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """The neutral face at chart points: positions (n, 3) and radial unit vectors (n, 3).
+
+    ``lid`` marks skin points (eyeball points have no lid thickness); ``lip_scale``
+    scales the vermilion relief (stretched lips are thinner); ``prof`` defaults to the
+    identity's profiles.
+    """
+    prof = prof if prof is not None else _profiles(identity)
+    y, a_head, b_head = prof.head(t).T
+    theta = _template_theta(s)
+    idx = np.flatnonzero((t > _WARP_SPAN[0]) & (t < _WARP_SPAN[1]))
+    amplitude = prof.warp(t[idx])
+    for k in range(4):
+        theta[idx] += amplitude[:, k] * _warp_basis(s[idx], k)
+    sin, cos = np.sin(theta), np.cos(theta)
+    head = _smoothstep((t - jaw_line(s) + 0.045) / 0.09)
+    r = np.zeros_like(s)
+    idx = np.flatnonzero(head > 0.0)
+    r[idx] = _ellipse_radius(sin[idx], cos[idx], a_head[idx], b_head[idx], 0.0)
+    r[idx] += _head_relief(identity, s[idx], t[idx], lid[idx], lip_scale)
+    idx = np.flatnonzero(head < 1.0)
+    if idx.size:
+        a_neck, b_neck, z_neck = prof.neck(t[idx]).T
+        r_neck = _ellipse_radius(sin[idx], cos[idx], a_neck, b_neck, z_neck)
+        r_neck += _neck_relief(identity, s[idx], t[idx])
+        r[idx] = r_neck + head[idx] * (r[idx] - r_neck)
+    idx = _box(s, t, _EAR_BOX)
+    y[idx] += _ear_shift(identity, s[idx], t[idx], y[idx], prof.ear_y)
+    radial = np.zeros((s.size, 3))
+    radial[:, 0], radial[:, 2] = sin, cos
+    points = np.empty((s.size, 3))
+    points[:, 0], points[:, 1], points[:, 2] = r * sin, y, r * cos
+    return points, radial
+
+
+def _ellipse_radius(
+    sin: FloatArray, cos: FloatArray, a: FloatArray, front: FloatArray, zc: float | FloatArray
+) -> FloatArray:
+    """Distance from the vertical axis to an ellipse cross-section along an angle.
+
+    The ellipse has half-width ``a`` and is centred at ``z = zc``; its front half has
+    half-depth ``front``, its back half (behind the ears) ``0.9 front + 20`` (C1 where the
+    halves meet, at the widest point).
+    """
+    zc = np.broadcast_to(zc, sin.shape)
+
+    def radius(i: slice | npt.NDArray[np.intp], b: FloatArray) -> FloatArray:
+        qa = (sin[i] / a[i]) ** 2 + (cos[i] / b) ** 2
+        qb = cos[i] * zc[i] / b**2
+        qc = (zc[i] / b) ** 2 - 1.0
+        return (qb + np.sqrt(qb * qb - qa * qc)) / qa
+
+    r = radius(slice(None), front)
+    back = np.flatnonzero(r * cos < zc)
+    if back.size:
+        r[back] = radius(back, 0.9 * front[back] + 20.0)
+    return r
+
+
+def _ear_shift(
+    identity: Identity, s: FloatArray, t: FloatArray, y: FloatArray, ear_y: float
+) -> FloatArray:
+    """Vertical shift and scaling of the ear region (ear height and length), mm."""
+    near = _g2(np.abs(s), t, S_EAR, T_EAR, 0.05, 0.2)
+    scale = identity.ear_length / _TEMPLATE["ear_length"] - 1.0
+    return near * (identity.ear_height + scale * (y - ear_y))
+
+
+_EAR_BOX = (S_EAR - 0.18, 1.0, T_EAR - 0.7, T_EAR + 0.7)
+
+
+def _head_relief(
+    identity: Identity, s: FloatArray, t: FloatArray, lid: BoolArray, lip_scale: float
+) -> FloatArray:
+    """Radial relief of the head over its base cross-section, mm."""
+    r = np.zeros_like(s)
+    for part, box in _HEAD_PARTS:
+        idx = _box(s, t, box)
+        if idx.size:
+            r[idx] += part(identity, s[idx], t[idx], lid[idx], lip_scale)
+    return r
+
+
+def _forehead(identity: Identity, s: FloatArray, t: FloatArray, *_: object) -> FloatArray:
+    """Brow ridges, glabella, nasion, frontal bossing and temples, mm."""
+    female = identity.sex == "female"
+    r = identity.brow_ridge * (
+        _pair(s, t, 0.27, T_BROW, 0.13, 0.035) + 0.6 * _g2(s, t, 0, 0.56, 0.06, 0.04)
+    )
+    r -= 2.0 * _g2(s, t, 0.0, T_NASION - 0.01, 0.05, 0.03)
+    r += (3.0 if female else 2.0) * _pair(s, t, 0.2, 0.8, 0.15, 0.1)
+    return r - 2.0 * _pair(s, t, 0.66, 0.62, 0.08, 0.1)
+
+
+def _eyes(identity: Identity, s: FloatArray, t: FloatArray, lid: BoolArray, _: float) -> FloatArray:
+    """Eye sockets, eyeballs (with corneas), lid thickness and the upper lid crease, mm."""
+    a = np.abs(s) - S_EYE
+    b = t - T_EYE
+    r = -identity.eye_depth * _k((a / 0.1) ** 2 + (b / 0.06) ** 2)
+    rho2 = (a / 0.17) ** 2 + (b / 0.095) ** 2
+    r += 6.0 * np.maximum(1.0 - rho2, 0.0) ** 2
+    r += 1.3 * _k((a * a + (b - 0.004) ** 2) / 0.04**2)
+    thickness = 1.5 * (1.0 - _smoothstep((np.sqrt(rho2) - 0.55) / 0.45))
+    u, upper, _ = eye_margins(s)
+    crease = np.maximum(1.0 - (u / 1.15) ** 2, 0.0) ** 2 * _g1(t - upper - 0.05, 0.012)
+    return r + np.where(lid, thickness, 0.0) - 1.0 * crease
+
+
+def _nose(identity: Identity, s: FloatArray, t: FloatArray, *_: object) -> FloatArray:
+    """Nasal dorsum, tip, alae with their creases and the nostril openings, mm."""
+    p = identity.nose_projection
+    tau = _smoothstep((T_NASION - t) / (T_NASION - T_NOSE_TIP))
+    height = p * (0.2 + 0.45 * tau)
+    width = 0.04 + 0.022 * tau
+    beyond = t - np.clip(t, T_NOSE_TIP, T_NASION)
+    end = np.where(t < T_NOSE_TIP, 0.028, 0.045)
+    r = height * _k((s / width) ** 2 + (beyond / end) ** 2)
+    r += 0.38 * p * _g2(s, t, 0.0, T_NOSE_TIP - 0.006, 0.05, 0.034)
+    r += 0.35 * p * _pair(s, t, 0.082, T_ALAR, 0.032, 0.026)
+    r -= 1.5 * _pair(s, t, S_ALAR + 0.002, T_ALAR, 0.01, 0.03)
+    return r - 4.0 * np.maximum(1.0 - _nostril_rho2(s, t), 0.0) ** 3
+
+
+def _nostril_rho2(s: FloatArray, t: FloatArray) -> FloatArray:
+    """Squared normalised distance from the nearer nostril centre (1 on its rim)."""
+    a, b = NOSTRIL_AXES
+    return ((np.abs(s) - S_NOSTRIL) / a) ** 2 + ((t - T_NOSTRIL) / b) ** 2
+
+
+def _mouth(
+    identity: Identity, s: FloatArray, t: FloatArray, _: object, lip_scale: float
+) -> FloatArray:
+    """Muzzle, philtrum, lips (in lens-closed chart ``t``), corners, chin groove, mm."""
+    r = 6.0 * _g2(s, t, 0.0, T_MOUTH + 0.02, 0.2, 0.1)
+    r += 0.8 * _pair(s, t, 0.03, T_MOUTH + 0.1, 0.012, 0.04)
+    upper = np.maximum(1.0 - (s / 0.25) ** 2, 0.0) ** 2
+    lower = np.maximum(1.0 - (s / 0.24) ** 2, 0.0) ** 2
+    r += lip_scale * 4.5 * identity.upper_lip_fullness * upper * _g1(t - T_MOUTH - 0.032, 0.018)
+    r += lip_scale * 5.2 * identity.lower_lip_fullness * lower * _g1(t - T_MOUTH + 0.038, 0.022)
+    contact = np.maximum(1.0 - (s / S_MOUTH_OUTER) ** 2, 0.0)
+    r -= 2.2 * contact * _g1(t - T_MOUTH, 0.009)
+    r -= 1.2 * _pair(s, t, S_MOUTH_OUTER, T_MOUTH, 0.025, 0.025)
+    return r - 2.5 * _g2(s, t, 0.0, T_MOUTH - 0.13, 0.12, 0.03)
+
+
+def _cheeks(identity: Identity, s: FloatArray, t: FloatArray, *_: object) -> FloatArray:
+    """Cheekbones, cheek fat pads and the neutral nasolabial folds, mm."""
+    r = identity.cheekbone * _pair(s, t, 0.42, 0.33, 0.11, 0.06)
+    r += (4.5 if identity.sex == "female" else 3.5) * _pair(s, t, 0.3, 0.2, 0.12, 0.1)
+    return r - 0.5 * _nasolabial(s, t)
+
+
+def _chin(identity: Identity, s: FloatArray, t: FloatArray, *_: object) -> FloatArray:
+    """The chin prominence, mm."""
+    return identity.chin_projection * _g2(s, t, 0.0, T_CHIN, 0.1, 0.06)
+
+
+def _nasolabial(s: FloatArray, t: FloatArray) -> FloatArray:
+    """Unit-depth profile of the nasolabial folds (alae to beside the lip corners)."""
+    return _capsule(np.abs(s), t, *NASOLABIAL_SEGMENT, 0.014)
+
+
+def _ears(identity: Identity, s: FloatArray, t: FloatArray, *_: object) -> FloatArray:
+    """The ears: flaps with a raised helix rim, a concha bowl and a tragus, mm."""
+    u = (np.abs(s) - S_EAR) / 0.07
+    v = (t - T_EAR) / 0.23
+    rho2 = u * u + v * v
+    envelope = np.maximum(1.0 - rho2, 0.0) ** 1.3
+    rim = 0.35 + 0.65 * _smoothstep((u + 0.7) / 1.3)
+    concha = 0.5 * _k(((u + 0.15) ** 2 + ((v + 0.12) / 1.3) ** 2) / 0.28**2)
+    ridge = 0.2 * _g1(np.sqrt(rho2) - 0.8, 0.09)
+    tragus = 0.3 * _k(((u + 0.78) / 0.12) ** 2 + ((v + 0.08) / 0.14) ** 2)
+    return identity.ear_protrusion * (envelope * (rim - concha + ridge) + tragus)
+
+
+_HEAD_PARTS = (
+    (_forehead, (0.0, 0.95, 0.27, 1.0)),
+    (_eyes, (0.0, 0.65, 0.24, 0.67)),
+    (_nose, (0.0, 0.25, 0.0, 0.7)),
+    (_mouth, (0.0, 0.7, -0.42, 0.3)),
+    (_cheeks, (0.0, 0.85, -0.26, 0.6)),
+    (_chin, (0.0, 0.35, -0.53, -0.09)),
+    (_ears, (S_EAR - 0.1, 1.0, T_EAR - 0.26, T_EAR + 0.26)),
+)
+
+
+def _neck_relief(identity: Identity, s: FloatArray, t: FloatArray) -> FloatArray:
+    """Relief of the neck and upper chest: neck muscles, sternal notch, clavicles, mm."""
+    a = np.abs(s)
+    r = 2.0 * _capsule(a, t, (0.8, -0.2), (0.14, -0.76), 0.05)
+    r -= 3.0 * _g2(s, t, 0.0, T_NECK_BASE, 0.05, 0.03)
+    r += 3.0 * _capsule(a, t, (0.1, -0.84), (0.6, -0.82), 0.025)
+    if identity.sex == "male":
+        r += 4.0 * _g2(s, t, 0.0, -0.62, 0.035, 0.04)
+    return r
+
+
+# --------------------------------------------------------------------------------------
+# Expression fields
+# --------------------------------------------------------------------------------------
+
+
+def _flow(s: FloatArray, t: FloatArray, amounts: dict[str, float]) -> tuple[FloatArray, FloatArray]:
+    """Tangential skin motion in the chart (lens-closed ``t``): ``(ds, dt)``, each (n,).
+
+    The skin at ``(s, t)`` moves to where the neutral face has ``(s + ds, t + dt)``.
+    """
+    ds = np.zeros_like(s)
+    dt = np.zeros_like(s)
+    a12, a6, a1 = amounts["au12"], amounts["au6"], amounts["au1_2"]
+    outward = 0.05 * a12 + 0.03 * amounts["spread"] - 0.03 * amounts["round"]
+    if outward or a12:
+        idx = _box(s, t, (0.0, 0.62, T_MOUTH - 0.32, T_MOUTH + 0.33))
+        si, ti = s[idx], t[idx]
+        left = _g2(si, ti, S_MOUTH_OUTER, T_MOUTH + 0.01, 0.1, 0.09)
+        right = _g2(si, ti, -S_MOUTH_OUTER, T_MOUTH + 0.01, 0.1, 0.09)
+        ds[idx] += outward * (left - right)
+        dt[idx] += 0.06 * a12 * (left + right)
+    if a6:
+        idx = _box(s, t, (0.0, 0.75, 0.02, 0.74))
+        si, ti = s[idx], t[idx]
+        below_lids = 1.0 - _smoothstep((ti - 0.33) / 0.09)
+        above_lids = _smoothstep((ti - _LIDS_TOP) / 0.04)
+        dt[idx] += a6 * 0.03 * _pair(si, ti, 0.33, 0.3, 0.12, 0.08) * below_lids
+        dt[idx] -= a6 * 0.012 * _pair(si, ti, 0.42, 0.56, 0.08, 0.05) * above_lids
+    if a1:
+        idx = _box(s, t, (0.0, 0.65, 0.5, 1.0))
+        si, ti = s[idx], t[idx]
+        across = 1.0 - _smoothstep((np.abs(si) - 0.35) / 0.3)
+        up = _smoothstep((ti - _LIDS_TOP) / 0.065)
+        up *= 1.0 - 0.65 * _smoothstep((ti - T_BROW) / 0.415)
+        dt[idx] += 0.06 * a1 * across * up
+    if a6 or amounts["au45"]:
+        idx = _box(s, t, (S_EYE - W_EYE, S_EYE + W_EYE, T_EYE - 0.1, T_EYE + 0.13))
+        dt[idx] += _lid_flow(s[idx], t[idx], a6, amounts["au45"])
+    return ds, dt
+
+
+def _lid_flow(s: FloatArray, t: FloatArray, a6: float, blink: float) -> FloatArray:
+    """Vertical chart motion of the lids: blink closes, AU6 raises the lower lid."""
+    u, upper, lower = eye_margins(s)
+    raised = lower + 0.6 * a6 * (T_EYE + _EYE_TILT * u - lower)
+    meet = raised + 0.3 * (upper - raised)
+    flow_up = -blink * (upper - meet) * (1.0 - _smoothstep((t - upper) / 0.075))
+    flow_lo = (raised - lower + blink * (meet - raised)) * (1.0 - _smoothstep((lower - t) / 0.06))
+    return np.where(t >= upper, flow_up, np.where(t <= lower, flow_lo, 0.0))
+
+
+def _bulge(s: FloatArray, t: FloatArray, amounts: dict[str, float]) -> FloatArray:
+    """Radial tissue motion attached to the material (lens-closed chart), mm."""
+    r = np.zeros_like(s)
+    a12, a6 = amounts["au12"], amounts["au6"]
+    lips = 4.0 * amounts["round"] - 1.0 * amounts["spread"]
+    if a12 or lips:
+        idx = _box(s, t, (0.0, 0.6, T_MOUTH - 0.2, 0.37))
+        si, ti = s[idx], t[idx]
+        r[idx] -= 2.5 * a12 * _pair(si, ti, S_MOUTH_OUTER, T_MOUTH, 0.03, 0.03)
+        r[idx] += 3.0 * a12 * _pair(si, ti, 0.3, 0.12, 0.08, 0.07)
+        r[idx] -= 1.5 * a12 * _nasolabial(si, ti)
+        r[idx] += lips * _g2(si, ti, 0.0, T_MOUTH, 0.12, 0.05)
+    if a6:
+        idx = _box(s, t, (0.0, 0.7, 0.05, 0.55))
+        si, ti = s[idx], t[idx]
+        u, _, lower = eye_margins(si)
+        band = np.maximum(1.0 - u * u, 0.0) ** 2 * _g1(ti - lower + 0.022, 0.014)
+        band *= _smoothstep((lower - ti) / 0.02)
+        cheek = _pair(si, ti, 0.36, 0.3, 0.09, 0.07) * (1.0 - _smoothstep((ti - 0.34) / 0.06))
+        r[idx] += a6 * (1.2 * band + 1.5 * cheek)
+    return r
+
+
+def _jaw_weight(s: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """How much material points follow the mandible: ``(near, full)``, each (n,).
+
+    ``near`` is 0 above the mouth slit and 1 below it, 0.5 level with the corners, as a
+    function of the elliptic coordinates ``(mu, nu)`` round the slit. It jumps only across
+    the slit, by ``sin(nu)^4``, which is proportional to the lens height there, so the lips
+    part in proportion to the chart room the lens gives them (a lens-shaped opening).
+    ``full`` also fades out down the neck, towards the ears and up the cheeks.
+    """
+    dy = t - T_MOUTH
+    d1 = np.hypot(s - S_MOUTH_INNER, dy)
+    d2 = np.hypot(s + S_MOUTH_INNER, dy)
+    cos_nu = np.clip((d2 - d1) / (2.0 * S_MOUTH_INNER), -1.0, 1.0)
+    sin_nu = np.sqrt(1.0 - cos_nu**2)
+    mu = np.arccosh(np.maximum((d1 + d2) / (2.0 * S_MOUTH_INNER), 1.0))
+    far = _smoothstep(mu / 0.6)
+    u = np.clip(sin_nu / 0.6, 0.0, 1.0)
+    saturated = u**4 * (35.0 + u * (-84.0 + u * (70.0 - 20.0 * u)))
+    side = np.sign(dy) * ((1.0 - far) * sin_nu**4 + far * saturated)
+    near = 0.5 - 0.5 * side
+    neck = _smoothstep((t - jaw_line(s) + 0.16) / 0.12)
+    lateral = 1.0 - _smoothstep((np.abs(s) - 0.7) / 0.2)
+    cheeks = 1.0 - _smoothstep((t - T_MOUTH - 0.25) / 0.1)
+    return near, near * neck * lateral * cheeks
+
+
+def _jaw(points: FloatArray, s: FloatArray, t: FloatArray, amounts: dict[str, float]) -> FloatArray:
+    """Lips part (AU25) and the jaw drops (AU26, speech) about the jaw hinge."""
+    angle = _JAW_MAX * amounts["au26"] + _SPEECH_JAW * amounts["jaw"]
+    part = amounts["au25"]
+    if not (angle or part):
+        return points
+    idx = _box(s, t, (0.0, 0.9, -1.0, T_MOUTH + 0.35))
+    near, full = _jaw_weight(s[idx], t[idx])
+    moved = points[idx]
+    if part:
+        around = _g1(t[idx] - T_MOUTH, 0.06) * (1.0 - _smoothstep((np.abs(s[idx]) - 0.15) / 0.15))
+        moved[:, 1] += part * (2.0 * (1.0 - near) - 2.5 * near) * around
+    if angle:
+        phi = angle * full
+        dy, dz = moved[:, 1] - _TMJ[1], moved[:, 2] - _TMJ[2]
+        c, sn = np.cos(phi), np.sin(phi)
+        moved[:, 1] = _TMJ[1] + dy * c - dz * sn
+        moved[:, 2] = _TMJ[2] + dy * sn + dz * c
+    out = points.copy()
+    out[idx] = moved
+    return out
+
+
+def _inner_lips(
+    identity: Identity, s: FloatArray, amounts: dict[str, float]
+) -> tuple[FloatArray, FloatArray]:
+    """Positions (before pose) of the upper and lower inner lip contours at ``s``, (n, 3)."""
+    h = lens_half_height(s)
+    both = np.concatenate([s, s])
+    rim = np.concatenate([T_MOUTH + h, T_MOUTH - h])
+    points = _skin(identity, both, rim, amounts, np.zeros(both.size, dtype=bool))
+    return points[: s.size], points[s.size :]
+
+
+def _lens_points(
+    identity: Identity, s: FloatArray, t: FloatArray, amounts: dict[str, float]
+) -> FloatArray:
+    """The mouth lens: a shallow crease between touching lips, the mouth when open, (n, 3).
+
+    A lens point at relative height ``lam`` in (-1, 1) lies between the inner lip contours
+    above and below it, recessed into the mouth (deeper the wider the lips are apart).
+    """
+    upper, lower = _inner_lips(identity, s, amounts)
+    lam = (t - T_MOUTH) / lens_half_height(s)
+    gap = np.linalg.norm(upper - lower, axis=1)
+    bowl = 1.0 - lam**2
+    out = lower + (upper - lower) * (0.5 * (1.0 + lam))[:, None]
+    out[:, 1] += 0.4 * lam * bowl
+    out[:, 2] -= (1.5 + 0.7 * gap) * bowl
+    return out
+
+
+def _apply_pose(points: FloatArray, t: FloatArray, expr: Expression) -> FloatArray:
+    """Rigid head pose (rotation fading down the neck) and translation, (n, 3)."""
+    rotation, translation = expr.pose
+    angle = float(np.linalg.norm(rotation))
+    if angle == 0.0:
+        return points + translation
+    axis = rotation / angle
+    out = _transform(points, _rotation_matrix(axis, angle))
+    idx = np.flatnonzero(t < T_THROAT)
+    if idx.size:
+        phi = angle * _smoothstep((t[idx] - T_NECK_BASE) / (T_THROAT - T_NECK_BASE))
+        out[idx] = _rotate(points[idx], axis, phi)
+    return out + translation
+
+
+def _rotation_matrix(axis: FloatArray, angle: float) -> FloatArray:
+    """Rotation matrix of a unit axis and an angle (Rodrigues), (3, 3)."""
+    kx, ky, kz = axis
+    cross = np.array([[0.0, -kz, ky], [kz, 0.0, -kx], [-ky, kx, 0.0]])
+    return np.eye(3) + np.sin(angle) * cross + (1.0 - np.cos(angle)) * cross @ cross
+
+
+def _transform(points: FloatArray, matrix: FloatArray) -> FloatArray:
+    """``points @ matrix.T`` for (n, 3) points (written out: fast for tiny matrices)."""
+    return np.einsum("ij,kj->ik", points, matrix)
+
+
+def _rotate(points: FloatArray, axis: FloatArray, phi: FloatArray) -> FloatArray:
+    """Rotate each point about the unit ``axis`` (through the origin) by its angle ``phi``."""
+    c, sn = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    cross = np.cross(axis, points)
+    dot = np.einsum("ij,j->i", points, axis)[:, None]
+    return points * c + cross * sn + axis * dot * (1.0 - c)
+
+
+# --------------------------------------------------------------------------------------
+# Small helpers
+# --------------------------------------------------------------------------------------
+
+
+def _split(st: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+    arr = np.asarray(st, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise ValueError(f"st must have shape (N, 2), got {arr.shape}")
+    return arr[:, 0], arr[:, 1]
+
+
+def _box(
+    s: FloatArray, t: FloatArray, box: tuple[float, float, float, float]
+) -> npt.NDArray[np.intp]:
+    """Indices of points with ``lo <= |s| <= hi`` and ``bottom <= t <= top``."""
+    lo, hi, bottom, top = box
+    a = np.abs(s)
+    return np.flatnonzero((a >= lo) & (a <= hi) & (t >= bottom) & (t <= top))
+
+
+def _smoothstep(x: FloatArray) -> FloatArray:
+    """C1 ramp from 0 (x <= 0) to 1 (x >= 1)."""
+    x = np.minimum(np.maximum(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def _k(x2: FloatArray) -> FloatArray:
+    """Compact bell of a squared normalised distance: ``(1 - x2/12)^6``, zero for x2 >= 12.
+
+    Close to ``exp(-x2 / 2)`` near the centre, C5 at its rim (``x = 3.46`` sigma), so every
+    feature built from it is exactly smooth and exactly zero outside its box.
+    """
+    y = np.maximum(1.0 - x2 * (1.0 / 12.0), 0.0)
+    y2 = y * y
+    return y2 * y2 * y2
+
+
+def _g1(x: FloatArray, sigma: float) -> FloatArray:
+    return _k((x / sigma) ** 2)
+
+
+def _g2(s: FloatArray, t: FloatArray, s0: float, t0: float, ss: float, st: float) -> FloatArray:
+    return _k(((s - s0) / ss) ** 2 + ((t - t0) / st) ** 2)
+
+
+def _pair(s: FloatArray, t: FloatArray, s0: float, t0: float, ss: float, st: float) -> FloatArray:
+    """A bell on each side of the midline, at ``s = +-s0`` (smooth across it)."""
+    return _g2(s, t, s0, t0, ss, st) + _g2(s, t, -s0, t0, ss, st)
+
+
+def _capsule(
+    s: FloatArray, t: FloatArray, a: tuple[float, float], b: tuple[float, float], width: float
+) -> FloatArray:
+    """Bell-profile ridge of unit height along the chart segment from ``a`` to ``b``."""
+    ab = np.array(b) - np.array(a)
+    ps, pt = s - a[0], t - a[1]
+    lam = np.clip((ps * ab[0] + pt * ab[1]) / (ab @ ab), 0.0, 1.0)
+    return _k(((ps - lam * ab[0]) ** 2 + (pt - lam * ab[1]) ** 2) / width**2)
+
+
+def _rgb(values: npt.ArrayLike) -> RGB:
+    r, g, b = np.clip(np.asarray(values, dtype=np.float64), 0.0, 1.0)
+    return (float(r), float(g), float(b))
+
+
+LANDMARK_ST: FloatArray = _landmark_st()
+"""Canonical coordinates of the 28 landmarks, shape ``(28, 2)``, in the order of
+:data:`fourdface.io.landmarks.LANDMARK_NAMES`; the same on every subject."""

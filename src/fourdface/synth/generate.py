@@ -1,0 +1,315 @@
+"""Generating the synthetic data set: raw frames, annotated frames and ground truth.
+
+One sequence at a time (one workflow job each), deterministically: every random draw
+comes from :func:`fourdface.synth.plan.stream` with the sequence's name (and the frame
+index for per-frame draws), so the same seed gives byte-identical files whatever the order
+or the process the jobs run in.
+
+Per sequence ``<dataset>/<sequence>`` of the data root:
+
+``<path>/frame_NNNNN.obj`` (+ ``.mtl`` and the atlas image)
+    The raw 3dMD-style frames (:func:`fourdface.synth.capture.capture_frame`).
+``annotations/<dataset>/<sequence>.csv``
+    The one annotated frame: 28 named landmarks as a person would place them, with the
+    configured annotator noise (``synth.annotator_noise_pct_iod``, thesis 5.7.1).
+``truth/<dataset>/<sequence>/landmarks.csv``
+    The true 28 landmarks on every frame (columns frame, landmark, x, y, z; mm).
+``truth/<dataset>/<sequence>/frame_NNNNN.npz``
+    Array ``canonical (n_v_lines, 2)``: the canonical (anatomical) chart coordinate of every
+    ``v`` line of the frame, shared by all subjects (NaN for clothing fragments).
+``truth/<dataset>/<sequence>/frames.csv``
+    Per frame: ``v`` lines, faces, atlas layout, the injected defects and the expression
+    (action units, head pose).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pandas as pd
+
+from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
+from fourdface.io.manifest import Manifest, Sequence, annotation_path, frame_name, write_manifest
+from fourdface.io.obj import write_obj
+from fourdface.synth import face, texture
+from fourdface.synth.annotate import write_conversation_eafs, write_labels
+from fourdface.synth.capture import capture_frame
+from fourdface.synth.defects import DEFECT_KINDS, DefectRates
+from fourdface.synth.expression import (
+    ExpressionTrack,
+    blink_track,
+    head_motion_track,
+    smile_track,
+    speech_track,
+)
+from fourdface.synth.plan import convo_sequences, plan_manifest, psych_sequences, stream
+from fourdface.synth.scenario import SequenceScenario, conversation_scenario, psych_scenario
+
+log = logging.getLogger(__name__)
+
+_HEAD_KINDS = {"nod": "nods", "shake": "shakes", "tilt": "tilt"}
+
+
+def planned_sequence(config: Mapping[str, Any], dataset: str, sequence: str) -> Sequence:
+    """The manifest entry of one planned synthetic sequence."""
+    planned = (
+        [s for s, _, _ in psych_sequences(config)]
+        if dataset == "psych"
+        else convo_sequences(config)
+    )
+    for seq in planned:
+        if seq.sequence == sequence:
+            return seq
+    raise KeyError(f"the synthetic data set has no sequence {dataset}/{sequence}")
+
+
+def sequence_scenario(config: Mapping[str, Any], seq: Sequence) -> SequenceScenario:
+    """What happens in a sequence (smiles, speech, head motion), as events in frames."""
+    if seq.dataset == "psych":
+        return psych_scenario(config, seq.sequence)
+    c1, c2 = conversation_scenario(config, seq.conversation)
+    return c1 if seq.side == "C1" else c2
+
+
+def expression_track(config: Mapping[str, Any], scenario: SequenceScenario) -> ExpressionTrack:
+    """The per-frame action units and head pose that play a scenario.
+
+    Every smile event becomes a :func:`~fourdface.synth.expression.smile_track` (AU12,
+    AU6 by the smile type and the ``synth.au6_difference`` switch, AU25/26 for open
+    smiles); speech periods drive the jaw and lips, head events the pose, and blinks and
+    postural drift run throughout.
+    """
+    n, fps = scenario.n_frames, scenario.fps
+    rng = stream(config["seed"], scenario.dataset, scenario.sequence, "expression")
+    track = ExpressionTrack.neutral(n)
+    for event in scenario.smiles:
+        track = track.plus(
+            smile_track(
+                n,
+                fps,
+                rng,
+                duchenne=event.duchenne,
+                open_mouth=event.open_mouth,
+                intensity=event.intensity,
+                onset=event.onset_start / fps,
+                apex_start=event.apex_start / fps,
+                apex_end=event.apex_end / fps,
+                offset_end=event.offset_end / fps,
+                au6_difference=config["synth"]["au6_difference"],
+            )
+        )
+    speaking = np.zeros(n, dtype=bool)
+    for interval in scenario.speaking:
+        speaking[interval.start : interval.end] = True
+    head: dict[str, list[tuple[float, float]]] = {v: [] for v in _HEAD_KINDS.values()}
+    for interval in scenario.head:
+        if interval.kind in _HEAD_KINDS:
+            head[_HEAD_KINDS[interval.kind]].append(
+                (interval.start / fps, (interval.end - interval.start) / fps)
+            )
+    rotation, translation = head_motion_track(n, fps, rng, **head)
+    motion = ExpressionTrack.build(
+        n,
+        au45=blink_track(n, fps, rng),
+        speech=speech_track(n, fps, rng, speaking),
+        rotation=rotation,
+        translation=translation,
+    )
+    return track.plus(motion)
+
+
+def annotate(
+    identity: face.Identity,
+    expression: face.Expression,
+    rng: np.random.Generator,
+    noise_pct_iod: float,
+) -> npt.NDArray[np.float64]:
+    """The 28 landmarks of one frame as an annotator places them, shape (28, 3), mm.
+
+    Each point is displaced along the surface (in its tangent plane, then back onto the
+    surface through the canonical chart) by an isotropic 2D Gaussian whose mean
+    displacement is ``noise_pct_iod`` % of the inter-ocular distance, so the annotated
+    points lie on the face as clicked points do.
+    """
+    st = face.LANDMARK_ST
+    mean_mm = noise_pct_iod / 100.0 * face.inter_ocular_distance(identity)
+    sigma = mean_mm / np.sqrt(np.pi / 2.0)  # mean of a 2D Gaussian's norm = sigma sqrt(pi/2)
+    h = 1e-4
+    base = face.surface(identity, st, expression)
+    ds = (face.surface(identity, st + np.array([h, 0.0]), expression) - base) / h
+    dt = (face.surface(identity, st + np.array([0.0, h]), expression) - base) / h
+    jacobian = np.stack([ds, dt], axis=2)  # (28, 3, 2) mm per chart unit
+    offset = rng.normal(0.0, sigma, size=(len(st), 2))
+    tangent_u = ds / np.linalg.norm(ds, axis=1, keepdims=True)
+    normal = np.cross(ds, dt)
+    tangent_v = np.cross(normal, tangent_u)
+    tangent_v /= np.linalg.norm(tangent_v, axis=1, keepdims=True)
+    move = offset[:, :1] * tangent_u + offset[:, 1:] * tangent_v  # (28, 3)
+    delta = np.stack([np.linalg.lstsq(jacobian[i], move[i], rcond=None)[0] for i in range(len(st))])
+    return face.surface(identity, np.clip(st + delta, -1.0, 1.0), expression)
+
+
+def _frame_record(k: int, raw: Any, expression: face.Expression) -> dict[str, Any]:
+    record: dict[str, Any] = {
+        "frame": k,
+        "v_lines": len(raw.mesh.vertices),
+        "faces": len(raw.mesh.faces),
+        "layout": raw.layout["kind"],
+        "view_order": "+".join(raw.layout["order"]),
+    }
+    record.update({f"defect_{kind}": raw.defects[kind] for kind in DEFECT_KINDS})
+    record.update({k_: v for k_, v in expression.intensities().items()})
+    record.update({f"rotation_{a}": r for a, r in zip("xyz", expression.rotation, strict=True)})
+    record.update(
+        {f"translation_{a}": r for a, r in zip("xyz", expression.translation, strict=True)}
+    )
+    return record
+
+
+def generate_frame(
+    config: Mapping[str, Any],
+    seq: Sequence,
+    identity: face.Identity,
+    expression: face.Expression,
+    k: int,
+    frames_dir: Path,
+    truth_dir: Path,
+) -> dict[str, Any]:
+    """Capture frame ``k`` of a sequence: write its OBJ, MTL, atlas and canonical truth.
+
+    Returns
+    -------
+    dict
+        The frame's row of ``frames.csv``.
+    """
+    synth = config["synth"]
+    raw = capture_frame(
+        lambda st: face.surface(identity, st, expression),
+        lambda st: texture.albedo(identity, st, expression),
+        lambda st: face.hole_mask(identity, st, expression),
+        stream(config["seed"], seq.dataset, seq.sequence, "frame", str(k)),
+        n_vertices=synth["vertices"],
+        atlas_size=synth["atlas_size"],
+        views=synth["views"],
+        noise_mm=synth["noise_mm"],
+        defect_rates=DefectRates(**synth["defects"]),
+    )
+    write_obj(raw.mesh, frames_dir / f"{frame_name(k)}.obj", texture_format=synth["texture_format"])
+    np.savez_compressed(truth_dir / f"{frame_name(k)}.npz", canonical=raw.canonical)
+    return _frame_record(k, raw, expression)
+
+
+def generate_sequence(
+    config: Mapping[str, Any],
+    dataset: str,
+    sequence: str,
+    frames_dir: str | Path,
+    annotation_file: str | Path,
+    truth_dir: str | Path,
+) -> pd.DataFrame:
+    """Write the raw frames, the annotated frame and the ground truth of one sequence.
+
+    Parameters
+    ----------
+    config
+        A resolved configuration (only ``seed`` and ``synth`` are used).
+    dataset, sequence
+        A sequence of :func:`fourdface.synth.plan.plan_manifest`.
+    frames_dir, annotation_file, truth_dir
+        Where its frames, its annotated frame and its ground truth go (see the module
+        docstring for the files).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The per-frame record written to ``truth_dir/frames.csv``.
+    """
+    synth, seed = config["synth"], config["seed"]
+    seq = planned_sequence(config, dataset, sequence)
+    identity = face.identity_for(seq.subject, seed)
+    track = expression_track(config, sequence_scenario(config, seq))
+    frames_dir, truth_dir = Path(frames_dir), Path(truth_dir)
+    frames_dir.mkdir(parents=True, exist_ok=True)
+    truth_dir.mkdir(parents=True, exist_ok=True)
+    truth_points = np.empty((seq.n_frames, len(LANDMARK_NAMES), 3))
+    records = []
+    step = max(1, seq.n_frames // 10)
+    for k in range(seq.n_frames):
+        expression = track.at(k)
+        records.append(generate_frame(config, seq, identity, expression, k, frames_dir, truth_dir))
+        truth_points[k] = face.landmarks(identity, expression)
+        if (k + 1) % step == 0 or k + 1 == seq.n_frames:
+            log.info("%s/%s: %d/%d frames", dataset, sequence, k + 1, seq.n_frames)
+    write_landmark_track(truth_dir / "landmarks.csv", np.arange(seq.n_frames), truth_points)
+    rng = stream(seed, dataset, sequence, "annotator")
+    annotated = annotate(
+        identity, track.at(seq.annotated_frame), rng, synth["annotator_noise_pct_iod"]
+    )
+    Path(annotation_file).parent.mkdir(parents=True, exist_ok=True)
+    write_landmark_track(annotation_file, [seq.annotated_frame], annotated[None])
+    table = pd.DataFrame.from_records(records)
+    table.to_csv(truth_dir / "frames.csv", index=False)
+    return table
+
+
+def _generate_one(args: tuple[Mapping[str, Any], Path, Sequence]) -> str:
+    config, root, seq = args
+    generate_sequence(
+        config,
+        seq.dataset,
+        seq.sequence,
+        root / seq.path,
+        annotation_path(root, seq),
+        root / "truth" / seq.dataset / seq.sequence,
+    )
+    return seq.key
+
+
+def generate_dataset(config: Mapping[str, Any], root: str | Path, *, jobs: int = 1) -> Manifest:
+    """Write the whole synthetic data root of a configuration (what the workflow's synth
+    rules write, for use without Snakemake).
+
+    Parameters
+    ----------
+    config
+        A resolved configuration.
+    root
+        The data root to create.
+    jobs
+        Sequences generated in parallel (processes).
+
+    Returns
+    -------
+    Manifest
+        The manifest written to ``root/manifest.yaml``.
+    """
+    root = Path(root)
+    manifest = plan_manifest(config)
+    write_manifest(manifest, root)
+    write_labels(config, root / "psych" / "labels.csv")
+    for conv in sorted({s.conversation for s in manifest.select("convo")}):
+        write_conversation_eafs(
+            config,
+            conv,
+            root / "convo" / conv / f"{conv}_C1.eaf",
+            root / "convo" / conv / f"{conv}_C2.eaf",
+        )
+    work = [(config, root, seq) for seq in manifest.sequences]
+    if jobs == 1:
+        done = map(_generate_one, work)
+    else:
+        # spawned, not forked: a forked child would inherit this process's OpenGL context
+        pool = ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn"))
+        done = pool.map(_generate_one, work)
+    for i, key in enumerate(done, start=1):
+        log.info("sequence %d/%d done: %s", i, len(work), key)
+    if jobs != 1:
+        pool.shutdown()
+    return manifest
