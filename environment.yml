@@ -16,6 +16,7 @@ dependencies:
   - pyyaml>=6.0
   - jsonschema>=4.18
   - matplotlib>=3.8
+  - moderngl>=5.8
   - snakemake>=8.20
   # test extras
   - pytest>=8.0
