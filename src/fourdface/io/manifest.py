@@ -25,7 +25,6 @@ frames are its ``*.obj`` files in natural order (``frame_00002.obj`` before
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Iterator
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -276,15 +275,3 @@ def write_manifest(manifest: Manifest, root_or_file: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(manifest.to_dict(), sort_keys=False))
     return path
-
-
-def iter_chunks(manifest: Manifest, chunk_frames: int) -> Iterator[tuple[Sequence, str]]:
-    """Every (sequence, chunk) job of a manifest."""
-    for seq in manifest.sequences:
-        for chunk in chunks(seq.n_frames, chunk_frames):
-            yield seq, chunk
-
-
-def subjects_of(sequences: Iterable[Sequence]) -> list[str]:
-    """Sorted distinct subjects of some sequences."""
-    return sorted({s.subject for s in sequences})
