@@ -23,7 +23,7 @@ def test_help_lists_the_subcommands(capsys) -> None:
     with pytest.raises(SystemExit):
         main(["--help"])
     out = capsys.readouterr().out
-    for command in ("config", "manifest", "demosaic"):
+    for command in ("config", "manifest", "synth", "inspect", "clean", "demosaic"):
         assert command in out
 
 

@@ -14,11 +14,12 @@ from scipy.sparse.csgraph import connected_components
 
 from fourdface.io.bayer import BAYER_PATTERNS, demosaic
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
-from fourdface.synth import capture, face, texture
+from fourdface.render import offscreen
+from fourdface.render.offscreen import RenderContextError
+from fourdface.synth import face, texture
 from fourdface.synth.capture import (
     LAYOUTS,
     RawFrame,
-    RenderContextError,
     bayer_mosaic,
     capture_frame,
 )
@@ -395,13 +396,9 @@ def test_render_context_failure_is_a_clear_error(monkeypatch: pytest.MonkeyPatch
     def no_egl(**_: object) -> None:
         raise RuntimeError("no EGL display")
 
-    capture._gl.cache_clear()
-    monkeypatch.setattr(capture.moderngl, "create_standalone_context", no_egl)
-    try:
-        with pytest.raises(RenderContextError, match="EGL"):
-            frame(9)
-    finally:
-        capture._gl.cache_clear()
+    monkeypatch.setattr(offscreen.moderngl, "create_standalone_context", no_egl)
+    with pytest.raises(RenderContextError, match=r"EGL.*libegl1"):
+        offscreen.create_context()
 
 
 # --- defects ------------------------------------------------------------------------------

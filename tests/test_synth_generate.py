@@ -11,9 +11,10 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from synthetic_config import MICRO, micro_raw
 
 from fourdface.cli import main
-from fourdface.config import DEFAULT_CONFIG, resolve_config
+from fourdface.config import resolve_config
 from fourdface.io.elan import read_eaf
 from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track
 from fourdface.io.manifest import read_manifest
@@ -27,26 +28,6 @@ from fourdface.synth.generate import (
     sequence_scenario,
 )
 from fourdface.synth.plan import plan_manifest, stream
-
-MICRO = {
-    "chunk_frames": 10,
-    "synth": {
-        "fps": 6,
-        "vertices": 600,
-        "atlas_size": 256,
-        "texture_format": "bmp",
-        "psych_validated": {"A": [1, 0, 1, 0], "B": [0] * 4, "C": [0, 1, 0, 0], "D": [0] * 4},
-        "psych_duration_s": {"mean": 1.5, "sd": 0.1, "min": 1.2, "max": 1.8},
-        "conversations": 1,
-        "conversation_s": 4.0,
-    },
-}
-
-
-def micro_raw() -> dict:
-    raw = yaml.safe_load(DEFAULT_CONFIG.read_text())
-    raw["presets"]["micro"] = copy.deepcopy(MICRO)
-    return raw
 
 
 @pytest.fixture(scope="module")

@@ -17,9 +17,23 @@ def snakemake(repo, *args: str) -> subprocess.CompletedProcess:
     )
 
 
-def dry_run(repo, target: str, **config: str) -> subprocess.CompletedProcess:
+def dry_run(repo, workdir, target: str, **config: str) -> subprocess.CompletedProcess:
+    """A dry run in an empty working directory, so no earlier output shortens the plan."""
     pairs = [f"{k}={v}" for k, v in config.items()]
-    return snakemake(repo, "-n", "--quiet=rules", target, "--config", *pairs)
+    return snakemake(
+        repo,
+        "--snakefile",
+        str(repo / "Snakefile"),
+        "--directory",
+        str(workdir),
+        "--configfile",
+        str(repo / "config" / "config.yaml"),
+        "-n",
+        "--quiet=rules",
+        target,
+        "--config",
+        *pairs,
+    )
 
 
 def job_counts(stdout: str) -> dict[str, int]:
@@ -36,8 +50,8 @@ def test_lint_clean(repo) -> None:
 
 
 @pytest.mark.parametrize("preset", ["tiny", "default", "thesis"])
-def test_dry_run_plans_experiment1(repo, preset: str) -> None:
-    result = dry_run(repo, "results/exp1_classification.csv", preset=preset)
+def test_dry_run_plans_experiment1(repo, tmp_path, preset: str) -> None:
+    result = dry_run(repo, tmp_path, "results/exp1_classification.csv", preset=preset)
     assert result.returncode == 0, result.stdout + result.stderr
     config = load_config(preset=preset)
     manifest = plan_manifest(config)
@@ -66,10 +80,10 @@ def test_real_data_root_is_planned_from_its_manifest(repo, tmp_path) -> None:
         "  - {dataset: psych, sequence: B_01, subject: B, n_frames: 70, path: psych/B_01}\n"
     )
     target = "work/default/clean/psych/A_01/qc.csv"
-    result = dry_run(repo, target, data_root=str(root))
+    result = dry_run(repo, tmp_path, target, data_root=str(root))
     assert result.returncode != 0  # the frames themselves are the input
     assert "captures/psych/A_01" in result.stdout + result.stderr
     (root / "psych" / "A_01").mkdir(parents=True)
-    result = dry_run(repo, target, data_root=str(root))
+    result = dry_run(repo, tmp_path, target, data_root=str(root))
     assert result.returncode == 0, result.stdout + result.stderr
     assert job_counts(result.stdout) == {"clean_chunk": 3, "clean_qc": 1, "total": 4}

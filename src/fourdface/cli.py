@@ -92,6 +92,40 @@ def cmd_synth(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_inspect(args: argparse.Namespace) -> int:
+    """Print the topology of an OBJ: vertices, duplicates, components, non-manifolds, holes."""
+    from fourdface.io.obj import read_obj
+    from fourdface.mesh import count_topology
+
+    counts = count_topology(read_obj(args.mesh, load_texture=False)).to_dict()
+    if args.json:
+        print(json.dumps(counts, indent=1))
+    else:
+        width = max(map(len, counts))
+        for key, value in counts.items():
+            print(f"{key.replace('_', ' '):<{width}}  {value}")
+    return 0
+
+
+def cmd_clean(args: argparse.Namespace) -> int:
+    """Clean a raw frame and write it with its Unified Texture Map (thesis 4.6)."""
+    from fourdface.config import load_config
+    from fourdface.preprocess import preprocess_frame
+
+    config = load_config(args.configfile, args.preset)
+    utm = dict(config["utm"], **({"size": args.utm_size} if args.utm_size else {}))
+    qc = preprocess_frame(args.mesh, args.output, clean=config["clean"], utm=utm)
+    if args.report:
+        Path(args.report).write_text(json.dumps(qc, indent=1, default=str) + "\n")
+    print(
+        f"{args.output}: {qc['vertices']} vertices, {qc['faces']} faces, "
+        f"{qc['components']} component(s), "
+        + (f"UTM {qc['utm_px']} px, " if qc["utm_px"] else "no texture (flattened only), ")
+        + f"{qc['total_s']:.2f} s"
+    )
+    return 0
+
+
 def cmd_demosaic(args: argparse.Namespace) -> int:
     """Colour-reconstruct a raw Bayer camera image (thesis 3.2.1)."""
     from fourdface.io.bayer import demosaic_file
@@ -134,6 +168,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="data root to write")
     p.add_argument("--jobs", type=int, default=1, help="sequences generated in parallel")
     p.set_defaults(func=cmd_synth)
+
+    p = sub.add_parser("inspect", help="print the topology of an OBJ mesh")
+    p.add_argument("mesh", type=Path, help="OBJ file (3dMD, Di4D or MeshLab style)")
+    p.add_argument("--json", action="store_true", help="print the counts as JSON")
+    p.set_defaults(func=cmd_inspect)
+
+    p = sub.add_parser(
+        "clean", help="clean a raw frame and write it with its unified texture map (thesis 4)"
+    )
+    _add_preset(p)
+    p.add_argument("mesh", type=Path, help="raw OBJ with its MTL and texture atlas")
+    p.add_argument("-o", "--output", type=Path, required=True, help="cleaned OBJ to write")
+    p.add_argument("--utm-size", type=int, default=None, help="UTM side, pixels")
+    p.add_argument("--report", type=Path, default=None, help="write the QC record as JSON")
+    p.set_defaults(func=cmd_clean)
 
     p = sub.add_parser("demosaic", help="colour-reconstruct a raw Bayer image (thesis 3.2.1)")
     p.add_argument("input", type=Path, help="raw single-channel image (BMP, PNG, TIFF)")

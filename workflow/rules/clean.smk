@@ -18,6 +18,8 @@ rule clean_chunk:
         mem_mb=2000,
         runtime=30,
     params:
+        sequence=sequence_of,
+        data_root=DATA,
         chunk_frames=CHUNK,
         clean=CFG["clean"],
         utm=CFG["utm"],

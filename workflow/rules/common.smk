@@ -157,3 +157,12 @@ def synthetic_smile_inputs(wildcards):
         "frames": [DATA / s.path for s in seqs],
         "truth": [DATA / "truth" / "psych" / s.sequence for s in seqs],
     }
+
+
+def utm_figure_inputs(wildcards):
+    """The first sequence's raw frames and its first chunk of cleaned frames."""
+    seq = MANIFEST.sequences[0]
+    return {
+        "raw": DATA / seq.path,
+        "chunk": WORK / "clean" / seq.dataset / seq.sequence / "0000",
+    }

@@ -1,5 +1,13 @@
-"""Rule clean_chunk: planned, built by issue #4."""
+"""Rule clean_chunk: clean a chunk of raw frames and render their Unified Texture Maps."""
 
-from fourdface.workflow import stage_not_built
+from fourdface.io.manifest import chunk_frames_range, frame_files
+from fourdface.preprocess import preprocess_chunk
+from fourdface.workflow import log_to_rule_log
 
-stage_not_built(snakemake, "mesh cleaning and the unified texture map", issue=4)
+log_to_rule_log(snakemake)
+seq = snakemake.params.sequence
+frames = chunk_frames_range(snakemake.wildcards.chunk, snakemake.params.chunk_frames, seq.n_frames)
+raw = frame_files(snakemake.params.data_root, seq)[frames.start : frames.stop]
+preprocess_chunk(
+    raw, frames.start, snakemake.output[0], clean=snakemake.params.clean, utm=snakemake.params.utm
+)

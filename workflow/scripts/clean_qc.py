@@ -1,5 +1,9 @@
-"""Rule clean_qc: planned, built by issue #4."""
+"""Rule clean_qc: a sequence's QC table, with the failed-frame replacements of 4.7."""
 
-from fourdface.workflow import stage_not_built
+from fourdface.preprocess import sequence_qc
+from fourdface.workflow import log_to_rule_log
 
-stage_not_built(snakemake, "mesh cleaning and the unified texture map", issue=4)
+log = log_to_rule_log(snakemake)
+qc = sequence_qc(snakemake.input)
+qc.to_csv(snakemake.output[0], index=False)
+log.info("%d frames, %d failed and replaced", len(qc), int(qc["replaced"].sum()))

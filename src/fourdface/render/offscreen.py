@@ -21,16 +21,31 @@ class RenderContextError(FourDFaceError, RuntimeError):
     """No headless OpenGL context could be created."""
 
 
-@cache
-def gl_context() -> moderngl.Context:
-    """The process's headless OpenGL 3.3+ context (created on first use)."""
+def create_context() -> moderngl.Context:
+    """A new headless OpenGL 3.3+ context through EGL.
+
+    Raises
+    ------
+    RenderContextError
+        If EGL cannot provide one, naming what to install.
+    """
     try:
-        return moderngl.create_standalone_context(backend="egl")
+        return moderngl.create_standalone_context(require=330, backend="egl")
     except Exception as exc:  # moderngl raises plain Exception subclasses per backend
         raise RenderContextError(
-            f"cannot create a headless OpenGL context through EGL ({exc}); install Mesa's "
-            "EGL (Debian: libegl1 libgl1-mesa-dri) or run where a GPU driver provides it"
+            f"cannot create a headless OpenGL 3.3 context through EGL ({exc}); install "
+            "Mesa's EGL (Debian: libegl1 libgl1-mesa-dri) or run where a GPU driver provides it"
         ) from exc
+
+
+@cache
+def gl_context() -> moderngl.Context:
+    """The process's one headless OpenGL context, shared by every renderer of the library.
+
+    Standalone contexts are not made current per call, so two in one process would draw
+    into each other; everything renders through this one (created on first use).
+    """
+    return create_context()
 
 
 _VERTEX = """

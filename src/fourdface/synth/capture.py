@@ -58,9 +58,9 @@ from scipy import ndimage, sparse
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import Delaunay
 
-from fourdface.errors import FourDFaceError
 from fourdface.io.bayer import BAYER_PATTERNS
 from fourdface.io.obj import CaptureMesh
+from fourdface.render.offscreen import gl_context
 from fourdface.synth.defects import DEFECT_KINDS, DefectRates, inject_defects, triangle_edges
 from fourdface.synth.texture import shade
 
@@ -139,10 +139,6 @@ void main() {
     out_normal = vec4(normalize(v_normal), 1.0);
 }
 """
-
-
-class RenderContextError(FourDFaceError, RuntimeError):
-    """No headless OpenGL 3.3 context (EGL) could be created to render the camera views."""
 
 
 @dataclass(frozen=True)
@@ -632,14 +628,8 @@ def _cameras(
 
 @lru_cache(maxsize=1)
 def _gl() -> tuple[moderngl.Context, moderngl.Program]:
-    """The process's headless OpenGL context and shader program, created on first use."""
-    try:
-        ctx = moderngl.create_standalone_context(require=330, backend="egl")
-    except Exception as error:
-        raise RenderContextError(
-            "cannot create a headless OpenGL 3.3 context with EGL to render the capture "
-            f"views ({error}); install an EGL driver such as Mesa (libegl1, libgl1-mesa-dri)"
-        ) from error
+    """The process's shared OpenGL context and the capture shader program."""
+    ctx = gl_context()
     program = ctx.program(vertex_shader=_VERTEX_SHADER, fragment_shader=_FRAGMENT_SHADER)
     return ctx, program
 

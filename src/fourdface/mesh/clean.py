@@ -1,0 +1,177 @@
+"""Fully automatic cleaning of one raw 3dMD/Di4D frame (thesis 4.1, 4.6).
+
+The order of 4.6: weld duplicates into the kept/duplicate structures; delete degenerate
+and duplicate faces; then, until no issue remains, delete small components and isolated
+vertices, repair non-manifold edges (filling the holes they leave) and, once there are
+none, non-manifold vertices (filling again). Cleaning never adds a vertex and never moves
+one: the result's vertices are a subset of the input positions, and new faces use them.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from fourdface.io.obj import CaptureMesh
+from fourdface.mesh.holes import HOLE_FILLING, uv_perimeter_threshold
+from fourdface.mesh.repair import Repairer
+from fourdface.mesh.structures import KeptDuplicateStructures
+from fourdface.mesh.topology import MeshTopology
+
+MAX_ITERATIONS = 200
+"""Repair iterations before cleaning gives up (``qc["converged"]`` is then False)."""
+
+
+@dataclass(eq=False)
+class CleanedFrame:
+    """A cleaned frame: one edge- and vertex-manifold, consistently oriented component.
+
+    Attributes
+    ----------
+    vertices
+        ``(k, 3) float64`` mm, distinct rows, each an input position.
+    faces
+        ``(f, 3) int64``.
+    source_vertex
+        ``(k,) int64``: the input ``v`` line each vertex came from (its first instance).
+    atlas_corner_uv
+        ``(f, 3, 2) float64``: multi-view atlas uv of each face corner (original faces keep
+        theirs; new faces get the choice of 4.4.6).
+    corner_source_vertex
+        ``(f, 3) int64``: the input ``v`` line (kept or duplicate) whose uv each corner uses.
+    new_face
+        ``(f,) bool``: faces created by hole filling.
+    qc
+        Counts of everything removed and filled, by kind, and ``converged``.
+    iterations
+        Repair iterations run.
+    seconds
+        Wall-clock time of the cleaning.
+    """
+
+    vertices: npt.NDArray[np.float64]
+    faces: npt.NDArray[np.int64]
+    source_vertex: npt.NDArray[np.int64]
+    atlas_corner_uv: npt.NDArray[np.float64]
+    corner_source_vertex: npt.NDArray[np.int64]
+    new_face: npt.NDArray[np.bool_]
+    qc: dict[str, Any] = field(default_factory=dict)
+    iterations: int = 0
+    seconds: float = 0.0
+
+    def to_capture(self, texture: npt.ArrayLike | None = None) -> CaptureMesh:
+        """The cleaned mesh with its atlas corner uv, as a MeshLab-style capture mesh."""
+        return CaptureMesh.from_corner_uv(
+            self.vertices, self.faces, self.atlas_corner_uv, texture=texture, material="material0"
+        )
+
+
+def clean_frame(
+    mesh: CaptureMesh,
+    *,
+    small_component_fraction: float = 0.05,
+    uv_perimeter_threshold_scale: float = 10.0,
+    hole_filling: str = "anchor",
+    reject_self_intersecting_fills: bool = True,
+    max_iterations: int = MAX_ITERATIONS,
+) -> CleanedFrame:
+    """Clean a raw capture frame (thesis 4.6 steps i-iv).
+
+    Parameters
+    ----------
+    mesh
+        The raw frame (3dMD or MeshLab style; without texture coordinates all uv are 0).
+    small_component_fraction
+        Components with fewer faces than this share of the largest are deleted (4.3.1).
+    uv_perimeter_threshold_scale
+        ``sv`` of 4.6 step i: new faces' uv perimeters are held below ``sv`` times the
+        input's mean uv-triangle perimeter (4.4.6).
+    hole_filling
+        ``"anchor"`` (the anchor-vertex fan of 4.4.5) or ``"min_area"`` (minimum-area
+        triangulation); the other is tried when the first gives no valid fill.
+    reject_self_intersecting_fills
+        Reject fills whose new faces cross the mesh near the hole; such a hole is left
+        open and counted in ``qc["holes_left_open"]`` when no method gives a valid fill.
+    max_iterations
+        Bound on the repair iterations.
+
+    Returns
+    -------
+    CleanedFrame
+
+    Raises
+    ------
+    ValueError
+        Unknown ``hole_filling``, or no face survives cleaning.
+    """
+    if hole_filling not in HOLE_FILLING:
+        raise ValueError(f"hole_filling must be one of {HOLE_FILLING}, got {hole_filling!r}")
+    start = time.perf_counter()
+    structures = KeptDuplicateStructures.from_capture(mesh)
+    repairer = Repairer(
+        structures,
+        uv_threshold=uv_perimeter_threshold(structures.corner_uv, uv_perimeter_threshold_scale),
+        small_component_fraction=small_component_fraction,
+        hole_filling=hole_filling,
+        reject_self_intersecting_fills=reject_self_intersecting_fills,
+    )
+    repairer.qc["duplicate_vertices_welded"] = len(mesh.vertices) - structures.n_vertices
+    repairer.remove_degenerate_and_duplicate_faces()
+    repairer.protect_original_boundaries()
+    iterations, converged = _repair_until_clean(repairer, max_iterations)
+    if len(structures.faces) == 0:
+        raise ValueError("no face survives cleaning")
+    topology = MeshTopology(structures.faces, structures.n_vertices)
+    if repairer.keep_largest_component(topology):
+        topology = MeshTopology(structures.faces, structures.n_vertices)
+    orientable = repairer.orient_consistently(topology)
+    qc = dict(repairer.qc)
+    qc.update(
+        converged=converged,
+        orientable=orientable,
+        vertices_in=len(mesh.vertices),
+        vertices_out=structures.n_vertices,
+        faces_in=len(mesh.faces),
+        faces_out=len(structures.faces),
+    )
+    return CleanedFrame(
+        vertices=structures.vertices,
+        faces=structures.faces,
+        source_vertex=structures.source_vertex,
+        atlas_corner_uv=structures.corner_uv,
+        corner_source_vertex=structures.corner_line,
+        new_face=structures.new_face,
+        qc=qc,
+        iterations=iterations,
+        seconds=time.perf_counter() - start,
+    )
+
+
+def _repair_until_clean(repairer: Repairer, max_iterations: int) -> tuple[int, bool]:
+    """Iterate the repairs of 4.6 iii-iv until no issue remains.
+
+    Returns
+    -------
+    iterations
+        Iterations run.
+    converged
+        Whether the last iteration found nothing to repair.
+    """
+    s = repairer.s
+    for iteration in range(1, max_iterations + 1):
+        topology = MeshTopology(s.faces, s.n_vertices)
+        if repairer.remove_small_components_and_isolated_vertices(topology):
+            topology = MeshTopology(s.faces, s.n_vertices)
+        if (topology.edge_face_count > 2).any():
+            repairer.repair_non_manifold_edges(topology)
+            continue
+        fans = topology.fan_count()
+        if (fans > 1).any():
+            repairer.repair_non_manifold_vertices(topology, fans)
+        else:
+            return iteration, True
+    return max_iterations, False

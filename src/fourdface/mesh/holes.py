@@ -1,0 +1,370 @@
+"""Identifying and filling holes (thesis 4.4) and the uv of the new faces (4.4.6).
+
+Holes are found on the oriented boundary: the sides of faces that no other face shares.
+Boundary edges joined through shared vertices form *boundary components*; a component
+whose vertices all have two boundary edges is one closed loop, traced in order. The
+thesis's hole cases map onto this as follows:
+
+- regular holes (4.4.1): loops reached from the *neighbour list* (the vertices of removed
+  elements that remain) are traced and filled;
+- holes with faces (4.4.2): faces whose three vertices all lie on the hole are deleted
+  before the hole is filled (:func:`faces_on_hole`);
+- pinched holes (4.4.3): a hole vertex with more than two boundary edges is a
+  non-manifold vertex joining two holes; it is removed like one (:func:`pinch_vertices`)
+  and the merged hole is traced again;
+- disconnected vertices (4.4.4): neighbour-list vertices that lie on the boundary but not
+  on the hole are never part of it, because a hole is traced along boundary edges, not
+  assembled from the neighbour list.
+
+Holes are filled with existing vertices only: the *anchor vertex* fan (4.4.5) or a
+minimum-area triangulation (dynamic programming, the thesis's future work 4.1.4). A fill
+is valid when it adds no edge the mesh already has (which would make a non-manifold
+edge), no zero-area face, and, when asked, no face crossing the mesh near the hole.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from scipy import sparse
+from scipy.sparse.csgraph import connected_components
+
+from fourdface.mesh.intersect import new_faces_intersect
+from fourdface.mesh.structures import KeptDuplicateStructures
+from fourdface.mesh.topology import ZERO_AREA_RTOL
+
+HOLE_FILLING = ("anchor", "min_area")
+"""Hole-filling methods: the thesis's anchor-vertex fan, or minimum-area triangulation."""
+MIN_AREA_MAX_LOOP = 150
+"""Longest loop (vertices) triangulated by minimum area; longer ones get anchor fans."""
+_SCALE_STEPS = 60
+
+
+def boundary_components(half_edges: npt.NDArray[np.int64], n: int) -> npt.NDArray[np.int64]:
+    """``(b,)`` boundary component of each boundary half-edge ``(b, 2)`` (``n`` vertices)."""
+    graph = sparse.coo_matrix(
+        (np.ones(len(half_edges)), (half_edges[:, 0], half_edges[:, 1])), shape=(n, n)
+    )
+    return connected_components(graph, directed=False)[1][half_edges[:, 0]]
+
+
+def pinch_vertices(half_edges: npt.NDArray[np.int64], n: int) -> npt.NDArray[np.int64]:
+    """Vertices with more than two boundary edges among ``half_edges (b, 2)`` (4.4.3)."""
+    degree = np.bincount(half_edges.ravel(), minlength=n)
+    return np.flatnonzero(degree > 2)
+
+
+def faces_on_hole(
+    faces: npt.NDArray[np.int64], hole_vertices: npt.NDArray[np.bool_]
+) -> npt.NDArray[np.bool_]:
+    """``(f,) bool``: faces whose three vertices all lie on a hole (4.4.2)."""
+    return hole_vertices[faces].all(axis=1)
+
+
+def trace_loop(half_edges: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
+    """The vertices of one closed boundary loop in the direction of its half-edges.
+
+    Parameters
+    ----------
+    half_edges
+        ``(b, 2)`` the boundary sides of one component, every vertex on two of them.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(b,)`` loop vertices, each loop side ``l[i] -> l[i + 1]`` a side of a face
+        (where the faces around the hole disagree, the majority's direction).
+    """
+    neighbours: dict[int, list[int]] = {}
+    for a, b in half_edges.tolist():
+        neighbours.setdefault(a, []).append(b)
+        neighbours.setdefault(b, []).append(a)
+    start = int(half_edges[0, 0])
+    loop, previous, current = [start], start, int(half_edges[0, 1])
+    while current != start and len(loop) <= len(half_edges):
+        loop.append(current)
+        left, right = neighbours[current]
+        previous, current = current, right if left == previous else left
+    loop_array = np.array(loop, dtype=np.int64)
+    forward = set(zip(loop_array.tolist(), np.roll(loop_array, -1).tolist(), strict=True))
+    agree = sum((a, b) in forward for a, b in half_edges.tolist())
+    return loop_array if 2 * agree >= len(half_edges) else loop_array[::-1].copy()
+
+
+def fill_hole(
+    loop: npt.NDArray[np.int64],
+    positions: npt.NDArray[np.float64],
+    faces: npt.NDArray[np.int64],
+    edge_keys: npt.NDArray[np.int64],
+    *,
+    method: str = "anchor",
+    reject_self_intersecting: bool = True,
+) -> tuple[npt.NDArray[np.int64] | None, str]:
+    """Triangulate a hole with its own vertices, trying ``method`` and then the other.
+
+    Parameters
+    ----------
+    loop
+        ``(k,)`` ordered loop vertices (:func:`trace_loop`).
+    positions
+        ``(n, 3)`` vertex positions.
+    faces
+        ``(f, 3)`` the mesh's faces (for the self-intersection test).
+    edge_keys
+        Sorted keys ``min * n + max`` of the mesh's edges.
+    method
+        One of :data:`HOLE_FILLING`.
+    reject_self_intersecting
+        Reject fills whose new faces cross the mesh near the hole or each other.
+
+    Returns
+    -------
+    new_faces
+        ``(k - 2, 3)`` faces oriented like the faces around the hole, or None when no
+        valid fill was found.
+    method
+        The method that gave the fill, or ``"none"``.
+    """
+    forbidden = _existing_diagonals(loop, edge_keys, len(positions))
+    order = (method, *(m for m in HOLE_FILLING if m != method))
+    for name in order:
+        candidates = (
+            _anchor_fills(loop, positions, forbidden)
+            if name == "anchor"
+            else [min_area_fill(loop, positions, forbidden)]
+        )
+        for new_faces in candidates:
+            if new_faces is None:
+                continue
+            if reject_self_intersecting and new_faces_intersect(positions, faces, new_faces):
+                continue
+            return new_faces, name
+    return None, "none"
+
+
+def anchor_vertex_fill(loop: npt.NDArray[np.int64], anchor: int) -> npt.NDArray[np.int64]:
+    """The anchor-vertex fan (4.4.5): every pair of loop vertices joined to the anchor.
+
+    Parameters
+    ----------
+    loop
+        ``(k,)`` ordered loop vertices.
+    anchor
+        Position of the anchor vertex in ``loop``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(k - 2, 3)`` faces ``(anchor, l[i + 1], l[i])``.
+    """
+    ring = np.roll(loop, -anchor)
+    return np.stack([np.full(len(ring) - 2, ring[0]), ring[2:], ring[1:-1]], axis=1)
+
+
+def min_area_fill(
+    loop: npt.NDArray[np.int64],
+    positions: npt.NDArray[np.float64],
+    forbidden: npt.NDArray[np.bool_] | None = None,
+) -> npt.NDArray[np.int64] | None:
+    """Minimum-area triangulation of a loop by dynamic programming (Liepa's weight).
+
+    Parameters
+    ----------
+    loop
+        ``(k,)`` ordered loop vertices.
+    positions
+        ``(n, 3)`` vertex positions.
+    forbidden
+        ``(k, k) bool``: loop-vertex pairs that must not become an edge, or None.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        ``(k - 2, 3)`` faces, or None when the loop is too long
+        (:data:`MIN_AREA_MAX_LOOP`) or every triangulation uses a forbidden edge or a
+        zero-area face.
+    """
+    k = len(loop)
+    if k > MIN_AREA_MAX_LOOP:
+        return None
+    if forbidden is None:
+        forbidden = np.zeros((k, k), dtype=bool)
+    area = _triangle_areas(positions[loop])
+    cost = np.full((k, k), np.inf)
+    cost[np.arange(k - 1), np.arange(1, k)] = 0.0
+    split = np.zeros((k, k), dtype=np.int64)
+    for gap in range(2, k):
+        i = np.arange(k - gap)
+        j = i + gap
+        m = i[:, None] + np.arange(1, gap)[None, :]
+        total = cost[i[:, None], m] + cost[m, j[:, None]] + area[i[:, None], m, j[:, None]]
+        inner = (gap < k - 1) & forbidden[i, j]
+        best = np.argmin(total, axis=1)
+        cost[i, j] = np.where(inner, np.inf, total[np.arange(len(i)), best])
+        split[i, j] = m[np.arange(len(i)), best]
+    if not np.isfinite(cost[0, k - 1]):
+        return None
+    triangles, stack = [], [(0, k - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j - i < 2:
+            continue
+        m = int(split[i, j])
+        triangles.append((loop[j], loop[m], loop[i]))
+        stack += [(i, m), (m, j)]
+    return np.array(triangles, dtype=np.int64)
+
+
+def _anchor_fills(
+    loop: npt.NDArray[np.int64],
+    positions: npt.NDArray[np.float64],
+    forbidden: npt.NDArray[np.bool_],
+) -> list[npt.NDArray[np.int64]]:
+    """Valid anchor fans, the anchor vertex nearest the hole centroid first."""
+    centroid = positions[loop].mean(axis=0)
+    order = np.argsort(np.linalg.norm(positions[loop] - centroid, axis=1), kind="stable")
+    k = len(loop)
+    fills = []
+    for anchor in order.tolist():
+        others = (anchor + np.arange(2, k - 1)) % k
+        if forbidden[anchor, others].any():
+            continue
+        new_faces = anchor_vertex_fill(loop, anchor)
+        if not _has_zero_area(positions, new_faces):
+            fills.append(new_faces)
+    return fills
+
+
+def _existing_diagonals(
+    loop: npt.NDArray[np.int64], edge_keys: npt.NDArray[np.int64], n: int
+) -> npt.NDArray[np.bool_]:
+    """``(k, k) bool``: loop-vertex pairs already joined by a mesh edge (not loop sides)."""
+    low = np.minimum(loop[:, None], loop[None, :])
+    high = np.maximum(loop[:, None], loop[None, :])
+    keys = low * np.int64(n) + high
+    where = np.clip(np.searchsorted(edge_keys, keys), 0, max(len(edge_keys) - 1, 0))
+    exists = edge_keys[where] == keys if len(edge_keys) else np.zeros(keys.shape, dtype=bool)
+    k = len(loop)
+    index = np.arange(k)
+    side = np.abs(index[:, None] - index[None, :]) % (k - 1) <= 1
+    return exists & ~side
+
+
+def _triangle_areas(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """``(k, k, k)`` areas of the triangles of loop points ``(k, 3)``; inf at zero area."""
+    d = points[None, :, :] - points[:, None, :]
+    cross = np.cross(d[:, :, None, :], d[:, None, :, :])
+    doubled = np.linalg.norm(cross, axis=3)
+    sq = np.sum(d**2, axis=2)
+    longest = np.maximum(np.maximum(sq[:, :, None], sq[:, None, :]), sq[None, :, :])
+    return np.where(doubled <= ZERO_AREA_RTOL * longest, np.inf, 0.5 * doubled)
+
+
+def _has_zero_area(positions: npt.NDArray[np.float64], faces: npt.NDArray[np.int64]) -> bool:
+    """Whether any face ``(q, 3)`` has zero area (:data:`ZERO_AREA_RTOL`)."""
+    c = positions[faces]
+    doubled = np.linalg.norm(np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]), axis=1)
+    longest = np.max(np.sum((c - np.roll(c, 1, axis=1)) ** 2, axis=2), axis=1)
+    return bool(np.any(doubled <= ZERO_AREA_RTOL * longest))
+
+
+# --- 4.4.6: the uv of new faces ---------------------------------------------------------
+
+
+def uv_perimeter(uv: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """``(...)`` perimeters of uv triangles ``(..., 3, 2)``."""
+    return np.linalg.norm(uv - np.roll(uv, -1, axis=-2), axis=-1).sum(axis=-1)
+
+
+def uv_perimeter_threshold(corner_uv: npt.NDArray[np.float64], scale: float) -> float:
+    """The threshold ``t = mean uv-triangle perimeter x scale`` (4.6 step i)."""
+    if len(corner_uv) == 0:
+        return np.inf
+    return float(np.mean(uv_perimeter(corner_uv)) * scale)
+
+
+def choose_new_face_uv(
+    structures: KeptDuplicateStructures,
+    new_faces: npt.NDArray[np.int64],
+    threshold: float,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64], npt.NDArray[np.bool_]]:
+    """Atlas uv of new faces: the duplicate combination of least uv perimeter (4.4.6).
+
+    For each corner the candidates are every atlas uv its kept vertex had (kept and
+    duplicate ``v`` lines, up to 3 per vertex with three views: up to 27 combinations).
+    Where even the best combination's perimeter exceeds ``threshold``, the corner
+    farthest from the two closest corners is moved toward their midpoint until the
+    perimeter equals the threshold (Fig. 4.19).
+
+    Parameters
+    ----------
+    structures
+        The kept/duplicate structures (for the uv options).
+    new_faces
+        ``(q, 3)`` kept-vertex indices.
+    threshold
+        uv perimeter threshold ``t``.
+
+    Returns
+    -------
+    corner_uv
+        ``(q, 3, 2)`` the chosen uv.
+    corner_line
+        ``(q, 3)`` the ``v`` line each chosen uv came from.
+    scaled
+        ``(q,) bool``: faces whose uv triangle was scaled to the threshold.
+    """
+    q = len(new_faces)
+    corner_uv = np.zeros((q, 3, 2))
+    corner_line = np.zeros((q, 3), dtype=np.int64)
+    for f, face in enumerate(new_faces.tolist()):
+        options = [structures.uv_options_of(v) for v in face]
+        grids = np.meshgrid(*(np.arange(len(uv)) for uv, _ in options), indexing="ij")
+        combos = np.stack([g.ravel() for g in grids], axis=1)
+        uv = np.stack([options[c][0][combos[:, c]] for c in range(3)], axis=1)
+        best = int(np.argmin(uv_perimeter(uv)))
+        corner_uv[f] = uv[best]
+        corner_line[f] = [options[c][1][combos[best, c]] for c in range(3)]
+    scaled = uv_perimeter(corner_uv) > threshold
+    corner_uv[scaled] = scale_to_perimeter(corner_uv[scaled], threshold)
+    return corner_uv, corner_line, scaled
+
+
+def scale_to_perimeter(uv: npt.NDArray[np.float64], threshold: float) -> npt.NDArray[np.float64]:
+    """Move each triangle's outlying uv corner toward the other two (Fig. 4.19).
+
+    Parameters
+    ----------
+    uv
+        ``(q, 3, 2)`` uv triangles with perimeters above ``threshold``.
+    threshold
+        Target perimeter.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(q, 3, 2)``: the corner opposite the shortest side moved along the line to that
+        side's midpoint, to where the perimeter equals ``threshold`` (to the midpoint
+        itself when even that is too long).
+    """
+    uv = uv.copy()
+    side = np.linalg.norm(uv - np.roll(uv, -1, axis=1), axis=2)  # side k: corner k to k+1
+    shortest = np.argmin(side, axis=1)
+    rows = np.arange(len(uv))
+    a, b = uv[rows, shortest], uv[rows, (shortest + 1) % 3]
+    outlier = (shortest + 2) % 3
+    c, middle = uv[rows, outlier], 0.5 * (a + b)
+    low, high = np.zeros(len(uv)), np.ones(len(uv))
+    for _ in range(_SCALE_STEPS):
+        s = 0.5 * (low + high)
+        point = middle + s[:, None] * (c - middle)
+        perimeter = (
+            np.linalg.norm(a - b, axis=1)
+            + np.linalg.norm(point - a, axis=1)
+            + np.linalg.norm(point - b, axis=1)
+        )
+        over = perimeter > threshold
+        high = np.where(over, s, high)
+        low = np.where(over, low, s)
+    uv[rows, outlier] = middle + low[:, None] * (c - middle)
+    return uv

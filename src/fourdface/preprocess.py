@@ -1,0 +1,197 @@
+"""Pre-processing of raw frames (thesis 4.6): a cleaned mesh with its Unified Texture Map.
+
+:func:`preprocess_frame` cleans one raw OBJ (:func:`fourdface.mesh.clean_frame`), flattens
+it and renders its UTM (:func:`fourdface.utm.make_utm`), and writes the cleaned OBJ (one
+``vt`` per ``v``: the flattened coordinates), its MTL and the UTM PNG. A frame that fails
+is recorded, not dropped; :func:`sequence_qc` then applies the failed-frame rule of 4.7.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from fourdface.errors import FourDFaceError
+from fourdface.io.manifest import frame_name
+from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.mesh import clean_frame, count_topology
+from fourdface.mesh.replacement import apply_replacements
+from fourdface.utm import make_utm
+from fourdface.utm.flatten import parameterize
+
+log = logging.getLogger(__name__)
+
+
+class PreprocessError(FourDFaceError):
+    """A cleaned frame is not what the later stages need (not one manifold disk-like
+    component, or its flattening is not an embedding)."""
+
+
+def preprocess_frame(
+    raw: str | Path,
+    out_obj: str | Path,
+    *,
+    clean: Mapping[str, Any],
+    utm: Mapping[str, Any],
+) -> dict[str, Any]:
+    """Clean one raw frame and write it with its Unified Texture Map.
+
+    Parameters
+    ----------
+    raw
+        The raw OBJ (with its MTL and multi-view atlas).
+    out_obj
+        The cleaned OBJ to write; its MTL and ``<stem>.png`` (the UTM) go beside it.
+    clean, utm
+        The ``clean`` and ``utm`` sections of the configuration.
+
+    Returns
+    -------
+    dict
+        The frame's QC record: counts of what cleaning removed and filled, the cleaned
+        mesh's size, flipped and degenerate uv triangles, the UTM's side (0 for an
+        untextured scan, which is flattened but has no texture to transfer), seconds.
+
+    Raises
+    ------
+    CaptureFormatError
+        The raw frame cannot be read.
+    PreprocessError, FourDFaceError
+        Cleaning or flattening failed.
+    """
+    start = time.perf_counter()
+    mesh = read_obj(raw)
+    cleaned = clean_frame(
+        mesh,
+        small_component_fraction=clean["small_component_fraction"],
+        uv_perimeter_threshold_scale=clean["uv_perimeter_threshold_scale"],
+        hole_filling=clean["hole_filling"],
+        reject_self_intersecting_fills=clean["reject_self_intersecting_fills"],
+    )
+    if not cleaned.qc.get("converged", True):
+        raise PreprocessError(f"{raw}: cleaning did not converge ({cleaned.qc})")
+    cleaned_s = time.perf_counter() - start
+    atlas = mesh.load_texture() if mesh.texture_path is not None else None
+    if atlas is None:  # an untextured scan: flatten only, no texture to transfer
+        flat = parameterize(cleaned.vertices, cleaned.faces, weights=utm["weights"])
+        uv, image, flipped, degenerate = flat.uv, None, flat.flipped, flat.degenerate
+    else:
+        texture = make_utm(
+            cleaned.vertices,
+            cleaned.faces,
+            cleaned.atlas_corner_uv,
+            atlas,
+            size=utm["size"],
+            weights=utm["weights"],
+        )
+        uv, image, flipped, degenerate = (
+            texture.uv,
+            texture.image,
+            texture.flipped,
+            texture.degenerate,
+        )
+    if flipped or degenerate:
+        raise PreprocessError(
+            f"{raw}: flattening has {flipped} flipped and {degenerate} degenerate uv triangles"
+        )
+    out = CaptureMesh(
+        vertices=cleaned.vertices,
+        faces=cleaned.faces,
+        texcoords=uv,
+        face_texcoords=cleaned.faces,
+        texture=image,
+        material="utm" if image is not None else None,
+    )
+    Path(out_obj).parent.mkdir(parents=True, exist_ok=True)
+    write_obj(out, out_obj, texture_format="png" if image is not None else None)
+    counts = count_topology(out)
+    record: dict[str, Any] = {k: v for k, v in cleaned.qc.items() if k != "converged"}
+    record.update(
+        vertices=len(out.vertices),
+        faces=len(out.faces),
+        kept_share=len(out.vertices) / max(1, count_topology(mesh).unique_positions),
+        components=counts.components,
+        non_manifold_edges=counts.non_manifold_edges,
+        non_manifold_vertices=counts.non_manifold_vertices,
+        flipped_uv=flipped,
+        degenerate_uv=degenerate,
+        utm_px=utm["size"] if image is not None else 0,
+        iterations=cleaned.iterations,
+        clean_s=round(cleaned_s, 4),
+        total_s=round(time.perf_counter() - start, 4),
+    )
+    return record
+
+
+def preprocess_chunk(
+    raw_frames: Sequence[str | Path],
+    first_frame: int,
+    out_dir: str | Path,
+    *,
+    clean: Mapping[str, Any],
+    utm: Mapping[str, Any],
+) -> pd.DataFrame:
+    """Pre-process consecutive frames; a failing frame is recorded with its reason.
+
+    Parameters
+    ----------
+    raw_frames
+        The raw OBJ files of frames ``first_frame, first_frame + 1, ...``.
+    first_frame
+        Index of the first of them in the sequence.
+    out_dir
+        Folder of the cleaned ``frame_NNNNN.obj`` / ``.png`` files and of ``qc.csv``.
+    clean, utm
+        Configuration sections.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per frame (``frame``, ``raw``, ``ok``, ``reason`` and the QC record),
+        also written to ``out_dir/qc.csv``.
+    """
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for offset, raw in enumerate(raw_frames):
+        k = first_frame + offset
+        row: dict[str, Any] = {"frame": k, "raw": Path(raw).name, "ok": True, "reason": ""}
+        try:
+            row.update(
+                preprocess_frame(raw, out_dir / f"{frame_name(k)}.obj", clean=clean, utm=utm)
+            )
+        except FourDFaceError as exc:  # recorded and replaced by the 4.7 rule, never dropped
+            row.update(ok=False, reason=str(exc))
+            log.warning("frame %d failed: %s", k, exc)
+        rows.append(row)
+        log.info("frame %d: %s", k, "ok" if row["ok"] else "FAILED")
+    table = pd.DataFrame(rows)
+    counts = table.columns.difference(["frame", "raw", "ok", "reason"])
+    table[counts] = table[counts].fillna(0)  # a kind of repair a frame did not need
+    table.to_csv(out_dir / "qc.csv", index=False)
+    return table
+
+
+def sequence_qc(chunk_dirs: Sequence[str | Path]) -> pd.DataFrame:
+    """The per-sequence QC table: every chunk's rows, with the failed-frame replacements.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per frame with ``chunk`` (the folder holding the frame's files) and
+        ``source_frame`` / ``source_chunk`` (whose cleaned mesh stands for it, 4.7).
+    """
+    tables = []
+    for folder in chunk_dirs:
+        table = pd.read_csv(Path(folder) / "qc.csv", keep_default_na=False)
+        table.insert(1, "chunk", Path(folder).name)
+        tables.append(table)
+    qc = apply_replacements(pd.concat(tables, ignore_index=True))
+    chunk_of = dict(zip(qc["frame"], qc["chunk"], strict=True))
+    qc["source_chunk"] = qc["source_frame"].map(chunk_of)
+    return qc

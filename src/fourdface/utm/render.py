@@ -1,0 +1,142 @@
+"""Rendering the Unified Texture Map: the flattened mesh drawn with its atlas texture.
+
+Each triangle is drawn at its uv position and samples the multi-view atlas at its own
+corners' atlas coordinates, so a seam between views (adjacent triangles textured from
+different atlas images) becomes continuous in the UTM: a piecewise-affine texture transfer
+on the GPU (or Mesa's llvmpipe), through the shared headless context of
+:mod:`fourdface.render.offscreen`.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import cv2
+import moderngl
+import numpy as np
+import numpy.typing as npt
+
+from fourdface.render.offscreen import gl_context
+
+DILATION_TEXELS = 2
+"""Rings of texels outside the mesh filled from their covered neighbours."""
+
+_VERTEX = """
+#version 330
+in vec2 in_position;
+in vec2 in_uv;
+out vec2 uv;
+void main() {
+    gl_Position = vec4(2.0 * in_position - 1.0, 0.0, 1.0);
+    uv = in_uv;
+}
+"""
+_FRAGMENT = """
+#version 330
+uniform sampler2D atlas;
+in vec2 uv;
+out vec4 colour;
+void main() {
+    colour = vec4(texture(atlas, uv).rgb, 1.0);
+}
+"""
+
+
+@cache
+def _program() -> moderngl.Program:
+    return gl_context().program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
+
+
+def render_utm(
+    uv: npt.ArrayLike,
+    faces: npt.ArrayLike,
+    atlas_corner_uv: npt.ArrayLike,
+    atlas: npt.ArrayLike,
+    size: int,
+    *,
+    dilation: int = DILATION_TEXELS,
+) -> npt.NDArray[np.uint8]:
+    """Draw the Unified Texture Map of a flattened frame.
+
+    Parameters
+    ----------
+    uv
+        ``(k, 2)`` flattened position of every vertex in ``[0, 1]^2`` (v up).
+    faces
+        ``(f, 3)`` triangles.
+    atlas_corner_uv
+        ``(f, 3, 2)`` atlas texture coordinates of each face corner (OBJ: v up, origin
+        bottom left); adjacent faces may take theirs from different views.
+    atlas
+        ``(H, W, 3) uint8`` multi-view atlas, row 0 at the top.
+    size
+        Side of the square UTM, texels.
+    dilation
+        Rings of uncovered texels (outside the outline, inside holes) given the mean of
+        their covered neighbours, so bilinear sampling at the mesh's edge does not bleed
+        the black background.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(size, size, 3) uint8`` RGB, row 0 at the top; texel ``(row, col)`` covers uv
+        ``((col + 0.5) / size, 1 - (row + 0.5) / size)``. Black where nothing is drawn.
+    """
+    f = np.asarray(faces, dtype=np.int64)
+    positions = np.asarray(uv, dtype=np.float64)[f].reshape(-1, 2)
+    texcoords = np.asarray(atlas_corner_uv, dtype=np.float64).reshape(-1, 2)
+    attributes = np.ascontiguousarray(np.hstack([positions, texcoords]), dtype="f4")
+    image = np.ascontiguousarray(np.asarray(atlas, dtype=np.uint8)[::-1])  # GL: row 0 bottom
+    ctx, program = gl_context(), _program()
+    resources = [
+        texture := ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes()),
+        vbo := ctx.buffer(attributes.tobytes()),
+        vao := ctx.vertex_array(program, [(vbo, "2f 2f", "in_position", "in_uv")]),
+        colour := ctx.renderbuffer((size, size), 4),
+        fbo := ctx.framebuffer([colour]),
+    ]
+    try:
+        texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        texture.repeat_x = texture.repeat_y = False
+        texture.use(0)
+        fbo.use()
+        ctx.viewport = (0, 0, size, size)
+        fbo.clear(0.0, 0.0, 0.0, 0.0)
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        vao.render(moderngl.TRIANGLES)
+        rgba = np.frombuffer(fbo.read(components=4), dtype=np.uint8).reshape(size, size, 4)
+    finally:
+        for resource in reversed(resources):
+            resource.release()
+    rgba = rgba[::-1]
+    return dilate(rgba[..., :3], rgba[..., 3] > 0, dilation)
+
+
+def dilate(
+    rgb: npt.NDArray[np.uint8], covered: npt.NDArray[np.bool_], rings: int
+) -> npt.NDArray[np.uint8]:
+    """Fill ``rings`` rings of uncovered texels with the mean of their covered 3x3 neighbours.
+
+    Parameters
+    ----------
+    rgb
+        ``(S, S, 3) uint8`` image.
+    covered
+        ``(S, S) bool``: texels that hold a colour.
+    rings
+        Number of one-texel growth steps.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(S, S, 3) uint8``; covered texels unchanged.
+    """
+    colour = rgb.astype(np.float32) * covered[..., None]
+    mask = covered.astype(np.float32)
+    for _ in range(rings):
+        total = cv2.boxFilter(colour, -1, (3, 3), normalize=False, borderType=cv2.BORDER_CONSTANT)
+        count = cv2.boxFilter(mask, -1, (3, 3), normalize=False, borderType=cv2.BORDER_CONSTANT)
+        grow = ((mask == 0) & (count > 0)).astype(np.float32)
+        colour += total * (grow / np.maximum(count, 1.0))[..., None]
+        mask += grow
+    return np.rint(colour).astype(np.uint8)

@@ -1,0 +1,129 @@
+"""Pre-processing of raw frames: cleaned meshes with unified texture maps, QC, failures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from synthetic_config import micro_raw
+
+from fourdface.cli import main
+from fourdface.config import resolve_config
+from fourdface.io.obj import read_obj
+from fourdface.mesh import count_topology
+from fourdface.preprocess import preprocess_chunk, sequence_qc
+from fourdface.synth import face
+from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.plan import plan_manifest
+
+
+@pytest.fixture(scope="module")
+def config() -> dict:
+    return resolve_config(micro_raw(), "micro")
+
+
+@pytest.fixture(scope="module")
+def raw_frames(config, tmp_path_factory) -> list[Path]:
+    """Four raw frames of a synthetic smile, with every defect kind possible."""
+    out = tmp_path_factory.mktemp("raw")
+    seq = plan_manifest(config).get("psych", "A_D_closed_01")
+    identity = face.identity_for(seq.subject, config["seed"])
+    track = expression_track(config, sequence_scenario(config, seq))
+    for k in range(4):
+        generate_frame(config, seq, identity, track.at(k), k, out, out)
+    return sorted(out.glob("*.obj"))
+
+
+def _sample(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Nearest-texel colours at OBJ-convention uv (v up)."""
+    h, w = image.shape[:2]
+    cols = np.clip((uv[:, 0] * w).astype(int), 0, w - 1)
+    rows = np.clip(((1.0 - uv[:, 1]) * h).astype(int), 0, h - 1)
+    return image[rows, cols].astype(float)
+
+
+def test_cleaned_frames_are_manifold_with_a_faithful_utm(config, raw_frames, tmp_path) -> None:
+    qc = preprocess_chunk(raw_frames, 0, tmp_path, clean=config["clean"], utm=config["utm"])
+    assert qc["ok"].all()
+    assert (tmp_path / "qc.csv").is_file()
+    for k, raw_path in enumerate(raw_frames):
+        raw = read_obj(raw_path)
+        cleaned = read_obj(tmp_path / f"frame_{k:05d}.obj")
+        counts = count_topology(cleaned)
+        assert counts.components == 1
+        assert counts.non_manifold_edges == counts.non_manifold_vertices == 0
+        assert counts.duplicate_vertices == counts.isolated_vertices == 0
+        assert counts.boundary_loops >= 3  # eyes and mouth stay open
+        # cleaning never adds or moves a vertex
+        raw_positions = {tuple(p) for p in raw.vertices}
+        assert all(tuple(p) in raw_positions for p in cleaned.vertices)
+        assert len(cleaned.vertices) / counts_unique(raw) > 0.9
+        # one uv per vertex, in the unit square, and the UTM shows what the atlas showed
+        assert cleaned.vertex_uv() is not None
+        assert cleaned.texcoords.min() >= 0 and cleaned.texcoords.max() <= 1
+        raw_colour = _face_colours(raw, raw.texture, raw.corner_uv)
+        utm_colour = _face_colours(cleaned, cleaned.texture, cleaned.corner_uv)
+        common = _matching_faces(raw, cleaned)
+        difference = np.abs(raw_colour[common[:, 0]] - utm_colour[common[:, 1]])
+        assert np.median(difference) < 8  # of 255; atlas texels are coarser than the UTM's
+        assert np.percentile(difference, 90) < 30
+
+
+def counts_unique(mesh) -> int:
+    return count_topology(mesh).unique_positions
+
+
+def _face_colours(mesh, image: np.ndarray, corner_uv: np.ndarray) -> np.ndarray:
+    return _sample(image, corner_uv.mean(axis=1))
+
+
+def _matching_faces(raw, cleaned) -> np.ndarray:
+    """(k, 2) pairs of (raw face, cleaned face) with the same three positions."""
+
+    def keys(mesh) -> dict[tuple, int]:
+        corners = mesh.vertices[mesh.faces].round(9)
+        return {tuple(sorted(map(tuple, c))): i for i, c in enumerate(corners)}
+
+    raw_keys, clean_keys = keys(raw), keys(cleaned)
+    return np.array([(raw_keys[k], i) for k, i in clean_keys.items() if k in raw_keys])
+
+
+def test_a_failed_frame_is_recorded_and_replaced(config, raw_frames, tmp_path) -> None:
+    broken = tmp_path / "raw" / "broken.obj"
+    broken.parent.mkdir()
+    broken.write_text("v 0 0 0\nv 1 0 0\nf 1 2 3\n")
+    frames = [raw_frames[0], broken, raw_frames[2]]
+    qc = preprocess_chunk(frames, 0, tmp_path / "0000", clean=config["clean"], utm=config["utm"])
+    assert qc["ok"].tolist() == [True, False, True]
+    assert "broken.obj:3" in qc.loc[1, "reason"]
+    table = sequence_qc([tmp_path / "0000"])
+    assert table["source_frame"].tolist() == [0, 0, 2]  # the nearer earlier frame (4.7)
+    assert table["replaced"].tolist() == [False, True, False]
+    assert table["source_chunk"].tolist() == ["0000"] * 3
+    assert not (tmp_path / "0000" / "frame_00001.obj").exists()
+
+
+def test_cli_inspect_and_clean(raw_frames, tmp_path, capsys) -> None:
+    assert main(["inspect", str(raw_frames[0]), "--json"]) == 0
+    counts = json.loads(capsys.readouterr().out)
+    assert counts["duplicate_vertices"] > 0
+    assert set(counts) >= {"components", "non_manifold_edges", "non_manifold_vertices"}
+    out = tmp_path / "clean" / "frame.obj"
+    report = tmp_path / "qc.json"
+    args = ["clean", str(raw_frames[0]), "-o", str(out), "--utm-size", "128"]
+    assert main([*args, "--report", str(report)]) == 0
+    assert read_obj(out).texture.shape == (128, 128, 3)
+    assert json.loads(report.read_text())["components"] == 1
+    assert main(["inspect", str(tmp_path / "absent.obj")]) == 2
+    assert "absent.obj" in capsys.readouterr().err
+
+
+def test_cli_cleans_a_real_untextured_scan(meshmonk_face, tmp_path, capsys) -> None:
+    out = tmp_path / "demo.obj"
+    assert main(["clean", str(meshmonk_face), "-o", str(out)]) == 0
+    assert "no texture" in capsys.readouterr().out
+    counts = count_topology(read_obj(out))
+    assert counts.components == 1
+    assert counts.non_manifold_edges == counts.non_manifold_vertices == 0

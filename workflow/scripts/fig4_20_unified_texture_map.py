@@ -1,0 +1,13 @@
+"""Rule fig4_20_unified_texture_map: one frame before and after pre-processing."""
+
+from pathlib import Path
+
+from fourdface.io.manifest import frame_files, frame_name
+from fourdface.utm.figure import utm_figure
+from fourdface.workflow import log_to_rule_log
+
+log = log_to_rule_log(snakemake)
+raw = frame_files(snakemake.params.data_root, snakemake.params.sequence)[0]
+cleaned = Path(snakemake.input.chunk) / f"{frame_name(0)}.obj"
+table = utm_figure(raw, cleaned, snakemake.output.png, snakemake.output.csv)
+log.info("raw and cleaned topology:\n%s", table.to_string(index=False))
