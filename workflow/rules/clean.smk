@@ -2,6 +2,14 @@
 # chunk of frames; the per-sequence QC table applies the failed-frame rule of 4.7.
 
 
+rule clean_all:
+    default_target: False
+    input:
+        per_sequence(
+            WORK / "clean" / "{dataset}" / "{sequence}" / "qc.csv", MANIFEST.sequences
+        ),
+
+
 rule clean_chunk:
     input:
         frames=raw_frames,
