@@ -165,7 +165,7 @@ def preprocess_chunk(
             row.update(
                 preprocess_frame(raw, out_dir / f"{frame_name(k)}.obj", clean=clean, utm=utm)
             )
-        except FourDFaceError as exc:  # recorded and replaced by the 4.7 rule, never dropped
+        except (FourDFaceError, ValueError) as exc:  # recorded, replaced by the 4.7 rule
             row.update(ok=False, reason=str(exc))
             log.warning("frame %d failed: %s", k, exc)
         rows.append(row)
