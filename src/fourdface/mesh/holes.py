@@ -215,12 +215,18 @@ def min_area_fill(
     return np.array(triangles, dtype=np.int64)
 
 
+MAX_ANCHOR_TRIES = 8
+"""Anchor fans tried per hole (nearest the centroid first) before the other method: the
+self-intersection test of each costs time, and a far anchor rarely gives a better fill."""
+
+
 def _anchor_fills(
     loop: npt.NDArray[np.int64],
     positions: npt.NDArray[np.float64],
     forbidden: npt.NDArray[np.bool_],
 ) -> list[npt.NDArray[np.int64]]:
-    """Valid anchor fans, the anchor vertex nearest the hole centroid first."""
+    """Up to :data:`MAX_ANCHOR_TRIES` valid anchor fans, the anchor nearest the hole
+    centroid first."""
     centroid = positions[loop].mean(axis=0)
     order = np.argsort(np.linalg.norm(positions[loop] - centroid, axis=1), kind="stable")
     k = len(loop)
@@ -232,6 +238,8 @@ def _anchor_fills(
         new_faces = anchor_vertex_fill(loop, anchor)
         if not _has_zero_area(positions, new_faces):
             fills.append(new_faces)
+            if len(fills) == MAX_ANCHOR_TRIES:
+                break
     return fills
 
 

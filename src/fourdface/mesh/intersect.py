@@ -81,8 +81,14 @@ def new_faces_intersect(
     inside = np.all((positions >= lo) & (positions <= hi), axis=1)
     near = inside[faces].any(axis=1)
     others = np.concatenate([faces[near], new_faces])
-    i, j = np.meshgrid(np.arange(len(new_faces)), np.arange(len(others)), indexing="ij")
-    i, j = i.ravel(), j.ravel()
+    a, b = positions[new_faces], positions[others]
+    # only pairs whose bounding boxes overlap can cross
+    overlap = np.all(
+        (a.min(axis=1)[:, None] <= b.max(axis=1)[None])
+        & (b.min(axis=1)[None] <= a.max(axis=1)[:, None]),
+        axis=2,
+    )
+    i, j = np.nonzero(overlap)
     shares = (new_faces[i][:, :, None] == others[j][:, None, :]).any(axis=(1, 2))
     i, j = i[~shares], j[~shares]
-    return bool(triangle_pairs_intersect(positions[new_faces[i]], positions[others[j]]).any())
+    return bool(triangle_pairs_intersect(a[i], b[j]).any())
