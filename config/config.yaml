@@ -92,8 +92,10 @@ clean:
   reject_self_intersecting_fills: true
 
 utm:
-  # Side of the square Unified Texture Map, pixels (4.5).
-  size: 2048
+  # Side of the square Unified Texture Map, pixels (4.5; the thesis gives no size). At
+  # 1024 a thesis-size frame's face region has ~12.6 texels/mm^2, three times its 2048^2
+  # multi-view atlas's ~4 (benchmarks/cleaning.py); larger only oversamples.
+  size: 1024
   # Flattening weights: "uniform" (combinatorial Laplacian, the thesis's, 4.5) or
   # "cotangent".
   weights: uniform
