@@ -59,24 +59,16 @@ def test_cleaned_frames_are_manifold_with_a_faithful_utm(config, raw_frames, tmp
         # cleaning never adds or moves a vertex
         raw_positions = {tuple(p) for p in raw.vertices}
         assert all(tuple(p) in raw_positions for p in cleaned.vertices)
-        assert len(cleaned.vertices) / counts_unique(raw) > 0.9
+        assert len(cleaned.vertices) / count_topology(raw).unique_positions > 0.9
         # one uv per vertex, in the unit square, and the UTM shows what the atlas showed
         assert cleaned.vertex_uv() is not None
         assert cleaned.texcoords.min() >= 0 and cleaned.texcoords.max() <= 1
-        raw_colour = _face_colours(raw, raw.texture, raw.corner_uv)
-        utm_colour = _face_colours(cleaned, cleaned.texture, cleaned.corner_uv)
+        raw_colour = _sample(raw.texture, raw.corner_uv.mean(axis=1))
+        utm_colour = _sample(cleaned.texture, cleaned.corner_uv.mean(axis=1))
         common = _matching_faces(raw, cleaned)
         difference = np.abs(raw_colour[common[:, 0]] - utm_colour[common[:, 1]])
         assert np.median(difference) < 8  # of 255; atlas texels are coarser than the UTM's
         assert np.percentile(difference, 90) < 30
-
-
-def counts_unique(mesh) -> int:
-    return count_topology(mesh).unique_positions
-
-
-def _face_colours(mesh, image: np.ndarray, corner_uv: np.ndarray) -> np.ndarray:
-    return _sample(image, corner_uv.mean(axis=1))
 
 
 def _matching_faces(raw, cleaned) -> np.ndarray:

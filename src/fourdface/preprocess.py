@@ -73,7 +73,7 @@ def preprocess_frame(
         hole_filling=clean["hole_filling"],
         reject_self_intersecting_fills=clean["reject_self_intersecting_fills"],
     )
-    if not cleaned.qc.get("converged", True):
+    if not cleaned.qc["converged"]:
         raise PreprocessError(f"{raw}: cleaning did not converge ({cleaned.qc})")
     cleaned_s = time.perf_counter() - start
     atlas = mesh.load_texture() if mesh.texture_path is not None else None
@@ -114,7 +114,9 @@ def preprocess_frame(
     record.update(
         vertices=len(out.vertices),
         faces=len(out.faces),
-        kept_share=len(out.vertices) / max(1, count_topology(mesh).unique_positions),
+        # distinct raw positions = v lines less the seam duplicates cleaning welded
+        kept_share=len(out.vertices)
+        / max(1, cleaned.qc["vertices_in"] - cleaned.qc["duplicate_vertices_welded"]),
         components=counts.components,
         non_manifold_edges=counts.non_manifold_edges,
         non_manifold_vertices=counts.non_manifold_vertices,

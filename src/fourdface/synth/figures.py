@@ -15,9 +15,9 @@ from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.render import render_textured_mesh
 
 
-def apex_frame(truth_dir: str | Path) -> int:
-    """The frame of a synthetic smile with the strongest lip-corner pull (AU12)."""
-    frames = pd.read_csv(Path(truth_dir) / "frames.csv")
+def apex_frame(frames: pd.DataFrame) -> int:
+    """The frame of a synthetic smile with the strongest lip-corner pull (AU12), from its
+    ground-truth ``frames.csv`` table."""
     return int(frames.loc[frames["au12"].idxmax(), "frame"])
 
 
@@ -77,9 +77,10 @@ def smile_figure(
     for sequence in smile_pair(labels, subject):
         seq = manifest.get("psych", sequence)
         truth = root / "truth" / "psych" / sequence
-        k = apex_frame(truth)
+        frames_table = pd.read_csv(truth / "frames.csv")
+        k = apex_frame(frames_table)
         mesh = read_obj(root / seq.path / f"{frame_name(k)}.obj")
-        frame = pd.read_csv(truth / "frames.csv").set_index("frame").loc[k]
+        frame = frames_table.set_index("frame").loc[k]
         frames, points, _ = read_landmark_track(truth / "landmarks.csv")
         crops.append(face_crop(mesh, points[np.flatnonzero(frames == k)[0]]))
         label = labels.set_index("sequence").loc[sequence]

@@ -165,7 +165,7 @@ def _frame_record(k: int, raw: Any, expression: face.Expression) -> dict[str, An
         "view_order": "+".join(raw.layout["order"]),
     }
     record.update({f"defect_{kind}": raw.defects[kind] for kind in DEFECT_KINDS})
-    record.update({k_: v for k_, v in expression.intensities().items()})
+    record.update(expression.intensities())
     record.update({f"rotation_{a}": r for a, r in zip("xyz", expression.rotation, strict=True)})
     record.update(
         {f"translation_{a}": r for a, r in zip("xyz", expression.translation, strict=True)}
