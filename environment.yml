@@ -18,6 +18,9 @@ dependencies:
   - matplotlib>=3.8
   - moderngl>=5.8
   - snakemake>=8.20
+  - trimesh>=4.0
+  - scikit-learn>=1.3
+  - imageio-ffmpeg>=0.5
   # test extras
   - pytest>=8.0
   - hypothesis>=6.90
@@ -26,3 +29,4 @@ dependencies:
   - pip:
       - opencv-contrib-python-headless>=4.8
       - pympi-ling>=1.70
+      - libigl>=2.5
