@@ -18,8 +18,63 @@ rule track_sequence:
     threads: 1
     resources:
         mem_mb=2000,
-        runtime=60,
+        runtime=120,
     params:
         track=CFG["track"],
     script:
         "../scripts/track_sequence.py"
+
+
+if SYNTHETIC:
+
+    rule track_eval:
+        input:
+            unpack(track_eval_inputs),
+        output:
+            errors=RESULTS / "eval" / "tracking_{dataset}.csv",
+            summary=report(
+                RESULTS / "eval" / "tracking_{dataset}_summary.csv",
+                caption="../report/tracking_summary.rst",
+                category="Tracking",
+            ),
+        log:
+            LOGS / "track_eval" / "{dataset}.log",
+        benchmark:
+            BENCH / "track_eval" / "{dataset}.tsv"
+        conda:
+            CONDA_ENV
+        threads: 1
+        resources:
+            mem_mb=2000,
+            runtime=10,
+        params:
+            sequences=lambda wc: [s.sequence for s in MANIFEST.select(wc.dataset)],
+            psych=[s.sequence for s in MANIFEST.select("psych")],
+            fps=MANIFEST.fps,
+        script:
+            "../scripts/track_eval.py"
+
+    rule fig5_17_tracked_smile:
+        input:
+            unpack(tracking_figure_inputs),
+        output:
+            png=report(
+                RESULTS / "figures" / "fig5_17_tracked_smile.png",
+                caption="../report/fig5_17_tracked_smile.rst",
+                category="Tracking",
+            ),
+            csv=RESULTS / "figures" / "fig5_17_tracked_smile.csv",
+        log:
+            LOGS / "fig5_17_tracked_smile.log",
+        benchmark:
+            BENCH / "fig5_17_tracked_smile.tsv"
+        conda:
+            CONDA_ENV
+        threads: 1
+        resources:
+            mem_mb=2000,
+            runtime=30,
+        params:
+            fps=MANIFEST.fps,
+        script:
+            "../scripts/fig5_17_tracked_smile.py"

@@ -1,5 +1,14 @@
-"""Rule track_sequence: planned, built by issue #5."""
+"""Rule track_sequence: the 28 landmarks through every frame of a sequence (thesis 5.5)."""
 
-from fourdface.workflow import stage_not_built
+from pathlib import Path
 
-stage_not_built(snakemake, "landmark tracking", issue=5)
+from fourdface.track.sequence import track_cleaned_sequence
+from fourdface.workflow import log_to_rule_log
+
+log_to_rule_log(snakemake)
+track_cleaned_sequence(
+    Path(snakemake.input.qc).parent,
+    snakemake.input.annotation,
+    snakemake.output[0],
+    snakemake.params.track,
+)

@@ -7,6 +7,7 @@ per-corner texture coordinates, as captures and cleaned frames carry them, seams
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import cache
 
 import moderngl
@@ -85,6 +86,111 @@ def _program() -> moderngl.Program:
     return gl_context().program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
 
 
+@dataclass(frozen=True)
+class OrthoCamera:
+    """An orthographic camera looking along -z after turning the mesh by ``rotation``.
+
+    A point x (mm) maps to p = rotation (x - centre) scale; the image shows
+    p.x in [-1/aspect, 1/aspect] and p.y in [-1, 1] (aspect = height / width).
+    """
+
+    rotation: npt.NDArray[np.float64]
+    centre: npt.NDArray[np.float64]
+    scale: float
+    size: tuple[int, int]
+
+    @classmethod
+    def framing(
+        cls, vertices: npt.ArrayLike, size: tuple[int, int], yaw_deg: float = 0.0
+    ) -> OrthoCamera:
+        """The camera that fits ``vertices`` in an image of ``size`` with a small margin."""
+        v = np.asarray(vertices, dtype=np.float64)
+        rotation = Rotation.from_euler("y", -yaw_deg, degrees=True).as_matrix()
+        turned = v @ rotation.T
+        low, high = turned.min(axis=0), turned.max(axis=0)
+        width, height = size
+        half = 0.5 * (high - low) * 1.05
+        scale = 1.0 / max(half[0] * height / width, half[1], 1e-9)
+        return cls(rotation, rotation.T @ (0.5 * (low + high)), float(scale), size)
+
+    def unproject(self, xy: npt.ArrayLike, depth: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Points (mm) under pixel positions ``xy (n, 2)`` (column, row; row 0 at the top)
+        with depth-buffer values ``depth (n,)`` in [0, 1]."""
+        xy = np.asarray(xy, dtype=np.float64)
+        width, height = self.size
+        ndc_x = (xy[:, 0] + 0.5) / width * 2.0 - 1.0
+        ndc_y = 1.0 - (xy[:, 1] + 0.5) / height * 2.0
+        ndc_z = 2.0 * np.asarray(depth, dtype=np.float64) - 1.0
+        p = np.stack([ndc_x * width / height, ndc_y, -2.0 * ndc_z], axis=1)
+        return self.centre + (p / self.scale) @ self.rotation
+
+    def project(self, points: npt.ArrayLike) -> npt.NDArray[np.float64]:
+        """Pixel positions (column, row) of ``points (n, 3)``, mm."""
+        width, height = self.size
+        p = (np.asarray(points, dtype=np.float64) - self.centre) @ self.rotation.T * self.scale
+        col = ((p[:, 0] * height / width) + 1.0) / 2.0 * width - 0.5
+        row = (1.0 - p[:, 1]) / 2.0 * height - 0.5
+        return np.stack([col, row], axis=1)
+
+
+def render_view(
+    vertices: npt.ArrayLike,
+    faces: npt.ArrayLike,
+    corner_uv: npt.ArrayLike,
+    texture: npt.ArrayLike,
+    camera: OrthoCamera,
+    *,
+    background: tuple[int, int, int] = (40, 40, 40),
+    ambient: float = 0.35,
+) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.float32]]:
+    """Render a textured mesh through ``camera``: RGB ``(h, w, 3) uint8`` and the depth
+    buffer ``(h, w) float32`` in [0, 1] (1 where no surface), row 0 at the top.
+
+    ``vertices (n, 3)`` mm, ``faces (m, 3)``, ``corner_uv (m, 3, 2)`` (OBJ convention: v
+    up), ``texture (H, W, 3) uint8`` with row 0 at the top.
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    uv = np.asarray(corner_uv, dtype=np.float64).reshape(-1, 2)
+    image = np.ascontiguousarray(np.asarray(texture, dtype=np.uint8)[::-1])
+    corners = v[f]  # (m, 3, 3)
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+    attributes = np.concatenate(
+        [corners.reshape(-1, 3), np.repeat(normal, 3, axis=0), uv], axis=1
+    ).astype("f4")
+    width, height = camera.size
+    ctx, program = gl_context(), _program()
+    program["rotation"].write(camera.rotation.T.astype("f4").tobytes())  # column-major
+    program["centre"].value = tuple(camera.centre)
+    program["scale"].value = float(camera.scale)
+    program["aspect"].value = height / width
+    program["ambient"].value = float(ambient)
+    resources = [
+        tex := ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes()),
+        vbo := ctx.buffer(attributes.tobytes()),
+        vao := ctx.vertex_array(program, [(vbo, "3f 3f 2f", "in_position", "in_normal", "in_uv")]),
+        colour := ctx.renderbuffer((width, height), 4),
+        depth := ctx.depth_texture((width, height)),
+        fbo := ctx.framebuffer([colour], depth),
+    ]
+    try:
+        tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        tex.use(0)
+        fbo.use()
+        fbo.clear(*(c / 255.0 for c in background), 1.0, depth=1.0)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.disable(moderngl.CULL_FACE)
+        vao.render(moderngl.TRIANGLES)
+        pixels = np.frombuffer(fbo.read(components=3), dtype=np.uint8)
+        z = np.frombuffer(depth.read(), dtype=np.float32)
+    finally:
+        for resource in reversed(resources):
+            resource.release()
+    rgb = pixels.reshape(height, width, 3)[::-1].copy()
+    return rgb, z.reshape(height, width)[::-1].copy()
+
+
 def render_textured_mesh(
     vertices: npt.ArrayLike,
     faces: npt.ArrayLike,
@@ -127,45 +233,6 @@ def render_textured_mesh(
     """
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
-    uv = np.asarray(corner_uv, dtype=np.float64).reshape(-1, 2)
-    image = np.ascontiguousarray(np.asarray(texture, dtype=np.uint8)[::-1])
-    corners = v[f]  # (m, 3, 3)
-    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
-    attributes = np.concatenate(
-        [corners.reshape(-1, 3), np.repeat(normal, 3, axis=0), uv], axis=1
-    ).astype("f4")
-    rotation = Rotation.from_euler("y", -yaw_deg, degrees=True).as_matrix()
-    turned = v[np.unique(f)] @ rotation.T
-    low, high = turned.min(axis=0), turned.max(axis=0)
-    width, height = size
-    half = 0.5 * (high - low) * 1.05
-    scale = 1.0 / max(half[0] * height / width, half[1], 1e-9)
-    centre = rotation.T @ (0.5 * (low + high))
-    ctx, program = gl_context(), _program()
-    program["rotation"].write(rotation.T.astype("f4").tobytes())  # column-major
-    program["centre"].value = tuple(centre)
-    program["scale"].value = float(scale)
-    program["aspect"].value = height / width
-    program["ambient"].value = float(ambient)
-    resources = [
-        tex := ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes()),
-        vbo := ctx.buffer(attributes.tobytes()),
-        vao := ctx.vertex_array(program, [(vbo, "3f 3f 2f", "in_position", "in_normal", "in_uv")]),
-        colour := ctx.renderbuffer((width, height), 4),
-        depth := ctx.depth_renderbuffer((width, height)),
-        fbo := ctx.framebuffer([colour], depth),
-    ]
-    try:
-        tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
-        tex.use(0)
-        fbo.use()
-        fbo.clear(*(c / 255.0 for c in background), 1.0, depth=1.0)
-        ctx.enable(moderngl.DEPTH_TEST)
-        ctx.disable(moderngl.CULL_FACE)
-        vao.render(moderngl.TRIANGLES)
-        pixels = np.frombuffer(fbo.read(components=3), dtype=np.uint8)
-    finally:
-        for resource in reversed(resources):
-            resource.release()
-    return pixels.reshape(height, width, 3)[::-1].copy()
+    camera = OrthoCamera.framing(v[np.unique(f)], size, yaw_deg)
+    rgb, _ = render_view(v, f, corner_uv, texture, camera, background=background, ambient=ambient)
+    return rgb

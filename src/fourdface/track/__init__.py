@@ -1,0 +1,19 @@
+"""Landmark tracking with local neighbourhood descriptors (thesis 5.5)."""
+
+from fourdface.track.descriptor import (
+    DescriptorParams,
+    SurfacePoint,
+    TrackFrame,
+    texture_descriptor,
+)
+from fourdface.track.search import PointTracker, SearchParams, SearchResult
+
+__all__ = [
+    "DescriptorParams",
+    "PointTracker",
+    "SearchParams",
+    "SearchResult",
+    "SurfacePoint",
+    "TrackFrame",
+    "texture_descriptor",
+]

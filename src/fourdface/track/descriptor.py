@@ -1,0 +1,395 @@
+"""Local neighbourhood descriptors on a cleaned frame (thesis 5.5.5).
+
+A surface point P of a cleaned frame (a triangle mesh whose vertices carry one uv each in
+its Unified Texture Map) is described by the texture around it *on the surface*, not in
+the UTM (whose orientation changes from frame to frame):
+
+1. the n-ring face neighbourhood of P's face (rings of faces added by shared vertices,
+   Fig. 5.14);
+2. the tangent plane at P, approximated by the area-weighted average normal of those
+   faces, with in-plane axes fixed from the global x axis (the thesis's descriptors are
+   not rotation invariant: head rotation between frames at capture rate is negligible);
+3. the faces orthogonally projected onto that plane and the texture transferred by
+   piecewise-affine warping: every pixel of an r x r grid centred on P is located in a
+   projected triangle (front-most along the normal where the projection folds over), its
+   uv interpolated barycentrically and the UTM sampled bilinearly (Fig. 5.15).
+
+The result is an ``(r, r, 3)`` float array of RGB in [0, 1], NaN where no face of the
+neighbourhood covers a pixel (holes, the mesh boundary, beyond the n rings).
+
+The same rasterisation (:func:`rasterize`) gives, per pixel, the surface point under it
+(face and barycentric coordinates), which the similarity search (:mod:`.search`) uses to
+turn the best-matching pixel back into a point on the surface.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import igl
+import numpy as np
+import numpy.typing as npt
+from scipy import sparse
+
+from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.mesh.surface import barycentric
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+_INSIDE_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class SurfacePoint:
+    """A point on a frame's surface: its face, barycentric coordinates, position and uv."""
+
+    face: int
+    bary: FloatArray
+    xyz: FloatArray
+    uv: FloatArray
+
+
+@dataclass
+class TrackFrame:
+    """One cleaned frame prepared for tracking.
+
+    Attributes
+    ----------
+    vertices, faces
+        The cleaned mesh, mm and 0-based triangle indices.
+    uv
+        ``(n, 2)`` per-vertex UTM coordinates (OBJ convention, v up).
+    texture
+        ``(H, W, 3) float32`` UTM in [0, 1].
+    face_normals, face_areas
+        Unit normals and areas of the faces.
+    median_edge
+        Median edge length, mm (sets the default descriptor size).
+    """
+
+    vertices: FloatArray
+    faces: IntArray
+    uv: FloatArray
+    texture: npt.NDArray[np.float32]
+    face_normals: FloatArray = field(init=False)
+    face_areas: FloatArray = field(init=False)
+    median_edge: float = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float64)
+        self.faces = np.ascontiguousarray(self.faces, dtype=np.int64)
+        self.uv = np.ascontiguousarray(self.uv, dtype=np.float64)
+        if self.uv.shape != (len(self.vertices), 2):
+            raise ValueError(f"uv must have shape ({len(self.vertices)}, 2), got {self.uv.shape}")
+        tri = self.vertices[self.faces]
+        cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        norm = np.linalg.norm(cross, axis=1)
+        self.face_areas = 0.5 * norm
+        self.face_normals = cross / np.maximum(norm, 1e-300)[:, None]
+        edges = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2)
+        self.median_edge = float(np.median(edges))
+
+    @classmethod
+    def from_mesh(cls, mesh: CaptureMesh) -> TrackFrame:
+        """From a cleaned mesh (one uv per vertex, texture = its UTM)."""
+        uv = mesh.vertex_uv()
+        if uv is None:
+            raise ValueError(f"{mesh.source or 'mesh'}: a cleaned frame needs one uv per vertex")
+        image = mesh.texture if mesh.texture is not None else mesh.load_texture()
+        if image is None:
+            raise ValueError(f"{mesh.source or 'mesh'}: a cleaned frame needs its UTM texture")
+        texture = np.asarray(image, dtype=np.float32)[..., :3] / 255.0
+        return cls(mesh.vertices, mesh.faces, uv, texture)
+
+    @classmethod
+    def read(cls, path: str | Path) -> TrackFrame:
+        """Read a cleaned OBJ written by :func:`fourdface.preprocess.preprocess_frame`."""
+        return cls.from_mesh(read_obj(path))
+
+    def surface_point(self, face: int, bary: npt.ArrayLike) -> SurfacePoint:
+        """The point of ``face`` at barycentric coordinates ``bary``, with its uv (5.2.1)."""
+        b = np.asarray(bary, dtype=np.float64)
+        corners = self.faces[face]
+        return SurfacePoint(
+            face=int(face),
+            bary=b,
+            xyz=b @ self.vertices[corners],
+            uv=b @ self.uv[corners],
+        )
+
+    @cached_property
+    def _aabb(self) -> igl.AABB:
+        tree = igl.AABB()
+        tree.init(self.vertices, self.faces)
+        return tree
+
+    @cached_property
+    def vertex_faces(self) -> sparse.csr_matrix:
+        """``(n_vertices, n_faces)`` incidence: row i holds the faces around vertex i."""
+        m = len(self.faces)
+        rows = self.faces.ravel()
+        cols = np.repeat(np.arange(m), 3)
+        incidence = sparse.csr_matrix(
+            (np.ones(3 * m, dtype=bool), (rows, cols)), shape=(len(self.vertices), m)
+        )
+        incidence.sort_indices()
+        return incidence
+
+    @cached_property
+    def gaussian_curvature(self) -> FloatArray:
+        """``(n,)`` Gaussian curvature κ_min κ_max per vertex, 1/mm² (5.5.5, eq. 5.3), from
+        libigl's quadric-fitting principal curvature estimate."""
+        _, _, k1, k2 = igl.principal_curvature(self.vertices, self.faces)[:4]
+        return np.nan_to_num(np.asarray(k1) * np.asarray(k2))
+
+    def closest_points(self, points: npt.ArrayLike) -> list[SurfacePoint]:
+        """The closest surface point to each of ``points`` (shape (k, 3))."""
+        p = np.ascontiguousarray(np.atleast_2d(points), dtype=np.float64)
+        _, face_ids, closest = self._aabb.squared_distance(self.vertices, self.faces, p)
+        face_ids = np.asarray(face_ids, dtype=np.int64)
+        bary = barycentric(closest, self.vertices[self.faces[face_ids]])
+        bary = np.clip(bary, 0.0, 1.0)
+        bary /= bary.sum(axis=1, keepdims=True)
+        return [self.surface_point(int(f), b) for f, b in zip(face_ids, bary, strict=True)]
+
+    def closest_point(self, point: npt.ArrayLike) -> SurfacePoint:
+        """The closest surface point to ``point`` (shape (3,))."""
+        return self.closest_points(np.asarray(point, dtype=np.float64)[None])[0]
+
+
+def ring_faces(frame: TrackFrame, seed_faces: npt.ArrayLike, rings: int) -> IntArray:
+    """The n-ring face neighbourhood of ``seed_faces`` (Fig. 5.14): ring i+1 adds every
+    face sharing a vertex with rings 0..i. ``rings=0`` is the seed faces themselves.
+
+    Grown from the frontier only (the vertices new in the last ring), so the cost is
+    that of the neighbourhood, not of the mesh."""
+    indptr, indices = frame.vertex_faces.indptr, frame.vertex_faces.indices
+    in_faces = np.zeros(len(frame.faces), dtype=bool)
+    in_verts = np.zeros(len(frame.vertices), dtype=bool)
+    new_faces = np.unique(np.asarray(seed_faces, dtype=np.int64))
+    in_faces[new_faces] = True
+    for _ in range(rings):
+        verts = np.unique(frame.faces[new_faces])
+        verts = verts[~in_verts[verts]]
+        if len(verts) == 0:
+            break
+        in_verts[verts] = True
+        starts, stops = indptr[verts], indptr[verts + 1]
+        counts = stops - starts
+        offsets = np.repeat(starts - np.cumsum(counts) + counts, counts)
+        around = indices[np.arange(counts.sum()) + offsets]
+        new_faces = np.unique(around[~in_faces[around]])
+        in_faces[new_faces] = True
+    return np.flatnonzero(in_faces)
+
+
+def tangent_axes(frame: TrackFrame, faces: npt.ArrayLike) -> FloatArray:
+    """Rows (e1, e2, n): the tangent plane of a neighbourhood (area-weighted mean face
+    normal ``n``) with ``e1`` the global x axis projected into it and ``e2 = n x e1``."""
+    f = np.asarray(faces, dtype=np.int64)
+    n = (frame.face_normals[f] * frame.face_areas[f, None]).sum(axis=0)
+    n /= max(np.linalg.norm(n), 1e-300)
+    ref = np.array([1.0, 0.0, 0.0])
+    if abs(ref @ n) > 0.9:  # the plane is nearly perpendicular to x: use y instead
+        ref = np.array([0.0, 1.0, 0.0])
+    e1 = ref - (ref @ n) * n
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    return np.stack([e1, e2, n])
+
+
+@dataclass(frozen=True)
+class Raster:
+    """Faces of a neighbourhood projected onto a plane and rasterised on a square grid.
+
+    ``face[i, j]`` is the face under pixel (row i, column j), -1 where none; ``bary`` its
+    barycentric coordinates there. Pixel (i, j) is centred at
+    ``origin + (j - c) * pixel * e1 - (i - c) * pixel * e2`` (projected), c = (size-1)/2.
+    """
+
+    face: IntArray
+    bary: FloatArray
+    origin: FloatArray
+    axes: FloatArray
+    pixel: float
+
+    @property
+    def size(self) -> int:
+        return int(self.face.shape[0])
+
+    def plane_coords(self, rows: FloatArray, cols: FloatArray) -> FloatArray:
+        """In-plane (e1, e2) coordinates, mm, of (possibly fractional) pixel positions."""
+        c = (self.size - 1) / 2.0
+        return np.stack([(cols - c) * self.pixel, -(rows - c) * self.pixel], axis=-1)
+
+
+def rasterize(
+    frame: TrackFrame,
+    faces: npt.ArrayLike,
+    origin: npt.ArrayLike,
+    axes: FloatArray,
+    pixel: float,
+    size: int,
+) -> Raster:
+    """Project ``faces`` orthogonally onto the plane (``origin``, ``axes``) and find the
+    face and barycentric coordinates under every pixel centre of a ``size`` x ``size``
+    grid of ``pixel`` mm centred on ``origin`` (vectorised over the triangles' bounding
+    boxes; the front-most face along the normal wins where the projection folds)."""
+    f = np.asarray(faces, dtype=np.int64)
+    origin = np.asarray(origin, dtype=np.float64)
+    tri = frame.vertices[frame.faces[f]] - origin  # (m, 3, 3)
+    c = (size - 1) / 2.0
+    col = tri @ axes[0] / pixel + c  # (m, 3) fractional column of each corner
+    row = c - tri @ axes[1] / pixel
+    depth = tri @ axes[2]
+    out_face = np.full((size, size), -1, dtype=np.int64)
+    out_bary = np.zeros((size, size, 3))
+    # signed doubled area in pixel units; drop degenerate projections
+    area = (col[:, 1] - col[:, 0]) * (row[:, 2] - row[:, 0]) - (col[:, 2] - col[:, 0]) * (
+        row[:, 1] - row[:, 0]
+    )
+    keep = np.abs(area) > 1e-12
+    c0 = np.clip(np.ceil(col.min(axis=1)), 0, size).astype(np.int64)
+    c1 = np.clip(np.floor(col.max(axis=1)), -1, size - 1).astype(np.int64)
+    r0 = np.clip(np.ceil(row.min(axis=1)), 0, size).astype(np.int64)
+    r1 = np.clip(np.floor(row.max(axis=1)), -1, size - 1).astype(np.int64)
+    nc = np.where(keep, np.maximum(c1 - c0 + 1, 0), 0)
+    nr = np.where(keep, np.maximum(r1 - r0 + 1, 0), 0)
+    counts = nc * nr
+    total = int(counts.sum())
+    if total == 0:
+        return Raster(out_face, out_bary, origin, axes, pixel)
+    t = np.repeat(np.arange(len(f)), counts)
+    local = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
+    pc = c0[t] + local % nc[t]
+    pr = r0[t] + local // nc[t]
+    # barycentric coordinates of the pixel centres in their candidate triangles
+    x0, x1, x2 = col[t, 0], col[t, 1], col[t, 2]
+    y0, y1, y2 = row[t, 0], row[t, 1], row[t, 2]
+    a = area[t]
+    b1 = ((pc - x0) * (y2 - y0) - (x2 - x0) * (pr - y0)) / a
+    b2 = ((x1 - x0) * (pr - y0) - (pc - x0) * (y1 - y0)) / a
+    b0 = 1.0 - b1 - b2
+    inside = (b0 >= -_INSIDE_EPS) & (b1 >= -_INSIDE_EPS) & (b2 >= -_INSIDE_EPS)
+    t, pc, pr = t[inside], pc[inside], pr[inside]
+    bary = np.stack([b0[inside], b1[inside], b2[inside]], axis=1)
+    z = (bary * depth[t]).sum(axis=1)
+    pid = pr * size + pc
+    order = np.lexsort((-z, pid))  # per pixel, front-most (largest height along n) first
+    pid, t, bary = pid[order], t[order], bary[order]
+    first = np.ones(len(pid), dtype=bool)
+    first[1:] = pid[1:] != pid[:-1]
+    flat_face = out_face.reshape(-1)
+    flat_bary = out_bary.reshape(-1, 3)
+    flat_face[pid[first]] = f[t[first]]
+    flat_bary[pid[first]] = np.clip(bary[first], 0.0, 1.0) / np.clip(bary[first], 0.0, 1.0).sum(
+        axis=1, keepdims=True
+    )
+    return Raster(out_face, out_bary, origin, axes, pixel)
+
+
+def sample_texture(texture: npt.NDArray[np.float32], uv: FloatArray) -> FloatArray:
+    """Bilinear samples of an ``(H, W, 3)`` image at OBJ-convention uv (v up), (..., 3)."""
+    h, w = texture.shape[:2]
+    x = np.clip(uv[..., 0] * w - 0.5, 0.0, w - 1.0)
+    y = np.clip((1.0 - uv[..., 1]) * h - 0.5, 0.0, h - 1.0)
+    x0 = np.minimum(np.floor(x).astype(np.int64), w - 2)
+    y0 = np.minimum(np.floor(y).astype(np.int64), h - 2)
+    fx = (x - x0)[..., None]
+    fy = (y - y0)[..., None]
+    top = texture[y0, x0] * (1 - fx) + texture[y0, x0 + 1] * fx
+    bottom = texture[y0 + 1, x0] * (1 - fx) + texture[y0 + 1, x0 + 1] * fx
+    return np.asarray(top * (1 - fy) + bottom * fy, dtype=np.float64)
+
+
+def raster_texture(frame: TrackFrame, raster: Raster) -> FloatArray:
+    """The texture under every pixel of a raster, ``(size, size, 3)``, NaN off the faces."""
+    covered = raster.face >= 0
+    out = np.full((*raster.face.shape, 3), np.nan)
+    corners = frame.faces[raster.face[covered]]  # (k, 3)
+    uv = np.einsum("kj,kjd->kd", raster.bary[covered], frame.uv[corners])
+    out[covered] = sample_texture(frame.texture, uv)
+    return out
+
+
+def raster_curvature(frame: TrackFrame, raster: Raster) -> FloatArray:
+    """Gaussian curvature under every pixel, ``(size, size, 1)`` 1/mm², barycentrically
+    interpolated from the vertices (5.5.5), NaN off the faces."""
+    covered = raster.face >= 0
+    out = np.full((*raster.face.shape, 1), np.nan)
+    corners = frame.faces[raster.face[covered]]
+    out[covered, 0] = np.einsum("kj,kj->k", raster.bary[covered], frame.gaussian_curvature[corners])
+    return out
+
+
+def raster_feature(frame: TrackFrame, raster: Raster, feature: str) -> FloatArray:
+    """The ``texture`` (r, r, 3) or ``curvature`` (r, r, 1) under a raster's pixels."""
+    if feature == "texture":
+        return raster_texture(frame, raster)
+    if feature == "curvature":
+        return raster_curvature(frame, raster)
+    raise ValueError(f"unknown feature {feature!r}; expected 'texture' or 'curvature'")
+
+
+def raster_points(frame: TrackFrame, raster: Raster) -> FloatArray:
+    """The surface point under every pixel, ``(size, size, 3)`` mm, NaN off the faces."""
+    covered = raster.face >= 0
+    out = np.full((*raster.face.shape, 3), np.nan)
+    corners = frame.faces[raster.face[covered]]
+    out[covered] = np.einsum("kj,kjd->kd", raster.bary[covered], frame.vertices[corners])
+    return out
+
+
+@dataclass(frozen=True)
+class DescriptorParams:
+    """Parameters of the texture descriptor (thesis 7.2: 8 rings).
+
+    ``resolution`` is r (pixels a side); ``half_width_mm`` the half side of the square on
+    the tangent plane, None for ``half_width_rings`` x rings x the frame's median edge
+    (the square then lies inside the projected n-ring disk).
+    """
+
+    rings: int = 8
+    resolution: int = 16
+    half_width_mm: float | None = None
+    half_width_rings: float = 0.45
+
+    def half_width(self, frame: TrackFrame) -> float:
+        if self.half_width_mm is not None:
+            return float(self.half_width_mm)
+        return self.half_width_rings * self.rings * frame.median_edge
+
+    def pixel(self, frame: TrackFrame) -> float:
+        return 2.0 * self.half_width(frame) / self.resolution
+
+    def fixed(self, frame: TrackFrame) -> DescriptorParams:
+        """The same parameters with the square's size resolved on ``frame`` (fixed for a
+        whole track, so every descriptor of a point has the same pixel size)."""
+        return DescriptorParams(self.rings, self.resolution, self.half_width(frame))
+
+
+def descriptor_raster(
+    frame: TrackFrame,
+    point: SurfacePoint,
+    rings: int,
+    pixel: float,
+    size: int,
+    axes: FloatArray | None = None,
+) -> Raster:
+    """The rasterised n-ring neighbourhood of ``point`` on its tangent plane."""
+    faces = ring_faces(frame, [point.face], rings)
+    if axes is None:
+        axes = tangent_axes(frame, faces)
+    return rasterize(frame, faces, point.xyz, axes, pixel, size)
+
+
+def texture_descriptor(
+    frame: TrackFrame, point: SurfacePoint, params: DescriptorParams
+) -> FloatArray:
+    """D(P): the ``(r, r, 3)`` texture descriptor of a surface point (5.5.5), NaN where
+    the neighbourhood does not cover the square."""
+    raster = descriptor_raster(frame, point, params.rings, params.pixel(frame), params.resolution)
+    return raster_texture(frame, raster)

@@ -1,0 +1,171 @@
+"""Tracking error against ground truth, in % of the inter-ocular distance (thesis 5.7.1).
+
+Errors are Euclidean distances between tracked and true landmarks, divided by the true
+inter-ocular distance of the frame (outer eye corners). Besides mean and 95th percentile
+per landmark group, the thesis's own protocols are reproduced on synthetic truth:
+every 20th frame of 4 smile sequences (thesis: 4.08 % IOD) and the first, middle and last
+frame of every psych smile (thesis: 3.96 %); its repeated manual annotation differed by
+3.52 %. Drift is the least-squares slope of the per-frame mean error over time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+import pandas as pd
+
+from fourdface.errors import FourDFaceError
+from fourdface.io.landmarks import (
+    LANDMARK_NAMES,
+    inter_ocular_distance,
+    landmark_groups,
+    read_landmark_track,
+)
+
+THESIS_PCT_IOD = {
+    "every_20th_4_sequences": 4.08,
+    "first_middle_last": 3.96,
+    "repeat_annotation": 3.52,
+}
+"""The thesis's figures (5.7.1), % IOD."""
+
+
+def landmark_group_of() -> dict[str, str]:
+    """The group (eyes, nose, lips_outer, lips_inner, chin) of every landmark name."""
+    return {name: group for group, names in landmark_groups().items() for name in names}
+
+
+def tracking_errors(tracked: npt.ArrayLike, truth: npt.ArrayLike) -> pd.DataFrame:
+    """Per-frame, per-landmark error of a track.
+
+    Parameters
+    ----------
+    tracked, truth
+        ``(F, 28, 3)`` landmarks, mm, frames 0..F-1.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``frame, landmark, group, error_mm, error_pct_iod``, ``F * 28`` rows.
+    """
+    tracked = np.asarray(tracked, dtype=np.float64)
+    truth = np.asarray(truth, dtype=np.float64)
+    if tracked.shape != truth.shape:
+        raise ValueError(f"tracked {tracked.shape} and truth {truth.shape} differ in shape")
+    error = np.linalg.norm(tracked - truth, axis=2)
+    iod = np.asarray(inter_ocular_distance(truth)).reshape(-1, 1)
+    n = len(tracked)
+    groups = landmark_group_of()
+    return pd.DataFrame(
+        {
+            "frame": np.repeat(np.arange(n), len(LANDMARK_NAMES)),
+            "landmark": np.tile(LANDMARK_NAMES, n),
+            "group": np.tile([groups[name] for name in LANDMARK_NAMES], n),
+            "error_mm": error.ravel(),
+            "error_pct_iod": (100.0 * error / iod).ravel(),
+        }
+    )
+
+
+def drift_per_s(errors: pd.DataFrame, fps: float) -> float:
+    """Slope of the per-frame mean error over time, % IOD per second."""
+    per_frame = errors.groupby("frame")["error_pct_iod"].mean()
+    if len(per_frame) < 2:
+        return 0.0
+    return float(np.polyfit(per_frame.index.to_numpy() / fps, per_frame.to_numpy(), 1)[0])
+
+
+def summarise(errors: pd.DataFrame) -> pd.DataFrame:
+    """Mean and 95th percentile error per landmark group and over all landmarks.
+
+    ``errors`` may hold several sequences (any extra columns are ignored).
+    """
+    rows = []
+    for group, part in [*errors.groupby("group", sort=False), ("all", errors)]:
+        e = part["error_pct_iod"]
+        rows.append(
+            {
+                "group": group,
+                "n": len(e),
+                "mean_pct_iod": e.mean(),
+                "p95_pct_iod": e.quantile(0.95),
+                "mean_mm": part["error_mm"].mean(),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def thesis_protocols(errors: Mapping[str, pd.DataFrame], psych: list[str]) -> dict[str, float]:
+    """The thesis's evaluation protocols (5.7.1) on per-sequence errors, % IOD.
+
+    ``errors`` maps sequence name to :func:`tracking_errors`; ``psych`` lists the psych
+    smile sequences in order (the first four make the every-20th-frame protocol).
+    """
+    every, fml = [], []
+    for name in psych:
+        e = errors[name]
+        n = int(e["frame"].max()) + 1
+        if name in psych[:4]:
+            every.append(e.loc[e["frame"] % 20 == 0, "error_pct_iod"])
+        fml.append(e.loc[e["frame"].isin([0, n // 2, n - 1]), "error_pct_iod"])
+    out = {}
+    if every:
+        out["every_20th_4_sequences"] = float(pd.concat(every).mean())
+    if fml:
+        out["first_middle_last"] = float(pd.concat(fml).mean())
+    return out
+
+
+def evaluate_tracks(
+    tracks: Mapping[str, str | Path], truth: Mapping[str, str | Path]
+) -> pd.DataFrame:
+    """Per-frame, per-landmark errors of several sequences' track files against truth.
+
+    ``tracks`` and ``truth`` map sequence name to a landmark-track file (frames 0..F-1,
+    :func:`fourdface.io.landmarks.read_landmark_track`). Returns :func:`tracking_errors`
+    with a ``sequence`` column first.
+    """
+    parts = []
+    for name, path in tracks.items():
+        frames, points, _ = read_landmark_track(path)
+        true_frames, true_points, _ = read_landmark_track(truth[name])
+        if not np.array_equal(frames, true_frames):
+            raise FourDFaceError(
+                f"{path}: tracks frames {frames[0]}..{frames[-1]} ({len(frames)}) but the truth "
+                f"{truth[name]} has {true_frames[0]}..{true_frames[-1]} ({len(true_frames)})"
+            )
+        errors = tracking_errors(points, true_points)
+        errors.insert(0, "sequence", name)
+        parts.append(errors)
+    return pd.concat(parts, ignore_index=True)
+
+
+def tracking_summary(errors: pd.DataFrame, psych: list[str], fps: float) -> pd.DataFrame:
+    """The summary table beside ``results/eval/tracking_<dataset>.csv``.
+
+    Rows ``metric, group, value, thesis``: mean and p95 error per landmark group and
+    overall (% IOD); the thesis protocols over ``psych`` (psych smile sequences, if any);
+    the drift (% IOD per second) of the longest sequence; values the thesis reported
+    beside them.
+    """
+    rows = []
+    for _, r in summarise(errors).iterrows():
+        rows.append({"metric": "mean_pct_iod", "group": r["group"], "value": r["mean_pct_iod"]})
+        rows.append({"metric": "p95_pct_iod", "group": r["group"], "value": r["p95_pct_iod"]})
+    by_sequence = {name: part for name, part in errors.groupby("sequence", sort=False)}
+    for name, value in thesis_protocols(
+        by_sequence, [s for s in psych if s in by_sequence]
+    ).items():
+        rows.append({"metric": name, "group": "all", "value": value})
+    longest = max(by_sequence, key=lambda name: by_sequence[name]["frame"].max())
+    drift = drift_per_s(by_sequence[longest], fps)
+    rows.append({"metric": f"drift_pct_iod_per_s:{longest}", "group": "all", "value": drift})
+    table = pd.DataFrame(rows)
+    table["thesis"] = table["metric"].map(THESIS_PCT_IOD)
+    table.loc[(table["metric"] == "mean_pct_iod") & (table["group"] == "all"), "thesis"] = (
+        THESIS_PCT_IOD["first_middle_last"]
+    )
+    return table

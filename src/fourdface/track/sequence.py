@@ -1,0 +1,260 @@
+"""Tracking the 28 landmarks through a sequence of cleaned frames (thesis 5.5).
+
+The frames of a sequence share no correspondence (each was captured and cleaned on its
+own); the one annotated frame gives the 28 landmarks, which are tracked forwards to the
+last frame and backwards to the first, each direction starting afresh from the
+annotation. A frame whose cleaning failed has been replaced by the nearest cleaned frame
+(4.7; the clean stage's ``qc.csv`` says which), so it is tracked on that frame's surface.
+
+The result is a named landmark table: ``frame, landmark, x, y, z`` (mm, on the frame's
+surface), ``u, v`` (the point in that frame's UTM, from barycentric coordinates, 5.2.1),
+``score`` (the best window's SSD or PCA distance; 0 on the annotated frame) and
+``source_frame`` (the cleaned frame tracked on).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import pandas as pd
+
+from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.landmarks import (
+    LANDMARK_NAMES,
+    check_landmark_array,
+    read_landmark_track,
+    read_landmarks,
+    write_landmark_track,
+)
+from fourdface.io.manifest import frame_name
+from fourdface.track.descriptor import DescriptorParams, TrackFrame
+from fourdface.track.search import PointTracker, SearchParams
+
+log = logging.getLogger(__name__)
+
+
+def search_params(track: Mapping[str, Any]) -> SearchParams:
+    """:class:`SearchParams` from the ``track`` section of the configuration."""
+    return SearchParams(
+        descriptor=DescriptorParams(rings=int(track["rings"]), resolution=track["descriptor_size"]),
+        features=tuple(track["features"]),
+        measure=track["measure"],
+        coefficient=float(track["coefficient"]),
+        buffer=int(track["buffer"]),
+    )
+
+
+def read_annotation(path: str | Path, frame: int | None = None) -> tuple[int, np.ndarray]:
+    """The annotated frame index and its ``(28, 3)`` landmarks from a landmark file.
+
+    A file with a ``frame`` column names its frame (it must hold exactly one unless
+    ``frame`` picks one); a file without one needs ``frame``.
+
+    Raises
+    ------
+    CaptureFormatError
+        If the file is malformed (missing, extra, unnamed or duplicated landmarks, bad
+        coordinates), holds several frames and none is chosen, or has no frame index.
+    """
+    path = Path(path)
+    header = pd.read_csv(path, nrows=0).columns if path.is_file() else []
+    if "frame" not in header:
+        if frame is None:
+            raise CaptureFormatError(path, "has no frame column; say which frame it annotates")
+        return int(frame), read_landmarks(path)
+    frames, points, _ = read_landmark_track(path)
+    if frame is None:
+        if len(frames) != 1:
+            raise CaptureFormatError(
+                path, f"holds {len(frames)} frames ({frames[0]}..{frames[-1]}); choose one"
+            )
+        return int(frames[0]), points[0]
+    hit = np.flatnonzero(frames == frame)
+    if hit.size == 0:
+        raise CaptureFormatError(path, f"has no landmarks for frame {frame}")
+    return int(frame), points[hit[0]]
+
+
+def cleaned_frame_paths(clean_dir: str | Path) -> list[Path]:
+    """The cleaned OBJ to track on for every frame of a sequence, index = frame.
+
+    ``clean_dir`` is a sequence's clean-stage folder: chunk folders of
+    ``frame_NNNNN.obj`` and, when the workflow wrote it, ``qc.csv``, whose
+    ``source_chunk``/``source_frame`` name the replacement of a failed frame (4.7).
+    Without ``qc.csv``, every ``frame_NNNNN.obj`` below ``clean_dir`` is a frame and the
+    indices must run 0..n-1 without gaps.
+    """
+    clean_dir = Path(clean_dir)
+    qc_path = clean_dir / "qc.csv"
+    if qc_path.is_file():
+        qc = pd.read_csv(qc_path, dtype={"source_chunk": str})
+        missing = {"frame", "source_frame", "source_chunk"} - set(qc.columns)
+        if missing:
+            raise CaptureFormatError(qc_path, f"lacks column(s) {sorted(missing)}")
+        qc = qc.sort_values("frame")
+        if not np.array_equal(qc["frame"].to_numpy(), np.arange(len(qc))):
+            raise CaptureFormatError(qc_path, "frames must run 0..n-1 without gaps")
+        if qc["source_frame"].isna().any():
+            raise FourDFaceError(f"{qc_path}: no frame of the sequence could be cleaned")
+        paths = [
+            clean_dir / str(chunk).zfill(4) / f"{frame_name(int(src))}.obj"
+            for chunk, src in zip(qc["source_chunk"], qc["source_frame"], strict=True)
+        ]
+    else:
+        found = sorted(clean_dir.rglob("frame_*.obj"))
+        index = [int(p.stem.split("_")[-1]) for p in found]
+        if not found or sorted(index) != list(range(len(found))):
+            raise FourDFaceError(
+                f"{clean_dir}: expected cleaned frames frame_00000.obj .. without gaps "
+                f"(found {len(found)})"
+            )
+        paths = [p for _, p in sorted(zip(index, found, strict=True))]
+    absent = [p for p in paths if not p.is_file()]
+    if absent:
+        raise FourDFaceError(f"{clean_dir}: cleaned frame missing: {absent[0]}")
+    return paths
+
+
+@dataclass(frozen=True)
+class Tracks:
+    """The 28 landmarks of every frame of a sequence.
+
+    ``points (F, 28, 3)`` mm, ``uv (F, 28, 2)`` in each frame's UTM, ``score (F, 28)``,
+    ``source_frame (F,)`` the cleaned frame tracked on; frames are 0..F-1.
+    """
+
+    points: np.ndarray
+    uv: np.ndarray
+    score: np.ndarray
+    source_frame: np.ndarray
+    annotated_frame: int
+    seconds: float
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.points)
+
+    def write(self, path: str | Path) -> Path:
+        """Write the named landmark table (see the module docstring)."""
+        frames = np.arange(self.n_frames)
+        extras = pd.DataFrame(
+            {
+                "frame": np.repeat(frames, len(LANDMARK_NAMES)),
+                "landmark": np.tile(LANDMARK_NAMES, self.n_frames),
+                "u": self.uv[..., 0].ravel(),
+                "v": self.uv[..., 1].ravel(),
+                "score": self.score.ravel(),
+                "source_frame": np.repeat(self.source_frame, len(LANDMARK_NAMES)),
+            }
+        )
+        return write_landmark_track(path, frames, self.points, extras)
+
+
+def source_frames(paths: Sequence[Path]) -> np.ndarray:
+    return np.array([int(p.stem.split("_")[-1]) for p in paths], dtype=np.int64)
+
+
+def track_sequence(
+    paths: Sequence[str | Path],
+    annotated_frame: int,
+    landmarks: npt.ArrayLike,
+    params: SearchParams | None = None,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> Tracks:
+    """Track 28 landmarks through a sequence, forwards and backwards from its annotation.
+
+    Parameters
+    ----------
+    paths
+        The cleaned OBJ of every frame, index = frame (:func:`cleaned_frame_paths`).
+    annotated_frame
+        Index of the annotated frame.
+    landmarks
+        ``(28, 3)`` annotated landmarks, mm (snapped onto the annotated frame's surface).
+    params
+        Search parameters (default: thesis 7.2).
+    progress
+        Called with (frames done, frames in all) after every frame.
+
+    Raises
+    ------
+    FourDFaceError
+        If the annotated frame lies outside the sequence.
+    CaptureFormatError
+        If ``landmarks`` is not 28 finite points.
+    """
+    paths = [Path(p) for p in paths]
+    n = len(paths)
+    if not 0 <= annotated_frame < n:
+        raise FourDFaceError(
+            f"annotated frame {annotated_frame} lies outside the sequence's {n} frames (0..{n - 1})"
+        )
+    landmarks = check_landmark_array(landmarks, "annotated landmarks")
+    params = params or SearchParams()
+    start = time.perf_counter()
+    points = np.empty((n, len(LANDMARK_NAMES), 3))
+    uv = np.empty((n, len(LANDMARK_NAMES), 2))
+    score = np.zeros((n, len(LANDMARK_NAMES)))
+    anchor = TrackFrame.read(paths[annotated_frame])
+    done = 1
+    for direction in (range(annotated_frame + 1, n), range(annotated_frame - 1, -1, -1)):
+        trackers = [PointTracker(anchor, p, params) for p in landmarks]
+        points[annotated_frame] = [t.point.xyz for t in trackers]
+        uv[annotated_frame] = [t.point.uv for t in trackers]
+        for k in direction:
+            frame = TrackFrame.read(paths[k])
+            initial = frame.closest_points([t.point.xyz for t in trackers])
+            for i, (tracker, guess) in enumerate(zip(trackers, initial, strict=True)):
+                result = tracker.step(frame, guess)
+                points[k, i], uv[k, i], score[k, i] = (
+                    result.point.xyz,
+                    result.point.uv,
+                    result.score,
+                )
+            done += 1
+            if progress is not None:
+                progress(done, n)
+    seconds = time.perf_counter() - start
+    return Tracks(points, uv, score, source_frames(paths), annotated_frame, seconds)
+
+
+def track_cleaned_sequence(
+    clean_dir: str | Path,
+    annotation: str | Path,
+    output: str | Path,
+    track: Mapping[str, Any],
+    *,
+    frame: int | None = None,
+) -> Tracks:
+    """Track a sequence's cleaned frames from its annotation file and write the table.
+
+    ``track`` is the ``track`` section of the configuration; ``frame`` the annotated
+    frame when the annotation file has no frame column. Progress is logged every 10 %.
+    """
+    paths = cleaned_frame_paths(clean_dir)
+    annotated, landmarks = read_annotation(annotation, frame)
+    step = max(1, len(paths) // 10)
+
+    def report(done: int, total: int) -> None:
+        if done % step == 0 or done == total:
+            log.info("%s: tracked %d/%d frames", clean_dir, done, total)
+
+    tracks = track_sequence(paths, annotated, landmarks, search_params(track), progress=report)
+    tracks.write(output)
+    log.info(
+        "%s: %d frames in %.1f s (%.1f frames/s) from frame %d",
+        clean_dir,
+        tracks.n_frames,
+        tracks.seconds,
+        tracks.n_frames / max(tracks.seconds, 1e-9),
+        annotated,
+    )
+    return tracks

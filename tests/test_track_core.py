@@ -1,0 +1,195 @@
+"""Landmark tracking (thesis 5.5) on a short synthetic smile, against its ground truth."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pandas as pd
+import pytest
+from synthetic_config import micro_raw
+
+from fourdface.cli import main
+from fourdface.config import resolve_config
+from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track, write_landmarks
+from fourdface.preprocess import preprocess_frame
+from fourdface.synth import face
+from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.plan import plan_manifest
+from fourdface.track import DescriptorParams, PointTracker, SearchParams, TrackFrame
+from fourdface.track.evaluate import summarise, tracking_errors
+from fourdface.track.flow import track_sequence_flow
+from fourdface.track.search import lincomb_weights, ssd_map
+from fourdface.track.sequence import (
+    cleaned_frame_paths,
+    read_annotation,
+    search_params,
+    track_sequence,
+)
+
+N_FRAMES = 7
+MIDDLE = 3
+
+
+@pytest.fixture(scope="module")
+def smile(tmp_path_factory):
+    """Seven consecutive cleaned frames of a synthetic smile (3000 vertices, 15 fps, UTM
+    512 px: the `default` preset's resolution) and their true landmarks."""
+    raw_config = micro_raw()
+    raw_config["presets"]["micro"]["synth"].update(
+        vertices=3000,
+        atlas_size=512,
+        fps=15,
+        psych_duration_s={"mean": 2, "sd": 0.1, "min": 1.8, "max": 2.2},
+    )
+    raw_config["presets"]["micro"]["utm"] = {"size": 512}
+    config = resolve_config(raw_config, "micro")
+    raw = tmp_path_factory.mktemp("raw")
+    clean = tmp_path_factory.mktemp("clean")
+    seq = plan_manifest(config).get("psych", "A_D_closed_01")
+    identity = face.identity_for(seq.subject, config["seed"])
+    expression = expression_track(config, sequence_scenario(config, seq))
+    start = seq.n_frames // 6  # the onset, where the landmarks move most
+    truth = []
+    for k in range(N_FRAMES):
+        generate_frame(config, seq, identity, expression.at(start + k), k, raw, raw)
+        preprocess_frame(
+            raw / f"frame_{k:05d}.obj",
+            clean / f"frame_{k:05d}.obj",
+            clean=config["clean"],
+            utm=config["utm"],
+        )
+        truth.append(face.landmarks(identity, expression.at(start + k)))
+    return config, clean, np.array(truth)
+
+
+def test_ssd_map_is_the_masked_mean_squared_difference() -> None:
+    rng = np.random.default_rng(0)
+    pattern, space = rng.random((5, 5, 3)), rng.random((9, 9, 3))
+    pattern[0, 0] = np.nan
+    space[4, 4] = np.nan
+    scores = ssd_map(pattern, space)
+    i, j = 2, 3
+    window = space[i : i + 5, j : j + 5]
+    both = ~np.isnan(pattern).any(axis=2) & ~np.isnan(window).any(axis=2)
+    expected = ((window - pattern)[both] ** 2).sum() / both.sum()
+    assert scores.shape == (5, 5)
+    assert scores[i, j] == pytest.approx(expected, rel=1e-5)
+    assert np.argmin(ssd_map(space[2:7, 3:8], space)) == np.ravel_multi_index((2, 3), (5, 5))
+
+
+def test_lincomb_weights_decrease_quadratically() -> None:
+    w = lincomb_weights(10, 2.0)
+    assert w.sum() == pytest.approx(1.0)
+    assert np.all(np.diff(w) < 0)
+    assert w[0] / w[-1] == pytest.approx(100.0)
+
+
+@pytest.mark.parametrize(
+    ("measure", "features"),
+    [("ssd", ("texture",)), ("pca", ("texture",)), ("lincomb", ("texture", "curvature"))],
+)
+def test_every_measure_finds_a_point_in_its_own_frame(smile, measure, features) -> None:
+    _config, clean, truth = smile
+    frame = TrackFrame.read(clean / "frame_00000.obj")
+    params = SearchParams(descriptor=DescriptorParams(rings=6), measure=measure, features=features)
+    tracker = PointTracker(frame, truth[0, 8], params)
+    start = tracker.point.xyz
+    for _ in range(3):  # the pca measure needs two descriptors before it is used
+        result = tracker.step(frame)
+    assert np.linalg.norm(result.point.xyz - start) < 1.0  # mm, on a 6 mm-edge mesh
+
+
+def test_tracks_forwards_and_backwards_from_a_middle_frame(smile, tmp_path) -> None:
+    config, clean, truth = smile
+    paths = cleaned_frame_paths(clean)
+    tracks = track_sequence(paths, MIDDLE, truth[MIDDLE], search_params(config["track"]))
+    errors = tracking_errors(tracks.points, truth)
+    summary = summarise(errors).set_index("group")
+    motion = np.linalg.norm(truth - truth[MIDDLE], axis=2).mean(axis=1)  # mm per frame
+    tracked = errors.groupby("frame")["error_mm"].mean()
+    # measured: mean 1.1 % IOD (eyes 1.3, nose 1.2, lips 1.0, chin 0.8), p95 2.8 %; the
+    # first frame lies 2.2 % IOD from the middle one and is tracked to 1.5 %
+    assert summary.loc["all", "mean_pct_iod"] < 1.5
+    assert summary.loc["all", "p95_pct_iod"] < 4.0
+    assert summary.loc["eyes", "mean_pct_iod"] < 1.8
+    assert tracked[0] < 0.85 * motion[0]  # better than not tracking
+    assert {0, N_FRAMES - 1} <= set(tracked.index)
+    # every tracked point lies on its frame's surface, its uv in the frame's UTM (5.2.1)
+    last = TrackFrame.read(paths[0])
+    on_surface = last.closest_points(tracks.points[0])
+    assert np.allclose([p.xyz for p in on_surface], tracks.points[0], atol=1e-6)
+    assert np.allclose([p.uv for p in on_surface], tracks.uv[0], atol=1e-6)
+    out = tracks.write(tmp_path / "tracks.csv")
+    frames, points, extras = read_landmark_track(out)
+    assert np.array_equal(frames, np.arange(N_FRAMES)) and np.allclose(points, tracks.points)
+    assert {"u", "v", "score", "source_frame"} <= set(extras.columns)
+    assert (extras.loc[extras["frame"] == MIDDLE, "score"] == 0).all()
+
+
+def test_optical_flow_baseline_tracks_the_same_sequence(smile) -> None:
+    _config, clean, truth = smile
+    tracks = track_sequence_flow(cleaned_frame_paths(clean), MIDDLE, truth[MIDDLE], size=384)
+    summary = summarise(tracking_errors(tracks.points, truth)).set_index("group")
+    assert summary.loc["all", "mean_pct_iod"] < 3.0  # measured: 2.0 % IOD
+
+
+def test_failed_frames_are_tracked_on_their_replacement(smile, tmp_path) -> None:
+    _, clean, _ = smile
+    for k in range(3):
+        (tmp_path / "0000").mkdir(exist_ok=True)
+        for ext in ("obj", "mtl", "png"):
+            src = clean / f"frame_{k:05d}.{ext}"
+            (tmp_path / "0000" / src.name).write_bytes(src.read_bytes())
+    qc = pd.DataFrame(
+        {
+            "frame": [0, 1, 2],
+            "ok": [True, False, True],
+            "source_frame": [0, 0, 2],
+            "source_chunk": ["0000"] * 3,
+        }
+    )
+    qc.to_csv(tmp_path / "qc.csv", index=False)
+    paths = cleaned_frame_paths(tmp_path)
+    assert [p.name for p in paths] == ["frame_00000.obj", "frame_00000.obj", "frame_00002.obj"]
+
+
+def test_bad_landmark_files_and_frames_are_clear_errors(smile, tmp_path) -> None:
+    _, clean, truth = smile
+    good = tmp_path / "good.csv"
+    write_landmarks(good, truth[0])
+    with pytest.raises(CaptureFormatError, match="no frame column"):
+        read_annotation(good)
+    assert read_annotation(good, frame=2)[0] == 2
+    table = pd.read_csv(good)
+    table.insert(0, "frame", 0)
+    table.drop(index=5).to_csv(missing := tmp_path / "missing.csv", index=False)
+    with pytest.raises(CaptureFormatError, match=str(missing.name)):
+        read_annotation(missing)
+    extra = pd.concat([table, table.iloc[[0]].assign(landmark="ear_l")])
+    extra.to_csv(extra_path := tmp_path / "extra.csv", index=False)
+    with pytest.raises(CaptureFormatError, match="ear_l"):
+        read_annotation(extra_path)
+    unnamed = copy.deepcopy(table)
+    unnamed.loc[3, "landmark"] = ""
+    unnamed.to_csv(unnamed_path := tmp_path / "unnamed.csv", index=False)
+    with pytest.raises(CaptureFormatError):
+        read_annotation(unnamed_path)
+    with pytest.raises(FourDFaceError, match="outside the sequence"):
+        track_sequence(cleaned_frame_paths(clean), N_FRAMES, truth[0])
+    with pytest.raises(CaptureFormatError):
+        track_sequence(cleaned_frame_paths(clean), 0, truth[0, :27])
+
+
+def test_track_command_writes_the_named_table(smile, tmp_path, capsys) -> None:
+    _, clean, truth = smile
+    init = tmp_path / "init.csv"
+    write_landmarks(init, truth[MIDDLE])
+    out = tmp_path / "tracks.csv"
+    args = ["track", str(clean), "--init", str(init), "--frame", str(MIDDLE), "-o", str(out)]
+    assert main([*args, "--preset", "tiny", "--measure", "ssd"]) == 0
+    table = pd.read_csv(out)
+    assert list(table.columns[:5]) == ["frame", "landmark", "x", "y", "z"]
+    assert len(table) == N_FRAMES * len(LANDMARK_NAMES)
+    assert "28 landmarks x 7 frames" in capsys.readouterr().out
