@@ -17,7 +17,7 @@ from fourdface.preprocess import preprocess_frame
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest
-from fourdface.track import DescriptorParams, PointTracker, SearchParams, TrackFrame
+from fourdface.track import DescriptorParams, LandmarkTracker, SearchParams, TrackFrame
 from fourdface.track.evaluate import summarise, tracking_errors
 from fourdface.track.flow import track_sequence_flow
 from fourdface.track.search import lincomb_weights, ssd_map
@@ -94,11 +94,12 @@ def test_every_measure_finds_a_point_in_its_own_frame(smile, measure, features) 
     _config, clean, truth = smile
     frame = TrackFrame.read(clean / "frame_00000.obj")
     params = SearchParams(descriptor=DescriptorParams(rings=6), measure=measure, features=features)
-    tracker = PointTracker(frame, truth[0, 8], params)
-    start = tracker.point.xyz
+    tracker = LandmarkTracker(frame, truth[0], params)
+    start = np.array([q.xyz for q in tracker.points])
     for _ in range(3):  # the pca measure needs two descriptors before it is used
-        result = tracker.step(frame)
-    assert np.linalg.norm(result.point.xyz - start) < 1.0  # mm, on a 6 mm-edge mesh
+        results = tracker.step(frame)
+    moved = np.linalg.norm([res.point.xyz for res in results] - start, axis=1)
+    assert np.median(moved) < 0.5  # mm, on a 6 mm-edge mesh
 
 
 def test_tracks_forwards_and_backwards_from_a_middle_frame(smile, tmp_path) -> None:

@@ -6,11 +6,11 @@ from fourdface.track.descriptor import (
     TrackFrame,
     texture_descriptor,
 )
-from fourdface.track.search import PointTracker, SearchParams, SearchResult
+from fourdface.track.search import LandmarkTracker, SearchParams, SearchResult
 
 __all__ = [
     "DescriptorParams",
-    "PointTracker",
+    "LandmarkTracker",
     "SearchParams",
     "SearchResult",
     "SurfacePoint",

@@ -17,7 +17,7 @@ the UTM (whose orientation changes from frame to frame):
 The result is an ``(r, r, 3)`` float array of RGB in [0, 1], NaN where no face of the
 neighbourhood covers a pixel (holes, the mesh boundary, beyond the n rings).
 
-The same rasterisation (:func:`rasterize`) gives, per pixel, the surface point under it
+The same rasterisation (:func:`rasterize_many`) gives, per pixel, the surface point under it
 (face and barycentric coordinates), which the similarity search (:mod:`.search`) uses to
 turn the best-matching pixel back into a point on the surface.
 """
@@ -226,27 +226,34 @@ class Raster:
         return np.stack([(cols - c) * self.pixel, -(rows - c) * self.pixel], axis=-1)
 
 
-def rasterize(
+def rasterize_many(
     frame: TrackFrame,
-    faces: npt.ArrayLike,
-    origin: npt.ArrayLike,
-    axes: FloatArray,
+    face_sets: list[IntArray],
+    origins: npt.ArrayLike,
+    axes: npt.ArrayLike,
     pixel: float,
     size: int,
-) -> Raster:
-    """Project ``faces`` orthogonally onto the plane (``origin``, ``axes``) and find the
-    face and barycentric coordinates under every pixel centre of a ``size`` x ``size``
-    grid of ``pixel`` mm centred on ``origin`` (vectorised over the triangles' bounding
-    boxes; the front-most face along the normal wins where the projection folds)."""
-    f = np.asarray(faces, dtype=np.int64)
-    origin = np.asarray(origin, dtype=np.float64)
-    tri = frame.vertices[frame.faces[f]] - origin  # (m, 3, 3)
+) -> list[Raster]:
+    """Rasterise several neighbourhoods at once (one vectorised pass over all of them).
+
+    Neighbourhood l, the faces ``face_sets[l]``, is projected orthogonally onto the plane
+    through ``origins[l]`` with rows ``axes[l]`` = (e1, e2, n); the face and barycentric
+    coordinates under every pixel centre of a ``size`` x ``size`` grid of ``pixel`` mm
+    centred on the origin are found over the triangles' bounding boxes, the front-most
+    face along n winning where the projection folds over.
+    """
+    origins = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
+    axes = np.asarray(axes, dtype=np.float64).reshape(-1, 3, 3)
+    n_sets = len(face_sets)
+    f = np.concatenate([np.asarray(s, dtype=np.int64) for s in face_sets])
+    lid = np.repeat(np.arange(n_sets), [len(s) for s in face_sets])
+    tri = frame.vertices[frame.faces[f]] - origins[lid][:, None, :]  # (m, 3, 3)
     c = (size - 1) / 2.0
-    col = tri @ axes[0] / pixel + c  # (m, 3) fractional column of each corner
-    row = c - tri @ axes[1] / pixel
-    depth = tri @ axes[2]
-    out_face = np.full((size, size), -1, dtype=np.int64)
-    out_bary = np.zeros((size, size, 3))
+    col = np.einsum("mkd,md->mk", tri, axes[lid, 0]) / pixel + c  # fractional columns
+    row = c - np.einsum("mkd,md->mk", tri, axes[lid, 1]) / pixel
+    depth = np.einsum("mkd,md->mk", tri, axes[lid, 2])
+    out_face = np.full((n_sets, size, size), -1, dtype=np.int64)
+    out_bary = np.zeros((n_sets, size, size, 3))
     # signed doubled area in pixel units; drop degenerate projections
     area = (col[:, 1] - col[:, 0]) * (row[:, 2] - row[:, 0]) - (col[:, 2] - col[:, 0]) * (
         row[:, 1] - row[:, 0]
@@ -260,35 +267,31 @@ def rasterize(
     nr = np.where(keep, np.maximum(r1 - r0 + 1, 0), 0)
     counts = nc * nr
     total = int(counts.sum())
-    if total == 0:
-        return Raster(out_face, out_bary, origin, axes, pixel)
-    t = np.repeat(np.arange(len(f)), counts)
-    local = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
-    pc = c0[t] + local % nc[t]
-    pr = r0[t] + local // nc[t]
-    # barycentric coordinates of the pixel centres in their candidate triangles
-    x0, x1, x2 = col[t, 0], col[t, 1], col[t, 2]
-    y0, y1, y2 = row[t, 0], row[t, 1], row[t, 2]
-    a = area[t]
-    b1 = ((pc - x0) * (y2 - y0) - (x2 - x0) * (pr - y0)) / a
-    b2 = ((x1 - x0) * (pr - y0) - (pc - x0) * (y1 - y0)) / a
-    b0 = 1.0 - b1 - b2
-    inside = (b0 >= -_INSIDE_EPS) & (b1 >= -_INSIDE_EPS) & (b2 >= -_INSIDE_EPS)
-    t, pc, pr = t[inside], pc[inside], pr[inside]
-    bary = np.stack([b0[inside], b1[inside], b2[inside]], axis=1)
-    z = (bary * depth[t]).sum(axis=1)
-    pid = pr * size + pc
-    order = np.lexsort((-z, pid))  # per pixel, front-most (largest height along n) first
-    pid, t, bary = pid[order], t[order], bary[order]
-    first = np.ones(len(pid), dtype=bool)
-    first[1:] = pid[1:] != pid[:-1]
-    flat_face = out_face.reshape(-1)
-    flat_bary = out_bary.reshape(-1, 3)
-    flat_face[pid[first]] = f[t[first]]
-    flat_bary[pid[first]] = np.clip(bary[first], 0.0, 1.0) / np.clip(bary[first], 0.0, 1.0).sum(
-        axis=1, keepdims=True
-    )
-    return Raster(out_face, out_bary, origin, axes, pixel)
+    if total:
+        t = np.repeat(np.arange(len(f)), counts)
+        local = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
+        pc = c0[t] + local % nc[t]
+        pr = r0[t] + local // nc[t]
+        # barycentric coordinates of the pixel centres in their candidate triangles
+        x0, x1, x2 = col[t, 0], col[t, 1], col[t, 2]
+        y0, y1, y2 = row[t, 0], row[t, 1], row[t, 2]
+        a = area[t]
+        b1 = ((pc - x0) * (y2 - y0) - (x2 - x0) * (pr - y0)) / a
+        b2 = ((x1 - x0) * (pr - y0) - (pc - x0) * (y1 - y0)) / a
+        b0 = 1.0 - b1 - b2
+        inside = (b0 >= -_INSIDE_EPS) & (b1 >= -_INSIDE_EPS) & (b2 >= -_INSIDE_EPS)
+        t, pc, pr = t[inside], pc[inside], pr[inside]
+        bary = np.stack([b0[inside], b1[inside], b2[inside]], axis=1)
+        z = (bary * depth[t]).sum(axis=1)
+        pid = (lid[t] * size + pr) * size + pc
+        order = np.lexsort((-z, pid))  # per pixel, front-most (largest height along n) first
+        pid, t, bary = pid[order], t[order], bary[order]
+        first = np.ones(len(pid), dtype=bool)
+        first[1:] = pid[1:] != pid[:-1]
+        bary = np.clip(bary[first], 0.0, 1.0)
+        out_face.reshape(-1)[pid[first]] = f[t[first]]
+        out_bary.reshape(-1, 3)[pid[first]] = bary / bary.sum(axis=1, keepdims=True)
+    return [Raster(out_face[i], out_bary[i], origins[i], axes[i], pixel) for i in range(n_sets)]
 
 
 def sample_texture(texture: npt.NDArray[np.float32], uv: FloatArray) -> FloatArray:
@@ -305,42 +308,27 @@ def sample_texture(texture: npt.NDArray[np.float32], uv: FloatArray) -> FloatArr
     return np.asarray(top * (1 - fy) + bottom * fy, dtype=np.float64)
 
 
-def raster_texture(frame: TrackFrame, raster: Raster) -> FloatArray:
-    """The texture under every pixel of a raster, ``(size, size, 3)``, NaN off the faces."""
-    covered = raster.face >= 0
-    out = np.full((*raster.face.shape, 3), np.nan)
-    corners = frame.faces[raster.face[covered]]  # (k, 3)
-    uv = np.einsum("kj,kjd->kd", raster.bary[covered], frame.uv[corners])
-    out[covered] = sample_texture(frame.texture, uv)
-    return out
-
-
-def raster_curvature(frame: TrackFrame, raster: Raster) -> FloatArray:
-    """Gaussian curvature under every pixel, ``(size, size, 1)`` 1/mm², barycentrically
-    interpolated from the vertices (5.5.5), NaN off the faces."""
-    covered = raster.face >= 0
-    out = np.full((*raster.face.shape, 1), np.nan)
-    corners = frame.faces[raster.face[covered]]
-    out[covered, 0] = np.einsum("kj,kj->k", raster.bary[covered], frame.gaussian_curvature[corners])
-    return out
-
-
 def raster_feature(frame: TrackFrame, raster: Raster, feature: str) -> FloatArray:
     """The ``texture`` (r, r, 3) or ``curvature`` (r, r, 1) under a raster's pixels."""
+    return raster_features(frame, [raster], feature)[0]
+
+
+def raster_features(frame: TrackFrame, rasters: list[Raster], feature: str) -> list[FloatArray]:
+    """:func:`raster_feature` of several rasters of one frame in one pass."""
+    if feature not in ("texture", "curvature"):
+        raise ValueError(f"unknown feature {feature!r}; expected 'texture' or 'curvature'")
+    faces = np.stack([r.face for r in rasters])
+    bary = np.stack([r.bary for r in rasters])
+    covered = faces >= 0
+    corners = frame.faces[faces[covered]]
     if feature == "texture":
-        return raster_texture(frame, raster)
-    if feature == "curvature":
-        return raster_curvature(frame, raster)
-    raise ValueError(f"unknown feature {feature!r}; expected 'texture' or 'curvature'")
-
-
-def raster_points(frame: TrackFrame, raster: Raster) -> FloatArray:
-    """The surface point under every pixel, ``(size, size, 3)`` mm, NaN off the faces."""
-    covered = raster.face >= 0
-    out = np.full((*raster.face.shape, 3), np.nan)
-    corners = frame.faces[raster.face[covered]]
-    out[covered] = np.einsum("kj,kjd->kd", raster.bary[covered], frame.vertices[corners])
-    return out
+        out = np.full((*faces.shape, 3), np.nan)
+        uv = np.einsum("kj,kjd->kd", bary[covered], frame.uv[corners])
+        out[covered] = sample_texture(frame.texture, uv)
+    else:
+        out = np.full((*faces.shape, 1), np.nan)
+        out[covered, 0] = np.einsum("kj,kj->k", bary[covered], frame.gaussian_curvature[corners])
+    return list(out)
 
 
 @dataclass(frozen=True)
@@ -371,6 +359,22 @@ class DescriptorParams:
         return DescriptorParams(self.rings, self.resolution, self.half_width(frame))
 
 
+def descriptor_rasters(
+    frame: TrackFrame,
+    points: list[SurfacePoint],
+    rings: int,
+    pixel: float,
+    size: int,
+    axes: list[FloatArray] | None = None,
+) -> list[Raster]:
+    """The rasterised n-ring neighbourhoods of ``points`` on their tangent planes (or on
+    the planes ``axes`` given per point)."""
+    face_sets = [ring_faces(frame, [p.face], rings) for p in points]
+    if axes is None:
+        axes = [tangent_axes(frame, faces) for faces in face_sets]
+    return rasterize_many(frame, face_sets, [p.xyz for p in points], axes, pixel, size)
+
+
 def descriptor_raster(
     frame: TrackFrame,
     point: SurfacePoint,
@@ -380,10 +384,9 @@ def descriptor_raster(
     axes: FloatArray | None = None,
 ) -> Raster:
     """The rasterised n-ring neighbourhood of ``point`` on its tangent plane."""
-    faces = ring_faces(frame, [point.face], rings)
-    if axes is None:
-        axes = tangent_axes(frame, faces)
-    return rasterize(frame, faces, point.xyz, axes, pixel, size)
+    return descriptor_rasters(frame, [point], rings, pixel, size, None if axes is None else [axes])[
+        0
+    ]
 
 
 def texture_descriptor(
@@ -392,4 +395,4 @@ def texture_descriptor(
     """D(P): the ``(r, r, 3)`` texture descriptor of a surface point (5.5.5), NaN where
     the neighbourhood does not cover the square."""
     raster = descriptor_raster(frame, point, params.rings, params.pixel(frame), params.resolution)
-    return raster_texture(frame, raster)
+    return raster_feature(frame, raster, "texture")

@@ -36,8 +36,8 @@ from fourdface.track.descriptor import (
     Raster,
     SurfacePoint,
     TrackFrame,
-    descriptor_raster,
-    raster_feature,
+    descriptor_rasters,
+    raster_features,
 )
 
 MEASURES = ("ssd", "lincomb", "pca")
@@ -231,31 +231,36 @@ def best_offset(scores: FloatArray, subpixel: bool) -> tuple[float, float] | Non
     return bi + di, bj + dj
 
 
-class PointTracker:
-    """One landmark tracked frame to frame with a buffer of its last descriptors.
+class LandmarkTracker:
+    """Landmarks tracked frame to frame, each with a buffer of its last descriptors.
 
-    Create it on the annotated frame with the annotated point (snapped onto the
-    surface); :meth:`step` tracks it into the next frame (forwards or backwards: the
-    caller decides the order of frames) and pushes the new descriptors.
+    Create it on the annotated frame with the annotated points (snapped onto the
+    surface); :meth:`step` tracks them into the next frame (forwards or backwards: the
+    caller decides the order of frames) and pushes their new descriptors. All points of
+    a frame are rasterised in one pass.
     """
 
-    def __init__(self, frame: TrackFrame, xyz: npt.ArrayLike, params: SearchParams | None = None):
+    def __init__(
+        self, frame: TrackFrame, points: npt.ArrayLike, params: SearchParams | None = None
+    ):
         params = params or SearchParams()
         self.params = replace(params, descriptor=params.descriptor.fixed(frame))
-        self.point = frame.closest_point(xyz)
+        self.points = frame.closest_points(np.atleast_2d(points))
         n = 1 if self.params.measure == "ssd" else self.params.buffer
-        self.history = {f: deque(maxlen=n) for f in self.params.features}  # newest first
+        self.history = [{f: deque(maxlen=n) for f in self.params.features} for _ in self.points]
         self._describe(frame)
 
     def _describe(self, frame: TrackFrame) -> None:
         dp = self.params.descriptor
-        raster = descriptor_raster(frame, self.point, dp.rings, dp.pixel(frame), dp.resolution)
-        self.axes = raster.axes
-        for feature, history in self.history.items():
-            history.appendleft(raster_feature(frame, raster, feature))
+        rasters = descriptor_rasters(frame, self.points, dp.rings, dp.pixel(frame), dp.resolution)
+        self.axes = [r.axes for r in rasters]
+        for feature in self.params.features:
+            for history, d in zip(
+                self.history, raster_features(frame, rasters, feature), strict=True
+            ):
+                history[feature].appendleft(d)
 
-    def _scores(self, feature: str, space: FloatArray) -> FloatArray:
-        descriptors = list(self.history[feature])
+    def _scores(self, descriptors: list[FloatArray], space: FloatArray) -> FloatArray:
         p = self.params
         if p.measure == "pca" and len(descriptors) >= 2:
             return pca_distance_map(descriptors, space)
@@ -265,34 +270,37 @@ class PointTracker:
             pattern = descriptors[0]
         return ssd_map(pattern, space, p.min_overlap)
 
-    def step(self, frame: TrackFrame, initial: SurfacePoint | None = None) -> SearchResult:
-        """Track the point into ``frame`` and update the buffers. ``initial`` is the
-        surface point of ``frame`` closest to the current point, if already known."""
+    def step(self, frame: TrackFrame) -> list[SearchResult]:
+        """Track every point into ``frame`` and update the buffers."""
         p, dp = self.params, self.params.descriptor
         r, s = dp.resolution, p.radius
         pixel = dp.pixel(frame)
-        initial = initial or frame.closest_point(self.point.xyz)
+        initial = frame.closest_points([q.xyz for q in self.points])
         extra = int(np.ceil(s * pixel / max(frame.median_edge, 1e-9))) + 1
-        raster = descriptor_raster(frame, initial, dp.rings + extra, pixel, r + 2 * s, self.axes)
+        rasters = descriptor_rasters(frame, initial, dp.rings + extra, pixel, r + 2 * s, self.axes)
+        spaces = {f: raster_features(frame, rasters, f) for f in p.features}
         c = (r + 2 * s - 1) / 2.0
-        found, score, scores = [], float("inf"), np.empty((0, 0))
-        for feature in p.features:
-            feature_scores = self._scores(feature, raster_feature(frame, raster, feature))
-            offset = best_offset(feature_scores, p.subpixel)
-            if offset is None:
-                continue
-            hit = locate(frame, raster, c - s + offset[0], c - s + offset[1])
-            if hit is not None:
-                found.append(hit)
-            if feature == p.features[0]:
-                scores = feature_scores
-                score = float(np.min(feature_scores))
-        if not found:
-            point = initial
-        elif len(found) == 1:
-            point = found[0]
-        else:  # texture and curvature searched separately, merged by their mean (5.5.5)
-            point = frame.closest_point(np.mean([q.xyz for q in found], axis=0))
-        self.point = point
+        results = []
+        for i, (raster, guess) in enumerate(zip(rasters, initial, strict=True)):
+            found, score, scores = [], float("inf"), np.empty((0, 0))
+            for feature in p.features:
+                feature_scores = self._scores(list(self.history[i][feature]), spaces[feature][i])
+                offset = best_offset(feature_scores, p.subpixel)
+                if offset is None:
+                    continue
+                hit = locate(frame, raster, c - s + offset[0], c - s + offset[1])
+                if hit is not None:
+                    found.append(hit)
+                if feature == p.features[0]:
+                    scores = feature_scores
+                    score = float(np.min(feature_scores))
+            if not found:
+                point = guess
+            elif len(found) == 1:
+                point = found[0]
+            else:  # texture and curvature searched separately, merged by their mean (5.5.5)
+                point = frame.closest_point(np.mean([q.xyz for q in found], axis=0))
+            results.append(SearchResult(point, score, guess, scores))
+        self.points = [res.point for res in results]
         self._describe(frame)
-        return SearchResult(point, score, initial, scores)
+        return results

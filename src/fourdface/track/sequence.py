@@ -35,7 +35,7 @@ from fourdface.io.landmarks import (
 )
 from fourdface.io.manifest import frame_name
 from fourdface.track.descriptor import DescriptorParams, TrackFrame
-from fourdface.track.search import PointTracker, SearchParams
+from fourdface.track.search import LandmarkTracker, SearchParams
 
 log = logging.getLogger(__name__)
 
@@ -157,12 +157,24 @@ class Tracks:
         return write_landmark_track(path, frames, self.points, extras)
 
 
-def source_frames(paths: Sequence[Path]) -> np.ndarray:
-    return np.array([int(p.stem.split("_")[-1]) for p in paths], dtype=np.int64)
+def source_frames(frames: Sequence[Path | TrackFrame]) -> np.ndarray:
+    """The cleaned frame index of each entry: from ``frame_NNNNN.obj`` names, or the
+    position of frames given in memory."""
+    return np.array(
+        [
+            k if isinstance(f, TrackFrame) else int(f.stem.split("_")[-1])
+            for k, f in enumerate(frames)
+        ],
+        dtype=np.int64,
+    )
+
+
+def _frame(entry: Path | TrackFrame) -> TrackFrame:
+    return entry if isinstance(entry, TrackFrame) else TrackFrame.read(entry)
 
 
 def track_sequence(
-    paths: Sequence[str | Path],
+    paths: Sequence[str | Path | TrackFrame],
     annotated_frame: int,
     landmarks: npt.ArrayLike,
     params: SearchParams | None = None,
@@ -174,7 +186,8 @@ def track_sequence(
     Parameters
     ----------
     paths
-        The cleaned OBJ of every frame, index = frame (:func:`cleaned_frame_paths`).
+        The cleaned OBJ of every frame, index = frame (:func:`cleaned_frame_paths`), or
+        the frames already read.
     annotated_frame
         Index of the annotated frame.
     landmarks
@@ -191,7 +204,7 @@ def track_sequence(
     CaptureFormatError
         If ``landmarks`` is not 28 finite points.
     """
-    paths = [Path(p) for p in paths]
+    paths = [p if isinstance(p, TrackFrame) else Path(p) for p in paths]
     n = len(paths)
     if not 0 <= annotated_frame < n:
         raise FourDFaceError(
@@ -203,22 +216,17 @@ def track_sequence(
     points = np.empty((n, len(LANDMARK_NAMES), 3))
     uv = np.empty((n, len(LANDMARK_NAMES), 2))
     score = np.zeros((n, len(LANDMARK_NAMES)))
-    anchor = TrackFrame.read(paths[annotated_frame])
+    anchor = _frame(paths[annotated_frame])
     done = 1
     for direction in (range(annotated_frame + 1, n), range(annotated_frame - 1, -1, -1)):
-        trackers = [PointTracker(anchor, p, params) for p in landmarks]
-        points[annotated_frame] = [t.point.xyz for t in trackers]
-        uv[annotated_frame] = [t.point.uv for t in trackers]
+        tracker = LandmarkTracker(anchor, landmarks, params)
+        points[annotated_frame] = [q.xyz for q in tracker.points]
+        uv[annotated_frame] = [q.uv for q in tracker.points]
         for k in direction:
-            frame = TrackFrame.read(paths[k])
-            initial = frame.closest_points([t.point.xyz for t in trackers])
-            for i, (tracker, guess) in enumerate(zip(trackers, initial, strict=True)):
-                result = tracker.step(frame, guess)
-                points[k, i], uv[k, i], score[k, i] = (
-                    result.point.xyz,
-                    result.point.uv,
-                    result.score,
-                )
+            results = tracker.step(_frame(paths[k]))
+            points[k] = [res.point.xyz for res in results]
+            uv[k] = [res.point.uv for res in results]
+            score[k] = [res.score for res in results]
             done += 1
             if progress is not None:
                 progress(done, n)
