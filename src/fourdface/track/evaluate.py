@@ -165,7 +165,4 @@ def tracking_summary(errors: pd.DataFrame, psych: list[str], fps: float) -> pd.D
     rows.append({"metric": f"drift_pct_iod_per_s:{longest}", "group": "all", "value": drift})
     table = pd.DataFrame(rows)
     table["thesis"] = table["metric"].map(THESIS_PCT_IOD)
-    table.loc[(table["metric"] == "mean_pct_iod") & (table["group"] == "all"), "thesis"] = (
-        THESIS_PCT_IOD["first_middle_last"]
-    )
     return table

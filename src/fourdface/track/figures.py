@@ -58,7 +58,9 @@ def tracked_smile_figure(
     fig = plt.figure(figsize=(3.2 * len(frames), 6.4), dpi=110)
     for i, (path, pts, label) in enumerate(zip(frames, points, labels, strict=True)):
         mesh = read_obj(path)
-        camera = OrthoCamera.framing(mesh.vertices, (size, size))
+        low, high = pts.min(axis=0), pts.max(axis=0)  # the face: landmarks + a margin
+        margin = 0.45 * (high - low)
+        camera = OrthoCamera.framing(np.stack([low - margin, high + margin]), (size, size))
         rgb, _ = render_view(mesh.vertices, mesh.faces, mesh.corner_uv, mesh.texture, camera)
         xy = camera.project(pts)
         ax = fig.add_subplot(2, len(frames), i + 1)
