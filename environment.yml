@@ -26,6 +26,9 @@ dependencies:
   - hypothesis>=6.90
   - ruff>=0.6
   - pytest-benchmark>=4.0
+  - selenium>=4.20
+  # test and cluster extras (bioconda)
+  - snakemake-executor-plugin-slurm>=2.8
   - pip:
       - opencv-contrib-python-headless>=4.8
       - pympi-ling>=1.70

@@ -103,6 +103,11 @@ utm:
   boundary: square
 
 track:
+  # Landmarks of each sequence's annotated frame (5.5.3): "annotation" reads the data
+  # root's annotations/<dataset>/<sequence>.csv and places them automatically (issue #10:
+  # from an annotated frame of the data root, or a template face while none is) for
+  # sequences that have none; "auto" places every sequence's automatically.
+  initialisation: annotation
   # Features searched: texture only in the experiments (7.2); curvature is optional.
   features: [texture]
   # Similarity measure: "ssd" (two-frame SSD), "lincomb" (linear-combination SSD over the
@@ -127,6 +132,9 @@ register:
   mask_margin_iod: 0.35
   # Side of the registered texture map, pixels (5.6).
   texture_size: 512
+  # Landmarks each frame is registered with: "track" (the tracker's output, 5.5) or, for
+  # synthetic data only, "truth" (the true landmarks: registration measured on its own).
+  landmarks: track
 
 aam:
   # Share of the eigen-energy kept by each PCA (6.3, 7.3: 95 %).
@@ -198,6 +206,8 @@ presets:
       conversations: 2
       conversation_s: 15.0
     utm: {size: 256}
+    # ~10 mm edges: 8 rings would cover the whole face; 4 tracks best (issue #5 note).
+    track: {rings: 4}
     register: {texture_size: 128}
     exp1:
       degrees: [3, 4]

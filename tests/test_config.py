@@ -41,6 +41,7 @@ def test_thesis_preset_has_thesis_sizes() -> None:
 def test_thesis_protocol_values() -> None:
     config = load_config(preset="default")
     assert config["track"] == {
+        "initialisation": "annotation",
         "features": ["texture"],
         "measure": "lincomb",
         "coefficient": 2,

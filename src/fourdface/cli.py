@@ -126,11 +126,124 @@ def cmd_clean(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_track(args: argparse.Namespace) -> int:
+    """Track the 28 landmarks through a sequence's cleaned frames (thesis 5.5)."""
+    import logging
+
+    from fourdface.config import load_config
+    from fourdface.track.sequence import track_cleaned_sequence
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
+    track = load_config(args.configfile, args.preset)["track"]
+    if args.measure:
+        track["measure"] = args.measure
+    if args.features:
+        track["features"] = args.features.split(",")
+    tracks = track_cleaned_sequence(args.clean_dir, args.init, args.output, track, frame=args.frame)
+    print(
+        f"{args.output}: 28 landmarks x {tracks.n_frames} frames from frame "
+        f"{tracks.annotated_frame}, {tracks.n_frames / max(tracks.seconds, 1e-9):.1f} frames/s"
+    )
+    return 0
+
+
+def cmd_register(args: argparse.Namespace) -> int:
+    """Register a sequence's cleaned frames to the registration mask (thesis 5.6)."""
+    from fourdface.config import load_config
+    from fourdface.register import read_mask, register_chunk
+    from fourdface.register.frames import cleaned_frame_sources
+    from fourdface.register.mask import make_registration_mask
+
+    cfg = load_config(args.configfile, args.preset)["register"]
+    size = args.texture_size or cfg["texture_size"]
+    mask_landmarks = args.mask.with_name(f"{args.mask.stem}_landmarks.csv")
+    if not args.mask.is_file():
+        if args.reference is None or args.annotation is None:
+            raise FourDFaceError(
+                f"{args.mask}: no such mask; give --reference and --annotation to make it"
+            )
+        make_registration_mask(
+            args.reference / "qc.csv",
+            args.annotation,
+            args.mask,
+            mask_landmarks,
+            margin_iod=cfg["mask_margin_iod"],
+            texture_size=size,
+        )
+    mask = read_mask(args.mask, mask_landmarks)
+    qc_path = args.clean_dir / "qc.csv"
+    frames = cleaned_frame_sources(qc_path).index
+    if args.frames:
+        start, _, stop = args.frames.partition(":")
+        frames = range(int(start), int(stop) if stop else int(start) + 1)
+    qc = register_chunk(mask, qc_path, args.landmarks, frames, args.output, texture_size=size)
+    print(
+        f"{args.output}: {int(qc['ok'].sum())} of {len(qc)} frames registered to a mask of "
+        f"{len(mask.vertices)} vertices, {qc['seconds'].mean():.3f} s per frame"
+    )
+    return 0
+
+
+def cmd_aam(args: argparse.Namespace) -> int:
+    """Build a 3D AAM of registered frames and write their b-vectors (thesis 6.3)."""
+    from fourdface.config import load_config
+    from fourdface.model.aam import build_registered_aam, write_bvectors
+
+    energy = args.energy or load_config(args.configfile, args.preset)["aam"]["energy"]
+    model, table = build_registered_aam(args.chunk_dirs, args.mask, energy=energy)
+    model.save(args.output)
+    if args.bvectors:
+        write_bvectors(args.bvectors, table)
+    print(
+        f"{args.output}: AAM of {sum(len(f) for f, _ in table.values())} frames, "
+        f"{len(model.shape.variances)} shape / {len(model.texture.variances)} texture / "
+        f"{model.n_params} combined modes ({energy:.0%} of the energy each)"
+    )
+    return 0
+
+
 def cmd_demosaic(args: argparse.Namespace) -> int:
     """Colour-reconstruct a raw Bayer camera image (thesis 3.2.1)."""
     from fourdface.io.bayer import demosaic_file
 
     demosaic_file(args.input, args.output, pattern=args.pattern, method=args.method)
+    return 0
+
+
+def cmd_annotate(args: argparse.Namespace) -> int:
+    """Serve the browser landmarking tool for a data root on 127.0.0.1 (thesis 5.5.3)."""
+    import logging
+
+    from fourdface.landmarks.server import AnnotationSession, serve
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
+    session = AnnotationSession(
+        args.data_root,
+        clean_dir=args.clean_dir,
+        reference=args.reference,
+        reference_landmarks=args.reference_landmarks,
+    )
+    serve(session, args.port)
+    return 0
+
+
+def cmd_ratings(args: argparse.Namespace) -> int:
+    """Analyse a perceptual study's ratings (thesis 7.5, 7.8: Tables 7.9-7.14, 7.17-7.18)."""
+    import pandas as pd
+
+    from fourdface.experiments.study import analyse_levels, analyse_similarity
+
+    ratings = pd.read_csv(args.ratings)
+    args.output.mkdir(parents=True, exist_ok=True)
+    if args.experiment == 2:
+        levels, groups = analyse_levels(ratings, args.min_seconds)
+        levels.to_csv(args.output / "levels.csv", index=False)
+        groups.to_csv(args.output / "groups.csv", index=False)
+        print(levels.to_string(index=False))
+    else:
+        table = analyse_similarity(ratings, args.min_seconds)
+        table.to_csv(args.output / "similarity.csv", index=False)
+        print(table.to_string(index=False))
     return 0
 
 
@@ -184,12 +297,89 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--report", type=Path, default=None, help="write the QC record as JSON")
     p.set_defaults(func=cmd_clean)
 
+    p = sub.add_parser(
+        "track", help="track the 28 landmarks through a sequence's cleaned frames (thesis 5.5)"
+    )
+    _add_preset(p)
+    p.add_argument(
+        "clean_dir", type=Path, help="the sequence's cleaned frames (chunk folders + qc.csv)"
+    )
+    p.add_argument("--init", type=Path, required=True, help="annotated landmarks (28, named)")
+    p.add_argument("--frame", type=int, default=None, help="annotated frame, if --init has none")
+    p.add_argument("-o", "--output", type=Path, required=True, help="tracks table to write")
+    p.add_argument("--measure", choices=["ssd", "lincomb", "pca"], default=None)
+    p.add_argument("--features", default=None, help="texture, curvature or texture,curvature")
+    p.set_defaults(func=cmd_track)
+
+    p = sub.add_parser(
+        "register", help="register a sequence's cleaned frames to the mask (thesis 5.6)"
+    )
+    _add_preset(p)
+    p.add_argument(
+        "clean_dir", type=Path, help="the sequence's cleaned frames (chunk folders + qc.csv)"
+    )
+    p.add_argument(
+        "--landmarks", type=Path, required=True, help="the sequence's landmark track (CSV)"
+    )
+    p.add_argument(
+        "--mask",
+        type=Path,
+        required=True,
+        help="registration mask OBJ (its <stem>_landmarks.csv beside it); made if absent",
+    )
+    p.add_argument("--reference", type=Path, default=None, help="cleaned sequence to cut it from")
+    p.add_argument("--annotation", type=Path, default=None, help="that sequence's annotated frame")
+    p.add_argument("--frames", default=None, help="frames START:STOP (default: all)")
+    p.add_argument("--texture-size", type=int, default=None, help="registered texture side, px")
+    p.add_argument("-o", "--output", type=Path, required=True, help="folder of registered frames")
+    p.set_defaults(func=cmd_register)
+
+    p = sub.add_parser("aam", help="build a 3D AAM of registered frames (thesis 6.3)")
+    _add_preset(p)
+    p.add_argument(
+        "chunk_dirs", type=Path, nargs="+", help="registered chunk folders (with qc.csv)"
+    )
+    p.add_argument("--mask", type=Path, required=True, help="the registration mask OBJ")
+    p.add_argument("--energy", type=float, default=None, help="energy kept (default: config)")
+    p.add_argument("--bvectors", type=Path, default=None, help="write the b-vectors (CSV)")
+    p.add_argument("-o", "--output", type=Path, required=True, help="model file (.npz)")
+    p.set_defaults(func=cmd_aam)
+
     p = sub.add_parser("demosaic", help="colour-reconstruct a raw Bayer image (thesis 3.2.1)")
     p.add_argument("input", type=Path, help="raw single-channel image (BMP, PNG, TIFF)")
     p.add_argument("output", type=Path, help="RGB image to write")
     p.add_argument("--pattern", default="RG", choices=["RG", "BG", "GR", "GB"])
     p.add_argument("--method", default="bilinear", choices=["bilinear", "vng", "ea"])
     p.set_defaults(func=cmd_demosaic)
+
+    p = sub.add_parser(
+        "annotate", help="place the 28 landmarks of sequences in the browser (127.0.0.1)"
+    )
+    p.add_argument("data_root", type=Path, help="data root with manifest.yaml")
+    p.add_argument("--port", type=int, default=8765, help="port (0: any free port)")
+    p.add_argument(
+        "--clean-dir",
+        type=Path,
+        default=None,
+        help="show the workflow's cleaned frames (work/<preset>/clean) instead of raw ones",
+    )
+    p.add_argument("--reference", type=Path, default=None, help="reference OBJ for auto-init")
+    p.add_argument("--reference-landmarks", type=Path, default=None, help="its 28 landmarks (CSV)")
+    p.set_defaults(func=cmd_annotate)
+
+    p = sub.add_parser(
+        "ratings",
+        help="analyse a perceptual study's ratings (experiments 2 and 4, thesis 7.5, 7.8)",
+    )
+    p.add_argument(
+        "ratings", type=Path, help="CSV: participant, group, stimulus, level, rating, seconds"
+    )
+    p.add_argument("--experiment", type=int, choices=[2, 4], required=True)
+    p.add_argument(
+        "--min-seconds", type=float, required=True, help="length of the shortest video, s"
+    )
+    p.add_argument("-o", "--output", type=Path, required=True, help="folder for the tables")
+    p.set_defaults(func=cmd_ratings)
     return parser
 
 

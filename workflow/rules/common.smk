@@ -45,9 +45,42 @@ def raw_frames(wildcards):
     return DATA / sequence_of(wildcards).path
 
 
+def given_annotation(seq):
+    """The data root's annotation of a sequence, None where it has none (or it is not
+    used: ``track.initialisation: auto``)."""
+    path = DATA / "annotations" / seq.dataset / f"{seq.sequence}.csv"
+    if CFG["track"]["initialisation"] == "annotation" and (SYNTHETIC or path.exists()):
+        return path
+    return None
+
+
+def annotation_file(seq):
+    """The one annotated frame of a sequence (28 named landmarks): the data root's, or
+    the automatic initialisation's (rule initialise_landmarks)."""
+    return given_annotation(seq) or WORK / "annotations" / seq.dataset / f"{seq.sequence}.csv"
+
+
 def annotation(wildcards):
-    """The one annotated frame of a sequence (28 named landmarks)."""
-    return DATA / "annotations" / wildcards.dataset / f"{wildcards.sequence}.csv"
+    return annotation_file(sequence_of(wildcards))
+
+
+def initialisation_inputs(wildcards):
+    """The sequence's cleaned frames and, as the reference, the first annotated sequence
+    of the same subject (else of any subject; else none: the template face)."""
+    seq = sequence_of(wildcards)
+    clean = WORK / "clean" / seq.dataset / seq.sequence
+    inputs = {"qc": clean / "qc.csv", "chunks": cleaned_chunks(wildcards)}
+    annotated = [s for s in MANIFEST.sequences if given_annotation(s) is not None]
+    annotated.sort(key=lambda s: s.subject != seq.subject)
+    if annotated:
+        ref = annotated[0]
+        ref_clean = WORK / "clean" / ref.dataset / ref.sequence
+        inputs["reference_qc"] = ref_clean / "qc.csv"
+        inputs["reference_chunks"] = per_chunk(
+            WORK / "clean" / "{dataset}" / "{sequence}" / "{chunk}", [ref]
+        )
+        inputs["reference_annotation"] = given_annotation(ref)
+    return inputs
 
 
 def sequence_chunks(dataset, sequence):
@@ -93,7 +126,7 @@ def mask_inputs(wildcards):
     inputs = {
         "clean": WORK / "clean" / seq.dataset / seq.sequence / chunk,
         "qc": WORK / "clean" / seq.dataset / seq.sequence / "qc.csv",
-        "annotation": DATA / "annotations" / seq.dataset / f"{seq.sequence}.csv",
+        "annotation": annotation_file(seq),
     }
     if CFG["register"]["mask"] != "auto":
         inputs["hand_made"] = CFG["register"]["mask"]
@@ -124,15 +157,19 @@ def dataset_annotations(dataset):
 
 
 def experiment1_inputs(wildcards):
-    inputs = {}
+    """Smile tables, interactions and, per target subject, the b-vectors of every
+    sequence in the AAM built without that subject (7.3)."""
+    inputs = {
+        "psych_smiles": WORK / "model" / "psych" / "smiles.csv",
+        "convo_smiles": WORK / "model" / "convo" / "smiles.csv",
+        "interactions": WORK / "model" / "convo" / "interactions.csv",
+    }
     for dataset in ("psych", "convo"):
         subjects = sorted({s.subject for s in MANIFEST.select(dataset)})
-        inputs[f"{dataset}_aams"] = [
-            WORK / "model" / dataset / f"aam_without_{subject}.npz"
+        inputs[f"{dataset}_bvectors"] = [
+            WORK / "model" / dataset / f"bvectors_without_{subject}.csv"
             for subject in subjects
         ]
-        inputs[f"{dataset}_registered"] = registered_chunks(dataset)
-        inputs[f"{dataset}_annotations"] = dataset_annotations(dataset)
     return inputs
 
 
@@ -165,4 +202,130 @@ def utm_figure_inputs(wildcards):
     return {
         "raw": DATA / seq.path,
         "chunk": WORK / "clean" / seq.dataset / seq.sequence / "0000",
+    }
+
+
+def landmarks_file(dataset, sequence):
+    """The landmarks a sequence is registered with: its track, or the synthetic truth."""
+    if CFG["register"]["landmarks"] == "truth":
+        if not SYNTHETIC:
+            raise ValueError("register.landmarks: 'truth' needs the synthetic data set")
+        return DATA / "truth" / dataset / sequence  # a folder: its landmarks.csv
+    return WORK / "track" / dataset / f"{sequence}.csv"
+
+
+def register_landmarks(wildcards):
+    return landmarks_file(wildcards.dataset, wildcards.sequence)
+
+
+def registration_eval_inputs(wildcards):
+    """Registered chunks, cleaning QC, raw frames and truth of every sequence of a dataset."""
+    sequences = MANIFEST.select(wildcards.dataset)
+    ref = mask_sequence()
+    return {
+        "registered": registered_chunks(wildcards.dataset),
+        "clean_qc": per_sequence(
+            WORK / "clean" / "{dataset}" / "{sequence}" / "qc.csv", sequences
+        ),
+        "raw": [DATA / s.path for s in sequences],
+        "truth": [DATA / "truth" / s.dataset / s.sequence for s in sequences],
+        "mask": WORK / "register" / "mask.obj",
+        "reference_qc": WORK / "clean" / ref.dataset / ref.sequence / "qc.csv",
+        "reference_raw": DATA / ref.path,
+        "reference_truth": DATA / "truth" / ref.dataset / ref.sequence,
+    }
+
+
+def registration_figure_inputs(wildcards):
+    """Per subject: its first psych sequence's first registered and cleaned chunk."""
+    sequences = [MANIFEST.select("psych", s)[0] for s in MANIFEST.subjects]
+    return {
+        "registered": per_sequence(
+            WORK / "register" / "{dataset}" / "{sequence}" / "0000", sequences
+        ),
+        "clean_qc": per_sequence(
+            WORK / "clean" / "{dataset}" / "{sequence}" / "qc.csv", sequences
+        ),
+        "landmarks": [landmarks_file(s.dataset, s.sequence) for s in sequences],
+        "mask": WORK / "register" / "mask.obj",
+    }
+
+
+def aam_inputs(wildcards):
+    """An AAM of a data set's smile frames: every registered chunk, the smile table, the mask."""
+    return {
+        "registered": registered_chunks(wildcards.dataset),
+        "smiles": WORK / "model" / wildcards.dataset / "smiles.csv",
+        "mask": WORK / "register" / "mask.obj",
+    }
+
+
+def registered_sequence_chunks(dataset, sequence):
+    """The registered chunk folders of one sequence."""
+    return per_chunk(
+        WORK / "register" / "{dataset}" / "{sequence}" / "{chunk}",
+        [MANIFEST.get(dataset, sequence)],
+    )
+
+
+def sequence_aam_inputs(wildcards):
+    """A per-sequence AAM: that sequence's registered chunks, the smile table, the mask."""
+    return {
+        "registered": registered_sequence_chunks(wildcards.dataset, wildcards.sequence),
+        "smiles": WORK / "model" / wildcards.dataset / "smiles.csv",
+        "mask": WORK / "register" / "mask.obj",
+    }
+
+
+def fig6_5_inputs(wildcards):
+    """Fig. 6.5: the b-vectors of the first psych sequence, from its own AAM (as in 7.5)."""
+    seq = MANIFEST.select("psych")[0]
+    return {
+        "bvectors": WORK
+        / "model"
+        / seq.dataset
+        / "per_sequence"
+        / f"bvectors_{seq.sequence}.csv"
+    }
+
+
+def registration_mask_inputs(wildcards):
+    """:func:`mask_inputs`, plus the reference's true landmarks when registering with them."""
+    inputs = mask_inputs(wildcards)
+    if CFG["register"]["landmarks"] == "truth":
+        seq = mask_sequence()
+        inputs["truth"] = landmarks_file(seq.dataset, seq.sequence)
+    return inputs
+
+
+def track_eval_inputs(wildcards):
+    """Every track of a dataset and its ground truth (synthetic data only)."""
+    sequences = MANIFEST.select(wildcards.dataset)
+    return {
+        "tracks": per_sequence(WORK / "track" / "{dataset}" / "{sequence}.csv", sequences),
+        "truth": per_sequence(
+            DATA / "truth" / "{dataset}" / "{sequence}" / "landmarks.csv", sequences
+        ),
+    }
+
+
+def longest_sequence(dataset):
+    """The sequence of a dataset with the most frames."""
+    return max(MANIFEST.select(dataset), key=lambda s: s.n_frames)
+
+
+def tracking_figure_inputs(wildcards):
+    """The first psych smile's tracks and the longest conversation capture's."""
+    smile = MANIFEST.select("psych")[0]
+    convo = longest_sequence("convo")
+    clean = WORK / "clean"
+    return {
+        "smile_qc": clean / smile.dataset / smile.sequence / "qc.csv",
+        "smile_chunks": per_chunk(clean / "{dataset}" / "{sequence}" / "{chunk}", [smile]),
+        "smile_tracks": WORK / "track" / smile.dataset / f"{smile.sequence}.csv",
+        "convo_qc": clean / convo.dataset / convo.sequence / "qc.csv",
+        "convo_chunks": per_chunk(clean / "{dataset}" / "{sequence}" / "{chunk}", [convo]),
+        "convo_tracks": WORK / "track" / convo.dataset / f"{convo.sequence}.csv",
+        "convo_truth": DATA / "truth" / convo.dataset / convo.sequence / "landmarks.csv",
+        "convo_annotation": annotation_file(convo),
     }

@@ -2,12 +2,23 @@
 # spline warp of the mask to each frame's tracked landmarks, snapped onto the surface.
 
 
+rule register_all:
+    default_target: False
+    input:
+        per_chunk(
+            WORK / "register" / "{dataset}" / "{sequence}" / "{chunk}",
+            MANIFEST.sequences,
+        ),
+
+
 rule registration_mask:
     input:
-        unpack(mask_inputs),
+        unpack(registration_mask_inputs),
     output:
         mask=WORK / "register" / "mask.obj",
         landmarks=WORK / "register" / "mask_landmarks.csv",
+        coverage=WORK / "register" / "mask_coverage.png",
+        source=WORK / "register" / "mask_source.npy",
     log:
         LOGS / "registration_mask.log",
     benchmark:
@@ -26,9 +37,9 @@ rule registration_mask:
 
 rule register_chunk:
     input:
-        clean=WORK / "clean" / "{dataset}" / "{sequence}" / "{chunk}",
+        clean=cleaned_chunks,
         qc=WORK / "clean" / "{dataset}" / "{sequence}" / "qc.csv",
-        tracks=WORK / "track" / "{dataset}" / "{sequence}.csv",
+        tracks=register_landmarks,
         mask=rules.registration_mask.output.mask,
         mask_landmarks=rules.registration_mask.output.landmarks,
     output:
@@ -44,7 +55,59 @@ rule register_chunk:
         mem_mb=2000,
         runtime=30,
     params:
+        sequence=sequence_of,
         chunk_frames=CHUNK,
         register=CFG["register"],
     script:
         "../scripts/register_chunk.py"
+
+
+rule fig5_21_registration:
+    input:
+        unpack(registration_figure_inputs),
+    output:
+        png=report(
+            RESULTS / "figures" / "fig5_21_registered_frames.png",
+            caption="../report/fig5_21_registered_frames.rst",
+            category="Registration",
+        ),
+        csv=RESULTS / "figures" / "fig5_21_registered_frames.csv",
+    log:
+        LOGS / "fig5_21_registration.log",
+    benchmark:
+        BENCH / "fig5_21_registration.tsv"
+    conda:
+        CONDA_ENV
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/fig5_21_registration.py"
+
+
+if SYNTHETIC:
+
+    rule registration_eval:
+        input:
+            unpack(registration_eval_inputs),
+        output:
+            frames=RESULTS / "eval" / "registration_{dataset}.csv",
+            summary=RESULTS / "eval" / "registration_{dataset}_summary.csv",
+        log:
+            LOGS / "registration_eval" / "{dataset}.log",
+        benchmark:
+            BENCH / "registration_eval" / "{dataset}.tsv"
+        conda:
+            CONDA_ENV
+        threads: 1
+        resources:
+            mem_mb=2000,
+            runtime=30,
+        params:
+            sequences=lambda wc: MANIFEST.select(wc.dataset),
+            data_root=DATA,
+            chunk_frames=CHUNK,
+            reference=mask_sequence(),
+        script:
+            "../scripts/registration_eval.py"

@@ -78,3 +78,25 @@ if SYNTHETIC:
             fps=MANIFEST.fps,
         script:
             "../scripts/fig5_17_tracked_smile.py"
+
+
+rule initialise_landmarks:
+    input:
+        unpack(initialisation_inputs),
+    output:
+        landmarks=WORK / "annotations" / "{dataset}" / "{sequence}.csv",
+        record=WORK / "annotations" / "{dataset}" / "{sequence}_init.csv",
+    log:
+        LOGS / "initialise_landmarks" / "{dataset}" / "{sequence}.log",
+    benchmark:
+        BENCH / "initialise_landmarks" / "{dataset}" / "{sequence}.tsv"
+    conda:
+        CONDA_ENV
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    params:
+        frame=lambda wc: sequence_of(wc).annotated_frame,
+    script:
+        "../scripts/initialise_landmarks.py"

@@ -128,7 +128,7 @@ properties:
   track:
     type: object
     additionalProperties: false
-    required: [features, measure, coefficient, buffer, rings, descriptor_size]
+    required: [initialisation, features, measure, coefficient, buffer, rings, descriptor_size]
     properties:
       features:
         type: array
@@ -140,10 +140,15 @@ properties:
       buffer: {$ref: "#/$defs/positive_int"}
       rings: {$ref: "#/$defs/positive_int"}
       descriptor_size: {type: integer, minimum: 3}
+      initialisation:
+        enum: [annotation, auto]
+        description: >-
+          The annotated frame's landmarks: the data root's annotation where there is
+          one (else placed automatically), or placed automatically for every sequence.
   register:
     type: object
     additionalProperties: false
-    required: [mask, mask_subject, mask_margin_iod, texture_size]
+    required: [mask, mask_subject, mask_margin_iod, texture_size, landmarks]
     properties:
       mask:
         type: string
@@ -152,6 +157,9 @@ properties:
       mask_subject: {type: string, minLength: 1}
       mask_margin_iod: {type: number, minimum: 0}
       texture_size: {type: integer, minimum: 16, maximum: 8192}
+      landmarks:
+        enum: [track, truth]
+        description: Tracked landmarks, or the synthetic truth (synthetic data only).
   aam:
     type: object
     additionalProperties: false

@@ -1,5 +1,18 @@
-"""Rule register_chunk: planned, built by issue #6."""
+"""Rule register_chunk: register a chunk of cleaned frames to the mask (thesis 5.6)."""
 
-from fourdface.workflow import stage_not_built
+from fourdface.io.manifest import chunk_frames_range
+from fourdface.register import read_mask, register_chunk
+from fourdface.workflow import log_to_rule_log
 
-stage_not_built(snakemake, "dense registration", issue=6)
+log = log_to_rule_log(snakemake)
+n_frames = snakemake.params.sequence.n_frames
+frames = chunk_frames_range(snakemake.wildcards.chunk, snakemake.params.chunk_frames, n_frames)
+qc = register_chunk(
+    read_mask(snakemake.input.mask, snakemake.input.mask_landmarks),
+    snakemake.input.qc,
+    snakemake.input.tracks,
+    frames,
+    snakemake.output[0],
+    texture_size=snakemake.params.register["texture_size"],
+)
+log.info("registered %d of %d frames", int(qc["ok"].sum()), len(qc))

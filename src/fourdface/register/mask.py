@@ -1,0 +1,435 @@
+"""The registration mask (thesis 5.6.1, 7.2): the reference mesh every frame is registered to.
+
+The thesis cut the face out of one cleaned frame of subject A by hand in Blender. Here the
+cut is automatic and reproducible, from the reference frame's 28 annotated landmarks:
+
+1. *Face frame*: x from the right to the left outer eye corner, y up (from the chin
+   towards the eyes, made orthogonal to x), z = x cross y (out of the face).
+2. *Landmark region*: the vertices whose (x, y) projection lies inside the convex hull of
+   the landmarks' projections and that face the camera side (z component of the vertex
+   normal > 0), reduced to the edge-connected component holding the vertex nearest the
+   nose tip.
+3. *Margin*: every vertex within geodesic distance ``margin = mask_margin_iod * IOD`` of
+   that region (Dijkstra over the mesh edges, edge lengths in mm). Below the chin only
+   half the margin is kept (measured along -y in the face frame from the chin landmark),
+   so the neck stays out; the hairline, the ears and the chest are far more than the margin
+   from the landmarks along the surface and stay out too.
+4. *Clean-up*: the faces whose three corners are kept, reduced to their largest
+   edge-connected component; faces that make a vertex non-manifold (a bow tie) or that
+   hang on by one edge are peeled off until the cut is one manifold component with one
+   outline (the reference frame's own eye and mouth openings stay as holes).
+
+The mask keeps its own uv, the flattening of :func:`fourdface.utm.flatten.parameterize`
+(square outline, face upright): that uv is the layout of every registered texture map.
+Its 28 landmarks are the annotated points snapped onto the mask's surface.
+
+A hand-made mask OBJ (one uv per vertex, or none: then it is flattened here) can be used
+instead (:func:`mask_from_obj`), with its own landmark file or with the reference
+annotation snapped onto it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import numpy.typing as npt
+from matplotlib.path import Path as PolygonPath
+from scipy import sparse
+from scipy.sparse import csgraph
+from scipy.spatial import ConvexHull
+
+from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.landmarks import (
+    LANDMARK_NAMES,
+    check_landmark_array,
+    inter_ocular_distance,
+    read_landmark_track,
+    read_landmarks,
+    write_landmarks,
+)
+from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.texture import write_texture
+from fourdface.mesh.surface import closest_surface_points
+from fourdface.register.texture import mask_coverage
+from fourdface.utm.flatten import parameterize
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+_INDEX = {name: i for i, name in enumerate(LANDMARK_NAMES)}
+CHIN_MARGIN_SHARE = 0.5
+"""Share of the margin kept below the chin landmark (the neck stays out)."""
+
+
+class MaskError(FourDFaceError):
+    """The registration mask cannot be built from the reference frame (say which)."""
+
+
+@dataclass(frozen=True)
+class RegistrationMask:
+    """The reference mesh of the registration.
+
+    Attributes
+    ----------
+    vertices
+        ``(n, 3) float64`` positions, mm.
+    faces
+        ``(m, 3) int64`` triangles (one manifold, edge-connected component).
+    uv
+        ``(n, 2) float64`` per-vertex uv in ``[0, 1]^2`` (v up): the layout of every
+        registered texture map.
+    landmarks
+        ``(28, 3) float64`` the 28 landmarks on the mask's surface, scheme order, mm.
+    source_vertices
+        ``(n,) int64`` index of each mask vertex in the reference frame it was cut from,
+        or None for a hand-made mask.
+    """
+
+    vertices: FloatArray
+    faces: IntArray
+    uv: FloatArray
+    landmarks: FloatArray
+    source_vertices: IntArray | None = None
+
+    def __len__(self) -> int:
+        return len(self.vertices)
+
+
+def face_axes(landmarks: npt.ArrayLike) -> FloatArray:
+    """``(3, 3)`` rows x (subject's right to left), y (up), z (out of the face) of a face.
+
+    Parameters
+    ----------
+    landmarks
+        ``(28, 3)`` landmarks, mm.
+    """
+    p = np.asarray(landmarks, dtype=np.float64)
+    x = p[_INDEX["eye_l_outer"]] - p[_INDEX["eye_r_outer"]]
+    x /= np.linalg.norm(x)
+    eyes = p[[_INDEX[n] for n in LANDMARK_NAMES if n.startswith("eye_")]].mean(axis=0)
+    up = eyes - p[_INDEX["chin"]]
+    y = up - (up @ x) * x
+    y /= np.linalg.norm(y)
+    return np.stack([x, y, np.cross(x, y)])
+
+
+def vertex_normals(vertices: FloatArray, faces: IntArray) -> FloatArray:
+    """``(n, 3)`` area-weighted unit vertex normals."""
+    corners = vertices[faces]
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    out = np.zeros_like(vertices)
+    for k in range(3):
+        np.add.at(out, faces[:, k], normal)
+    return out / np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-12)
+
+
+def edge_graph(vertices: FloatArray, faces: IntArray) -> sparse.csr_matrix:
+    """``(n, n)`` symmetric sparse matrix of edge lengths, mm."""
+    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    edges = np.unique(np.sort(edges, axis=1), axis=0)
+    length = np.linalg.norm(vertices[edges[:, 0]] - vertices[edges[:, 1]], axis=1)
+    n = len(vertices)
+    graph = sparse.coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return (graph + graph.T).tocsr()
+
+
+def landmark_region(vertices: FloatArray, faces: IntArray, landmarks: FloatArray) -> IntArray:
+    """Indices of the vertices inside the landmarks' hull (step 2 of the module notes)."""
+    axes = face_axes(landmarks)
+    centre = landmarks.mean(axis=0)
+    flat = (vertices - centre) @ axes[:2].T
+    hull_points = (landmarks - centre) @ axes[:2].T
+    hull = hull_points[ConvexHull(hull_points).vertices]
+    inside = PolygonPath(hull).contains_points(flat)
+    inside &= vertex_normals(vertices, faces) @ axes[2] > 0.0
+    nose = int(np.argmin(np.linalg.norm(vertices - landmarks[_INDEX["nose_tip"]], axis=1)))
+    inside[nose] = True
+    graph = edge_graph(vertices, faces)
+    keep = np.flatnonzero(inside)
+    _, labels = csgraph.connected_components(graph[keep][:, keep], directed=False)
+    return keep[labels == labels[np.searchsorted(keep, nose)]]
+
+
+def _face_components(faces: IntArray, n: int) -> IntArray:
+    """``(m,)`` label of the edge-connected component of each face."""
+    m = len(faces)
+    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    key = np.sort(edges, axis=1)
+    key = key[:, 0] * n + key[:, 1]
+    owner = np.tile(np.arange(m), 3)
+    order = np.argsort(key, kind="stable")
+    same = key[order][1:] == key[order][:-1]
+    a, b = owner[order][:-1][same], owner[order][1:][same]
+    graph = sparse.coo_matrix((np.ones(len(a)), (a, b)), shape=(m, m))
+    return csgraph.connected_components(graph, directed=False)[1]
+
+
+def _largest(faces: IntArray, n: int) -> IntArray:
+    if len(faces) == 0:
+        return faces
+    labels = _face_components(faces, n)
+    return faces[labels == np.bincount(labels).argmax()]
+
+
+def _edge_counts(faces: IntArray, n: int) -> tuple[IntArray, IntArray]:
+    """Per face: its number of boundary edges; per vertex: its number of boundary edges."""
+    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
+    key = edges[:, 0] * n + edges[:, 1]
+    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
+    boundary = counts[inverse] == 1
+    per_face = boundary.reshape(3, -1).sum(axis=0)
+    per_vertex = np.bincount(edges[boundary].ravel(), minlength=n)
+    return per_face, per_vertex
+
+
+def manifold_disk(faces: IntArray, n: int, *, max_rounds: int = 100) -> IntArray:
+    """Peel bow ties and one-edge flaps off a face set until it is one manifold component.
+
+    Parameters
+    ----------
+    faces
+        ``(m, 3)`` triangles of a manifold mesh's subset (every edge in at most 2 faces).
+    n
+        Number of vertices the indices refer to.
+
+    Returns
+    -------
+    numpy.ndarray
+        The kept faces, ``(m', 3)``.
+    """
+    faces = _largest(np.asarray(faces, dtype=np.int64), n)
+    for _ in range(max_rounds):
+        per_face, per_vertex = _edge_counts(faces, n)
+        bowtie = per_vertex > 2  # a vertex on more than one stretch of the outline
+        drop = (per_face >= 2) | (bowtie[faces].any(axis=1) & (per_face >= 1))
+        if not drop.any():
+            return faces
+        faces = _largest(faces[~drop], n)
+    raise MaskError(f"the cut did not become manifold in {max_rounds} rounds")
+
+
+def auto_mask(
+    vertices: npt.ArrayLike,
+    faces: npt.ArrayLike,
+    landmarks: npt.ArrayLike,
+    margin_iod: float,
+) -> RegistrationMask:
+    """Cut the registration mask out of an annotated reference frame (module notes).
+
+    Parameters
+    ----------
+    vertices
+        ``(V, 3)`` positions of the cleaned reference frame, mm.
+    faces
+        ``(F, 3)`` its triangles.
+    landmarks
+        ``(28, 3)`` its annotated landmarks, mm.
+    margin_iod
+        Geodesic margin round the landmark region, as a share of the IOD.
+
+    Returns
+    -------
+    RegistrationMask
+
+    Raises
+    ------
+    MaskError
+        The cut is empty or cannot be flattened without flips.
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    lm = check_landmark_array(landmarks, "reference landmarks")
+    margin = float(margin_iod) * float(inter_ocular_distance(lm))
+    seeds = landmark_region(v, f, lm)
+    distance = csgraph.dijkstra(edge_graph(v, f), indices=seeds, min_only=True, limit=margin)
+    keep = np.isfinite(distance)
+    axes = face_axes(lm)
+    below_chin = (lm[_INDEX["chin"]] - v) @ axes[1]
+    keep &= below_chin <= CHIN_MARGIN_SHARE * margin
+    kept_faces = manifold_disk(f[keep[f].all(axis=1)], len(v))
+    if len(kept_faces) == 0:
+        raise MaskError("no face of the reference frame lies within the landmarks' margin")
+    used = np.unique(kept_faces)
+    new_index = np.full(len(v), -1, dtype=np.int64)
+    new_index[used] = np.arange(len(used))
+    return _finish(v[used], new_index[kept_faces], lm, used)
+
+
+def _finish(
+    vertices: FloatArray,
+    faces: IntArray,
+    landmarks: FloatArray,
+    source: IntArray | None,
+    uv: FloatArray | None = None,
+) -> RegistrationMask:
+    """Flatten (unless ``uv`` is given) and snap the landmarks onto the mask."""
+    if uv is None:
+        flat = parameterize(vertices, faces, up=face_axes(landmarks)[1])
+        if flat.flipped or flat.degenerate:
+            raise MaskError(
+                f"the mask's flattening has {flat.flipped} flipped and {flat.degenerate} "
+                "degenerate triangles"
+            )
+        uv = flat.uv
+    snapped, _ = closest_surface_points(landmarks, vertices, faces)
+    return RegistrationMask(vertices, faces, uv, snapped.xyz(vertices, faces), source)
+
+
+def mask_from_reference(
+    reference_obj: str | Path, landmarks_path: str | Path, margin_iod: float, *, frame: int
+) -> RegistrationMask:
+    """:func:`auto_mask` of a cleaned frame file and its annotation file.
+
+    Parameters
+    ----------
+    reference_obj
+        The cleaned reference frame (OBJ).
+    landmarks_path
+        Its annotated landmarks (one-frame table or track holding ``frame``).
+    margin_iod
+        See :func:`auto_mask`.
+    frame
+        Frame index of the annotation to read.
+    """
+    mesh = read_obj(reference_obj, load_texture=False)
+    landmarks = read_landmarks(landmarks_path, frame=frame)
+    try:
+        return auto_mask(mesh.vertices, mesh.faces, landmarks, margin_iod)
+    except MaskError as exc:
+        raise MaskError(f"{reference_obj}: {exc}") from exc
+
+
+def mask_from_obj(
+    path: str | Path, landmarks_path: str | Path, *, frame: int | None = None
+) -> RegistrationMask:
+    """A hand-made registration mask (or one this module wrote).
+
+    Parameters
+    ----------
+    path
+        The mask OBJ; its per-vertex uv is kept if it has one (else it is flattened).
+    landmarks_path
+        Its 28 landmarks, or the reference frame's annotation (they are snapped onto the
+        mask either way).
+    frame
+        Frame to read from a track-style landmark file; None for a one-frame table.
+
+    Raises
+    ------
+    CaptureFormatError
+        A file is missing or malformed, or the OBJ's uv is not one per vertex.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CaptureFormatError(path, "the registration mask OBJ does not exist")
+    mesh = read_obj(path, load_texture=False)
+    uv = None
+    if mesh.face_texcoords is not None:
+        uv = mesh.vertex_uv()
+        if uv is None or np.isnan(uv).any():
+            raise CaptureFormatError(path, "the mask needs one uv per vertex (3dMD style)")
+    landmarks = read_landmarks(landmarks_path, frame=frame)
+    return _finish(mesh.vertices, mesh.faces, landmarks, None, uv)
+
+
+def write_mask(mask: RegistrationMask, obj_path: str | Path, landmarks_path: str | Path) -> None:
+    """Write the mask OBJ (one ``vt`` per ``v``) and its landmark table.
+
+    The reference-frame vertex of each mask vertex (-1 for a hand-made mask) goes to
+    :func:`source_path` beside the OBJ (used only to evaluate against ground truth).
+    """
+    obj_path = Path(obj_path)
+    obj_path.parent.mkdir(parents=True, exist_ok=True)
+    mesh = CaptureMesh(mask.vertices, mask.faces, texcoords=mask.uv, face_texcoords=mask.faces)
+    write_obj(mesh, obj_path)
+    write_landmarks(landmarks_path, mask.landmarks)
+    source = mask.source_vertices
+    np.save(source_path(obj_path), np.full(len(mask), -1) if source is None else source)
+
+
+def read_mask(obj_path: str | Path, landmarks_path: str | Path) -> RegistrationMask:
+    """Read a mask written by :func:`write_mask` (landmarks taken as stored)."""
+    obj_path = Path(obj_path)
+    mask = mask_from_obj(obj_path, landmarks_path)
+    stored = read_landmarks(landmarks_path)
+    source = source_path(obj_path)
+    vertices = np.load(source) if source.is_file() else None
+    if vertices is not None and (len(vertices) != len(mask) or (vertices < 0).any()):
+        vertices = None
+    return replace(mask, landmarks=stored, source_vertices=vertices)
+
+
+def source_path(obj_path: str | Path) -> Path:
+    """Where :func:`write_mask` puts each mask vertex's reference vertex: ``<stem>_source.npy``."""
+    obj_path = Path(obj_path)
+    return obj_path.with_name(f"{obj_path.stem}_source.npy")
+
+
+def coverage_path(obj_path: str | Path) -> Path:
+    """The valid-texel image saved beside a mask OBJ: ``<stem>_coverage.png``."""
+    obj_path = Path(obj_path)
+    return obj_path.with_name(f"{obj_path.stem}_coverage.png")
+
+
+def make_registration_mask(
+    clean_qc: str | Path,
+    annotation: str | Path,
+    obj_path: str | Path,
+    landmarks_path: str | Path,
+    *,
+    mask: str = "auto",
+    margin_iod: float,
+    texture_size: int,
+    truth: str | Path | None = None,
+) -> RegistrationMask:
+    """Build and write the registration mask of the workflow (rule ``registration_mask``).
+
+    Parameters
+    ----------
+    clean_qc
+        The cleaning ``qc.csv`` of the reference sequence (its folder holds the chunks).
+    annotation
+        The reference sequence's annotated frame (28 landmarks, one frame).
+    obj_path, landmarks_path
+        The mask OBJ and landmark table to write; the valid-texel image
+        (:func:`coverage_path`, side ``texture_size``) and the reference vertex of each
+        mask vertex (:func:`source_path`) go beside the OBJ.
+    mask
+        ``"auto"`` or the path of a hand-made mask OBJ (its landmarks: a
+        ``<stem>_landmarks.csv`` beside it if there is one, else the annotation snapped
+        onto it).
+    margin_iod
+        Margin of the automatic mask, share of the IOD.
+    texture_size
+        Side of the registered texture maps, texels.
+    truth
+        A landmark track (or a folder holding it as ``landmarks.csv``) to take the
+        annotated frame's landmarks from instead of ``annotation``: the synthetic truth,
+        when frames are registered with their true landmarks too.
+    """
+    from fourdface.register.frames import cleaned_frame_sources  # frames imports this module
+
+    frames, _, _ = read_landmark_track(annotation)
+    if len(frames) != 1:
+        raise CaptureFormatError(annotation, f"holds {len(frames)} annotated frames, not 1")
+    if truth is not None:
+        truth = Path(truth)
+        annotation = truth / "landmarks.csv" if truth.is_dir() else truth
+    if mask == "auto":
+        source = cleaned_frame_sources(clean_qc).loc[int(frames[0]), "path"]
+        result = mask_from_reference(source, annotation, margin_iod, frame=int(frames[0]))
+    else:
+        own = Path(mask).with_name(f"{Path(mask).stem}_landmarks.csv")
+        result = (
+            mask_from_obj(mask, own)
+            if own.is_file()
+            else mask_from_obj(mask, annotation, frame=int(frames[0]))
+        )
+    write_mask(result, obj_path, landmarks_path)
+    covered = mask_coverage(result.uv, result.faces, texture_size)
+    write_texture(
+        coverage_path(obj_path), np.repeat(covered[..., None], 3, axis=2).astype(np.uint8) * 255
+    )
+    return result

@@ -1,0 +1,94 @@
+"""Thin-plate-spline dense correspondence (thesis 5.6.1).
+
+The mask's vertices ``M_ref`` are carried to a frame ``M_k`` by the 3D thin-plate spline
+that maps the mask's 28 landmarks exactly onto the frame's tracked landmarks while
+minimising bending energy: scipy's :class:`~scipy.interpolate.RBFInterpolator` with the
+``thin_plate_spline`` kernel (``r^2 log r``) plus an affine part, no smoothing. The warped
+vertices ``M_new`` keep the mask's triangulation; snapping (:mod:`.snap`) then removes the
+remaining distance to the frame's surface.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from scipy import sparse
+from scipy.interpolate import RBFInterpolator
+from scipy.sparse import csgraph
+from scipy.spatial import cKDTree
+
+from fourdface.io.landmarks import check_landmark_array
+
+FloatArray = npt.NDArray[np.float64]
+COINCIDENT_MM = 0.05
+"""Mask landmarks closer than this (mm) are one control point (see :func:`merge_coincident`)."""
+
+
+def fit_tps(source: npt.ArrayLike, target: npt.ArrayLike) -> ThinPlateSpline:
+    """The 3D thin-plate spline taking ``source (28, 3)`` landmarks onto ``target (28, 3)``.
+
+    Parameters
+    ----------
+    source
+        The mask's landmarks, mm, scheme order.
+    target
+        The frame's (tracked) landmarks, mm, scheme order.
+
+    Returns
+    -------
+    callable
+        Callable on ``(n, 3)`` points, giving ``(n, 3)`` warped points (mm).
+
+    Raises
+    ------
+    CaptureFormatError
+        A landmark array is not ``(28, 3)`` or holds NaN/infinite values.
+    """
+    src = check_landmark_array(source, "mask landmarks")
+    dst = check_landmark_array(target, "frame landmarks")
+    src, dst = merge_coincident(src, dst)
+    # interpolate the displacement: the affine part then starts from the identity
+    return ThinPlateSpline(RBFInterpolator(src, dst - src, kernel="thin_plate_spline", degree=1))
+
+
+def merge_coincident(
+    source: FloatArray, target: FloatArray, tolerance_mm: float = COINCIDENT_MM
+) -> tuple[FloatArray, FloatArray]:
+    """Merge source landmarks closer than ``tolerance_mm`` (their targets are averaged).
+
+    A closed mouth puts the inner upper and inner lower lip points on one spot; two equal
+    control points make the spline's system singular, so they become one.
+
+    Returns
+    -------
+    source, target : numpy.ndarray
+        ``(k, 3)`` each, ``k <= 28``.
+    """
+    pairs = cKDTree(source).query_pairs(tolerance_mm, output_type="ndarray")
+    if len(pairs) == 0:
+        return source, target
+    n = len(source)
+    graph = sparse.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(n, n))
+    k, labels = csgraph.connected_components(graph, directed=False)
+    count = np.bincount(labels, minlength=k)[:, None]
+    merged_source = np.zeros((k, 3))
+    merged_target = np.zeros((k, 3))
+    np.add.at(merged_source, labels, source)
+    np.add.at(merged_target, labels, target)
+    return merged_source / count, merged_target / count
+
+
+class ThinPlateSpline:
+    """The warp ``x -> x + d(x)`` of a fitted displacement interpolator ``d``."""
+
+    def __init__(self, displacement: RBFInterpolator) -> None:
+        self.displacement = displacement
+
+    def __call__(self, points: npt.ArrayLike) -> FloatArray:
+        p = np.asarray(points, dtype=np.float64)
+        return p + self.displacement(p)
+
+
+def tps_warp(points: npt.ArrayLike, source: npt.ArrayLike, target: npt.ArrayLike) -> FloatArray:
+    """Warp ``points (n, 3)`` (mm) by the TPS of :func:`fit_tps`; returns ``(n, 3)`` mm."""
+    return fit_tps(source, target)(points)

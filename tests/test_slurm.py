@@ -1,0 +1,189 @@
+"""The workflow on a real SLURM cluster through `--profile workflow/profiles/slurm`.
+
+Runs the same targets of the ``tiny`` preset twice, in two empty working directories:
+locally (``--cores 2``), then through the SLURM profile on the local single-node Slurm
+that ``.ci/slurm/`` installs, configures and starts (CI does, before the test command).
+The raw synthetic data of the local run is copied into the SLURM run, so both clean the
+same captures; everything downstream runs as SLURM jobs. The test checks the snakemake
+log shows every job submitted with sbatch and tracked to completion, that Slurm itself
+reports those jobs COMPLETED, and that every output file equals the local run's (tables
+without their timing columns, cleaned OBJ/MTL byte for byte, texture maps pixel for
+pixel, arrays value for value).
+
+Skips, with a one-line reason, where ``sbatch`` is not on PATH or no Slurm node is up.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fourdface.io.texture import read_texture
+
+PRESET = "tiny"
+# What both runs build. Cleaning + QC of two psych sequences (two chunks each: four
+# cleaning jobs, then both QC jobs packed into one group job by the profile); switch to
+# ["results/exp1_classification.csv"] once the stages after cleaning run end to end.
+TARGETS = [
+    "work/tiny/clean/psych/A_D_closed_01/qc.csv",
+    "work/tiny/clean/psych/B_D_open_01/qc.csv",
+]
+# Outputs compared between the runs: these folders of each working directory.
+COMPARED = ("work", "results")
+# Table columns that hold timings (seconds) rather than results.
+TIMING_COLUMN = re.compile(r"(^|_)(s|seconds|time)$")
+# Slurm states of a node that accepts jobs.
+UP = {"idle", "mixed", "allocated", "completing"}
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+RUN_TIMEOUT_S = 600
+
+
+def _node_states() -> set[str]:
+    """States of the cluster's nodes as `sinfo` reports them (empty when it cannot)."""
+    try:
+        out = subprocess.run(
+            ["sinfo", "--noheader", "--format=%T"],
+            capture_output=True,
+            text=True,
+            timeout=20,
+        )
+    except (OSError, subprocess.TimeoutExpired):
+        return set()
+    if out.returncode != 0:
+        return set()
+    return {s.strip().rstrip("*~#") for s in out.stdout.split() if s.strip()}
+
+
+@pytest.fixture(scope="module")
+def slurm_up() -> None:
+    """Skip unless a Slurm with a node that accepts jobs answers here."""
+    if shutil.which("sbatch") is None:
+        pytest.skip("sbatch not on PATH: no Slurm here (.ci/slurm/ provisions one)")
+    if not _node_states() & UP:
+        pytest.skip("Slurm not up: no idle node in sinfo (start it: .ci/slurm/start.sh)")
+
+
+def _workdir(path: Path, repo: Path) -> Path:
+    """An empty working directory that reads the checkout's configuration."""
+    path.mkdir()
+    (path / "config").symlink_to(repo / "config", target_is_directory=True)
+    return path
+
+
+def _snakemake(repo: Path, workdir: Path, *args: str) -> str:
+    """Run snakemake on `TARGETS` in `workdir`; its output (stdout + stderr), asserted ok."""
+    cmd = [
+        *SNAKEMAKE,
+        "--snakefile",
+        str(repo / "Snakefile"),
+        "--directory",
+        str(workdir),
+        *args,
+        "--config",
+        f"preset={PRESET}",
+        "--",
+        *TARGETS,
+    ]
+    run = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+    log = run.stdout + run.stderr
+    (workdir / "snakemake.out").write_text(log)
+    assert run.returncode == 0, f"{' '.join(cmd)} failed:\n{log[-6000:]}"
+    return log
+
+
+def _outputs(workdir: Path) -> dict[str, Path]:
+    """Every file under the compared folders, by path relative to `workdir`."""
+    return {
+        str(p.relative_to(workdir)): p
+        for folder in COMPARED
+        if (workdir / folder).is_dir()
+        for p in sorted((workdir / folder).rglob("*"))
+        if p.is_file()
+    }
+
+
+def _differences(local: Path, cluster: Path) -> str | None:
+    """Why two output files differ (None when they are equal)."""
+    suffix = local.suffix.lower()
+    if suffix == ".csv":
+        a, b = pd.read_csv(local), pd.read_csv(cluster)
+        if list(a.columns) != list(b.columns):
+            return f"columns {list(a.columns)} != {list(b.columns)}"
+        kept = [c for c in a.columns if not TIMING_COLUMN.search(c)]
+        try:
+            pd.testing.assert_frame_equal(a[kept], b[kept])
+        except AssertionError as error:
+            return str(error)
+        return None
+    if suffix == ".png":
+        return (
+            None if np.array_equal(read_texture(local), read_texture(cluster)) else "pixels differ"
+        )
+    if suffix == ".npz":
+        with np.load(local) as a, np.load(cluster) as b:
+            if sorted(a.files) != sorted(b.files):
+                return f"arrays {sorted(a.files)} != {sorted(b.files)}"
+            bad = [k for k in a.files if not np.array_equal(a[k], b[k])]
+        return f"arrays {bad} differ" if bad else None
+    return None if local.read_bytes() == cluster.read_bytes() else "bytes differ"
+
+
+def _slurm_states(job_ids: list[str]) -> dict[str, str]:
+    """{job id: state} of finished and running jobs, as squeue (MinJobAge) reports them."""
+    out = subprocess.run(
+        ["squeue", "--states=all", "--noheader", "--format=%i|%T", "--jobs", ",".join(job_ids)],
+        capture_output=True,
+        text=True,
+        timeout=20,
+        check=True,
+    )
+    return dict(line.split("|", 1) for line in out.stdout.split())
+
+
+@pytest.mark.slow
+def test_slurm_run_equals_local_run(slurm_up, repo: Path, tmp_path: Path) -> None:
+    local = _workdir(tmp_path / "local", repo)
+    _snakemake(repo, local, "--cores", "2")
+    local_outputs = _outputs(local)
+    assert set(TARGETS) <= set(local_outputs), "the local run made no target"
+
+    cluster = _workdir(tmp_path / "slurm", repo)
+    shutil.copytree(local / "data", cluster / "data")  # copy2: the mtimes stay
+    log = _snakemake(
+        repo,
+        cluster,
+        "--profile",
+        str(repo / "workflow" / "profiles" / "slurm"),
+        # First status query 2 s after submission (profile: 20 s) for a quick test.
+        "--slurm-init-seconds-before-status-checks",
+        "2",
+    )
+
+    # Every job went through sbatch and was seen to finish.
+    planned = int(re.search(r"^total\s+(\d+)$", log, re.MULTILINE).group(1))
+    submitted = re.findall(r"has been submitted with SLURM jobid (\d+)", log)
+    finished = re.findall(r"^Finished jobid: \S+", log, re.MULTILINE)
+    assert submitted, f"no job was submitted with sbatch:\n{log[-4000:]}"
+    assert len(finished) == planned, f"{len(finished)} of {planned} jobs tracked to completion"
+    assert f"{planned} of {planned} steps (100%) done" in log
+    assert "localrule" not in log, "a job ran on the submitting machine, not on the cluster"
+    assert len(submitted) < planned, "the profile's groups packed no jobs together"
+    states = _slurm_states(submitted)
+    assert states == dict.fromkeys(submitted, "COMPLETED"), states
+
+    # The cluster made exactly the local run's outputs, with the same contents.
+    cluster_outputs = _outputs(cluster)
+    assert sorted(cluster_outputs) == sorted(local_outputs)
+    differing = {
+        name: why
+        for name, path in local_outputs.items()
+        if (why := _differences(path, cluster_outputs[name])) is not None
+    }
+    assert not differing, differing
