@@ -4,3 +4,10 @@
 
 
 include: "workflow/Snakefile"
+
+
+# Snakemake takes the default target from this file only, not from an included one.
+rule default:
+    default_target: True
+    input:
+        rules.all.input,

@@ -1,5 +1,17 @@
-"""Rule experiment1: planned, built by issue #8."""
+"""Rule experiment1: nu-SVM leave-one-subject-out classification of smiles (7.3)."""
 
-from fourdface.workflow import stage_not_built
+from fourdface.experiments.run import run_experiment1
+from fourdface.workflow import log_to_rule_log
 
-stage_not_built(snakemake, "experiment 1", issue=8)
+log_to_rule_log(snakemake)
+i = snakemake.input
+run_experiment1(
+    i.psych_smiles,
+    i.convo_smiles,
+    i.interactions,
+    {"psych": list(i.psych_bvectors), "convo": list(i.convo_bvectors)},
+    snakemake.params.exp1,
+    snakemake.output.classification,
+    snakemake.output.confusion,
+    n_jobs=snakemake.threads,
+)

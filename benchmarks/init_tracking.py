@@ -1,0 +1,69 @@
+"""Tracking error from automatic initialisation beside that from the annotation (issue #10).
+
+For every sequence of a dataset of a preset's synthetic data set, places the annotated
+frame's landmarks automatically (:func:`fourdface.landmarks.sequence.initialise_sequence`,
+from the template face: the case of a data root with no annotated frame), tracks the
+sequence from them, and compares the error against the truth with that of the workflow's
+own tracks (from the generator's simulated manual annotation, 3.52 % IOD). Needs the
+workflow's cleaned frames and tracks of that preset::
+
+    snakemake --cores 2 --config preset=tiny -- results/eval/tracking_psych_summary.csv
+    python benchmarks/init_tracking.py --preset tiny --dataset psych
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+from pathlib import Path
+
+import pandas as pd
+
+from fourdface.config import data_root, load_config, work_dir
+from fourdface.io.landmarks import read_landmark_track
+from fourdface.io.manifest import read_manifest
+from fourdface.landmarks.sequence import initialise_sequence
+from fourdface.track.evaluate import summarise, tracking_errors
+from fourdface.track.sequence import cleaned_frame_paths, search_params, track_sequence
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--preset", default="tiny")
+    parser.add_argument("--dataset", default="psych")
+    args = parser.parse_args()
+    config = load_config(None, args.preset)
+    data, work = data_root(config), work_dir(config)
+    rows = {"annotation (simulated manual, 3.52 % IOD)": [], "automatic (template face)": []}
+    init_errors = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for seq in read_manifest(data).select(args.dataset):
+            clean = work / "clean" / seq.dataset / seq.sequence
+            truth = read_landmark_track(
+                data / "truth" / seq.dataset / seq.sequence / "landmarks.csv"
+            )[1]
+            tracked = read_landmark_track(work / "track" / seq.dataset / f"{seq.sequence}.csv")[1]
+            rows["annotation (simulated manual, 3.52 % IOD)"].append(
+                tracking_errors(tracked, truth)
+            )
+            frame = seq.annotated_frame
+            points = initialise_sequence(clean, frame, Path(tmp) / "a.csv", Path(tmp) / "r.csv")
+            init_errors.append(tracking_errors(points[None], truth[frame][None]))
+            tracks = track_sequence(
+                cleaned_frame_paths(clean), frame, points, search_params(config["track"])
+            )
+            rows["automatic (template face)"].append(tracking_errors(tracks.points, truth))
+            print(f"{seq.sequence}: done", flush=True)
+    table = {
+        name: summarise(pd.concat(parts)).set_index("group")["mean_pct_iod"]
+        for name, parts in rows.items()
+    }
+    table["automatic initialisation alone (annotated frame)"] = summarise(
+        pd.concat(init_errors)
+    ).set_index("group")["mean_pct_iod"]
+    print(f"\nmean error, % IOD, {args.preset} {args.dataset}")
+    print(pd.DataFrame(table).T.round(2).to_markdown())
+
+
+if __name__ == "__main__":
+    main()

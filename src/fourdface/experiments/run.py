@@ -1,0 +1,303 @@
+"""File-to-file entry points of the experiment rules (each rule script calls one).
+
+Every function reads its inputs from paths, calls the library, and writes tidy CSV (and
+PNG) outputs, so the workflow's scripts stay a few lines and each stage can be run and
+tested without Snakemake.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import pandas as pd
+
+from fourdface.experiments.exp1 import experiment1
+from fourdface.experiments.exp3 import (
+    build_coupled_model,
+    build_one_sided_model,
+    exp1_combined_confusion,
+    experiment3,
+    svm_grid,
+)
+from fourdface.experiments.exp4 import curve_figure_data, plot_curves, predicted_vs_original
+from fourdface.experiments.features import read_bvector_table
+from fourdface.experiments.smiles import (
+    INTERACTION_COLUMNS,
+    interaction_smiles,
+    interactions,
+    read_smile_table,
+    smile_table,
+    write_smile_table,
+)
+from fourdface.experiments.tables import table7_1
+from fourdface.io.manifest import read_manifest
+from fourdface.model.coupled import IMPUTATIONS
+
+logger = logging.getLogger(__name__)
+
+PathLike = str | Path
+
+
+def _write(table: pd.DataFrame, path: PathLike) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    table.to_csv(path, index=False)
+    return path
+
+
+def read_interactions(path: PathLike) -> pd.DataFrame:
+    """Read an interaction table written by :func:`run_interactions`."""
+    table = pd.read_csv(path, dtype={c: str for c in INTERACTION_COLUMNS if c != "offset"})
+    return table.loc[:, list(INTERACTION_COLUMNS)]
+
+
+def run_smile_table(
+    dataset: str,
+    manifest: PathLike,
+    annotations: Sequence[PathLike],
+    output: PathLike,
+    *,
+    validated_only: bool = True,
+) -> pd.DataFrame:
+    """Write one data set's smile table (``work/<preset>/model/<dataset>/smiles.csv``).
+
+    ``annotations``: ``[psych/labels.csv]`` for psych, the ELAN files for convo.
+    """
+    m = read_manifest(manifest)
+    if dataset == "psych":
+        (labels,) = annotations
+        table = smile_table(m, labels=labels, validated_only=validated_only)
+    else:
+        table = smile_table(m, eaf_paths=annotations)
+    write_smile_table(output, table)
+    logger.info("%s: %d smiles", dataset, len(table))
+    return table
+
+
+def run_interactions(
+    manifest: PathLike, smiles: PathLike, output: PathLike, *, window_s: float
+) -> pd.DataFrame:
+    """Write the FC -> BC interactions of the convo smile table (6.5.2)."""
+    pairs = interactions(read_smile_table(smiles), read_manifest(manifest), window_s=window_s)
+    _write(pairs, output)
+    logger.info("%d interactions within %.2f s", len(pairs), window_s)
+    return pairs
+
+
+def _convo_smiles(smiles: PathLike, pairs: PathLike) -> tuple[pd.DataFrame, pd.DataFrame]:
+    table = read_smile_table(smiles)
+    interaction_table = read_interactions(pairs)
+    return interaction_smiles(table, interaction_table), interaction_table
+
+
+def run_table7_1(
+    manifest: PathLike,
+    psych_smiles: PathLike,
+    convo_smiles: PathLike,
+    pairs: PathLike,
+    output: PathLike,
+) -> pd.DataFrame:
+    """Write Table 7.1 (sequence details)."""
+    convo, _ = _convo_smiles(convo_smiles, pairs)
+    table = table7_1(read_smile_table(psych_smiles), convo, read_manifest(manifest).fps)
+    _write(table, output)
+    return table
+
+
+def run_experiment1(
+    psych_smiles: PathLike,
+    convo_smiles: PathLike,
+    pairs: PathLike,
+    bvectors: Mapping[str, Sequence[PathLike]],
+    grid: Mapping,
+    classification: PathLike,
+    confusion: PathLike,
+    *,
+    n_jobs: int = 1,
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Write experiment 1's classification and confusion tables.
+
+    ``bvectors``: data set -> its ``bvectors_without_<subject>.csv`` files (the subject
+    is read from the file name). ``n_jobs``: test subjects classified in parallel.
+    """
+    convo, _ = _convo_smiles(convo_smiles, pairs)
+    smiles = {"psych": read_smile_table(psych_smiles), "convo": convo}
+    files = {
+        d: {Path(p).stem.removeprefix("bvectors_without_"): p for p in paths}
+        for d, paths in bvectors.items()
+    }
+    table, counts = experiment1(smiles, files, grid, selection=grid["selection"], n_jobs=n_jobs)
+    _write(table, classification)
+    _write(counts, confusion)
+    return table, counts
+
+
+def run_experiment3(
+    convo_smiles: PathLike,
+    pairs: PathLike,
+    bvectors_all: PathLike,
+    exp1_confusion: PathLike,
+    exp3: Mapping,
+    exp1: Mapping,
+    output: PathLike,
+) -> pd.DataFrame:
+    """Write Table 7.15 (predicted FC/BC classification) beside Table 7.16 (7.7).
+
+    The configured imputation (``exp3.imputation``) comes first; the other strategy
+    follows, labelled in the ``imputation`` column.
+    """
+    convo, interaction_table = _convo_smiles(convo_smiles, pairs)
+    model = build_coupled_model(
+        convo,
+        interaction_table,
+        read_bvector_table(bvectors_all),
+        degree=exp3["degree"],
+        n_pcs=exp3["n_pcs"],
+        source=str(bvectors_all),
+    )
+    order = [exp3["imputation"], *(i for i in IMPUTATIONS if i != exp3["imputation"])]
+    predicted = experiment3(model, svm_grid(exp1), k=exp3["k"], imputations=order)
+    original = exp1_combined_confusion(pd.read_csv(exp1_confusion))
+    table = pd.concat([predicted, original], ignore_index=True)
+    _write(table, output)
+    return table
+
+
+def run_experiment4(
+    psych_smiles: PathLike,
+    convo_smiles: PathLike,
+    pairs: PathLike,
+    psych_bvectors: PathLike,
+    convo_bvectors: PathLike,
+    exp4: Mapping,
+    imputation: str,
+    similarity: PathLike,
+    curves_csv: PathLike,
+    curves_png: PathLike,
+) -> pd.DataFrame:
+    """Write experiment 4's predicted-vs-original measures and Figures 7.11-7.14's data.
+
+    Psych: a one-sided model of the validated smiles (degree ``exp4.psych_degree``);
+    convo: the coupled model (degree ``exp4.convo_degree``), backchannels predicted from
+    frontchannels. The figure shows the first interaction's FC (predicted FC given BC)
+    and BC (BC given FC), PCs 1 and 3.
+    """
+    psych = read_smile_table(psych_smiles)
+    psych_bv = read_bvector_table(psych_bvectors)
+    one_sided = build_one_sided_model(
+        psych,
+        psych_bv,
+        degree=exp4["psych_degree"],
+        n_pcs=exp4["n_pcs"],
+        source=str(psych_bvectors),
+    )
+    k = exp4["k"]
+    psych_table, _ = predicted_vs_original(
+        one_sided, "psych", psych, k=k, imputation=imputation, dataset="psych"
+    )
+    convo, interaction_table = _convo_smiles(convo_smiles, pairs)
+    convo_bv = read_bvector_table(convo_bvectors)
+    coupled = build_coupled_model(
+        convo,
+        interaction_table,
+        convo_bv,
+        degree=exp4["convo_degree"],
+        n_pcs=exp4["n_pcs"],
+        source=str(convo_bvectors),
+    )
+    tables, curves = [psych_table], []
+    for side in ("FC", "BC"):
+        table, predicted = predicted_vs_original(coupled, side, convo, k=k, imputation=imputation)
+        tables.append(table)
+        curves.append(curve_figure_data(coupled, side, predicted, convo, convo_bv, 0))
+    out = pd.concat(tables, ignore_index=True)
+    _write(out, similarity)
+    data = pd.concat(curves, ignore_index=True)
+    _write(data, curves_csv)
+    pcs = tuple(p for p in (1, 3) if p <= exp4["n_pcs"]) or (1,)
+    plot_curves(data, curves_png, pcs=pcs)
+    return out
+
+
+def run_experiment2(
+    psych_smiles: PathLike,
+    convo_smiles: PathLike,
+    pairs: PathLike,
+    psych_bvectors: PathLike,
+    convo_bvectors: PathLike,
+    exp2: Mapping,
+    measures: PathLike,
+    summary: PathLike,
+) -> pd.DataFrame:
+    """Write experiment 2's objective measures per smile and level, and their summary.
+
+    Psych: every validated smile; convo: the backchannel of every interaction (7.5).
+    """
+    from fourdface.experiments.exp2 import amplitude_measures, summarise_levels
+
+    convo, interaction_table = _convo_smiles(convo_smiles, pairs)
+    backchannels = convo[convo["smile"].isin(interaction_table["bc_smile"])]
+    parts = [
+        amplitude_measures(
+            table,
+            read_bvector_table(path),
+            degree=exp2["degree"],
+            n_pcs=exp2["n_pcs"],
+            amplitudes=list(exp2["amplitudes"]),
+        )
+        for table, path in (
+            (read_smile_table(psych_smiles), psych_bvectors),
+            (backchannels, convo_bvectors),
+        )
+    ]
+    out = pd.concat(parts, ignore_index=True)
+    _write(out, measures)
+    _write(summarise_levels(out), summary)
+    return out
+
+
+def run_study_design(
+    psych_smiles: PathLike,
+    convo_smiles: PathLike,
+    pairs: PathLike,
+    exp2: Mapping,
+    seed: int,
+    output: PathLike,
+) -> pd.DataFrame:
+    """Write the stimulus manifest of the perceptual studies (experiments 2 and 4, 7.4).
+
+    Psych: the validated smiles over 4 groups, balanced by subject and smile type (D/ND);
+    convo: the interactions (their backchannels) over 2 groups, balanced by subject.
+    """
+    from fourdface.experiments.study import stimulus_design
+
+    psych = read_smile_table(psych_smiles)
+    psych_units = pd.DataFrame(
+        {
+            "smile": psych["smile"],
+            "subject": psych["subject"],
+            "smile_type": psych["duchenne"].map({True: "D", False: "ND"}),
+        }
+    )
+    interaction_table = read_interactions(pairs)
+    convo_units = pd.DataFrame(
+        {
+            "smile": interaction_table["bc_smile"],
+            "subject": interaction_table["bc_subject"],
+            "smile_type": "BC",
+        }
+    )
+    levels = list(exp2["amplitudes"])
+    design = pd.concat(
+        [
+            stimulus_design(psych_units, dataset="psych", n_groups=4, amplitudes=levels, seed=seed),
+            stimulus_design(
+                convo_units, dataset="convo", n_groups=2, amplitudes=levels, seed=seed + 1
+            ),
+        ],
+        ignore_index=True,
+    )
+    _write(design, output)
+    return design

@@ -1,0 +1,376 @@
+"""The smile table: which frames of which sequence are a smile, and of which kind (3.4, 6.5.2).
+
+One row per smile (the contract every experiment builds on)::
+
+    dataset, sequence, subject, smile, start, stop, duchenne, role, validated
+
+``start``/``stop`` are frame indices of the sequence, ``stop`` exclusive. ``role`` is
+``psych`` for a posed smile of the D/ND data set (3.4; the smile is the whole capture,
+``start = 0``, ``stop = n_frames``, ``duchenne`` from ``psych/labels.csv``), ``FC`` for a
+frontchannel smile and ``BC`` for a backchannel smile of a conversation (3.3.2;
+``duchenne`` empty: unknown). A Smile annotation of a conversation side's ELAN file is a
+frontchannel smile when it overlaps one of that file's Frontchannel annotations and a
+backchannel smile when it overlaps one of its Backchannel annotations; a smile that
+overlaps both or neither has no role and is left out (it is logged, not lost silently).
+
+An *interaction* (6.5.2) is a frontchannel smile of one side and a backchannel smile of
+the other side of the same conversation that starts no earlier than the frontchannel
+smile and less than ``window_s`` seconds after it; its offset is the number of frames from
+the frontchannel smile's start to the backchannel smile's start (6.6).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterable
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from fourdface.errors import CaptureFormatError
+from fourdface.io.elan import ms_to_frame, read_eaf
+from fourdface.io.manifest import Manifest
+
+logger = logging.getLogger(__name__)
+
+SMILE_COLUMNS: tuple[str, ...] = (
+    "dataset",
+    "sequence",
+    "subject",
+    "smile",
+    "start",
+    "stop",
+    "duchenne",
+    "role",
+    "validated",
+)
+"""Columns of the smile table, in file order."""
+
+INTERACTION_COLUMNS: tuple[str, ...] = (
+    "interaction",
+    "conversation",
+    "fc_smile",
+    "fc_sequence",
+    "fc_subject",
+    "bc_smile",
+    "bc_sequence",
+    "bc_subject",
+    "offset",
+)
+"""Columns of the interaction table (:func:`interactions`); ``offset`` in frames."""
+
+ROLES: tuple[str, ...] = ("psych", "FC", "BC")
+_LABEL_COLUMNS = ("subject", "sequence", "duchenne", "validated")
+
+
+def _as_bool(path: Path, column: str, values: pd.Series) -> pd.Series:
+    """A labels.csv column of True/False words (any case, or 1/0) as booleans."""
+    words = values.astype(str).str.strip().str.lower()
+    mapping = {"true": True, "false": False, "1": True, "0": False}
+    bad = ~words.isin(list(mapping))
+    if bad.any():
+        row = int(np.flatnonzero(bad.to_numpy())[0])
+        raise CaptureFormatError(
+            path,
+            f"column {column!r} must be True or False, got {values.iloc[row]!r}",
+            line=row + 2,
+            element=column,
+        )
+    return words.map(mapping).astype(bool)
+
+
+def psych_smiles(labels: str | Path, manifest: Manifest, *, validated_only: bool) -> pd.DataFrame:
+    """The psych smiles: one per capture listed in ``psych/labels.csv`` (3.4).
+
+    Parameters
+    ----------
+    labels
+        The labels file (columns at least ``subject, sequence, duchenne, validated``).
+    manifest
+        The data root's manifest; gives each sequence's frame count.
+    validated_only
+        Keep only the captures the FACS coder validated (the thesis's 42).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The smile table rows (:data:`SMILE_COLUMNS`) of role ``psych``.
+
+    Raises
+    ------
+    CaptureFormatError
+        If the file lacks a column, has a non-boolean flag, or names a sequence the
+        manifest does not hold, or one whose subject disagrees with the manifest.
+    """
+    path = Path(labels)
+    try:
+        table = pd.read_csv(path, dtype=str, keep_default_na=False)
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise CaptureFormatError(path, f"cannot read the labels table ({exc})") from exc
+    missing = [c for c in _LABEL_COLUMNS if c not in table.columns]
+    if missing:
+        raise CaptureFormatError(
+            path, f"missing column(s) {', '.join(missing)}", element=missing[0]
+        )
+    duchenne = _as_bool(path, "duchenne", table["duchenne"])
+    validated = _as_bool(path, "validated", table["validated"])
+    rows = []
+    for i, (subject, sequence) in enumerate(zip(table["subject"], table["sequence"], strict=True)):
+        try:
+            seq = manifest.get("psych", sequence)
+        except KeyError:
+            raise CaptureFormatError(
+                path, f"sequence {sequence!r} is not a psych sequence of the manifest", line=i + 2
+            ) from None
+        if seq.subject != subject:
+            raise CaptureFormatError(
+                path,
+                f"sequence {sequence!r} has subject {subject!r}; the manifest says {seq.subject!r}",
+                line=i + 2,
+            )
+        if validated_only and not validated.iloc[i]:
+            continue
+        rows.append(
+            {
+                "dataset": "psych",
+                "sequence": sequence,
+                "subject": subject,
+                "smile": sequence,
+                "start": 0,
+                "stop": seq.n_frames,
+                "duchenne": bool(duchenne.iloc[i]),
+                "role": "psych",
+                "validated": bool(validated.iloc[i]),
+            }
+        )
+    return _frame(rows)
+
+
+def _overlaps(start: int, end: int, spans: Iterable[tuple[int, int]]) -> bool:
+    return any(s < end and start < e for s, e in spans)
+
+
+def convo_smiles(eaf_paths: Iterable[str | Path], manifest: Manifest) -> pd.DataFrame:
+    """The conversation smiles of the ELAN files, with their roles (3.3.2).
+
+    Parameters
+    ----------
+    eaf_paths
+        ELAN files named ``<conv>_<side>.eaf`` (the CCDb layout); each belongs to the
+        manifest's convo sequence of that conversation and side.
+    manifest
+        The data root's manifest (capture rate, sequences).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Smile table rows of roles ``FC`` and ``BC``; smile ids ``<sequence>_s<NN>`` number
+        the file's Smile annotations in time order. Frames are ``ms_to_frame`` of the
+        annotation times, clipped to the sequence.
+
+    Raises
+    ------
+    CaptureFormatError
+        If a file lacks a Smile, Frontchannel or Backchannel tier, or matches no convo
+        sequence of the manifest.
+    """
+    by_side = {(s.conversation, s.side): s for s in manifest.select("convo")}
+    rows = []
+    for eaf_path in eaf_paths:
+        path = Path(eaf_path)
+        conv, _, side = path.stem.rpartition("_")
+        seq = by_side.get((conv, side))
+        if seq is None:
+            raise CaptureFormatError(
+                path, f"no convo sequence of conversation {conv!r}, side {side!r} in the manifest"
+            )
+        eaf = read_eaf(path)
+        eaf.require_tiers("Smile", "Frontchannel", "Backchannel")
+        fc = [(a.start_ms, a.end_ms) for a in eaf.annotations("Frontchannel")]
+        bc = [(a.start_ms, a.end_ms) for a in eaf.annotations("Backchannel")]
+        for n, ann in enumerate(eaf.annotations("Smile"), start=1):
+            is_fc = _overlaps(ann.start_ms, ann.end_ms, fc)
+            is_bc = _overlaps(ann.start_ms, ann.end_ms, bc)
+            if is_fc == is_bc:
+                logger.info(
+                    "%s: smile %d-%d ms overlaps %s; it has no FC/BC role and is left out",
+                    path,
+                    ann.start_ms,
+                    ann.end_ms,
+                    "both a Frontchannel and a Backchannel" if is_fc else "neither tier",
+                )
+                continue
+            start = int(np.clip(ms_to_frame(ann.start_ms, manifest.fps), 0, seq.n_frames - 1))
+            stop = int(np.clip(ms_to_frame(ann.end_ms - 1, manifest.fps) + 1, 1, seq.n_frames))
+            rows.append(
+                {
+                    "dataset": "convo",
+                    "sequence": seq.sequence,
+                    "subject": seq.subject,
+                    "smile": f"{seq.sequence}_s{n:02d}",
+                    "start": start,
+                    "stop": stop,
+                    "duchenne": None,
+                    "role": "FC" if is_fc else "BC",
+                    "validated": True,
+                }
+            )
+    return _frame(rows)
+
+
+def smile_table(
+    manifest: Manifest,
+    *,
+    labels: str | Path | None = None,
+    eaf_paths: Iterable[str | Path] = (),
+    validated_only: bool = True,
+) -> pd.DataFrame:
+    """The smile table of a data root: psych smiles from labels, convo smiles from ELAN.
+
+    Parameters
+    ----------
+    manifest
+        The data root's manifest.
+    labels
+        ``psych/labels.csv``, or ``None`` for no psych rows.
+    eaf_paths
+        The conversations' ELAN files (none: no convo rows).
+    validated_only
+        Keep only validated psych smiles (config ``interactions.validated_only``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`SMILE_COLUMNS`; psych rows first, each data set in input order.
+    """
+    parts = []
+    if labels is not None:
+        parts.append(psych_smiles(labels, manifest, validated_only=validated_only))
+    parts.append(convo_smiles(eaf_paths, manifest))
+    return _frame([row for part in parts for row in part.to_dict("records")])
+
+
+def _frame(rows: list[dict]) -> pd.DataFrame:
+    table = pd.DataFrame(rows, columns=list(SMILE_COLUMNS))
+    table = table.astype({"start": np.int64, "stop": np.int64})
+    table["duchenne"] = table["duchenne"].astype(object)
+    return table
+
+
+def write_smile_table(path: str | Path, table: pd.DataFrame) -> Path:
+    """Write a smile table as CSV (``duchenne`` empty where unknown)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    table.loc[:, list(SMILE_COLUMNS)].to_csv(path, index=False)
+    return path
+
+
+def read_smile_table(path: str | Path) -> pd.DataFrame:
+    """Read a smile table written by :func:`write_smile_table`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`SMILE_COLUMNS`; ``start``/``stop`` int64, ``validated`` bool,
+        ``duchenne`` True/False or ``None`` where unknown.
+
+    Raises
+    ------
+    CaptureFormatError
+        If a column is missing, a role is unknown, or a smile has ``stop <= start``.
+    """
+    path = Path(path)
+    try:
+        table = pd.read_csv(path, dtype=str, keep_default_na=False)
+    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise CaptureFormatError(path, f"cannot read the smile table ({exc})") from exc
+    missing = [c for c in SMILE_COLUMNS if c not in table.columns]
+    if missing:
+        raise CaptureFormatError(
+            path, f"missing column(s) {', '.join(missing)}", element=missing[0]
+        )
+    bad_role = ~table["role"].isin(ROLES)
+    if bad_role.any():
+        row = int(np.flatnonzero(bad_role.to_numpy())[0])
+        raise CaptureFormatError(
+            path,
+            f"role {table['role'].iloc[row]!r} is not one of {', '.join(ROLES)}",
+            line=row + 2,
+            element="role",
+        )
+    try:
+        start = table["start"].astype(np.int64)
+        stop = table["stop"].astype(np.int64)
+    except ValueError as exc:
+        raise CaptureFormatError(path, f"start/stop must be integers ({exc})") from exc
+    empty = stop <= start
+    if empty.any():
+        row = int(np.flatnonzero(empty.to_numpy())[0])
+        raise CaptureFormatError(path, "smile has stop <= start", line=row + 2, element="stop")
+    out = table.loc[:, list(SMILE_COLUMNS)].copy()
+    out["start"], out["stop"] = start, stop
+    out["validated"] = _as_bool(path, "validated", table["validated"])
+    known = table["duchenne"].str.strip() != ""
+    duchenne = pd.Series([None] * len(table), dtype=object, index=table.index)
+    if known.any():
+        duchenne[known] = _as_bool(path, "duchenne", table.loc[known, "duchenne"]).to_numpy()
+    out["duchenne"] = duchenne
+    return out
+
+
+def interactions(smiles: pd.DataFrame, manifest: Manifest, *, window_s: float) -> pd.DataFrame:
+    """Frontchannel smile -> backchannel smile interactions (6.5.2).
+
+    Parameters
+    ----------
+    smiles
+        A smile table (only its FC and BC rows are used).
+    manifest
+        Gives each convo sequence's conversation and side, and the capture rate.
+    window_s
+        A backchannel smile answers a frontchannel smile of the other side of the same
+        conversation when it starts ``0 <= offset < window_s * fps`` frames after it
+        (config ``interactions.window_s``, 2 s).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`INTERACTION_COLUMNS`, one row per (FC, BC) pair, in FC order;
+        ``offset`` in frames. An FC smile answered by several BC smiles gives several rows.
+    """
+    window = window_s * manifest.fps
+    convo = smiles[smiles["dataset"] == "convo"]
+    where = {s.sequence: (s.conversation, s.side) for s in manifest.select("convo")}
+    rows = []
+    fcs = convo[convo["role"] == "FC"]
+    bcs = convo[convo["role"] == "BC"]
+    for fc in fcs.itertuples(index=False):
+        conv, side = where[fc.sequence]
+        for bc in bcs.itertuples(index=False):
+            bc_conv, bc_side = where[bc.sequence]
+            offset = int(bc.start) - int(fc.start)
+            if bc_conv == conv and bc_side != side and 0 <= offset < window:
+                rows.append(
+                    {
+                        "interaction": f"{fc.smile}__{bc.smile}",
+                        "conversation": conv,
+                        "fc_smile": fc.smile,
+                        "fc_sequence": fc.sequence,
+                        "fc_subject": fc.subject,
+                        "bc_smile": bc.smile,
+                        "bc_sequence": bc.sequence,
+                        "bc_subject": bc.subject,
+                        "offset": offset,
+                    }
+                )
+    table = pd.DataFrame(rows, columns=list(INTERACTION_COLUMNS))
+    return table.astype({"offset": np.int64})
+
+
+def interaction_smiles(smiles: pd.DataFrame, pairs: pd.DataFrame) -> pd.DataFrame:
+    """The FC and BC smiles that take part in an interaction (the thesis's 22 + 22, 7.1)."""
+    used = set(pairs["fc_smile"]) | set(pairs["bc_smile"])
+    return smiles[(smiles["dataset"] == "convo") & smiles["smile"].isin(used)].reset_index(
+        drop=True
+    )

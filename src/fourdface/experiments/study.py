@@ -1,0 +1,294 @@
+"""The perceptual studies of experiments 2 and 4 (7.4, 7.5, 7.8): design and analysis.
+
+Design (7.4). Psych: every validated smile is shown at each amplitude level (experiment 2,
+30/70/100/130/170 %) and as original and predicted (experiment 4); the smiles are split
+over 4 groups, convo interactions over 2, balanced by subject and smile type (a stratified
+round-robin deal: smiles sorted by subject and type are dealt to the groups in turn, the
+start rotating per stratum), so every group sees a similar number of each subject's smiles
+of each type. Each group's trials come in an order shuffled by the Durstenfeld-Knuth
+algorithm (7.5) from a seeded generator.
+
+Analysis of a ratings file in the study's shape (one row per trial: ``participant, group,
+stimulus, level, rating, seconds``; ratings 1-4): trials watched for less than the
+shortest video are discarded (7.8.1); ratings are averaged within participant and level;
+experiment 2's levels are compared by a one-way repeated-measures ANOVA (7.5.1:
+F(4, 284)) and each level's participant means by a one-sample t-test against the scale
+midpoint 2.5, Bonferroni corrected (Tables 7.9-7.10); the group x level means give Tables
+7.11-7.12. Experiment 4's similarity ratings: per group the participants' mean ratings
+(Tables 7.17-7.18), a t-test of all participants against 2.5, and the groups compared by
+a one-way ANOVA (7.8.1: F(3, 68)) or, for two groups, a t-test (7.8.2: t(26)).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+MIDPOINT = 2.5
+"""Midpoint of the 4-point rating scale."""
+
+RATING_COLUMNS: tuple[str, ...] = ("participant", "group", "stimulus", "level", "rating", "seconds")
+DESIGN_COLUMNS: tuple[str, ...] = (
+    "dataset",
+    "group",
+    "position",
+    "stimulus",
+    "experiment",
+    "smile",
+    "subject",
+    "smile_type",
+    "level",
+)
+
+
+def durstenfeld_shuffle(items: Sequence, rng: np.random.Generator) -> list:
+    """Durstenfeld's in-place version of the Fisher-Yates (Knuth) shuffle.
+
+    For ``i`` from ``n - 1`` down to 1, swap item ``i`` with item ``j``, ``j`` uniform in
+    ``[0, i]``; every permutation is equally likely.
+    """
+    out = list(items)
+    for i in range(len(out) - 1, 0, -1):
+        j = int(rng.integers(0, i + 1))
+        out[i], out[j] = out[j], out[i]
+    return out
+
+
+def balanced_groups(units: pd.DataFrame, n_groups: int, by: Sequence[str]) -> np.ndarray:
+    """Deal units to ``n_groups`` groups, balanced over the strata of ``by``.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(len(units),)`` group numbers ``1..n_groups``, in the order of ``units``. Within
+        each stratum the units go to the groups in turn, and each stratum starts at the
+        group after the one where the previous stratum stopped, so group sizes differ by at
+        most one overall and each stratum's counts differ by at most one between groups.
+    """
+    groups = np.zeros(len(units), dtype=np.int64)
+    order = units.reset_index(drop=True).sort_values(list(by), kind="stable")
+    nxt = 0
+    for _, stratum in order.groupby(list(by), sort=True):
+        for idx in stratum.index:
+            groups[idx] = nxt % n_groups + 1
+            nxt += 1
+    return groups
+
+
+def stimulus_design(
+    units: pd.DataFrame,
+    *,
+    dataset: str,
+    n_groups: int,
+    amplitudes: Sequence[float],
+    seed: int,
+) -> pd.DataFrame:
+    """The stimulus manifest of one data set's study (experiments 2 and 4).
+
+    Parameters
+    ----------
+    units
+        One row per smile (psych) or interaction (convo) with columns ``smile, subject,
+        smile_type`` (convo: the backchannel smile, whose subject, and e.g. ``"BC"``).
+    dataset
+        Written into the rows and the stimulus ids.
+    n_groups
+        4 for psych, 2 for convo (7.4).
+    amplitudes
+        Experiment 2's levels, % (config ``exp2.amplitudes``).
+    seed
+        Seed of the trial orders.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`DESIGN_COLUMNS`: per group, its trials in shuffled order
+        (``position`` from 1); ``experiment`` 2 (``level`` the amplitude %) or 4
+        (``level`` ``original`` or ``predicted``).
+    """
+    units = units.reset_index(drop=True)
+    groups = balanced_groups(units, n_groups, ["subject", "smile_type"])
+    rng = np.random.default_rng(seed)
+    rows = []
+    for g in range(1, n_groups + 1):
+        trials = []
+        for unit in units[groups == g].itertuples(index=False):
+            levels = [(2, f"{a:g}") for a in amplitudes] + [(4, "original"), (4, "predicted")]
+            for experiment, level in levels:
+                trials.append(
+                    {
+                        "dataset": dataset,
+                        "group": g,
+                        "stimulus": f"{dataset}_{unit.smile}_e{experiment}_{level}",
+                        "experiment": experiment,
+                        "smile": unit.smile,
+                        "subject": unit.subject,
+                        "smile_type": unit.smile_type,
+                        "level": level,
+                    }
+                )
+        for position, trial in enumerate(durstenfeld_shuffle(trials, rng), start=1):
+            rows.append({**trial, "position": position})
+    return pd.DataFrame(rows, columns=list(DESIGN_COLUMNS))
+
+
+def valid_trials(ratings: pd.DataFrame, min_seconds: float) -> pd.DataFrame:
+    """Drop trials with a missing rating or watched for less than ``min_seconds`` (the
+    shortest video, 7.8.1), and check the ratings are on the 1-4 scale.
+
+    Raises
+    ------
+    ValueError
+        If a column is missing or a rating lies outside 1-4.
+    """
+    missing = [c for c in RATING_COLUMNS if c not in ratings.columns]
+    if missing:
+        raise ValueError(f"ratings lack column(s) {', '.join(missing)}")
+    keep = ratings["rating"].notna() & (ratings["seconds"] >= min_seconds)
+    out = ratings[keep]
+    if not out["rating"].between(1, 4).all():
+        raise ValueError("ratings must lie on the 1-4 scale")
+    return out
+
+
+def repeated_measures_anova(means: pd.DataFrame) -> dict:
+    """One-way repeated-measures ANOVA of a participants x levels table of means.
+
+    Parameters
+    ----------
+    means
+        Rows participants, columns levels, no missing cells.
+
+    Returns
+    -------
+    dict
+        ``F``, ``df_effect = L - 1``, ``df_error = (L - 1)(P - 1)``, ``p``.
+    """
+    x = means.to_numpy(dtype=float)
+    n, k = x.shape
+    grand = x.mean()
+    ss_levels = n * ((x.mean(axis=0) - grand) ** 2).sum()
+    ss_subjects = k * ((x.mean(axis=1) - grand) ** 2).sum()
+    ss_error = ((x - grand) ** 2).sum() - ss_levels - ss_subjects
+    df1, df2 = k - 1, (k - 1) * (n - 1)
+    f = (ss_levels / df1) / (ss_error / df2) if ss_error > 0 else np.inf
+    return {"F": float(f), "df_effect": df1, "df_error": df2, "p": float(stats.f.sf(f, df1, df2))}
+
+
+def _ttest(values: np.ndarray) -> tuple[float, int, float]:
+    t = stats.ttest_1samp(values, MIDPOINT)
+    return float(t.statistic), int(values.size - 1), float(t.pvalue)
+
+
+def analyse_levels(ratings: pd.DataFrame, min_seconds: float) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Experiment 2's analysis of one rating question (realism of expression or image).
+
+    Parameters
+    ----------
+    ratings
+        Trials (:data:`RATING_COLUMNS`) of the amplitude-modified stimuli; ``level`` the
+        amplitude %.
+    min_seconds
+        Length of the shortest video; shorter trials are discarded.
+
+    Returns
+    -------
+    tuple of pandas.DataFrame
+        Per level (Tables 7.9/7.10): ``level, n_participants, mean, sd, t, df, p,
+        p_bonferroni``, plus a row ``level = "anova"`` with ``F, df_effect, df_error, p``
+        in columns ``t, df, df_error, p`` (see the column names); and per group and level
+        the mean and sd of participant means (Tables 7.11/7.12).
+    """
+    trials = valid_trials(ratings, min_seconds)
+    per = trials.groupby(["participant", "level"])["rating"].mean().unstack("level")
+    per = per.dropna()  # participants with every level (the thesis kept completers only)
+    levels = sorted(per.columns, key=lambda v: float(v))
+    rows = []
+    for level in levels:
+        t, df, p = _ttest(per[level].to_numpy())
+        rows.append(
+            {
+                "level": str(level),
+                "n_participants": int(per.shape[0]),
+                "mean": float(per[level].mean()),
+                "sd": float(per[level].std(ddof=1)),
+                "t": t,
+                "df": df,
+                "df_error": np.nan,
+                "p": p,
+                "p_bonferroni": min(1.0, p * len(levels)),
+            }
+        )
+    anova = repeated_measures_anova(per[levels])
+    rows.append(
+        {
+            "level": "anova",
+            "n_participants": int(per.shape[0]),
+            "mean": np.nan,
+            "sd": np.nan,
+            "t": anova["F"],
+            "df": anova["df_effect"],
+            "df_error": anova["df_error"],
+            "p": anova["p"],
+            "p_bonferroni": np.nan,
+        }
+    )
+    group_of = trials.groupby("participant")["group"].first()
+    long = per.stack().rename("rating").reset_index()
+    long["group"] = long["participant"].map(group_of)
+    groups = (
+        long.groupby(["group", "level"])["rating"]
+        .agg(n_participants="count", mean="mean", sd="std")
+        .reset_index()
+    )
+    return pd.DataFrame(rows), groups
+
+
+def analyse_similarity(ratings: pd.DataFrame, min_seconds: float) -> pd.DataFrame:
+    """Experiment 4's analysis: similarity of predicted to original (Tables 7.17/7.18).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group (``group, n_participants, mean, sd``), a row ``all`` with the
+        t-test of every participant's mean against 2.5 (``t, df, p``), and a row
+        ``groups`` comparing the groups: one-way ANOVA (``t`` holds F, ``df`` and
+        ``df_error`` its degrees of freedom) for more than two groups, else an
+        independent-samples t-test.
+    """
+    trials = valid_trials(ratings, min_seconds)
+    per = trials.groupby(["participant", "group"])["rating"].mean().reset_index()
+    rows = [
+        {"group": str(g), "n_participants": len(part), "mean": part.mean(), "sd": part.std(ddof=1)}
+        for g, part in per.groupby("group")["rating"]
+    ]
+    t, df, p = _ttest(per["rating"].to_numpy())
+    rows.append(
+        {
+            "group": "all",
+            "n_participants": len(per),
+            "mean": per["rating"].mean(),
+            "sd": per["rating"].std(ddof=1),
+            "t": t,
+            "df": df,
+            "p": p,
+        }
+    )
+    samples = [part.to_numpy() for _, part in per.groupby("group")["rating"]]
+    if len(samples) > 2:
+        f = stats.f_oneway(*samples)
+        n = sum(s.size for s in samples)
+        comparison = {"t": f.statistic, "df": len(samples) - 1, "df_error": n - len(samples)}
+        comparison["p"] = f.pvalue
+    elif len(samples) == 2:
+        t2 = stats.ttest_ind(*samples)
+        comparison = {"t": t2.statistic, "df": sum(s.size for s in samples) - 2, "p": t2.pvalue}
+    else:
+        comparison = {}
+    if comparison:
+        rows.append({"group": "groups", "n_participants": len(per), **comparison})
+    columns = ["group", "n_participants", "mean", "sd", "t", "df", "df_error", "p"]
+    return pd.DataFrame(rows).reindex(columns=columns)

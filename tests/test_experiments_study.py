@@ -1,0 +1,197 @@
+"""Study design and ratings analysis (7.4, 7.5, 7.8) on ratings simulated to known effects."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fourdface.experiments.study import (
+    analyse_levels,
+    analyse_similarity,
+    balanced_groups,
+    durstenfeld_shuffle,
+    repeated_measures_anova,
+    stimulus_design,
+    valid_trials,
+)
+
+LEVELS = [30, 70, 100, 130, 170]
+
+
+def _psych_units() -> pd.DataFrame:
+    """The thesis's 42 validated psych smiles (Table 3.1's counts per subject and type)."""
+    counts = {"A": [3, 4, 2, 0], "B": [5, 2, 2, 0], "C": [5, 5, 1, 1], "D": [2, 3, 3, 4]}
+    types = ["D_closed", "D_open", "ND_closed", "ND_open"]
+    rows = [
+        (f"{s}_{t}_{i}", s, t)
+        for s, c in counts.items()
+        for t, n in zip(types, c, strict=True)
+        for i in range(n)
+    ]
+    return pd.DataFrame(rows, columns=["smile", "subject", "smile_type"])
+
+
+def test_durstenfeld_shuffle_is_a_uniform_permutation() -> None:
+    rng = np.random.default_rng(0)
+    seen = Counter(tuple(durstenfeld_shuffle("abc", rng)) for _ in range(6000))
+    assert len(seen) == 6
+    assert all(abs(n - 1000) < 120 for n in seen.values())
+    assert sorted(durstenfeld_shuffle(range(10), rng)) == list(range(10))
+
+
+def test_psych_design_matches_the_thesis_group_sizes() -> None:
+    design = stimulus_design(_psych_units(), dataset="psych", n_groups=4, amplitudes=LEVELS, seed=1)
+    sizes = design.groupby("group").size().sort_values().tolist()
+    assert sizes == [70, 70, 77, 77]  # 7.4: 294 videos, 2 x 77 and 2 x 70
+    assert len(design) == 294
+    for _, g in design.groupby("group"):
+        assert sorted(g["position"]) == list(range(1, len(g) + 1))
+        per_smile = g.groupby("smile").size()
+        assert (per_smile == 7).all()  # 5 amplitude levels + original + predicted
+    # balance: each subject/type stratum split as evenly as possible
+    smiles = design.drop_duplicates("smile")
+    counts = smiles.groupby(["subject", "smile_type", "group"]).size().unstack(fill_value=0)
+    assert (counts.max(axis=1) - counts.min(axis=1) <= 1).all()
+    # seeded: same seed, same orders; another seed, other orders
+    again = stimulus_design(_psych_units(), dataset="psych", n_groups=4, amplitudes=LEVELS, seed=1)
+    pd.testing.assert_frame_equal(design, again)
+    other = stimulus_design(_psych_units(), dataset="psych", n_groups=4, amplitudes=LEVELS, seed=2)
+    assert not design["stimulus"].equals(other["stimulus"])
+
+
+def test_balanced_groups_sizes() -> None:
+    groups = balanced_groups(_psych_units(), 4, ["subject", "smile_type"])
+    assert sorted(Counter(groups).values()) == [10, 10, 11, 11]
+
+
+def _simulated(effect: np.ndarray, n_participants: int, seed: int) -> pd.DataFrame:
+    """Ratings with a per-level effect, a participant offset and trial noise."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for p in range(n_participants):
+        offset = rng.normal(0, 0.2)
+        for li, level in enumerate(LEVELS):
+            for trial in range(10):
+                r = np.clip(np.rint(2.5 + effect[li] + offset + rng.normal(0, 0.7)), 1, 4)
+                rows.append([f"p{p}", p % 4 + 1, f"s{trial}_{level}", level, r, 5.0])
+    return pd.DataFrame(
+        rows, columns=["participant", "group", "stimulus", "level", "rating", "seconds"]
+    )
+
+
+def test_levels_effect_is_detected() -> None:
+    effect = np.array([0.8, 0.8, 0.7, 0.0, -0.9])  # the thesis's shape: 170 % unrealistic
+    table, groups = analyse_levels(_simulated(effect, 40, 0), min_seconds=3.0)
+    anova = table[table["level"] == "anova"].iloc[0]
+    assert anova["df"] == 4 and anova["df_error"] == 4 * 39
+    assert anova["p"] < 1e-6
+    by_level = table.set_index("level")
+    assert by_level.loc["30", "t"] > 5 and by_level.loc["30", "p_bonferroni"] < 0.01
+    assert by_level.loc["170", "t"] < -5
+    assert by_level.loc["130", "p_bonferroni"] > 0.01 or abs(by_level.loc["130", "t"]) < 4
+    assert set(groups["group"]) == {1, 2, 3, 4} and len(groups) == 20
+
+
+def test_no_effect_gives_no_anova_effect() -> None:
+    ps = [
+        analyse_levels(_simulated(np.zeros(5), 30, s), 3.0)[0]
+        .query("level == 'anova'")["p"]
+        .iloc[0]
+        for s in range(20)
+    ]
+    assert np.mean(np.array(ps) < 0.05) <= 0.2
+
+
+def test_rm_anova_matches_a_textbook_example() -> None:
+    # 3 participants x 3 levels: SS_levels = 122/9, SS_error = 10/9, F = (61/9) / (10/36)
+    means = pd.DataFrame([[1.0, 2.0, 3.0], [2.0, 3.0, 5.0], [3.0, 5.0, 7.0]])
+    out = repeated_measures_anova(means)
+    assert out["F"] == pytest.approx(24.4)
+    assert (out["df_effect"], out["df_error"]) == (2, 4)
+
+
+def test_short_trials_are_discarded_and_bad_ratings_rejected() -> None:
+    ratings = pd.DataFrame(
+        {
+            "participant": ["a", "a", "b"],
+            "group": [1, 1, 2],
+            "stimulus": ["x", "y", "x"],
+            "level": ["original"] * 3,
+            "rating": [3, 4, np.nan],
+            "seconds": [1.34, 5.0, 5.0],
+        }
+    )
+    assert valid_trials(ratings, 1.667)["stimulus"].tolist() == ["y"]
+    with pytest.raises(ValueError, match="1-4"):
+        valid_trials(ratings.assign(rating=[3, 5, 2]), 1.0)
+
+
+def test_similarity_analysis() -> None:
+    rng = np.random.default_rng(3)
+    rows = [
+        [
+            f"p{p}",
+            p % 2 + 1,
+            f"s{t}",
+            "predicted",
+            np.clip(np.rint(rng.normal(3.2, 0.6)), 1, 4),
+            4.0,
+        ]
+        for p in range(28)
+        for t in range(11)
+    ]
+    ratings = pd.DataFrame(
+        rows, columns=["participant", "group", "stimulus", "level", "rating", "seconds"]
+    )
+    table = analyse_similarity(ratings, 1.667).set_index("group")
+    assert table.loc["all", "t"] > 5 and table.loc["all", "df"] == 27
+    assert table.loc["1", "n_participants"] + table.loc["2", "n_participants"] == 28
+    assert table.loc["groups", "df"] == 26  # t-test of two groups (7.8.2: t(26))
+    four = analyse_similarity(
+        ratings.assign(group=ratings["participant"].str[1:].astype(int) % 4), 1.0
+    )
+    comparison = four.set_index("group").loc["groups"]
+    assert (comparison["df"], comparison["df_error"]) == (3, 24)
+
+
+def test_ratings_command_writes_the_tables(tmp_path) -> None:
+    from fourdface.cli import main
+
+    path = tmp_path / "ratings.csv"
+    _simulated(np.array([0.8, 0.8, 0.7, 0.0, -0.9]), 12, 1).to_csv(path, index=False)
+    assert (
+        main(
+            [
+                "ratings",
+                str(path),
+                "--experiment",
+                "2",
+                "--min-seconds",
+                "3",
+                "-o",
+                str(tmp_path / "e2"),
+            ]
+        )
+        == 0
+    )
+    levels = pd.read_csv(tmp_path / "e2" / "levels.csv")
+    assert levels["level"].tolist() == ["30", "70", "100", "130", "170", "anova"]
+    assert (
+        main(
+            [
+                "ratings",
+                str(path),
+                "--experiment",
+                "4",
+                "--min-seconds",
+                "3",
+                "-o",
+                str(tmp_path / "e4"),
+            ]
+        )
+        == 0
+    )
+    assert (tmp_path / "e4" / "similarity.csv").exists()

@@ -1,0 +1,13 @@
+"""Rule smile_table: one data set's smiles from psych/labels.csv or the ELAN files."""
+
+from fourdface.experiments.run import run_smile_table
+from fourdface.workflow import log_to_rule_log
+
+log_to_rule_log(snakemake)
+run_smile_table(
+    snakemake.wildcards.dataset,
+    snakemake.input.manifest,
+    list(snakemake.input.annotations),
+    snakemake.output[0],
+    validated_only=snakemake.params.interactions["validated_only"],
+)
