@@ -1,5 +1,25 @@
-"""Rule aam_build: planned, built by issue #7."""
+"""Rules aam_without_subject, aam_all_sequences, aam_per_sequence: a 3D AAM of smile frames
+and the b-vectors of the data set's (or the sequence's) smile frames."""
 
-from fourdface.workflow import stage_not_built
+from fourdface.experiments.smiles import read_smile_table
+from fourdface.model.aam import build_smile_aam, write_bvectors
+from fourdface.workflow import log_to_rule_log
 
-stage_not_built(snakemake, "the 3D AAM", issue=7)
+log = log_to_rule_log(snakemake)
+smiles = read_smile_table(snakemake.input.smiles)
+smiles = smiles[smiles["dataset"] == snakemake.wildcards.dataset]
+held_out = snakemake.wildcards.get("subject")
+sequence = snakemake.wildcards.get("sequence")
+if sequence is not None:  # per sequence: its own smiles train it and get b-vectors
+    smiles = smiles[smiles["sequence"] == sequence]
+model, table, n_train = build_smile_aam(
+    snakemake.input.registered,
+    smiles,
+    snakemake.input.mask,
+    train=lambda s: s["subject"] != held_out,
+    energy=snakemake.params.aam["energy"],
+    seed=snakemake.params.seed,
+)
+model.save(snakemake.output.model)
+write_bvectors(snakemake.output.bvectors, table)
+log.info("AAM of %d frames: %d b-vector values", n_train, model.n_params)
