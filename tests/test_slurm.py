@@ -1,11 +1,11 @@
 """The workflow on a real SLURM cluster through `--profile workflow/profiles/slurm`.
 
-Runs the same targets of the ``tiny`` preset twice, in two empty working directories:
-locally (``--cores 2``), then through the SLURM profile on the local single-node Slurm
-that ``.ci/slurm/`` installs, configures and starts (CI does, before the test command).
-The raw synthetic data of the local run is copied into the SLURM run, so both clean the
-same captures; everything downstream runs as SLURM jobs. The test checks the snakemake
-log shows every job submitted with sbatch and tracked to completion, that Slurm itself
+Runs the ``tiny`` preset's cleaning-to-experiment-1 path through the SLURM profile on the
+local single-node Slurm that ``.ci/slurm/`` installs, configures and starts (CI does,
+before the test command), beside the local run of the end-to-end test (``tiny_run``,
+``--cores 2``). The raw synthetic data of the local run is copied into the SLURM run, so
+both clean the same captures; everything downstream runs as SLURM jobs. The test checks the
+snakemake log shows every job submitted with sbatch and tracked to completion, that Slurm itself
 reports those jobs COMPLETED, and that every output file equals the local run's (tables
 without their timing columns, cleaned OBJ/MTL byte for byte, texture maps pixel for
 pixel, arrays value for value).
@@ -18,31 +18,23 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from tiny_run import REPO, snakemake, workdir
 
 from fourdface.io.texture import read_texture
 
-PRESET = "tiny"
-# What both runs build. Cleaning + QC of two psych sequences (two chunks each: four
-# cleaning jobs, then both QC jobs packed into one group job by the profile); switch to
-# ["results/exp1_classification.csv"] once the stages after cleaning run end to end.
-TARGETS = [
-    "work/tiny/clean/psych/A_D_closed_01/qc.csv",
-    "work/tiny/clean/psych/B_D_open_01/qc.csv",
-]
+# What the cluster builds: the main job (experiment 1) from the raw captures.
+TARGETS = ["results/exp1_classification.csv"]
 # Outputs compared between the runs: these folders of each working directory.
 COMPARED = ("work", "results")
 # Table columns that hold timings (seconds) rather than results.
 TIMING_COLUMN = re.compile(r"(^|_)(s|seconds|time)$")
 # Slurm states of a node that accepts jobs.
 UP = {"idle", "mixed", "allocated", "completing"}
-SNAKEMAKE = [sys.executable, "-m", "snakemake"]
-RUN_TIMEOUT_S = 600
 
 
 def _node_states() -> set[str]:
@@ -68,34 +60,6 @@ def slurm_up() -> None:
         pytest.skip("sbatch not on PATH: no Slurm here (.ci/slurm/ provisions one)")
     if not _node_states() & UP:
         pytest.skip("Slurm not up: no idle node in sinfo (start it: .ci/slurm/start.sh)")
-
-
-def _workdir(path: Path, repo: Path) -> Path:
-    """An empty working directory that reads the checkout's configuration."""
-    path.mkdir()
-    (path / "config").symlink_to(repo / "config", target_is_directory=True)
-    return path
-
-
-def _snakemake(repo: Path, workdir: Path, *args: str) -> str:
-    """Run snakemake on `TARGETS` in `workdir`; its output (stdout + stderr), asserted ok."""
-    cmd = [
-        *SNAKEMAKE,
-        "--snakefile",
-        str(repo / "Snakefile"),
-        "--directory",
-        str(workdir),
-        *args,
-        "--config",
-        f"preset={PRESET}",
-        "--",
-        *TARGETS,
-    ]
-    run = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
-    log = run.stdout + run.stderr
-    (workdir / "snakemake.out").write_text(log)
-    assert run.returncode == 0, f"{' '.join(cmd)} failed:\n{log[-6000:]}"
-    return log
 
 
 def _outputs(workdir: Path) -> dict[str, Path]:
@@ -148,19 +112,17 @@ def _slurm_states(job_ids: list[str]) -> dict[str, str]:
 
 
 @pytest.mark.slow
-def test_slurm_run_equals_local_run(slurm_up, repo: Path, tmp_path: Path) -> None:
-    local = _workdir(tmp_path / "local", repo)
-    _snakemake(repo, local, "--cores", "2")
-    local_outputs = _outputs(local)
+def test_slurm_run_equals_local_run(slurm_up, tiny_run: Path, tmp_path: Path) -> None:
+    local_outputs = _outputs(tiny_run)
     assert set(TARGETS) <= set(local_outputs), "the local run made no target"
 
-    cluster = _workdir(tmp_path / "slurm", repo)
-    shutil.copytree(local / "data", cluster / "data")  # copy2: the mtimes stay
-    log = _snakemake(
-        repo,
+    cluster = workdir(tmp_path / "slurm")
+    shutil.copytree(tiny_run / "data", cluster / "data")  # copy2: the mtimes stay
+    log = snakemake(
         cluster,
+        TARGETS,
         "--profile",
-        str(repo / "workflow" / "profiles" / "slurm"),
+        str(REPO / "workflow" / "profiles" / "slurm"),
         # First status query 2 s after submission (profile: 20 s) for a quick test.
         "--slurm-init-seconds-before-status-checks",
         "2",
@@ -178,12 +140,13 @@ def test_slurm_run_equals_local_run(slurm_up, repo: Path, tmp_path: Path) -> Non
     states = _slurm_states(submitted)
     assert states == dict.fromkeys(submitted, "COMPLETED"), states
 
-    # The cluster made exactly the local run's outputs, with the same contents.
+    # The cluster made the local run's outputs (which also hold the other experiments'),
+    # with the same contents.
     cluster_outputs = _outputs(cluster)
-    assert sorted(cluster_outputs) == sorted(local_outputs)
+    assert set(cluster_outputs) <= set(local_outputs)
     differing = {
         name: why
-        for name, path in local_outputs.items()
-        if (why := _differences(path, cluster_outputs[name])) is not None
+        for name, path in cluster_outputs.items()
+        if (why := _differences(local_outputs[name], path)) is not None
     }
     assert not differing, differing

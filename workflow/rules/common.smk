@@ -303,9 +303,7 @@ def track_eval_inputs(wildcards):
     sequences = MANIFEST.select(wildcards.dataset)
     return {
         "tracks": per_sequence(WORK / "track" / "{dataset}" / "{sequence}.csv", sequences),
-        "truth": per_sequence(
-            DATA / "truth" / "{dataset}" / "{sequence}" / "landmarks.csv", sequences
-        ),
+        "truth": per_sequence(DATA / "truth" / "{dataset}" / "{sequence}", sequences),
     }
 
 
@@ -326,6 +324,32 @@ def tracking_figure_inputs(wildcards):
         "convo_qc": clean / convo.dataset / convo.sequence / "qc.csv",
         "convo_chunks": per_chunk(clean / "{dataset}" / "{sequence}" / "{chunk}", [convo]),
         "convo_tracks": WORK / "track" / convo.dataset / f"{convo.sequence}.csv",
-        "convo_truth": DATA / "truth" / convo.dataset / convo.sequence / "landmarks.csv",
+        "convo_truth": DATA / "truth" / convo.dataset / convo.sequence,
         "convo_annotation": annotation_file(convo),
     }
+
+
+def all_targets(wildcards):
+    """Every table and figure of the workflow (and, on synthetic data, the evaluations
+    against the ground truth)."""
+    tables = [
+        "exp1_classification.csv",
+        "exp1_confusion.csv",
+        "tables/table7_1_sequences.csv",
+        "exp2_amplitude_summary.csv",
+        "exp3_predicted_classification.csv",
+        "exp4_predicted_similarity.csv",
+        "stimuli/study_design.csv",
+        "figures/fig4_20_unified_texture_map.png",
+        "figures/fig5_21_registered_frames.png",
+        "figures/fig6_5_polynomial_fit.png",
+        "figures/fig7_11_14_predicted_curves.png",
+    ]
+    if SYNTHETIC:
+        tables += ["figures/fig3_12_synthetic_smiles.png", "figures/fig5_17_tracked_smile.png"]
+        for dataset in ("psych", "convo"):
+            tables += [
+                f"eval/tracking_{dataset}_summary.csv",
+                f"eval/registration_{dataset}_summary.csv",
+            ]
+    return [RESULTS / t for t in tables]

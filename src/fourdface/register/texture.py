@@ -14,38 +14,10 @@ the valid-texel mask a texture model (the AAM's texture PCA) should use.
 
 from __future__ import annotations
 
-from functools import cache
-
-import moderngl
 import numpy as np
 import numpy.typing as npt
 
-from fourdface.render.offscreen import gl_context
-
-_VERTEX = """
-#version 330
-in vec2 in_position;
-in vec2 in_uv;
-out vec2 uv;
-void main() {
-    gl_Position = vec4(2.0 * in_position - 1.0, 0.0, 1.0);
-    uv = in_uv;
-}
-"""
-_FRAGMENT = """
-#version 330
-uniform sampler2D utm;
-in vec2 uv;
-out vec4 colour;
-void main() {
-    colour = vec4(texture(utm, uv).rgb, 1.0);
-}
-"""
-
-
-@cache
-def _program() -> moderngl.Program:
-    return gl_context().program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
+from fourdface.render.offscreen import warp_triangles
 
 
 def warp_texture(
@@ -78,34 +50,12 @@ def warp_texture(
         ``(size, size) bool``: texels inside some mask triangle.
     """
     f = np.asarray(mask_faces, dtype=np.int64)
-    positions = np.asarray(mask_uv, dtype=np.float64)[f].reshape(-1, 2)
-    texcoords = np.asarray(frame_uv, dtype=np.float64)[f].reshape(-1, 2)
-    attributes = np.ascontiguousarray(np.hstack([positions, texcoords]), dtype="f4")
-    image = np.ascontiguousarray(np.asarray(utm, dtype=np.uint8)[::-1])  # GL: row 0 bottom
-    ctx, program = gl_context(), _program()
-    resources = [
-        texture := ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes()),
-        vbo := ctx.buffer(attributes.tobytes()),
-        vao := ctx.vertex_array(program, [(vbo, "2f 2f", "in_position", "in_uv")]),
-        colour := ctx.renderbuffer((size, size), 4),
-        fbo := ctx.framebuffer([colour]),
-    ]
-    try:
-        texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
-        texture.repeat_x = texture.repeat_y = False
-        texture.use(0)
-        fbo.use()
-        ctx.viewport = (0, 0, size, size)
-        fbo.clear(0.0, 0.0, 0.0, 0.0)
-        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
-        vao.render(moderngl.TRIANGLES)
-        rgba = np.frombuffer(fbo.read(components=4), dtype=np.uint8).reshape(size, size, 4)
-    finally:
-        for resource in reversed(resources):
-            resource.release()
-    rgba = rgba[::-1]
-    covered = rgba[..., 3] > 0
-    return np.where(covered[..., None], rgba[..., :3], 0).astype(np.uint8), covered
+    return warp_triangles(
+        np.asarray(mask_uv, dtype=np.float64)[f],
+        np.asarray(frame_uv, dtype=np.float64)[f],
+        utm,
+        size,
+    )
 
 
 def mask_coverage(

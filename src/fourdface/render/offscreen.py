@@ -86,6 +86,92 @@ def _program() -> moderngl.Program:
     return gl_context().program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
 
 
+_WARP_VERTEX = """
+#version 330
+in vec2 in_position;
+in vec2 in_uv;
+out vec2 uv;
+void main() {
+    gl_Position = vec4(2.0 * in_position - 1.0, 0.0, 1.0);
+    uv = in_uv;
+}
+"""
+_WARP_FRAGMENT = """
+#version 330
+uniform sampler2D image;
+in vec2 uv;
+out vec4 colour;
+void main() {
+    colour = vec4(texture(image, uv).rgb, 1.0);
+}
+"""
+
+
+@cache
+def _warp_program() -> moderngl.Program:
+    return gl_context().program(vertex_shader=_WARP_VERTEX, fragment_shader=_WARP_FRAGMENT)
+
+
+def warp_triangles(
+    positions: npt.ArrayLike, texcoords: npt.ArrayLike, image: npt.ArrayLike, size: int
+) -> tuple[npt.NDArray[np.uint8], npt.NDArray[np.bool_]]:
+    """Piecewise-affine texture transfer: every triangle drawn at its ``positions`` in a
+    ``size`` x ``size`` map samples ``image`` (bilinear) at its ``texcoords``.
+
+    Parameters
+    ----------
+    positions, texcoords
+        ``(m, 3, 2)`` corner positions in the output map and in ``image``, both in
+        ``[0, 1]^2`` with v up (OBJ convention).
+    image
+        ``(H, W, 3) uint8`` RGB, row 0 at the top.
+    size
+        Side of the output map, texels.
+
+    Returns
+    -------
+    rgb : numpy.ndarray
+        ``(size, size, 3) uint8``, row 0 at the top (v = 1); texel ``(row, col)`` covers
+        ``((col + 0.5) / size, 1 - (row + 0.5) / size)``; black where nothing is drawn.
+    covered : numpy.ndarray
+        ``(size, size) bool``: texels inside some triangle.
+    """
+    attributes = np.ascontiguousarray(
+        np.hstack(
+            [
+                np.asarray(positions, dtype=np.float64).reshape(-1, 2),
+                np.asarray(texcoords, dtype=np.float64).reshape(-1, 2),
+            ]
+        ),
+        dtype="f4",
+    )
+    flipped = np.ascontiguousarray(np.asarray(image, dtype=np.uint8)[::-1])  # GL: row 0 bottom
+    ctx, program = gl_context(), _warp_program()
+    resources = [
+        texture := ctx.texture((flipped.shape[1], flipped.shape[0]), 3, flipped.tobytes()),
+        vbo := ctx.buffer(attributes.tobytes()),
+        vao := ctx.vertex_array(program, [(vbo, "2f 2f", "in_position", "in_uv")]),
+        colour := ctx.renderbuffer((size, size), 4),
+        fbo := ctx.framebuffer([colour]),
+    ]
+    try:
+        texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        texture.repeat_x = texture.repeat_y = False
+        texture.use(0)
+        fbo.use()
+        ctx.viewport = (0, 0, size, size)
+        fbo.clear(0.0, 0.0, 0.0, 0.0)
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        vao.render(moderngl.TRIANGLES)
+        rgba = np.frombuffer(fbo.read(components=4), dtype=np.uint8).reshape(size, size, 4)
+    finally:
+        for resource in reversed(resources):
+            resource.release()
+    rgba = rgba[::-1]
+    covered = rgba[..., 3] > 0
+    return np.where(covered[..., None], rgba[..., :3], 0).astype(np.uint8), covered
+
+
 @dataclass(frozen=True)
 class OrthoCamera:
     """An orthographic camera looking along -z after turning the mesh by ``rotation``.

@@ -9,42 +9,14 @@ on the GPU (or Mesa's llvmpipe), through the shared headless context of
 
 from __future__ import annotations
 
-from functools import cache
-
 import cv2
-import moderngl
 import numpy as np
 import numpy.typing as npt
 
-from fourdface.render.offscreen import gl_context
+from fourdface.render.offscreen import warp_triangles
 
 DILATION_TEXELS = 2
 """Rings of texels outside the mesh filled from their covered neighbours."""
-
-_VERTEX = """
-#version 330
-in vec2 in_position;
-in vec2 in_uv;
-out vec2 uv;
-void main() {
-    gl_Position = vec4(2.0 * in_position - 1.0, 0.0, 1.0);
-    uv = in_uv;
-}
-"""
-_FRAGMENT = """
-#version 330
-uniform sampler2D atlas;
-in vec2 uv;
-out vec4 colour;
-void main() {
-    colour = vec4(texture(atlas, uv).rgb, 1.0);
-}
-"""
-
-
-@cache
-def _program() -> moderngl.Program:
-    return gl_context().program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
 
 
 def render_utm(
@@ -83,33 +55,8 @@ def render_utm(
         ``((col + 0.5) / size, 1 - (row + 0.5) / size)``. Black where nothing is drawn.
     """
     f = np.asarray(faces, dtype=np.int64)
-    positions = np.asarray(uv, dtype=np.float64)[f].reshape(-1, 2)
-    texcoords = np.asarray(atlas_corner_uv, dtype=np.float64).reshape(-1, 2)
-    attributes = np.ascontiguousarray(np.hstack([positions, texcoords]), dtype="f4")
-    image = np.ascontiguousarray(np.asarray(atlas, dtype=np.uint8)[::-1])  # GL: row 0 bottom
-    ctx, program = gl_context(), _program()
-    resources = [
-        texture := ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes()),
-        vbo := ctx.buffer(attributes.tobytes()),
-        vao := ctx.vertex_array(program, [(vbo, "2f 2f", "in_position", "in_uv")]),
-        colour := ctx.renderbuffer((size, size), 4),
-        fbo := ctx.framebuffer([colour]),
-    ]
-    try:
-        texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
-        texture.repeat_x = texture.repeat_y = False
-        texture.use(0)
-        fbo.use()
-        ctx.viewport = (0, 0, size, size)
-        fbo.clear(0.0, 0.0, 0.0, 0.0)
-        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
-        vao.render(moderngl.TRIANGLES)
-        rgba = np.frombuffer(fbo.read(components=4), dtype=np.uint8).reshape(size, size, 4)
-    finally:
-        for resource in reversed(resources):
-            resource.release()
-    rgba = rgba[::-1]
-    return dilate(rgba[..., :3], rgba[..., 3] > 0, dilation)
+    rgb, covered = warp_triangles(np.asarray(uv, dtype=np.float64)[f], atlas_corner_uv, atlas, size)
+    return dilate(rgb, covered, dilation)
 
 
 def dilate(

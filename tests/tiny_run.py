@@ -1,0 +1,52 @@
+"""Running the workflow on the `tiny` preset in an empty working directory (for the
+end-to-end and SLURM tests)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+# Every table of chapter 7 (experiments 1-4, Table 7.1, the stimulus design) and the
+# tracking evaluation.
+TINY_TARGETS = [
+    "results/eval/tracking_psych_summary.csv",
+    "results/exp1_classification.csv",
+    "results/exp1_confusion.csv",
+    "results/tables/table7_1_sequences.csv",
+    "results/exp2_amplitude_summary.csv",
+    "results/exp3_predicted_classification.csv",
+    "results/exp4_predicted_similarity.csv",
+    "results/stimuli/study_design.csv",
+]
+RUN_TIMEOUT_S = 1500
+
+
+def workdir(path: Path) -> Path:
+    """An empty working directory that reads the checkout's configuration."""
+    path.mkdir()
+    (path / "config").symlink_to(REPO / "config", target_is_directory=True)
+    return path
+
+
+def snakemake(workdir: Path, targets: list[str], *args: str, preset: str = "tiny") -> str:
+    """Run snakemake on ``targets`` in ``workdir``; its output, asserted successful."""
+    cmd = [
+        *SNAKEMAKE,
+        "--snakefile",
+        str(REPO / "Snakefile"),
+        "--directory",
+        str(workdir),
+        *args,
+        "--config",
+        f"preset={preset}",
+        "--",
+        *targets,
+    ]
+    run = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+    log = run.stdout + run.stderr
+    (workdir / "snakemake.out").write_text(log)
+    assert run.returncode == 0, f"{' '.join(cmd)} failed:\n{log[-6000:]}"
+    return log
