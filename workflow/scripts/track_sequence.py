@@ -11,4 +11,5 @@ track_cleaned_sequence(
     snakemake.input.annotation,
     snakemake.output[0],
     snakemake.params.track,
+    frame=snakemake.params.frame,
 )

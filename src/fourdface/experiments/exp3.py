@@ -84,6 +84,9 @@ def side_features(
     curves: Sequence[np.ndarray], degree: int, n_pcs: int, featuriser: Featuriser
 ) -> np.ndarray:
     """``(n, n_pcs * values_per_pc)`` full feature vectors (mu, sigma, frames included)."""
+    narrow = min(B.shape[1] for B in curves)
+    if narrow < n_pcs:
+        raise ValueError(f"the AAM kept {narrow} modes; {n_pcs} PCs were asked for")
     return np.vstack(
         [featuriser(B[:, :n_pcs], degree, use_mu=True, use_frames=True) for B in curves]
     )

@@ -814,7 +814,7 @@ def write_bvectors(
         writer = csv.writer(handle)
         writer.writerow([*BVECTOR_KEYS, *(f"b{i + 1}" for i in range(k))])
         for (dataset, sequence), (frames, b) in table.items():
-            for frame, row in zip(np.asarray(frames, dtype=np.int64), np.asarray(b), strict=False):
+            for frame, row in zip(np.asarray(frames, dtype=np.int64), np.asarray(b), strict=True):
                 writer.writerow([dataset, sequence, int(frame), *(f"{v:.7g}" for v in row)])
     return path
 

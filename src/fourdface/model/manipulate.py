@@ -127,7 +127,9 @@ def amplitude_levels(
     B
         ``(n_frames, K)`` b-vectors of the sequence.
     degree, n_pcs
-        Polynomial degree and number of PCs fitted (7.5: 14 and 3).
+        Polynomial degree and number of PCs fitted (7.5: 14 and 3); a sequence of fewer
+        than ``degree + 1`` frames is fitted at ``n_frames - 1``, as experiment 2's
+        measures are.
     levels
         Amplitude levels, % (7.5: 30, 70, 100, 130, 170).
     normalise
@@ -139,5 +141,5 @@ def amplitude_levels(
         ``level -> (n_frames, K)`` b-vectors (PCs after ``n_pcs``: the sequence's mean).
     """
     arr = np.asarray(B, dtype=np.float64)
-    curves = fit_polynomials(arr[:, :n_pcs], degree, normalise=normalise)
+    curves = fit_polynomials(arr[:, :n_pcs], min(degree, len(arr) - 1), normalise=normalise)
     return {level: synthesise(scale_amplitude(curves, level), arr) for level in levels}

@@ -26,7 +26,7 @@ from fourdface.register.mask import (
 )
 from fourdface.register.snap import Snapped, SurfaceSnapper, snap_to_surface
 from fourdface.register.texture import mask_coverage, warp_texture
-from fourdface.register.tps import fit_tps, tps_warp
+from fourdface.register.tps import fit_tps
 
 __all__ = [
     "MaskError",
@@ -46,7 +46,6 @@ __all__ = [
     "register_frame",
     "registered_frame_paths",
     "snap_to_surface",
-    "tps_warp",
     "warp_texture",
     "write_mask",
     "write_registered_frame",

@@ -341,7 +341,9 @@ def _register_one(
         raise CaptureFormatError(source["path"], "a cleaned frame needs one uv per vertex")
     if mesh.texture is None:
         raise CaptureFormatError(source["path"], "the cleaned frame has no UTM texture")
-    landmarks = check_landmark_array(landmark_of[k], f"track, frame {k}")
+    # the landmarks of the surface registered to: a failed frame is its replacement (4.7)
+    on = int(source["source_frame"]) if int(source["source_frame"]) in landmark_of else k
+    landmarks = check_landmark_array(landmark_of[on], f"track, frame {on}")
     registered = register_frame(
         mask,
         mesh.vertices,

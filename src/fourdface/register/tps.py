@@ -1,9 +1,11 @@
 """Thin-plate-spline dense correspondence (thesis 5.6.1).
 
 The mask's vertices ``M_ref`` are carried to a frame ``M_k`` by the 3D thin-plate spline
-that maps the mask's 28 landmarks exactly onto the frame's tracked landmarks while
-minimising bending energy: scipy's :class:`~scipy.interpolate.RBFInterpolator` with the
-``thin_plate_spline`` kernel (``r^2 log r``) plus an affine part, no smoothing. The warped
+that maps the mask's 28 landmarks exactly onto the frame's tracked landmarks: scipy's
+:class:`~scipy.interpolate.RBFInterpolator` with the ``thin_plate_spline`` kernel
+(``r^2 log r``) plus an affine part, no smoothing. That is the kernel of the 2D thin-plate
+spline, used in 3D as face-registration work usually does (the 3D minimiser of bending
+energy would be the biharmonic ``r``). The warped
 vertices ``M_new`` keep the mask's triangulation; snapping (:mod:`.snap`) then removes the
 remaining distance to the frame's surface.
 """
@@ -87,8 +89,3 @@ class ThinPlateSpline:
     def __call__(self, points: npt.ArrayLike) -> FloatArray:
         p = np.asarray(points, dtype=np.float64)
         return p + self.displacement(p)
-
-
-def tps_warp(points: npt.ArrayLike, source: npt.ArrayLike, target: npt.ArrayLike) -> FloatArray:
-    """Warp ``points (n, 3)`` (mm) by the TPS of :func:`fit_tps`; returns ``(n, 3)`` mm."""
-    return fit_tps(source, target)(points)

@@ -152,45 +152,6 @@ def count_video_frames(path: str | Path) -> int:
     return int(frames)
 
 
-def sequence_video(
-    path: str | Path,
-    vertices: npt.ArrayLike,
-    textures: npt.ArrayLike,
-    faces: npt.ArrayLike,
-    uv: npt.ArrayLike,
-    fps: float,
-    *,
-    camera: Camera | None = None,
-    size: tuple[int, int] = (512, 512),
-) -> int:
-    """Render a registered-topology sequence with a fixed camera and light to MP4.
-
-    Parameters
-    ----------
-    path
-        Output ``.mp4``.
-    vertices
-        ``(F, n, 3)`` meshes, mm.
-    textures
-        ``(F, s, s, 3) uint8`` texture maps.
-    faces, uv
-        The mask's ``(m, 3)`` triangles and ``(n, 2)`` per-vertex uv.
-    fps
-        Capture rate.
-    camera
-        Default: :meth:`Camera.fit` to all frames at ``size``.
-
-    Returns
-    -------
-    int
-        Frames written.
-    """
-    v = np.asarray(vertices, dtype=np.float64)
-    camera = camera or Camera.fit(v, size)
-    with SceneRenderer(faces, uv, camera) as renderer:
-        return write_video(path, render_frames(renderer, v, textures), fps, n_frames=len(v))
-
-
 def amplitude_videos(
     model_path: str | Path,
     bvectors_path: str | Path,

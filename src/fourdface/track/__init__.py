@@ -4,7 +4,6 @@ from fourdface.track.descriptor import (
     DescriptorParams,
     SurfacePoint,
     TrackFrame,
-    texture_descriptor,
 )
 from fourdface.track.search import LandmarkTracker, SearchParams, SearchResult
 
@@ -15,5 +14,4 @@ __all__ = [
     "SearchResult",
     "SurfacePoint",
     "TrackFrame",
-    "texture_descriptor",
 ]

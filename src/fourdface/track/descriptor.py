@@ -387,12 +387,3 @@ def descriptor_raster(
     return descriptor_rasters(frame, [point], rings, pixel, size, None if axes is None else [axes])[
         0
     ]
-
-
-def texture_descriptor(
-    frame: TrackFrame, point: SurfacePoint, params: DescriptorParams
-) -> FloatArray:
-    """D(P): the ``(r, r, 3)`` texture descriptor of a surface point (5.5.5), NaN where
-    the neighbourhood does not cover the square."""
-    raster = descriptor_raster(frame, point, params.rings, params.pixel(frame), params.resolution)
-    return raster_feature(frame, raster, "texture")

@@ -2,7 +2,7 @@
 # (pip install -e ".[cluster]": snakemake-executor-plugin-slurm). Run it from the
 # repository root on a login node, in the environment jobs should use:
 #
-#   snakemake --profile workflow/profiles/slurm --config preset=thesis all
+#   snakemake --profile workflow/profiles/slurm all --config preset=thesis
 #
 # Every key is a Snakemake command-line option (`key: value` = `--key value`); the
 # command line overrides any of them. Snakemake runs on the login node, submits each job
