@@ -15,6 +15,7 @@ Skips, with a one-line reason, where ``sbatch`` is not on PATH or no Slurm node 
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -123,6 +124,10 @@ def test_slurm_run_equals_local_run(slurm_up, tiny_run: Path, tmp_path: Path) ->
         TARGETS,
         "--profile",
         str(REPO / "workflow" / "profiles" / "slurm"),
+        # Group jobs no wider than the one local node (profile: 4 CPUs); a wider one
+        # would wait in the queue for ever (PartitionConfig).
+        "--cores",
+        str(os.cpu_count() or 1),
         # First status query 2 s after submission (profile: 20 s) for a quick test.
         "--slurm-init-seconds-before-status-checks",
         "2",
