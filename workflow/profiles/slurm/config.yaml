@@ -15,7 +15,8 @@
 executor: slurm
 # Most CPUs one job asks for (threads above it are capped; no rule declares more than
 # 2), and the width of a group job: its packed jobs run this many at a time, in layers
-# whose runtimes add up. Not a limit on the cluster's total (that is `jobs`).
+# whose runtimes add up. Not a limit on the cluster's total (that is `jobs`). SITE: no
+# more than a node's CPUs, or a group job waits in the queue for ever (PartitionConfig).
 cores: 4
 # Jobs in the queue at once (pending + running). ~5,800 jobs plan at the thesis preset;
 # a few hundred keeps the queue full without flooding the scheduler.
