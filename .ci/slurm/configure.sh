@@ -4,7 +4,8 @@
 #
 # No accounting daemon: job state comes from slurmctld, which keeps finished jobs for
 # MinJobAge seconds, so Snakemake's SLURM executor tracks jobs with `squeue`
-# (slurm_status_command in workflow/profiles/slurm/config.yaml).
+# (slurm_status_command in workflow/profiles/slurm/config.yaml). Two hours: the test
+# checks every job's final state after a run of a quarter of an hour.
 set -euo pipefail
 source "$(dirname "$0")/env.sh"
 
@@ -51,7 +52,7 @@ SelectTypeParameters=CR_Core_Memory
 AccountingStorageType=accounting_storage/none
 JobAcctGatherType=jobacct_gather/none
 JobCompType=jobcomp/none
-MinJobAge=600
+MinJobAge=7200
 ReturnToService=2
 SlurmctldTimeout=30
 SlurmdTimeout=30

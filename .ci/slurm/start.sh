@@ -15,7 +15,8 @@ fi
 for _ in $(seq 50); do munge -n >/dev/null 2>&1 && break; sleep 0.1; done
 munge -n | unmunge >/dev/null
 
-running "$SLURM_STATE/slurmctld.pid" || slurmctld
+# -c: a fresh controller, without the jobs of an earlier run left in its saved state.
+running "$SLURM_STATE/slurmctld.pid" || slurmctld -c
 running "$SLURM_STATE/slurmd.pid" || slurmd
 
 host="$(hostname -s)"
