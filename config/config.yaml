@@ -217,11 +217,12 @@ presets:
       nu: [0.3, 0.5]
       gamma: [0.01, 0.1]
   # What a new user runs: the thesis's sequence counts at reduced mesh resolution and
-  # frame rate, end to end in well under an hour on a laptop.
+  # frame rate (10 fps: the shortest FC smile still has 8 frames), end to end in well
+  # under an hour on a laptop. One cleaning job per psych sequence (chunks of 100).
   default:
-    chunk_frames: 60
+    chunk_frames: 100
     synth:
-      fps: 15
+      fps: 10
       vertices: 3000
       atlas_size: 768
       texture_format: jpg

@@ -169,20 +169,26 @@ def ring_faces(frame: TrackFrame, seed_faces: npt.ArrayLike, rings: int) -> IntA
     indptr, indices = frame.vertex_faces.indptr, frame.vertex_faces.indices
     in_faces = np.zeros(len(frame.faces), dtype=bool)
     in_verts = np.zeros(len(frame.vertices), dtype=bool)
-    new_faces = np.unique(np.asarray(seed_faces, dtype=np.int64))
-    in_faces[new_faces] = True
+    in_faces[np.asarray(seed_faces, dtype=np.int64)] = True
+    new_faces = np.flatnonzero(in_faces)
+    # boolean masks, not np.unique: a neighbourhood is grown for every landmark of every
+    # frame, and sorting was most of its cost
     for _ in range(rings):
-        verts = np.unique(frame.faces[new_faces])
-        verts = verts[~in_verts[verts]]
+        new_verts = np.zeros_like(in_verts)
+        new_verts[frame.faces[new_faces]] = True
+        new_verts &= ~in_verts
+        verts = np.flatnonzero(new_verts)
         if len(verts) == 0:
             break
-        in_verts[verts] = True
+        in_verts |= new_verts
         starts, stops = indptr[verts], indptr[verts + 1]
         counts = stops - starts
         offsets = np.repeat(starts - np.cumsum(counts) + counts, counts)
-        around = indices[np.arange(counts.sum()) + offsets]
-        new_faces = np.unique(around[~in_faces[around]])
-        in_faces[new_faces] = True
+        grown = np.zeros_like(in_faces)
+        grown[indices[np.arange(counts.sum()) + offsets]] = True
+        grown &= ~in_faces
+        new_faces = np.flatnonzero(grown)
+        in_faces |= grown
     return np.flatnonzero(in_faces)
 
 
