@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -79,6 +81,15 @@ def test_coupled_model_layout(model) -> None:
     np.testing.assert_array_equal(m.vectors[:, m.layout.offset_index], m.pairs["offset"])
     assert (m.side("FC")[:, DEGREE + 1] >= 25).all()  # the FC frame count entries
     assert (m.side("BC")[:, DEGREE + 1] < 22).all()
+
+
+def test_interactions_that_share_a_smile_are_related(model) -> None:
+    _, _, m = model
+    assert not m.related.any()  # every smile in one interaction only
+    pairs = m.pairs.copy()
+    pairs.loc[1, "fc_smile"] = pairs.loc[0, "fc_smile"]  # one FC smile answered twice
+    related = replace(m, pairs=pairs).related
+    assert related[0, 1] and related[1, 0] and related.sum() == 2
 
 
 def test_experiment3_classifies_predicted_sequences(model) -> None:

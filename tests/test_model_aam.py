@@ -14,10 +14,10 @@ from fourdface.model.aam import (
     RegisteredFrames,
     read_bvectors,
     streamed_pca,
-    uv_coverage,
     write_bvectors,
 )
 from fourdface.model.procrustes import generalised_procrustes, similarity_to
+from fourdface.register.texture import mask_coverage
 
 
 def low_rank_frames(n_frames=40, n_vertices=150, side=24, seed=0, pose=True):
@@ -165,7 +165,7 @@ def test_save_load_round_trip(trained, tmp_path):
 def test_coverage_mask_limits_the_texture_vector():
     shapes, maps = low_rank_frames(n_frames=12, side=16)
     uv = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
-    valid = uv_coverage(uv, [[0, 1, 2]], 16)
+    valid = mask_coverage(uv, [[0, 1, 2]], 16)
     assert 0.4 < valid.mean() < 0.65 and valid[-1, 0] and not valid[0, -1]
     model, _ = AAM.build(ArrayFrames(shapes, maps), valid=valid)
     assert model.texture.mean.shape == (3 * valid.sum(),)

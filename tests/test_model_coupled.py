@@ -96,6 +96,19 @@ def test_impute_blocks_never_uses_the_column_itself() -> None:
     assert out[:, 1].tolist() == [1.0, 2.0, 1.0]
 
 
+def test_impute_blocks_leaves_related_columns_out() -> None:
+    # columns 0 and 1 share their first entry (one FC smile answered twice): imputing the
+    # second entry of column 0 must not read column 1's, which is an exact copy of it
+    vectors = np.array([[0.0, 5.0], [0.0, 5.0], [1.0, 2.0], [3.0, 7.0]])
+    related = np.zeros((4, 4), dtype=bool)
+    related[0, 1] = related[1, 0] = True
+    assert impute_blocks(vectors, [np.array([1])], k=1)[0, 1] == 5.0
+    out = impute_blocks(vectors, [np.array([1])], k=1, related=related)
+    assert out[:2, 1].tolist() == [2.0, 2.0]
+    with pytest.raises(ValueError, match="related must have shape"):
+        impute_blocks(vectors, [np.array([1])], related=related[:3])
+
+
 def test_bad_input() -> None:
     with pytest.raises(ValueError, match="same interactions"):
         coupled_vectors(np.zeros((3, 4)), np.zeros(2), np.zeros((3, 4)))

@@ -6,14 +6,16 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from synthetic_config import micro_raw
 
 from fourdface.cli import main
 from fourdface.config import resolve_config
+from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.obj import read_obj
 from fourdface.mesh import count_topology
-from fourdface.preprocess import preprocess_chunk, sequence_qc
+from fourdface.preprocess import cleaned_frame_sources, preprocess_chunk, sequence_qc
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest
@@ -95,6 +97,26 @@ def test_a_failed_frame_is_recorded_and_replaced(config, raw_frames, tmp_path) -
     assert table["replaced"].tolist() == [False, True, False]
     assert table["source_chunk"].tolist() == ["0000"] * 3
     assert not (tmp_path / "0000" / "frame_00001.obj").exists()
+    table.to_csv(tmp_path / "qc.csv", index=False)
+    sources = cleaned_frame_sources(tmp_path / "qc.csv")
+    assert sources["path"].tolist() == [tmp_path / "0000" / f"frame_0000{i}.obj" for i in (0, 0, 2)]
+
+
+def test_cleaned_frame_sources_names_a_bad_qc_table(tmp_path) -> None:
+    qc = tmp_path / "qc.csv"
+    with pytest.raises(CaptureFormatError, match="does not exist"):
+        cleaned_frame_sources(qc)
+    rows = {"frame": [0, 2], "source_frame": [0, 2], "source_chunk": ["0000", "0000"]}
+    pd.DataFrame(rows).to_csv(qc, index=False)
+    with pytest.raises(CaptureFormatError, match=r"qc\.csv.*without gaps"):
+        cleaned_frame_sources(qc)
+    pd.DataFrame({"frame": [0, 1]}).to_csv(qc, index=False)
+    with pytest.raises(CaptureFormatError, match="source_chunk"):
+        cleaned_frame_sources(qc)
+    rows = {"frame": [0, 1], "source_frame": [None, None], "source_chunk": [None, None]}
+    pd.DataFrame(rows).to_csv(qc, index=False)
+    with pytest.raises(FourDFaceError, match="no frame of the sequence could be cleaned"):
+        cleaned_frame_sources(qc)
 
 
 def test_cli_inspect_and_clean(raw_frames, tmp_path, capsys) -> None:

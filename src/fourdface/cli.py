@@ -150,8 +150,8 @@ def cmd_track(args: argparse.Namespace) -> int:
 def cmd_register(args: argparse.Namespace) -> int:
     """Register a sequence's cleaned frames to the registration mask (thesis 5.6)."""
     from fourdface.config import load_config
+    from fourdface.preprocess import cleaned_frame_sources
     from fourdface.register import read_mask, register_chunk
-    from fourdface.register.frames import cleaned_frame_sources
     from fourdface.register.mask import make_registration_mask
 
     cfg = load_config(args.configfile, args.preset)["register"]

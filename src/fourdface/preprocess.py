@@ -14,9 +14,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
-from fourdface.errors import FourDFaceError
+from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.manifest import frame_name
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.mesh import clean_frame, count_topology
@@ -197,3 +198,52 @@ def sequence_qc(chunk_dirs: Sequence[str | Path]) -> pd.DataFrame:
     chunk_of = dict(zip(qc["frame"], qc["chunk"], strict=True))
     qc["source_chunk"] = qc["source_frame"].map(chunk_of)
     return qc
+
+
+def cleaned_frame_sources(clean_qc: str | Path) -> pd.DataFrame:
+    """Per frame, the cleaned file that stands for it (4.7 replacement): the reader of the
+    table :func:`sequence_qc` writes, for every stage after cleaning.
+
+    Parameters
+    ----------
+    clean_qc
+        The sequence's cleaning ``qc.csv`` (columns ``frame, source_frame, source_chunk``)
+        in the sequence's clean folder.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by ``frame`` (0..n-1): ``source_frame``, ``source_chunk`` (``"NNNN"``),
+        ``path`` (the cleaned OBJ).
+
+    Raises
+    ------
+    CaptureFormatError
+        If the table is absent, lacks a column, or its frames do not run 0..n-1.
+    FourDFaceError
+        If a frame has no replacement: no frame of the sequence could be cleaned.
+    """
+    clean_qc = Path(clean_qc)
+    if not clean_qc.is_file():
+        raise CaptureFormatError(clean_qc, "the cleaning QC table does not exist")
+    qc = pd.read_csv(clean_qc, dtype={"source_chunk": str})
+    missing = {"frame", "source_frame", "source_chunk"} - set(qc.columns)
+    if missing:
+        raise CaptureFormatError(clean_qc, f"lacks column(s) {sorted(missing)}")
+    qc = qc.sort_values("frame")
+    if not np.array_equal(qc["frame"].to_numpy(), np.arange(len(qc))):
+        raise CaptureFormatError(clean_qc, "frames must run 0..n-1 without gaps")
+    if qc["source_frame"].isna().any():
+        raise FourDFaceError(f"{clean_qc}: no frame of the sequence could be cleaned")
+    table = pd.DataFrame(
+        {
+            "frame": qc["frame"].astype(int).to_numpy(),
+            "source_frame": qc["source_frame"].astype(int).to_numpy(),
+            "source_chunk": [str(c).zfill(4) for c in qc["source_chunk"]],
+        }
+    ).set_index("frame")
+    table["path"] = [
+        clean_qc.parent / c / f"{frame_name(f)}.obj"
+        for f, c in zip(table["source_frame"], table["source_chunk"], strict=True)
+    ]
+    return table

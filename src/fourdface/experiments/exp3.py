@@ -17,18 +17,19 @@ is the thesis's design; it makes the test easier than an independent one.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
 from fourdface.experiments.classify import (
+    FeatureKey,
     auc_score,
     confusion_counts,
     feasible_nu,
     fit_decision,
-    loso_decisions,
+    select_nested,
 )
 from fourdface.experiments.features import BVectors, Featuriser, default_featuriser, smile_curves
 from fourdface.model.coupled import IMPUTATIONS, CoupledLayout, coupled_vectors, predict_side
@@ -69,6 +70,18 @@ class CoupledModel:
     layout: CoupledLayout
     pairs: pd.DataFrame
     degree: int
+
+    @property
+    def related(self) -> np.ndarray:
+        """``(n, n)`` bool: columns that share a smile (left out with each other when one
+        is imputed, :func:`~fourdface.model.coupled.impute_blocks`)."""
+        keys = [c for c in ("smile", "fc_smile", "bc_smile") if c in self.pairs]
+        shared = np.zeros((len(self.pairs),) * 2, dtype=bool)
+        for key in keys:
+            ids = self.pairs[key].to_numpy()
+            shared |= ids[:, None] == ids[None, :]
+        np.fill_diagonal(shared, False)
+        return shared
 
     def side(self, side: str) -> np.ndarray:
         """``(n_interactions, side_length)`` the original feature vectors of one side."""
@@ -138,18 +151,6 @@ def build_one_sided_model(
     return CoupledModel(features, layout, smiles.reset_index(drop=True), degree)
 
 
-def _select_svm(X: np.ndarray, y: np.ndarray, groups: np.ndarray, params) -> tuple[float, float]:
-    """(nu, gamma) of the best leave-one-subject-out AUC on the training set."""
-    best, best_score = None, None
-    for nu, gamma in params:
-        d = loso_decisions(X, y, groups, nu, gamma)
-        auc = auc_score(y, d)
-        score = (-1.0 if np.isnan(auc) else auc, float(np.mean((d > 0) == y)))
-        if best_score is None or score > best_score:
-            best, best_score = (nu, gamma), score
-    return best
-
-
 def experiment3(
     model: CoupledModel,
     params: Sequence[tuple[float, float]],
@@ -180,11 +181,16 @@ def experiment3(
     X = np.vstack([model.coefficients(model.side(s), s) for s in ("FC", "BC")])
     y = np.r_[np.ones(n, bool), np.zeros(n, bool)]
     groups = np.r_[model.pairs["fc_subject"].to_numpy(), model.pairs["bc_subject"].to_numpy()]
-    nu, gamma = _select_svm(X, y, groups, params)
+    # only the polynomial coefficients are predicted, so only they are classified
+    key = FeatureKey(model.degree, model.layout.n_pcs, use_mu=False, use_frames=False)
+    point, _ = select_nested({key: X}, y, groups, params)
+    nu, gamma = point.nu, point.gamma
     rows = []
     for imputation in imputations:
         predicted = {
-            s: predict_side(model.vectors, model.layout, s, k=k, imputation=imputation)
+            s: predict_side(
+                model.vectors, model.layout, s, k=k, imputation=imputation, related=model.related
+            )
             for s in ("FC", "BC")
         }
         X_test = np.vstack([model.coefficients(predicted[s], s) for s in ("FC", "BC")])
@@ -230,8 +236,3 @@ def exp1_combined_confusion(confusion: pd.DataFrame, dataset: str = "convo") -> 
         gamma=np.nan,
     )
     return out.loc[:, list(PREDICTED_COLUMNS)]
-
-
-def svm_grid(exp1: Mapping) -> list[tuple[float, float]]:
-    """The ``(nu, gamma)`` pairs of the experiment-1 grid, reused for experiment 3."""
-    return [(float(a), float(b)) for a in exp1["nu"] for b in exp1["gamma"]]

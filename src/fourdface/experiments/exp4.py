@@ -89,7 +89,9 @@ def predicted_vs_original(
     """
     layout_side = "FC" if side == "psych" else side
     original = model.side(layout_side)
-    predicted = predict_side(model.vectors, model.layout, layout_side, k=k, imputation=imputation)
+    predicted = predict_side(
+        model.vectors, model.layout, layout_side, k=k, imputation=imputation, related=model.related
+    )
     if side == "psych":
         ids = model.pairs["smile"].tolist()
     else:

@@ -13,13 +13,13 @@ from pathlib import Path
 
 import pandas as pd
 
+from fourdface.experiments.classify import svm_params
 from fourdface.experiments.exp1 import experiment1
 from fourdface.experiments.exp3 import (
     build_coupled_model,
     build_one_sided_model,
     exp1_combined_confusion,
     experiment3,
-    svm_grid,
 )
 from fourdface.experiments.exp4 import curve_figure_data, plot_curves, predicted_vs_original
 from fourdface.experiments.features import read_bvector_table
@@ -158,7 +158,7 @@ def run_experiment3(
         source=str(bvectors_all),
     )
     order = [exp3["imputation"], *(i for i in IMPUTATIONS if i != exp3["imputation"])]
-    predicted = experiment3(model, svm_grid(exp1), k=exp3["k"], imputations=order)
+    predicted = experiment3(model, svm_params(exp1), k=exp3["k"], imputations=order)
     original = exp1_combined_confusion(pd.read_csv(exp1_confusion))
     table = pd.concat([predicted, original], ignore_index=True)
     _write(table, output)

@@ -63,7 +63,6 @@ import cv2
 import moderngl
 import numpy as np
 import numpy.typing as npt
-import pandas as pd
 
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.landmarks import (
@@ -84,6 +83,7 @@ from fourdface.io.manifest import (
 )
 from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.mesh.surface import barycentric
+from fourdface.preprocess import cleaned_frame_sources
 from fourdface.render.offscreen import gl_context
 
 log = logging.getLogger(__name__)
@@ -489,12 +489,11 @@ class AnnotationSession:
             folder = self.clean_dir / seq.dataset / seq.sequence
             qc = folder / "qc.csv"
             if qc.is_file():
-                table = pd.read_csv(qc, dtype={"source_chunk": str, "chunk": str})
-                row = table[table["frame"] == frame]
-                if len(row) and "source_frame" in row and pd.notna(row["source_frame"].iloc[0]):
-                    source = int(row["source_frame"].iloc[0])
-                    chunk = str(row["source_chunk"].iloc[0]).zfill(4)
-                    path = folder / chunk / f"{frame_name(source)}.obj"
+                try:
+                    path = cleaned_frame_sources(qc).loc[frame, "path"]
+                except FourDFaceError as exc:  # nothing cleaned to show: the raw frame
+                    log.warning("%s; showing the raw frame", exc)
+                else:
                     if path.is_file():
                         return path
             hits = sorted(folder.glob(f"*/{frame_name(frame)}.obj"))

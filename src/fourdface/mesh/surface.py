@@ -70,9 +70,15 @@ def barycentric(points: npt.ArrayLike, triangles: npt.ArrayLike) -> FloatArray:
 
 
 def closest_surface_points(
-    points: npt.ArrayLike, vertices: npt.ArrayLike, faces: npt.ArrayLike
+    points: npt.ArrayLike,
+    vertices: npt.ArrayLike,
+    faces: npt.ArrayLike,
+    tree: igl.AABB | None = None,
 ) -> tuple[SurfacePoints, FloatArray]:
     """The surface points of a mesh closest to ``points (n, 3)`` (libigl AABB tree).
+
+    ``tree`` is an AABB already built on ``vertices, faces`` (for repeated queries on one
+    mesh); ``None`` builds one for this query.
 
     Returns
     -------
@@ -82,7 +88,10 @@ def closest_surface_points(
     p = np.ascontiguousarray(np.atleast_2d(points), dtype=np.float64)
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     f = np.ascontiguousarray(faces, dtype=np.int64)
-    sq, face, closest = igl.point_mesh_squared_distance(p, v, f)
+    if tree is None:
+        sq, face, closest = igl.point_mesh_squared_distance(p, v, f)
+    else:
+        sq, face, closest = tree.squared_distance(v, f, p)
     face = np.asarray(face, dtype=np.int64)
     bary = np.clip(barycentric(closest, v[f[face]]), 0.0, 1.0)
     bary /= bary.sum(axis=1, keepdims=True)

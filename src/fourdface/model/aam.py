@@ -147,32 +147,6 @@ def read_map(path: Path) -> npt.NDArray[np.uint8]:
     return image[..., ::-1]
 
 
-def uv_coverage(uv: npt.ArrayLike, faces: npt.ArrayLike, size: int) -> npt.NDArray[np.bool_]:
-    """Texels of a ``size x size`` map whose centres lie inside the mask's uv triangles.
-
-    Parameters
-    ----------
-    uv
-        ``(n, 2)`` per-vertex texture coordinates in ``[0, 1]^2`` (OBJ convention: v up).
-    faces
-        ``(m, 3)`` triangles.
-    size
-        Side of the texture map, texels.
-
-    Returns
-    -------
-    numpy.ndarray
-        ``(size, size) bool``, row 0 at the top (v = 1).
-    """
-    coverage = np.zeros((size, size), dtype=np.uint8)
-    corners = np.asarray(uv, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
-    pixels = np.stack([corners[..., 0] * size - 0.5, (1.0 - corners[..., 1]) * size - 0.5], -1)
-    shift = 4  # sub-pixel precision of cv2.fillPoly
-    polygons = np.rint(pixels * (1 << shift)).astype(np.int32)
-    cv2.fillPoly(coverage, list(polygons), 1, lineType=cv2.LINE_8, shift=shift)
-    return coverage.astype(bool)
-
-
 @dataclass(frozen=True)
 class PCA:
     """A principal component model ``x ~ mean + b @ modes``.
@@ -433,8 +407,8 @@ class AAM:
         energy
             Share of the variance each PCA keeps (config ``aam.energy``, thesis 0.95).
         valid
-            ``(s, s) bool`` texels with texture (e.g. :func:`uv_coverage` of the mask);
-            ``None``: every texel.
+            ``(s, s) bool`` texels with texture (the registration mask's coverage,
+            :func:`mask_texture_coverage`); ``None``: every texel.
         faces, uv
             The mask's topology and uv layout, stored with the model for rendering.
         block
@@ -904,9 +878,10 @@ def smile_frame_paths(
 
 def mask_texture_coverage(mask_obj: str | Path, size: int) -> npt.NDArray[np.bool_]:
     """Valid texels of the registered texture maps: the mask's ``<stem>_coverage.png`` saved
-    by registration when present, else the mask's uv triangles rasterised
-    (:func:`uv_coverage`)."""
+    by registration when present, else the texels the registration's warp covers
+    (:func:`~fourdface.register.texture.mask_coverage`)."""
     from fourdface.io.obj import read_obj
+    from fourdface.register.texture import mask_coverage
 
     mask_obj = Path(mask_obj)
     saved = mask_obj.with_name(f"{mask_obj.stem}_coverage.png")
@@ -920,7 +895,7 @@ def mask_texture_coverage(mask_obj: str | Path, size: int) -> npt.NDArray[np.boo
     uv = mesh.vertex_uv()
     if uv is None:
         raise CaptureFormatError(mask_obj, "the mask needs one uv per vertex")
-    return uv_coverage(uv, mesh.faces, size)
+    return mask_coverage(uv, mesh.faces, size)
 
 
 def build_smile_aam(

@@ -182,12 +182,14 @@ def impute_blocks(
     vectors: npt.ArrayLike,
     blocks: Sequence[npt.ArrayLike],
     k: int = 15,
+    related: npt.ArrayLike | None = None,
 ) -> npt.NDArray[np.float64]:
     """Leave-one-out imputation of each block of entries of every column in turn.
 
     For every column ``i`` and every block (a set of entry indices), that block of column
-    ``i`` is removed and imputed by :func:`knn_impute` from all other columns, which keep
-    their observed values; the column's original stays the ground truth (7.6).
+    ``i`` is removed and imputed by :func:`knn_impute` from all other columns (but those
+    ``related`` to it), which keep their observed values; the column's original stays the
+    ground truth (7.6).
 
     Parameters
     ----------
@@ -198,6 +200,11 @@ def impute_blocks(
         of a side; all at once: one block holding a side's coefficients).
     k
         Neighbours.
+    related
+        ``(n_columns, n_columns)`` bool, or ``None`` for none: columns ``j`` with
+        ``related[i, j]`` are left out with column ``i``. Two interactions that share a
+        smile (an FC smile answered twice) hold the same feature vector of that smile, so
+        each would otherwise impute the other's from an exact copy of the answer.
 
     Returns
     -------
@@ -206,9 +213,16 @@ def impute_blocks(
         their imputations.
     """
     data = np.atleast_2d(np.asarray(vectors, float))
+    n = data.shape[0]
+    left_out = np.eye(n, dtype=bool)
+    if related is not None:
+        rel = np.asarray(related, dtype=bool)
+        if rel.shape != (n, n):
+            raise ValueError(f"related must have shape ({n}, {n}), got {rel.shape}")
+        left_out |= rel
     out = data.copy()
-    for i in range(data.shape[0]):
-        others = np.delete(data, i, axis=0)
+    for i in range(n):
+        others = data[~left_out[i]]
         for block in blocks:
             idx = np.asarray(block, dtype=np.int64)
             query = data[i].copy()
@@ -224,6 +238,7 @@ def predict_side(
     *,
     k: int = 15,
     imputation: str = "pc_by_pc",
+    related: npt.ArrayLike | None = None,
 ) -> npt.NDArray[np.float64]:
     """Predict one side's polynomial coefficients of every interaction from the rest (7.6).
 
@@ -240,6 +255,8 @@ def predict_side(
         Neighbours of the kNN imputation (7.6: 15).
     imputation
         ``"pc_by_pc"`` (the thesis's, 7.6) or ``"all_pcs"`` (its future work).
+    related
+        Interactions left out with each one (:func:`impute_blocks`).
 
     Returns
     -------
@@ -257,5 +274,5 @@ def predict_side(
         blocks = [layout.coefficient_indices(side, p) for p in range(layout.n_pcs)]
     else:
         blocks = [layout.coefficient_indices(side)]
-    imputed = impute_blocks(data, blocks, k)
+    imputed = impute_blocks(data, blocks, k, related)
     return imputed[:, layout.side_slice(side)]

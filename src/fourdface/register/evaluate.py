@@ -233,7 +233,8 @@ def evaluate_sequence(
     from fourdface.io.landmarks import read_landmark_track
     from fourdface.io.manifest import frame_name
     from fourdface.io.obj import read_obj
-    from fourdface.register.frames import cleaned_frame_sources, registered_frame_paths
+    from fourdface.preprocess import cleaned_frame_sources
+    from fourdface.register.frames import registered_frame_paths
 
     truth_dir = Path(truth_dir)
     sources = cleaned_frame_sources(clean_qc)
@@ -289,7 +290,7 @@ def evaluate_dataset(
         column per sequence and over all frames (``sequence == "all"``).
     """
     from fourdface.io.manifest import frame_name
-    from fourdface.register.frames import cleaned_frame_sources
+    from fourdface.preprocess import cleaned_frame_sources
     from fourdface.register.mask import read_mask
 
     mask_obj = Path(mask_obj)

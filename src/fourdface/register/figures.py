@@ -18,8 +18,8 @@ from matplotlib.figure import Figure
 
 from fourdface.io.landmarks import read_landmarks
 from fourdface.io.obj import read_obj
+from fourdface.preprocess import cleaned_frame_sources
 from fourdface.register.frames import (
-    cleaned_frame_sources,
     read_registered_frame,
     registered_frame_paths,
 )

@@ -38,6 +38,7 @@ from fourdface.io.landmarks import check_landmark_array, read_landmark_track
 from fourdface.io.manifest import frame_name
 from fourdface.io.obj import read_obj
 from fourdface.io.texture import read_texture, write_texture
+from fourdface.preprocess import cleaned_frame_sources
 from fourdface.register.mask import RegistrationMask
 from fourdface.register.snap import Snapped, SurfaceSnapper
 from fourdface.register.texture import warp_texture
@@ -204,41 +205,6 @@ def registered_frame_paths(chunk_dirs: Iterable[str | Path]) -> list[tuple[int, 
                     )
             out.append((int(frame), npz, png))
     return sorted(out, key=lambda row: row[0])
-
-
-def cleaned_frame_sources(clean_qc: str | Path) -> pd.DataFrame:
-    """Per frame, the cleaned file that stands for it (4.7 replacement).
-
-    Parameters
-    ----------
-    clean_qc
-        The sequence's cleaning ``qc.csv`` (columns ``frame, ok, source_frame,
-        source_chunk``) in the sequence's clean folder.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Indexed by ``frame``: ``source_frame``, ``source_chunk`` (``"NNNN"``), ``path``.
-    """
-    clean_qc = Path(clean_qc)
-    if not clean_qc.is_file():
-        raise CaptureFormatError(clean_qc, "the cleaning QC table does not exist")
-    qc = pd.read_csv(clean_qc, keep_default_na=False)
-    missing = {"frame", "source_frame", "source_chunk"} - set(qc.columns)
-    if missing:
-        raise CaptureFormatError(clean_qc, f"lacks column(s) {sorted(missing)}")
-    table = pd.DataFrame(
-        {
-            "frame": qc["frame"].astype(int),
-            "source_frame": qc["source_frame"].astype(int),
-            "source_chunk": [f"{int(c):04d}" for c in qc["source_chunk"]],
-        }
-    ).set_index("frame")
-    table["path"] = [
-        clean_qc.parent / c / f"{frame_name(s)}.obj"
-        for s, c in zip(table["source_frame"], table["source_chunk"], strict=True)
-    ]
-    return table
 
 
 def register_chunk(

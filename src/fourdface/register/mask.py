@@ -409,7 +409,7 @@ def make_registration_mask(
         annotated frame's landmarks from instead of ``annotation``: the synthetic truth,
         when frames are registered with their true landmarks too.
     """
-    from fourdface.register.frames import cleaned_frame_sources  # frames imports this module
+    from fourdface.preprocess import cleaned_frame_sources
 
     frames, _, _ = read_landmark_track(annotation)
     if len(frames) != 1:

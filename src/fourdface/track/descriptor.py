@@ -34,7 +34,7 @@ import numpy.typing as npt
 from scipy import sparse
 
 from fourdface.io.obj import CaptureMesh, read_obj
-from fourdface.mesh.surface import barycentric
+from fourdface.mesh.surface import closest_surface_points
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -147,13 +147,8 @@ class TrackFrame:
 
     def closest_points(self, points: npt.ArrayLike) -> list[SurfacePoint]:
         """The closest surface point to each of ``points`` (shape (k, 3))."""
-        p = np.ascontiguousarray(np.atleast_2d(points), dtype=np.float64)
-        _, face_ids, closest = self._aabb.squared_distance(self.vertices, self.faces, p)
-        face_ids = np.asarray(face_ids, dtype=np.int64)
-        bary = barycentric(closest, self.vertices[self.faces[face_ids]])
-        bary = np.clip(bary, 0.0, 1.0)
-        bary /= bary.sum(axis=1, keepdims=True)
-        return [self.surface_point(int(f), b) for f, b in zip(face_ids, bary, strict=True)]
+        found, _ = closest_surface_points(points, self.vertices, self.faces, self._aabb)
+        return [self.surface_point(int(f), b) for f, b in zip(found.face, found.bary, strict=True)]
 
     def closest_point(self, point: npt.ArrayLike) -> SurfacePoint:
         """The closest surface point to ``point`` (shape (3,))."""

@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 from fourdface.errors import FourDFaceError
 from fourdface.io.landmarks import check_landmark_array
-from fourdface.io.obj import read_obj
+from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.render.offscreen import OrthoCamera, render_view
 from fourdface.track.descriptor import TrackFrame
 from fourdface.track.sequence import Tracks, source_frames
@@ -32,8 +32,7 @@ _LK = {
 }
 
 
-def _view(path: Path, camera: OrthoCamera) -> tuple[np.ndarray, np.ndarray, TrackFrame]:
-    mesh = read_obj(path)
+def _view(mesh: CaptureMesh, camera: OrthoCamera) -> tuple[np.ndarray, np.ndarray, TrackFrame]:
     frame = TrackFrame.from_mesh(mesh)
     rgb, depth = render_view(mesh.vertices, mesh.faces, mesh.corner_uv, mesh.texture, camera)
     return cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), depth, frame
@@ -68,9 +67,9 @@ def track_sequence_flow(
         )
     landmarks = check_landmark_array(landmarks, "annotated landmarks")
     start = time.perf_counter()
-    anchor_mesh = read_obj(paths[annotated_frame], load_texture=False)
+    anchor_mesh = read_obj(paths[annotated_frame])
     camera = OrthoCamera.framing(anchor_mesh.vertices, (size, size))
-    gray0, _, anchor = _view(paths[annotated_frame], camera)
+    gray0, _, anchor = _view(anchor_mesh, camera)
     snapped = anchor.closest_points(landmarks)
     points = np.empty((n, len(landmarks), 3))
     uv = np.empty((n, len(landmarks), 2))
@@ -82,7 +81,7 @@ def track_sequence_flow(
         xy = camera.project(points[annotated_frame]).astype(np.float32)
         last = points[annotated_frame].copy()
         for k in direction:
-            gray, depth, frame = _view(paths[k], camera)
+            gray, depth, frame = _view(read_obj(paths[k]), camera)
             moved, status, err = cv2.calcOpticalFlowPyrLK(
                 previous, gray, xy.reshape(-1, 1, 2), None, **_LK
             )

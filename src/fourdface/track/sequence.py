@@ -33,7 +33,7 @@ from fourdface.io.landmarks import (
     read_landmarks,
     write_landmark_track,
 )
-from fourdface.io.manifest import frame_name
+from fourdface.preprocess import cleaned_frame_sources
 from fourdface.track.descriptor import DescriptorParams, TrackFrame
 from fourdface.track.search import LandmarkTracker, SearchParams
 
@@ -94,19 +94,7 @@ def cleaned_frame_paths(clean_dir: str | Path) -> list[Path]:
     clean_dir = Path(clean_dir)
     qc_path = clean_dir / "qc.csv"
     if qc_path.is_file():
-        qc = pd.read_csv(qc_path, dtype={"source_chunk": str})
-        missing = {"frame", "source_frame", "source_chunk"} - set(qc.columns)
-        if missing:
-            raise CaptureFormatError(qc_path, f"lacks column(s) {sorted(missing)}")
-        qc = qc.sort_values("frame")
-        if not np.array_equal(qc["frame"].to_numpy(), np.arange(len(qc))):
-            raise CaptureFormatError(qc_path, "frames must run 0..n-1 without gaps")
-        if qc["source_frame"].isna().any():
-            raise FourDFaceError(f"{qc_path}: no frame of the sequence could be cleaned")
-        paths = [
-            clean_dir / str(chunk).zfill(4) / f"{frame_name(int(src))}.obj"
-            for chunk, src in zip(qc["source_chunk"], qc["source_frame"], strict=True)
-        ]
+        paths = list(cleaned_frame_sources(qc_path)["path"])
     else:
         found = sorted(clean_dir.rglob("frame_*.obj"))
         index = [int(p.stem.split("_")[-1]) for p in found]
