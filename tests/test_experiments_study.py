@@ -17,6 +17,7 @@ from fourdface.experiments.study import (
     stimulus_design,
     valid_trials,
 )
+from fourdface.io.texture import read_texture
 
 LEVELS = [30, 70, 100, 130, 170]
 
@@ -179,6 +180,8 @@ def test_ratings_command_writes_the_tables(tmp_path) -> None:
     )
     levels = pd.read_csv(tmp_path / "e2" / "levels.csv")
     assert levels["level"].tolist() == ["30", "70", "100", "130", "170", "anova"]
+    figure = read_texture(tmp_path / "e2" / "levels.png")  # Figs. 7.3/7.4 style
+    assert figure.shape[1] > figure.shape[0] > 300 and figure.std() > 10
     assert (
         main(
             [

@@ -231,7 +231,7 @@ def cmd_ratings(args: argparse.Namespace) -> int:
     """Analyse a perceptual study's ratings (thesis 7.5, 7.8: Tables 7.9-7.14, 7.17-7.18)."""
     import pandas as pd
 
-    from fourdface.experiments.study import analyse_levels, analyse_similarity
+    from fourdface.experiments.study import analyse_levels, analyse_similarity, plot_levels
 
     ratings = pd.read_csv(args.ratings)
     args.output.mkdir(parents=True, exist_ok=True)
@@ -239,6 +239,7 @@ def cmd_ratings(args: argparse.Namespace) -> int:
         levels, groups = analyse_levels(ratings, args.min_seconds)
         levels.to_csv(args.output / "levels.csv", index=False)
         groups.to_csv(args.output / "groups.csv", index=False)
+        plot_levels(levels, groups, args.output / "levels.png", args.ratings.stem)
         print(levels.to_string(index=False))
     else:
         table = analyse_similarity(ratings, args.min_seconds)

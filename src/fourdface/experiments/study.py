@@ -292,3 +292,42 @@ def analyse_similarity(ratings: pd.DataFrame, min_seconds: float) -> pd.DataFram
         rows.append({"group": "groups", "n_participants": len(per), **comparison})
     columns = ["group", "n_participants", "mean", "sd", "t", "df", "df_error", "p"]
     return pd.DataFrame(rows).reindex(columns=columns)
+
+
+def plot_levels(levels: pd.DataFrame, groups: pd.DataFrame, path, title: str = "") -> None:
+    """Figures 7.3/7.9 (left: mean rating +- sd per modification level, the scale midpoint
+    in red) and 7.4-7.7 (right: each group's mean per level) as one PNG.
+
+    Parameters
+    ----------
+    levels, groups
+        The two tables of :func:`analyse_levels`.
+    path
+        PNG to write.
+    title
+        The rating question, for the titles.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    per = levels[levels["level"] != "anova"]
+    x = per["level"].astype(float).to_numpy()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    left.errorbar(x, per["mean"], yerr=per["sd"], fmt="o-", capsize=4, label="mean +- sd")
+    left.set_title(f"{title} per modification level".strip())
+    for g, part in groups.groupby("group"):
+        part = part.assign(level=part["level"].astype(float)).sort_values("level")
+        right.plot(part["level"], part["mean"], "o-", label=f"group {g}")
+    right.set_title(f"{title} per level and group".strip())
+    for ax in (left, right):
+        ax.axhline(MIDPOINT, color="red", lw=1, label="scale midpoint")
+        ax.set_xticks(x, [f"{v:g} %" for v in x])
+        ax.set_xlabel("modification level (amplitude)")
+        ax.set_ylim(1, 4)
+        ax.legend(loc="lower left")
+    left.set_ylabel("rating (1-4)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
