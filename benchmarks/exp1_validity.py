@@ -101,9 +101,10 @@ def main() -> None:
     parser.add_argument("--landmarks", choices=("track", "truth"), default="track")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    conditions = [(f"seed{s}", s, True) for s in args.seeds]
-    if not args.no_control:
-        conditions.append((f"control_seed{args.control_seed}", args.control_seed, False))
+    conditions = (
+        [] if args.no_control else [(f"control_seed{args.control_seed}", args.control_seed, False)]
+    )
+    conditions += [(f"seed{s}", s, True) for s in args.seeds]
     print(
         f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, preset {args.preset}, "
         f"{args.cores} cores, landmarks {args.landmarks}, load {os.getloadavg()[0]:.1f}"
