@@ -86,4 +86,5 @@ def test_real_data_root_is_planned_from_its_manifest(repo, tmp_path) -> None:
     (root / "psych" / "A_01").mkdir(parents=True)
     result = dry_run(repo, tmp_path, target, data_root=str(root))
     assert result.returncode == 0, result.stdout + result.stderr
-    assert job_counts(result.stdout) == {"clean_chunk": 3, "clean_qc": 1, "total": 4}
+    # 130 frames in chunks of the default preset's 100 frames
+    assert job_counts(result.stdout) == {"clean_chunk": 2, "clean_qc": 1, "total": 3}

@@ -490,12 +490,12 @@ class AnnotationSession:
             qc = folder / "qc.csv"
             if qc.is_file():
                 try:
-                    path = cleaned_frame_sources(qc).loc[frame, "path"]
+                    sources = cleaned_frame_sources(qc)["path"]
                 except FourDFaceError as exc:  # nothing cleaned to show: the raw frame
                     log.warning("%s; showing the raw frame", exc)
                 else:
-                    if path.is_file():
-                        return path
+                    if frame in sources.index and sources[frame].is_file():
+                        return sources[frame]
             hits = sorted(folder.glob(f"*/{frame_name(frame)}.obj"))
             if hits:
                 return hits[0]
