@@ -185,11 +185,12 @@ def experiment3(
     key = FeatureKey(model.degree, model.layout.n_pcs, use_mu=False, use_frames=False)
     point, _ = select_nested({key: X}, y, groups, params)
     nu, gamma = point.nu, point.gamma
+    related = model.related
     rows = []
     for imputation in imputations:
         predicted = {
             s: predict_side(
-                model.vectors, model.layout, s, k=k, imputation=imputation, related=model.related
+                model.vectors, model.layout, s, k=k, imputation=imputation, related=related
             )
             for s in ("FC", "BC")
         }

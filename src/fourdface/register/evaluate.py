@@ -298,10 +298,11 @@ def evaluate_dataset(
     if mask.source_vertices is None:
         raise CaptureFormatError(mask_obj, "a hand-made mask has no ground-truth correspondence")
     ref_qc, ref_frame, ref_raw, ref_truth = reference
-    source = int(cleaned_frame_sources(ref_qc).loc[ref_frame, "source_frame"])
+    ref_source = cleaned_frame_sources(ref_qc).loc[ref_frame]
+    source = int(ref_source["source_frame"])
     st = mask_canonical(
         mask.source_vertices,
-        cleaned_frame_sources(ref_qc).loc[ref_frame, "path"],
+        ref_source["path"],
         ref_raw[source],
         Path(ref_truth) / f"{frame_name(source)}.npz",
     )
