@@ -421,20 +421,31 @@ def test_smile_envelope() -> None:
 
 
 def test_smile_track_plants_au6_only() -> None:
-    def gains(duchenne: bool, difference: bool, seed: int) -> np.ndarray:
-        out = []
+    fps = 60
+
+    def au6_stats(duchenne: bool, difference: bool, seed: int) -> tuple[np.ndarray, np.ndarray]:
+        """Per repetition: AU6 / AU12 peak ratio, and how late AU6 rises (s, at half peak)."""
+        gains, lags = [], []
         for k in range(200):
             rng = np.random.default_rng([seed, k])
             track = xp.smile_track(
-                120, 60, rng, duchenne=duchenne, open_mouth=False, au6_difference=difference
+                240, fps, rng, duchenne=duchenne, open_mouth=False, au6_difference=difference
             )
-            out.append(track.au6.max() / track.au12.max())
-        return np.array(out)
+            gains.append(track.au6.max() / track.au12.max())
+            if track.au6.max() > 0.0:
+                half = [np.argmax(a >= 0.5 * a.max()) for a in (track.au6, track.au12)]
+                lags.append((half[0] - half[1]) / fps)
+        return np.array(gains), np.array(lags)
 
-    d, nd = gains(True, True, 0), gains(False, True, 1)
-    assert abs(d.mean() - 0.6) < 0.03 and abs(nd.mean() - 0.15) < 0.02
-    control_d, control_nd = gains(True, False, 2), gains(False, False, 3)
-    assert abs(control_d.mean() - control_nd.mean()) < 0.06
+    (d, d_lag), (nd, nd_lag) = au6_stats(True, True, 0), au6_stats(False, True, 1)
+    assert abs(d.mean() - 0.8) < 0.03 and abs(nd.mean() - 0.15) < 0.02
+    assert abs(d_lag.mean() - 0.6) < 0.05 and np.abs(nd_lag).max() <= 1.0 / fps
+    (control_d, control_d_lag), (control_nd, control_nd_lag) = (
+        au6_stats(True, False, 2),
+        au6_stats(False, False, 3),
+    )
+    assert abs(control_d.mean() - control_nd.mean()) < 0.08
+    assert abs(control_d_lag.mean() - control_nd_lag.mean()) < 0.08
     track = xp.smile_track(300, 60, np.random.default_rng(5), duchenne=False, open_mouth=True)
     assert track.au25.max() > 0.8 and track.au26.max() > 0.3
     assert track.au45.max() == 0.0 and not track.rotation.any()

@@ -154,8 +154,7 @@ def test_au6_control_switch(micro, difference: bool) -> None:
         for name in ("A_D_closed_01", "A_ND_closed_01"):
             seq = planned_sequence(config, "psych", name)
             track = expression_track(config, sequence_scenario(config, seq))
-            apex = int(np.argmax(track.au12))
-            ratio[name.startswith("A_D_")].append(track.au6[apex] / track.au12[apex])
+            ratio[name.startswith("A_D_")].append(track.au6.max() / track.au12.max())
     gap = np.mean(ratio[True]) - np.mean(ratio[False])
     if difference:
         assert gap > 0.3  # Duchenne smiles carry AU6 (thesis 3.4)

@@ -7,15 +7,25 @@ array per action unit plus speech and pose, and :meth:`ExpressionTrack.at` gives
 :func:`fourdface.synth.face.surface`.
 
 The planted class difference of the psych smiles (thesis 3.4) is AU6 alone: in
-:func:`smile_track`, Duchenne smiles have ``AU6 = g * AU12`` with a per-repetition gain
-``g ~ N(au6_gain, au6_gain_sd)`` (defaults 0.6 and 0.1), non-Duchenne smiles the small
-cheek raise strong smiles bring anyway, ``g ~ N(au6_non_duchenne, au6_non_duchenne_sd)``
-(defaults 0.15 and 0.05). Everything else (AU12 intensity, timing, mouth opening, head
+:func:`smile_track`, Duchenne smiles have ``AU6(t) = g * AU12(t - lag)``: the cheeks rise
+with a per-repetition gain ``g ~ N(au6_gain, au6_gain_sd)`` (defaults 0.8 and 0.1) and
+follow the lip corners ``lag ~ N(0.6, 0.15)`` s late, rising after them and relaxing after
+them. Non-Duchenne smiles have only the small cheek raise strong smiles bring anyway, in
+step with the lip corners, ``g ~ N(au6_non_duchenne, au6_non_duchenne_sd)`` (defaults
+0.15 and 0.05), ``lag = 0``. Everything else (AU12 intensity, timing, mouth opening, head
 motion, blinks) is drawn the same way for both types. With ``au6_difference=False`` the
-gain of every smile is drawn from the even mixture of the two distributions whatever its
-type (the control condition). At the defaults the Duchenne marker moves the cheeks by
-about 1-2 mm and narrows the eyes by about 1 mm: subtle next to the centimetres between
-identities and the millimetres between repetitions.
+gain and lag of every smile come from one of the two types, chosen at random whatever
+its type (the control condition). At the defaults the cheeks of a Duchenne apex (AU12 0.8)
+sit ~4 mm further up and forward than a non-Duchenne one's, the lower lids ~1 mm higher.
+
+Why the lag: experiment 1 (7.3) classifies the standard-score normalised b-vector curves
+(6.4.2), which keep a curve's shape and drop its scale. An AU6 in exact proportion to AU12
+only scales the curves, so the classifier would see it only through the few values that
+undo the normalisation; an AU6 with its own time course changes the curves' shapes,
+which is what the thesis's 100 % (Table 7.2: 2-4 PCs, no mu values) implies its real
+smiles did. ``benchmarks/exp1_signal.py`` measures how well the method separates the
+types on the generator's exact correspondences, before any capture, cleaning or tracking
+error.
 """
 
 from __future__ import annotations
@@ -207,11 +217,13 @@ def smile_track(
     apex_start: float | None = None,
     apex_end: float | None = None,
     offset_end: float | None = None,
-    au6_gain: float = 0.6,
+    au6_gain: float = 0.8,
     au6_gain_sd: float = 0.1,
     au6_non_duchenne: float = 0.15,
     au6_non_duchenne_sd: float = 0.05,
     au6_difference: bool = True,
+    au6_lag_s: float = 0.6,
+    au6_lag_sd_s: float = 0.15,
     au25_open: float = 0.9,
     au26_open: float = 0.35,
     jitter: float = 0.03,
@@ -234,13 +246,16 @@ def smile_track(
         Timing in seconds (see :func:`smile_envelope`); ``None`` puts them at 10 %, 35 %,
         65 % and 90 % of the sequence.
     au6_gain, au6_gain_sd
-        Duchenne smiles: ``AU6 = g * AU12`` with ``g ~ N(au6_gain, au6_gain_sd)`` per
-        repetition (clipped at 0).
+        Duchenne smiles: ``AU6(t) = g * AU12(t - lag)`` with ``g ~ N(au6_gain,
+        au6_gain_sd)`` per repetition (clipped at 0).
     au6_non_duchenne, au6_non_duchenne_sd
-        Non-Duchenne smiles: ``g ~ N(au6_non_duchenne, au6_non_duchenne_sd)``.
+        Non-Duchenne smiles: ``g ~ N(au6_non_duchenne, au6_non_duchenne_sd)``, ``lag = 0``.
     au6_difference
-        ``False``: ``g`` comes from the even mixture of both distributions whatever the
-        smile type (the control condition: AU6 carries no class information).
+        ``False``: ``g`` and ``lag`` come from one of the two types, chosen at random
+        whatever the smile type (the control condition: AU6 carries no class information).
+    au6_lag_s, au6_lag_sd_s
+        Duchenne smiles: ``lag ~ N(au6_lag_s, au6_lag_sd_s)`` seconds (clipped at 0), how
+        late the cheeks follow the lip corners.
     au25_open, au26_open
         AU25 and AU26 at the apex of an open-mouth smile.
     jitter
@@ -260,8 +275,11 @@ def smile_track(
     au6_like = duchenne if au6_difference else bool(rng.random() < 0.5)
     mean, sd = (au6_gain, au6_gain_sd) if au6_like else (au6_non_duchenne, au6_non_duchenne_sd)
     gain = max(0.0, float(rng.normal(mean, sd)))
+    lag = max(0.0, float(rng.normal(au6_lag_s, au6_lag_sd_s))) if au6_like else 0.0
     au12 = np.clip(intensity * envelope, 0.0, 1.0)
-    arrays = {"au12": au12, "au6": np.clip(gain * au12, 0.0, 1.0)}
+    time = np.arange(n_frames) / fps
+    au6 = gain * np.interp(time - lag, time, au12, left=0.0)
+    arrays = {"au12": au12, "au6": np.clip(au6, 0.0, 1.0)}
     if open_mouth:
         arrays["au25"] = np.clip(au25_open * envelope, 0.0, 1.0)
         arrays["au26"] = np.clip(au26_open * envelope, 0.0, 1.0)

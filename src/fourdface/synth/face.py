@@ -486,8 +486,9 @@ class Expression:
     au1_2
         Inner + outer brow raiser (AU1+2): brows and forehead skin up to ~8 mm.
     au6
-        Cheek raiser (AU6): cheeks up ~3 mm and forward ~1.5 mm, lower lids up ~2.4 mm
-        and bunched (the eye slit narrows from below), crow's feet (albedo).
+        Cheek raiser (AU6): cheeks up ~4 mm and forward ~6 mm, lower lids up ~2 mm
+        and bunched (the eye slit narrows from below), outer brows down ~3 mm, crow's
+        feet (albedo).
     au12
         Lip corner puller (AU12): corners up ~7 mm, out ~4 mm and back ~4 mm along the
         zygomatic direction, cheeks bulge, nasolabial folds deepen.
@@ -1046,7 +1047,7 @@ def _flow(s: FloatArray, t: FloatArray, amounts: dict[str, float]) -> tuple[Floa
         below_lids = 1.0 - _smoothstep((ti - 0.33) / 0.09)
         above_lids = _smoothstep((ti - _LIDS_TOP) / 0.04)
         dt[idx] += a6 * 0.03 * _pair(si, ti, 0.33, 0.3, 0.12, 0.08) * below_lids
-        dt[idx] -= a6 * 0.012 * _pair(si, ti, 0.42, 0.56, 0.08, 0.05) * above_lids
+        dt[idx] -= a6 * 0.025 * _pair(si, ti, 0.42, 0.56, 0.08, 0.05) * above_lids
     if a1:
         idx = _box(s, t, (0.0, 0.65, 0.5, 1.0))
         si, ti = s[idx], t[idx]
@@ -1063,7 +1064,7 @@ def _flow(s: FloatArray, t: FloatArray, amounts: dict[str, float]) -> tuple[Floa
 def _lid_flow(s: FloatArray, t: FloatArray, a6: float, blink: float) -> FloatArray:
     """Vertical chart motion of the lids: blink closes, AU6 raises the lower lid."""
     u, upper, lower = eye_margins(s)
-    raised = lower + 0.6 * a6 * (T_EYE + _EYE_TILT * u - lower)
+    raised = lower + 0.8 * a6 * (T_EYE + _EYE_TILT * u - lower)
     meet = raised + 0.3 * (upper - raised)
     flow_up = -blink * (upper - meet) * (1.0 - _smoothstep((t - upper) / 0.075))
     flow_lo = (raised - lower + blink * (meet - raised)) * (1.0 - _smoothstep((lower - t) / 0.06))
@@ -1089,7 +1090,7 @@ def _bulge(s: FloatArray, t: FloatArray, amounts: dict[str, float]) -> FloatArra
         band = np.maximum(1.0 - u * u, 0.0) ** 2 * _g1(ti - lower + 0.022, 0.014)
         band *= _smoothstep((lower - ti) / 0.02)
         cheek = _pair(si, ti, 0.36, 0.3, 0.09, 0.07) * (1.0 - _smoothstep((ti - 0.34) / 0.06))
-        r[idx] += a6 * (1.2 * band + 1.5 * cheek)
+        r[idx] += a6 * (3.0 * band + 7.0 * cheek)
     return r
 
 
