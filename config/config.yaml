@@ -74,8 +74,9 @@ synth:
   # Simulated annotator noise on the one annotated frame, % of inter-ocular distance
   # (5.7.1: repeated manual annotations differed by 3.52 %).
   annotator_noise_pct_iod: 3.52
-  # Planted class difference: AU6 (cheek raiser) intensity of Duchenne smiles relative to
-  # non-Duchenne smiles. Set `au6_difference: false` to remove it (control condition).
+  # Planted class difference: the AU6 (cheek raiser) of Duchenne smiles, strong and 0.6 s
+  # behind AU12, against the faint in-step AU6 of non-Duchenne smiles
+  # (fourdface.synth.expression). Set `au6_difference: false` to remove it (control).
   au6_difference: true
 
 clean:
