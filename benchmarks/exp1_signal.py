@@ -6,9 +6,10 @@
 For each generator seed, every validated psych smile of the preset is played on its
 subject's face and sampled at ``--points`` fixed material points of the face region
 (:func:`fourdface.synth.face.surface`): exact correspondences, no capture noise, defects,
-cleaning, tracking or registration error, and no texture. Each frame is aligned to the
-mean shape by a similarity (as the AAM aligns its shapes), a shape PCA keeping the AAM's
-energy (``aam.energy``) is built without each target subject, and experiment 1
+cleaning, tracking or registration error, and no texture. Each frame is aligned by one
+similarity onto the mean of the unaligned frames (one pass; the AAM iterates to the
+Procrustes mean, :func:`fourdface.model.procrustes.generalised_procrustes`), a shape
+PCA keeping the AAM's energy (``aam.energy``) is built without each target subject, and experiment 1
 (:func:`fourdface.experiments.exp1.classify_dataset`, the preset's grid and selection)
 classifies the smiles from their b-vectors. ``--control`` switches the planted difference
 off (``synth.au6_difference: false``). Prints one Markdown row per seed: mean AUC and
