@@ -6,14 +6,14 @@
 For each generator seed, every validated psych smile of the preset is played on its
 subject's face and sampled at ``--points`` fixed material points of the face region
 (:func:`fourdface.synth.face.surface`): exact correspondences, no capture noise, defects,
-cleaning, tracking or registration error, and no texture. Each frame is aligned by one
-similarity onto the mean of the unaligned frames (one pass; the AAM iterates to the
-Procrustes mean, :func:`fourdface.model.procrustes.generalised_procrustes`), a shape
-PCA keeping the AAM's energy (``aam.energy``) is built without each target subject, and experiment 1
+cleaning, tracking or registration error, and no texture. The frames are aligned to their
+Procrustes mean as the AAM aligns them
+(:func:`fourdface.model.procrustes.generalised_procrustes`), a shape PCA keeping the
+AAM's energy (``aam.energy``) is built without each target subject, and experiment 1
 (:func:`fourdface.experiments.exp1.classify_dataset`, the preset's grid and selection)
 classifies the smiles from their b-vectors. ``--control`` switches the planted difference
 off (``synth.au6_difference: false``). Prints one Markdown row per seed: mean AUC and
-accuracy over the test subjects, and each subject's AUC. About a minute per seed.
+accuracy over the test subjects, and each subject's AUC. About 2-5 minutes per seed.
 
 This is the ceiling the full pipeline (``benchmarks/exp1_validity.py``) can reach: if the
 method cannot tell the types apart here, no tracker or registration will help.
@@ -30,7 +30,7 @@ from sklearn.decomposition import PCA
 
 from fourdface.config import load_config
 from fourdface.experiments.exp1 import classify_dataset
-from fourdface.model.procrustes import similarity_to
+from fourdface.model.procrustes import generalised_procrustes
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, sequence_scenario
 from fourdface.synth.plan import SMILE_TYPES, psych_sequences
@@ -76,8 +76,8 @@ def exact_bvectors(config: dict, st: np.ndarray) -> tuple[pd.DataFrame, dict]:
             }
         )
     stacked = np.asarray(shapes)
-    reference = stacked.mean(axis=0)
-    X = np.stack([similarity_to(s, reference).apply(s).ravel() for s in stacked])
+    alignment = generalised_procrustes(lambda: iter([stacked]))
+    X = np.stack([t.apply(s).ravel() for t, s in zip(alignment.transforms, stacked, strict=True)])
     frames = pd.DataFrame(owner, columns=["sequence", "subject", "frame"])
     bvectors = {}
     for subject in sorted(frames["subject"].unique()):

@@ -88,6 +88,24 @@ def test_streamed_pca_matches_full_svd():
     assert k > 100 and exact.energy >= 0.99999
     assert np.allclose(exact.variances, variances[:k], rtol=1e-3, atol=1e-3)
     assert np.abs(exact_scores @ exact.modes - centred).max() < 0.5  # 7 modes of noise left
+    # the Gram path's scores (U sqrt(L), no pass over the data) are the projections, to the
+    # float32 precision of the Gram matrix
+    projected = centred @ exact.modes.T.astype(np.float64)
+    assert np.allclose(exact_scores, projected, atol=1e-4 * np.abs(projected).max())
+
+
+def test_flat_spectrum_skips_the_larger_randomized_range(caplog):
+    """Noise needs most of its modes for 95 %: the first randomized range shows that the
+    larger one cannot reach it, so the PCA goes straight to the exact decomposition."""
+    data = np.random.default_rng(2).normal(size=(300, 2000)).astype(np.float32)
+    with caplog.at_level("INFO", logger="fourdface.model.aam"):
+        pca, scores = streamed_pca(data, 0.95, rank=4)
+    assert sum("do not reach" in r.message for r in caplog.records) == 1
+    centred = data.astype(np.float64) - data.mean(axis=0)
+    variances = np.linalg.svd(centred, compute_uv=False) ** 2 / 299
+    k = int(np.searchsorted(np.cumsum(variances) / variances.sum(), 0.95) + 1)
+    assert len(pca.variances) == k and np.allclose(pca.variances, variances[:k], rtol=1e-3)
+    assert np.allclose(scores, centred @ pca.modes.T.astype(np.float64), atol=1e-2)
 
 
 @pytest.fixture(scope="module")
@@ -194,3 +212,47 @@ def test_bvectors_csv_round_trip(tmp_path):
     (tmp_path / "bad.csv").write_text("dataset,frame,x\npsych,1,2\n")
     with pytest.raises(CaptureFormatError, match=r"bad.csv"):
         read_bvectors(tmp_path / "bad.csv")
+
+
+def test_smile_aam_b_vectors_of_training_and_held_out_frames(tmp_path):
+    """build_smile_aam takes the training frames' b-vectors from the build and projects
+    only the held-out subject's: both must equal the model's projection of the frames."""
+    import pandas as pd
+
+    from fourdface.io.manifest import frame_name
+    from fourdface.model.aam import build_smile_aam
+
+    shapes, maps = low_rank_frames(n_frames=36, seed=3)
+    chunks, rows = [], []
+    for s, (subject, sequence) in enumerate([("A", "A_01"), ("A", "A_02"), ("B", "B_01")]):
+        folder = tmp_path / "register" / "psych" / sequence / "0000"
+        folder.mkdir(parents=True)
+        for f in range(12):
+            i = 12 * s + f
+            np.savez(folder / f"{frame_name(f)}.npz", vertices=shapes[i])
+            cv2.imwrite(str(folder / f"{frame_name(f)}.png"), maps[i][..., ::-1])
+        pd.DataFrame({"frame": range(12), "ok": True}).to_csv(folder / "qc.csv", index=False)
+        chunks.append(folder)
+        rows.append(
+            {"dataset": "psych", "sequence": sequence, "subject": subject, "start": 2, "stop": 10}
+        )
+    n = len(shapes[0])
+    mask = tmp_path / "mask.obj"
+    mask.write_text(
+        "".join(
+            f"v {x} {y} {z}\nvt {(i % 10) / 10} {(i // 10) / 15}\n"
+            for i, (x, y, z) in enumerate(shapes[0])
+        )
+        + "".join(f"f {i + 1}/{i + 1} {i + 2}/{i + 2} {i + 11}/{i + 11}\n" for i in range(n - 11))
+    )
+    cv2.imwrite(str(tmp_path / "mask_coverage.png"), np.full(maps.shape[1:3], 255, np.uint8))
+    model, table, n_train = build_smile_aam(
+        chunks, pd.DataFrame(rows), mask, train=lambda s: s["subject"] != "B", energy=0.95
+    )
+    assert n_train == 16 and set(table) == {("psych", "A_01"), ("psych", "A_02"), ("psych", "B_01")}
+    scale = 1e-3 * max(np.abs(b).max() for _, b in table.values())
+    for s, key in enumerate(sorted(table)):
+        frames, b = table[key]
+        assert list(frames) == list(range(2, 10)) and b.shape == (8, model.n_params)
+        expected = model.project(shapes[12 * s + 2 : 12 * s + 10], maps[12 * s + 2 : 12 * s + 10])
+        assert np.allclose(b, expected, atol=scale)

@@ -196,9 +196,12 @@ def streamed_pca(
 
     A randomized SVD (range finder of ``rank + 10`` columns, then 4 times that, with
     ``power_iterations`` subspace iterations) when few modes carry the energy; otherwise,
-    or when that rank nears ``N / 2``, the exact eigen-decomposition of the smaller of the
-    ``N x N`` Gram matrix (the Gram trick) and the ``p x p`` covariance (only when
-    ``p <= N``). Nothing of size ``p x p`` is formed for ``p > N``.
+    or when that rank nears ``N / 2``, or when the first range's spectrum predicts that
+    the larger one cannot reach the energy either (:func:`_power_law_sum`), the exact
+    eigen-decomposition of the smaller of the ``N x N`` Gram matrix (the Gram trick: only
+    the kept modes are formed, and the scores come from its eigenvectors) and the
+    ``p x p`` covariance (only when ``p <= N``). Nothing of size ``p x p`` is formed for
+    ``p > N``.
 
     Parameters
     ----------
@@ -259,17 +262,27 @@ def streamed_pca(
             modes = ((z @ u[:, :k]) / np.sqrt(variances[:k] * dof)).T
             break
         log.info("PCA: %d modes do not reach %.3f of the energy", size, energy)
+        # the larger range only pays if its modes can reach the energy: predict their
+        # share from the spectrum's tail so far, else go straight to the exact PCA
+        larger = 4 * (rank + 10)
+        if size < larger and _power_law_sum(variances[:rank], larger) < energy * total_variance:
+            log.info("PCA: the spectrum's tail predicts no reach at %d modes either", larger)
+            size = None
+            break
     else:
         size = None
+    scores = None
     if size is None or 2 * size >= min(count, p):
-        modes, variances = _exact_pca(blocks, mean, count, p, dof, block)
-        k = n_modes(variances, total_variance, energy)
-        modes = modes[:k]
+        modes, variances, scores = _exact_pca(
+            blocks, mean, count, p, dof, block, lambda v: n_modes(v, total_variance, energy)
+        )
+        k = len(modes)
     positive = int(np.count_nonzero(variances[:k] > variances[0] * 1e-12)) if k else 0
     k = max(1, positive)
     modes = np.ascontiguousarray(modes[:k], dtype=np.float32)
-    scores = _times(blocks, mean, modes.T).astype(np.float64)  # exact projections
-    return PCA(mean, modes, variances[:k], float(total_variance)), scores
+    if scores is None:
+        scores = _times(blocks, mean, modes.T).astype(np.float64)  # exact projections
+    return PCA(mean, modes, variances[:k], float(total_variance)), scores[:, :k]
 
 
 def _descending(eigenvalues, vectors, dof):
@@ -277,9 +290,28 @@ def _descending(eigenvalues, vectors, dof):
     return np.clip(eigenvalues[order], 0.0, None) / dof, vectors[:, order]
 
 
-def _exact_pca(blocks, mean, count, p, dof, block) -> tuple[np.ndarray, np.ndarray]:
-    """All modes ``(r, p)`` and variances: eigen-decomposition of the covariance when
-    ``p <= N``, else of the ``N x N`` Gram matrix (one pass per 4 blocks of rows)."""
+def _power_law_sum(variances: np.ndarray, n: int) -> float:
+    """Predicted sum of the ``n`` largest variances given the first ``m`` (descending):
+    theirs plus, for ``i = m+1 .. n``, the power law ``v_m (i / m)^-a`` through the
+    ``m/2``-th and ``m``-th (eigenvalue spectra of images decay about so; only the choice
+    of PCA method, never its result, depends on it)."""
+    m = len(variances)
+    half = m // 2
+    if half < 1 or variances[m - 1] <= 0.0:
+        return float(variances.sum())
+    slope = math.log(variances[half - 1] / variances[m - 1]) / math.log(m / half)
+    i = np.arange(m + 1, n + 1, dtype=np.float64)
+    return float(variances.sum() + (variances[m - 1] * (i / m) ** -slope).sum())
+
+
+def _exact_pca(
+    blocks, mean, count, p, dof, block, kept
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The ``kept(variances)`` leading modes ``(k, p)``, all variances, and the rows'
+    ``(N, k)`` scores where they come free: eigen-decomposition of the covariance when
+    ``p <= N`` (scores ``None``), else of the ``N x N`` Gram matrix ``G = U L U^T`` (one
+    pass per 4 blocks of rows; only the kept modes are formed from it, one more pass; the
+    scores are ``U sqrt(L)``)."""
     if p <= count:
         scatter = np.zeros((p, p))
         for b in blocks():
@@ -287,7 +319,7 @@ def _exact_pca(blocks, mean, count, p, dof, block) -> tuple[np.ndarray, np.ndarr
             scatter += c.T @ c
         eigenvalues, vectors = np.linalg.eigh(scatter)
         variances, vectors = _descending(eigenvalues, vectors, dof)
-        return vectors.T, variances
+        return vectors[:, : kept(variances)].T, variances, None
     gram = np.zeros((count, count))
     start = 0
     for outer in blocks(4 * block):
@@ -303,12 +335,11 @@ def _exact_pca(blocks, mean, count, p, dof, block) -> tuple[np.ndarray, np.ndarr
     gram = np.triu(gram) + np.triu(gram, 1).T
     eigenvalues, u = np.linalg.eigh(gram)
     variances, u = _descending(eigenvalues, u, dof)
-    keep = variances > variances[0] * 1e-12 if variances[0] > 0 else np.zeros(len(variances), bool)
-    keep[0] = True
-    u, variances = u[:, keep], variances[keep]
-    modes = _transpose_times(blocks, mean, u.astype(np.float32)).astype(np.float64)
-    modes /= np.sqrt(variances * dof)
-    return modes.T, variances
+    k = max(1, min(kept(variances), int(np.count_nonzero(variances > variances[0] * 1e-12))))
+    singular = np.sqrt(variances[:k] * dof)
+    modes = _transpose_times(blocks, mean, u[:, :k].astype(np.float32))  # (p, k) float32
+    modes /= singular.astype(np.float32)
+    return modes.T, variances, u[:, :k] * singular
 
 
 def _orthonormal(y: np.ndarray) -> np.ndarray:
@@ -520,8 +551,9 @@ class AAM:
             raise FourDFaceError(f"shape {v.shape[1:]} does not match the AAM's {mean.shape}")
         x = np.stack([similarity_to(s, mean).apply(s).ravel() for s in v])
         bs = (x - self.shape.mean) @ self.shape.modes.T.astype(np.float64)
-        g = _normalise(t, self.valid)[0].astype(np.float64)
-        bg = (g - self.texture.mean) @ self.texture.modes.T.astype(np.float64)
+        # float32 like the build's projections (the texture modes are large: no copies)
+        g = _normalise(t, self.valid)[0]
+        bg = ((g - self.texture.mean) @ self.texture.modes.T).astype(np.float64)
         c = np.hstack([self.weight * bs, bg])
         b = c @ self.combined.modes.T.astype(np.float64)
         return b[0] if single else b
@@ -931,7 +963,9 @@ def build_smile_aam(
     -------
     tuple
         The model, the b-vector table ``(dataset, sequence) -> (frames, B)`` for
-        :func:`write_bvectors`, and the number of training frames.
+        :func:`write_bvectors`, and the number of training frames. Training frames keep
+        the b-vectors the build computed (equal to :meth:`AAM.project` of them to float32
+        precision); only the other frames are read again and projected.
     """
     from fourdface.io.obj import read_obj
 
@@ -941,7 +975,7 @@ def build_smile_aam(
         raise FourDFaceError(f"only {len(paths)} registered smile frames to build an AAM from")
     size = read_map(paths[0][1]).shape[0]
     mesh = read_obj(mask_obj, load_texture=False)
-    model, _ = AAM.build(
+    model, b_train = AAM.build(
         RegisteredFrames(paths),
         energy=energy,
         valid=mask_texture_coverage(mask_obj, size),
@@ -949,15 +983,20 @@ def build_smile_aam(
         uv=mesh.vertex_uv(),
         seed=seed,
     )
+    trained = {npz: b for (npz, _), b in zip(paths, b_train, strict=True)}
     chosen = smiles if project is None else smiles[project(smiles)]
     table = {}
     for key, frames in smile_frame_paths(registered, chosen).items():
-        source = RegisteredFrames([(npz, png) for _, npz, png in frames])
+        # training frames have their b-vectors from the build; only the others are read
+        new = [(npz, png) for _, npz, png in frames if npz not in trained]
+        projected = iter(model.project_frames(RegisteredFrames(new)))
         table[key] = (
             np.array([f for f, _, _ in frames], dtype=np.int64),
-            model.project_frames(source),
+            np.array(
+                [trained[npz] if npz in trained else next(projected) for _, npz, _ in frames]
+            ).reshape(len(frames), model.n_params),
         )
-        log.info("b-vectors of %s/%s: %d frames", *key, len(frames))
+        log.info("b-vectors of %s/%s: %d frames (%d projected)", *key, len(frames), len(new))
     return model, table, len(paths)
 
 
