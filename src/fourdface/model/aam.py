@@ -353,17 +353,17 @@ def _times(blocks, mean, matrix) -> np.ndarray:
 
 
 def _transpose_times(blocks, mean, q) -> np.ndarray:
-    """``(X - mean)^T @ q`` over the streamed rows, ``q`` of shape ``(N, l)`` (float32
-    accumulation into one preallocated ``(p, l)`` buffer)."""
+    """``(X - mean)^T @ q`` over the streamed rows, ``q`` of shape ``(N, l)`` (each block
+    centred, then float32 accumulation into one preallocated ``(p, l)`` buffer: no other
+    array of that size)."""
     q = np.asarray(q, dtype=np.float32)
     out = np.zeros((len(mean), q.shape[1]), dtype=np.float32)
     part_product = np.empty_like(out)
     start = 0
     for b in blocks():
-        np.matmul(b.T, q[start : start + len(b)], out=part_product)
+        np.matmul((b - mean).T, q[start : start + len(b)], out=part_product)
         out += part_product
         start += len(b)
-    out -= np.outer(mean, q.sum(axis=0, dtype=np.float64)).astype(np.float32)
     return out
 
 
