@@ -338,7 +338,7 @@ def _exact_pca(
     k = max(1, min(kept(variances), int(np.count_nonzero(variances > variances[0] * 1e-12))))
     singular = np.sqrt(variances[:k] * dof)
     modes = _transpose_times(blocks, mean, u[:, :k].astype(np.float32))  # (p, k) float32
-    modes /= singular.astype(np.float32)
+    modes /= np.maximum(singular, 1e-30).astype(np.float32)  # all-equal rows: a zero mode
     return modes.T, variances, u[:, :k] * singular
 
 
