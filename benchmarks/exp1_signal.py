@@ -1,28 +1,35 @@
-"""How well experiment 1's method separates the generator's smile types before any capture.
+"""How well experiment 1's method separates the smile types from shape alone.
 
     python benchmarks/exp1_signal.py [--seeds 0 1 2] [--control] [--preset default]
         [--points 1500] [--cores 2]
+    python benchmarks/exp1_signal.py --registered WORK [WORK ...] [--cores 2]
 
-For each generator seed, every validated psych smile of the preset is played on its
-subject's face and sampled at ``--points`` fixed material points of the face region
-(:func:`fourdface.synth.face.surface`): exact correspondences, no capture noise, defects,
-cleaning, tracking or registration error, and no texture. The frames are aligned to their
-Procrustes mean as the AAM aligns them
-(:func:`fourdface.model.procrustes.generalised_procrustes`), a shape PCA keeping the
-AAM's energy (``aam.energy``) is built without each target subject, and experiment 1
-(:func:`fourdface.experiments.exp1.classify_dataset`, the preset's grid and selection)
+Without ``--registered``, for each generator seed, every validated psych smile of the
+preset is played on its subject's face and sampled at ``--points`` fixed material points
+of the face region (:func:`fourdface.synth.face.surface`): exact correspondences, no
+capture noise, defects, cleaning, tracking or registration error, and no texture. With
+``--registered``, the shapes are instead a workflow run's registered psych smile frames
+(``WORK`` is its ``work/<preset>`` folder, with ``model/psych/smiles.csv`` and
+``register/psych``): the capture, cleaning, tracking and registration, but no texture and
+no combined model. Either way the frames are aligned to their Procrustes mean as the AAM
+aligns them (:func:`fourdface.model.procrustes.generalised_procrustes`), a shape PCA
+keeping the AAM's energy (``aam.energy``) is built without each target subject, and
+experiment 1 (:func:`fourdface.experiments.exp1.classify_dataset`, the grid and selection
+of the preset, or of the run's ``config/config.yaml`` two folders above ``WORK``)
 classifies the smiles from their b-vectors. ``--control`` switches the planted difference
-off (``synth.au6_difference: false``). Prints one Markdown row per seed: mean AUC and
-accuracy over the test subjects, and each subject's AUC. About 2-5 minutes per seed.
+off (``synth.au6_difference: false``). Prints one Markdown row per seed or run: mean AUC
+and accuracy over the test subjects, and each subject's AUC. About 1-5 minutes each.
 
-This is the ceiling the full pipeline (``benchmarks/exp1_validity.py``) can reach: if the
-method cannot tell the types apart here, no tracker or registration will help.
+The generator's shapes are the ceiling the full pipeline (``benchmarks/exp1_validity.py``)
+can reach: if the method cannot tell the types apart there, no tracker or registration
+will help. The registered shapes say how much of it survives up to the AAM.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -30,6 +37,8 @@ from sklearn.decomposition import PCA
 
 from fourdface.config import load_config
 from fourdface.experiments.exp1 import classify_dataset
+from fourdface.experiments.smiles import read_smile_table
+from fourdface.model.aam import read_shape, smile_frame_paths
 from fourdface.model.procrustes import generalised_procrustes
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, sequence_scenario
@@ -43,15 +52,15 @@ def material_points(n: int, seed: int = 0) -> np.ndarray:
     return st[face.face_region(st)][:n]
 
 
-def exact_bvectors(config: dict, st: np.ndarray) -> tuple[pd.DataFrame, dict]:
-    """The psych smile table and, per target subject, the b-vectors of every smile.
+def exact_shapes(config: dict, st: np.ndarray) -> tuple[pd.DataFrame, np.ndarray, pd.DataFrame]:
+    """The generator's psych smiles at the material points ``st``.
 
     Returns
     -------
     tuple
-        The smile table (one row per validated psych smile, the whole capture) and
-        ``subject -> {("psych", sequence): (frames (n,), B (n, k))}`` from the shape PCA
-        built without that subject.
+        The smile table (one row per validated psych smile, the whole capture), the
+        ``(n_frames, n_points, 3)`` shapes in mm, and their owners (``sequence, subject,
+        frame`` per shape).
     """
     duchenne = {name: d for name, d, _ in SMILE_TYPES}
     rows, shapes, owner = [], [], []
@@ -75,19 +84,70 @@ def exact_bvectors(config: dict, st: np.ndarray) -> tuple[pd.DataFrame, dict]:
                 "validated": True,
             }
         )
-    stacked = np.asarray(shapes)
-    alignment = generalised_procrustes(lambda: iter([stacked]))
-    X = np.stack([t.apply(s).ravel() for t, s in zip(alignment.transforms, stacked, strict=True)])
-    frames = pd.DataFrame(owner, columns=["sequence", "subject", "frame"])
+    owners = pd.DataFrame(owner, columns=["sequence", "subject", "frame"])
+    return pd.DataFrame(rows), np.asarray(shapes), owners
+
+
+def registered_shapes(work: Path) -> tuple[pd.DataFrame, np.ndarray, pd.DataFrame]:
+    """A workflow run's registered psych smile frames, as :func:`exact_shapes` returns them
+    (the registered vertices instead of material points)."""
+    smiles = read_smile_table(work / "model" / "psych" / "smiles.csv")
+    smiles = smiles[smiles["dataset"] == "psych"].reset_index(drop=True)
+    chunks = sorted(p for p in (work / "register" / "psych").glob("*/*") if p.is_dir())
+    subject_of = dict(zip(smiles["sequence"], smiles["subject"], strict=False))
+    shapes, owner = [], []
+    for (_, sequence), frames in smile_frame_paths(chunks, smiles).items():
+        shapes += [read_shape(npz) for _, npz, _ in frames]
+        owner += [(sequence, subject_of[sequence], frame) for frame, _, _ in frames]
+    owners = pd.DataFrame(owner, columns=["sequence", "subject", "frame"])
+    return smiles, np.asarray(shapes, dtype=np.float64), owners
+
+
+def shape_bvectors(shapes: np.ndarray, owners: pd.DataFrame, energy: float) -> dict:
+    """Per target subject, the b-vectors of every frame in a shape PCA without it.
+
+    ``shapes`` ``(n_frames, n_points, 3)`` are aligned by generalised Procrustes; the PCA
+    keeps ``energy`` of the variance. Returns ``subject -> {("psych", sequence): (frames
+    (n,), B (n, k))}`` for :func:`~fourdface.experiments.exp1.classify_dataset`.
+    """
+    alignment = generalised_procrustes(lambda: iter([shapes]))
+    X = np.stack([t.apply(s).ravel() for t, s in zip(alignment.transforms, shapes, strict=True)])
     bvectors = {}
-    for subject in sorted(frames["subject"].unique()):
-        train = (frames["subject"] != subject).to_numpy()
-        B = PCA(config["aam"]["energy"], svd_solver="full").fit(X[train]).transform(X)
+    for subject in sorted(owners["subject"].unique()):
+        train = (owners["subject"] != subject).to_numpy()
+        B = PCA(energy, svd_solver="full").fit(X[train]).transform(X)
         bvectors[subject] = {
             ("psych", name): (group["frame"].to_numpy(), B[group.index.to_numpy()])
-            for name, group in frames.groupby("sequence")
+            for name, group in owners.groupby("sequence")
         }
-    return pd.DataFrame(rows), bvectors
+    return bvectors
+
+
+def classify_row(
+    label: str,
+    config: dict,
+    smiles: pd.DataFrame,
+    shapes: np.ndarray,
+    owners: pd.DataFrame,
+    cores: int,
+    start: float,
+) -> str:
+    """Experiment 1 on the shape b-vectors of ``shapes``: one Markdown row."""
+    table, _ = classify_dataset(
+        "psych",
+        smiles,
+        shape_bvectors(shapes, owners, config["aam"]["energy"]),
+        config["exp1"],
+        selection=config["exp1"]["selection"],
+        n_jobs=cores,
+    )
+    subjects = table[table["subject"] != "mean"]
+    return (
+        f"| {label} | {config['synth']['au6_difference']} | {subjects['auc'].mean():.3f} "
+        f"| {subjects['accuracy'].mean():.3f} "
+        f"| {' / '.join(f'{a:.2f}' for a in subjects['auc'])} "
+        f"| {time.perf_counter() - start:.0f} |"
+    )
 
 
 def main() -> None:
@@ -96,33 +156,31 @@ def main() -> None:
     parser.add_argument("--control", action="store_true")
     parser.add_argument("--preset", default="default")
     parser.add_argument("--points", type=int, default=1500)
+    parser.add_argument("--registered", type=Path, nargs="+", metavar="WORK")
     parser.add_argument("--cores", type=int, default=2)
     args = parser.parse_args()
-    st = material_points(args.points)
+    header = "| {} | AU6 difference | mean AUC | mean accuracy | AUC per subject | seconds |"
+    if args.registered:
+        print("# registered shapes of workflow runs")
+        print(header.format("run (seed)"))
+        print("|---|---|---|---|---|---|")
+        for work in args.registered:
+            start = time.perf_counter()
+            config = load_config(work.resolve().parents[1] / "config" / "config.yaml")
+            label = f"{work} ({config['seed']})"
+            row = classify_row(label, config, *registered_shapes(work), args.cores, start)
+            print(row, flush=True)
+        return
     print(f"# preset {args.preset}, {args.points} material points, control {args.control}")
-    print("| seed | AU6 difference | mean AUC | mean accuracy | AUC per subject | seconds |")
+    print(header.format("seed"))
     print("|---|---|---|---|---|---|")
+    st = material_points(args.points)
     for seed in args.seeds:
         start = time.perf_counter()
         config = load_config(preset=args.preset, overrides={"seed": seed})
         config["synth"]["au6_difference"] = not args.control
-        smiles, bvectors = exact_bvectors(config, st)
-        table, _ = classify_dataset(
-            "psych",
-            smiles,
-            bvectors,
-            config["exp1"],
-            selection=config["exp1"]["selection"],
-            n_jobs=args.cores,
-        )
-        subjects = table[table["subject"] != "mean"]
-        print(
-            f"| {seed} | {not args.control} | {subjects['auc'].mean():.3f} "
-            f"| {subjects['accuracy'].mean():.3f} "
-            f"| {' / '.join(f'{a:.2f}' for a in subjects['auc'])} "
-            f"| {time.perf_counter() - start:.0f} |",
-            flush=True,
-        )
+        row = classify_row(str(seed), config, *exact_shapes(config, st), args.cores, start)
+        print(row, flush=True)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,9 @@ rule aam_without_subject:
         BENCH / "aam_without_subject" / "{dataset}" / "{subject}.tsv"
     conda:
         CONDA_ENV
-    threads: 2
+    # one core: a build waits on reading its frames about as long as it computes
+    # (benchmarks/smile_aam.py), so two builds share two cores better than one uses both
+    threads: 1
     resources:
         mem_mb=8000,
         runtime=60,
@@ -39,7 +41,7 @@ rule aam_all_sequences:
         BENCH / "aam_all_sequences" / "{dataset}.tsv"
     conda:
         CONDA_ENV
-    threads: 2
+    threads: 1
     resources:
         mem_mb=8000,
         runtime=60,
