@@ -20,9 +20,9 @@ import argparse
 from pathlib import Path
 
 import numpy as np
+from exp1_psych import psych_subjects, score_cells
 
 from fourdface.config import load_config
-from fourdface.experiments.exp1 import classify_dataset
 from fourdface.experiments.smiles import read_smile_table
 from fourdface.model.aam import read_bvectors
 
@@ -54,20 +54,10 @@ def main() -> None:
         bvectors = (
             tables if repeat == 0 else {s: jittered(t, args.scale, rng) for s, t in tables.items()}
         )
-        table, _ = classify_dataset(
-            "psych",
-            smiles,
-            bvectors,
-            config["exp1"],
-            selection=config["exp1"]["selection"],
-            n_jobs=args.cores,
-        )
-        rows = table[table["subject"] != "mean"]
+        rows = psych_subjects(smiles, bvectors, config, args.cores)
         chosen = zip(rows["degree"], rows["n_pcs"], strict=True)
         print(
-            f"| {repeat} | {rows['auc'].mean():.3f} | {rows['accuracy'].mean():.3f} "
-            f"| {' / '.join(f'{a:.2f}' for a in rows['auc'])} "
-            f"| {' / '.join(f'{d}, {k}' for d, k in chosen)} |",
+            f"| {repeat} | {score_cells(rows)} | {' / '.join(f'{d}, {k}' for d, k in chosen)} |",
             flush=True,
         )
 

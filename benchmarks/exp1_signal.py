@@ -33,10 +33,10 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from exp1_psych import psych_subjects, score_cells
 from sklearn.decomposition import PCA
 
 from fourdface.config import load_config
-from fourdface.experiments.exp1 import classify_dataset
 from fourdface.experiments.smiles import read_smile_table
 from fourdface.model.aam import read_shape, smile_frame_paths
 from fourdface.model.procrustes import generalised_procrustes
@@ -133,19 +133,10 @@ def classify_row(
     start: float,
 ) -> str:
     """Experiment 1 on the shape b-vectors of ``shapes``: one Markdown row."""
-    table, _ = classify_dataset(
-        "psych",
-        smiles,
-        shape_bvectors(shapes, owners, config["aam"]["energy"]),
-        config["exp1"],
-        selection=config["exp1"]["selection"],
-        n_jobs=cores,
-    )
-    subjects = table[table["subject"] != "mean"]
+    bvectors = shape_bvectors(shapes, owners, config["aam"]["energy"])
+    subjects = psych_subjects(smiles, bvectors, config, cores)
     return (
-        f"| {label} | {config['synth']['au6_difference']} | {subjects['auc'].mean():.3f} "
-        f"| {subjects['accuracy'].mean():.3f} "
-        f"| {' / '.join(f'{a:.2f}' for a in subjects['auc'])} "
+        f"| {label} | {config['synth']['au6_difference']} | {score_cells(subjects)} "
         f"| {time.perf_counter() - start:.0f} |"
     )
 

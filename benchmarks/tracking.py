@@ -9,8 +9,8 @@ pipeline's own pre-processing, and tracks them on one core:
   annotator noise (3.52 % IOD); texture only and texture + curvature; the optical-flow
   baseline on the same frames;
 * a **conversation capture** at the ``default`` preset's resolution and frame rate (3000
-  vertices, 10 fps), ``--convo-frames`` frames, for drift (the slope of the error over time) beside
-  the baseline's.
+  vertices, 10 fps), ``--convo-frames`` frames, for drift (the slope of the error over
+  time) beside the baseline's.
 
 Errors are % of the true inter-ocular distance per landmark group (mean, p95). Speed is
 frames per second of CPU time (``time.process_time``, which a loaded machine inflates
