@@ -4,8 +4,9 @@ For every sequence of a dataset of a preset's synthetic data set, places the ann
 frame's landmarks automatically (:func:`fourdface.landmarks.sequence.initialise_sequence`,
 from the template face: the case of a data root with no annotated frame), tracks the
 sequence from them, and compares the error against the truth with that of the workflow's
-own tracks (from the generator's simulated manual annotation, 3.52 % IOD). Needs the
-workflow's cleaned frames and tracks of that preset::
+own tracks (from the generator's simulated manual annotation, whose noise is
+``synth.annotator_noise_pct_iod``). Needs the workflow's cleaned frames and tracks of that
+preset::
 
     snakemake --cores 2 --config preset=tiny -- results/eval/tracking_psych_summary.csv
     python benchmarks/init_tracking.py --preset tiny --dataset psych
@@ -34,7 +35,8 @@ def main() -> None:
     args = parser.parse_args()
     config = load_config(None, args.preset)
     data, work = data_root(config), work_dir(config)
-    rows = {"annotation (simulated manual, 3.52 % IOD)": [], "automatic (template face)": []}
+    manual = f"annotation (simulated manual, {config['synth']['annotator_noise_pct_iod']} % IOD)"
+    rows = {manual: [], "automatic (template face)": []}
     init_errors = []
     with tempfile.TemporaryDirectory() as tmp:
         for seq in read_manifest(data).select(args.dataset):
@@ -43,9 +45,7 @@ def main() -> None:
                 data / "truth" / seq.dataset / seq.sequence / "landmarks.csv"
             )[1]
             tracked = read_landmark_track(work / "track" / seq.dataset / f"{seq.sequence}.csv")[1]
-            rows["annotation (simulated manual, 3.52 % IOD)"].append(
-                tracking_errors(tracked, truth)
-            )
+            rows[manual].append(tracking_errors(tracked, truth))
             frame = seq.annotated_frame
             points = initialise_sequence(clean, frame, Path(tmp) / "a.csv", Path(tmp) / "r.csv")
             init_errors.append(tracking_errors(points[None], truth[frame][None]))

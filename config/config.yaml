@@ -71,9 +71,11 @@ synth:
   # Backchannel start after the frontchannel smile starts, frames at 60 fps (6.5.2:
   # mean 22.9, sd 22.2), always inside the 2 s interaction window.
   bc_offset_frames_60fps: {mean: 22.9, sd: 22.2}
-  # Simulated annotator noise on the one annotated frame, % of inter-ocular distance
-  # (5.7.1: repeated manual annotations differed by 3.52 %).
-  annotator_noise_pct_iod: 3.52
+  # Simulated annotator noise on the one annotated frame: mean distance of each landmark
+  # from the truth, % of inter-ocular distance. 5.7.1: one sequence annotated twice by
+  # the same annotator differed by 3.52 % on average; two independent annotations of equal
+  # spread differ by sqrt(2) times one annotation's error, so each is 3.52 / sqrt(2) off.
+  annotator_noise_pct_iod: 2.49
   # Planted class difference: the AU6 (cheek raiser) of Duchenne smiles, strong and 0.6 s
   # behind AU12, against the faint in-step AU6 of non-Duchenne smiles
   # (fourdface.synth.expression). Set `au6_difference: false` to remove it (control).
@@ -118,6 +120,12 @@ track:
   coefficient: 2
   # Descriptors kept in the linear combination, frames (7.2: 10).
   buffer: 10
+  # Weight of the annotated frame's descriptor in the ssd / lincomb pattern, beside the
+  # buffer's (0: the thesis's pattern, 5.5.6). Every buffered descriptor was found by the
+  # search, so each step's error passes into the next pattern and the tracks drift; the
+  # annotated frame's is the one at the right place (issue #8 note: 0.5 halves the
+  # `default` psych error from an exact annotation).
+  anchor: 0.5
   # Rings of faces in the local neighbourhood (7.2: 8).
   rings: 8
   # Side of the square descriptor image, pixels (5.5.5).

@@ -46,6 +46,7 @@ def test_thesis_protocol_values() -> None:
         "measure": "lincomb",
         "coefficient": 2,
         "buffer": 10,
+        "anchor": 0.5,  # beyond the thesis; 0 is its tracker
         "rings": 8,
         "descriptor_size": 21,
     }

@@ -20,7 +20,7 @@ from fourdface.synth.plan import plan_manifest
 from fourdface.track import DescriptorParams, LandmarkTracker, SearchParams, TrackFrame
 from fourdface.track.evaluate import summarise, tracking_errors
 from fourdface.track.flow import track_sequence_flow
-from fourdface.track.search import lincomb_weights, ssd_map
+from fourdface.track.search import combine, lincomb_weights, ssd_map
 from fourdface.track.sequence import (
     cleaned_frame_paths,
     read_annotation,
@@ -127,6 +127,47 @@ def test_tracks_forwards_and_backwards_from_a_middle_frame(smile, tmp_path) -> N
     assert np.array_equal(frames, np.arange(N_FRAMES)) and np.allclose(points, tracks.points)
     assert {"u", "v", "score", "source_frame"} <= set(extras.columns)
     assert (extras.loc[extras["frame"] == MIDDLE, "score"] == 0).all()
+
+
+def test_the_anchor_blends_the_annotated_frames_descriptor_into_the_pattern(smile) -> None:
+    _config, clean, truth = smile
+    frames = [TrackFrame.read(clean / f"frame_{k:05d}.obj") for k in range(3)]
+    plain = LandmarkTracker(frames[0], truth[0], SearchParams(anchor=0.0))
+    anchored = LandmarkTracker(frames[0], truth[0], SearchParams(anchor=0.25))
+    first = anchored.history[0]["texture"][0]
+    for frame in frames[1:]:
+        plain.step(frame)
+        anchored.step(frame)
+    assert anchored.anchors[0]["texture"] is first  # kept while the buffer moves on
+    own = list(anchored.history[0]["texture"])
+    lincomb = combine(own, lincomb_weights(len(own), 2.0))
+    expected = combine([lincomb, first], np.array([0.75, 0.25]))
+    assert np.array_equal(anchored.pattern(0, "texture"), expected, equal_nan=True)
+    own = list(plain.history[0]["texture"])
+    assert np.array_equal(
+        plain.pattern(0, "texture"), combine(own, lincomb_weights(3, 2.0)), equal_nan=True
+    )
+    with pytest.raises(ValueError, match="anchor"):
+        SearchParams(anchor=1.5)
+
+
+def test_the_anchor_limits_drift_over_a_long_track(smile) -> None:
+    """There and back again four times (25 frames from the annotated one): the
+    buffer-only pattern carries each step's error on, the anchored one returns."""
+    _config, clean, truth = smile
+    order = [*range(N_FRAMES), *range(N_FRAMES - 2, 0, -1)] * 2 + [0]
+    paths = [cleaned_frame_paths(clean)[k] for k in order]
+    errors = {}
+    for anchor in (0.0, 0.5):
+        params = search_params({**_config["track"], "anchor": anchor})
+        tracks = track_sequence(paths, 0, truth[0], params)
+        errors[anchor] = tracking_errors(tracks.points, truth[order])
+    mean = {a: e["error_pct_iod"].mean() for a, e in errors.items()}
+    end = len(order) - 1
+    last = {a: e.loc[e["frame"] == end, "error_pct_iod"].mean() for a, e in errors.items()}
+    # measured: mean 1.62 / 1.34 % IOD, back on the annotated frame 1.68 / 0.61
+    assert mean[0.5] < 0.9 * mean[0.0]
+    assert last[0.5] < 0.5 * last[0.0]
 
 
 def test_optical_flow_baseline_tracks_the_same_sequence(smile) -> None:

@@ -128,7 +128,8 @@ properties:
   track:
     type: object
     additionalProperties: false
-    required: [initialisation, features, measure, coefficient, buffer, rings, descriptor_size]
+    required:
+      [initialisation, features, measure, coefficient, buffer, anchor, rings, descriptor_size]
     properties:
       features:
         type: array
@@ -138,6 +139,7 @@ properties:
       measure: {enum: [ssd, lincomb, pca]}
       coefficient: {type: number, minimum: 0}
       buffer: {$ref: "#/$defs/positive_int"}
+      anchor: {type: number, minimum: 0, maximum: 1}
       rings: {$ref: "#/$defs/positive_int"}
       descriptor_size: {type: integer, minimum: 3}
       initialisation:

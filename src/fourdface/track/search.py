@@ -48,6 +48,8 @@ FEATURES = ("texture", "curvature")
 class SearchParams:
     """Parameters of the local search (defaults: thesis 7.2).
 
+    ``anchor`` is the weight the annotated frame's descriptor keeps in the pattern of the
+    ``ssd`` and ``lincomb`` measures (0: the thesis's pattern; see :meth:`LandmarkTracker.pattern`).
     ``search_pixels`` is how far (pixels of the descriptor grid) a candidate window's
     centre may be from the initial estimate, None for r / 2; ``min_overlap`` the share of
     pattern pixels a window must cover to be scored; ``subpixel`` refines the best
@@ -59,6 +61,7 @@ class SearchParams:
     measure: str = "lincomb"
     coefficient: float = 2.0
     buffer: int = 10
+    anchor: float = 0.0
     search_pixels: int | None = None
     min_overlap: float = 0.5
     subpixel: bool = True
@@ -73,6 +76,8 @@ class SearchParams:
             )
         if self.buffer < 1:
             raise ValueError(f"buffer must be at least 1, got {self.buffer}")
+        if not 0.0 <= self.anchor <= 1.0:
+            raise ValueError(f"anchor must lie in [0, 1], got {self.anchor}")
 
     @property
     def radius(self) -> int:
@@ -249,6 +254,7 @@ class LandmarkTracker:
         n = 1 if self.params.measure == "ssd" else self.params.buffer
         self.history = [{f: deque(maxlen=n) for f in self.params.features} for _ in self.points]
         self._describe(frame)
+        self.anchors = [{f: h[f][0] for f in self.params.features} for h in self.history]
 
     def _describe(self, frame: TrackFrame) -> None:
         dp = self.params.descriptor
@@ -260,15 +266,35 @@ class LandmarkTracker:
             ):
                 history[feature].appendleft(d)
 
-    def _scores(self, descriptors: list[FloatArray], space: FloatArray) -> FloatArray:
+    def pattern(self, point: int, feature: str) -> FloatArray:
+        """The search pattern of one point and feature for the ``ssd`` and ``lincomb``
+        measures: D(P_k), or Σ a_j D(P_j) over the buffer (5.5.6), blended with the
+        annotated frame's descriptor D(P_a) by ``anchor`` = w:
+        (1 - w) pattern + w D(P_a), NaN-aware.
+
+        Every buffered descriptor was found by the search, so an error of one step stays
+        in the pattern of the next and the track drifts; D(P_a) is the one descriptor at
+        the annotated place. Matching the blend is, up to a constant, minimising
+        (1 - w) SSD(pattern) + w SSD(D(P_a)) over the pixels both cover.
+        """
         p = self.params
-        if p.measure == "pca" and len(descriptors) >= 2:
-            return pca_distance_map(descriptors, space)
+        descriptors = list(self.history[point][feature])
         if p.measure == "lincomb" and len(descriptors) > 1:
             pattern = combine(descriptors, lincomb_weights(len(descriptors), p.coefficient))
         else:
             pattern = descriptors[0]
-        return ssd_map(pattern, space, p.min_overlap)
+        if p.anchor > 0.0:
+            pattern = combine(
+                [pattern, self.anchors[point][feature]], np.array([1.0 - p.anchor, p.anchor])
+            )
+        return pattern
+
+    def _scores(self, point: int, feature: str, space: FloatArray) -> FloatArray:
+        p = self.params
+        descriptors = list(self.history[point][feature])
+        if p.measure == "pca" and len(descriptors) >= 2:
+            return pca_distance_map(descriptors, space)
+        return ssd_map(self.pattern(point, feature), space, p.min_overlap)
 
     def step(self, frame: TrackFrame) -> list[SearchResult]:
         """Track every point into ``frame`` and update the buffers."""
@@ -284,7 +310,7 @@ class LandmarkTracker:
         for i, (raster, guess) in enumerate(zip(rasters, initial, strict=True)):
             found, score, scores = [], float("inf"), np.empty((0, 0))
             for feature in p.features:
-                feature_scores = self._scores(list(self.history[i][feature]), spaces[feature][i])
+                feature_scores = self._scores(i, feature, spaces[feature][i])
                 offset = best_offset(feature_scores, p.subpixel)
                 if offset is None:
                     continue

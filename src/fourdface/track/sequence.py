@@ -48,6 +48,7 @@ def search_params(track: Mapping[str, Any]) -> SearchParams:
         measure=track["measure"],
         coefficient=float(track["coefficient"]),
         buffer=int(track["buffer"]),
+        anchor=float(track["anchor"]),
     )
 
 
