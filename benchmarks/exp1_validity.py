@@ -1,7 +1,7 @@
 """Experiment 1's stability over generator seeds and its validity control (issue #8).
 
     python benchmarks/exp1_validity.py --out DIR [--seeds 0 1 2] [--control-seed 0]
-        [--preset default] [--cores 2] [--landmarks track]
+        [--preset default] [--cores 2] [--landmarks track] [--set KEY=VALUE ...]
 
 Each condition is a clean clone of this repository's HEAD under ``DIR/<condition>`` whose
 ``config/config.yaml`` has its ``seed`` (and, for the control, ``au6_difference: false``:
@@ -15,7 +15,9 @@ and the condition's wall time.
 
 With ``--landmarks truth`` the frames are registered with the generator's true landmarks
 (``register.landmarks: truth``): no tracking, about a third less time, and a test of the
-classifier rather than of the tracker.
+classifier rather than of the tracker. ``--set KEY=VALUE`` sets the first ``KEY:`` line of
+each clone's configuration as well (``--set annotator_noise_pct_iod=0 --set anchor=0``:
+exact annotations, the thesis's tracker).
 """
 
 from __future__ import annotations
@@ -44,7 +46,14 @@ def _set(config: Path, key: str, value: str) -> None:
 
 
 def run_condition(
-    out: Path, name: str, seed: int, au6: bool, preset: str, cores: int, landmarks: str
+    out: Path,
+    name: str,
+    seed: int,
+    au6: bool,
+    preset: str,
+    cores: int,
+    landmarks: str,
+    settings: list[tuple[str, str]],
 ) -> dict:
     """Clone, configure, run the workflow's psych experiment-1 inputs, classify."""
     clone = out / name
@@ -55,6 +64,8 @@ def run_condition(
     _set(config, "au6_difference", "true" if au6 else "false")
     _set(config, "landmarks", landmarks)
     _set(config, "preset", preset)
+    for key, value in settings:
+        _set(config, key, value)
     cfg = load_config(config)
     subjects = sorted(cfg["synth"]["psych_validated"])
     model = Path("work") / preset / "model" / "psych"
@@ -99,7 +110,11 @@ def main() -> None:
     parser.add_argument("--preset", default="default")
     parser.add_argument("--cores", type=int, default=2)
     parser.add_argument("--landmarks", choices=("track", "truth"), default="track")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
+    settings = [tuple(kv.split("=", 1)) for kv in args.set]
+    if any(len(kv) != 2 for kv in settings):
+        parser.error("--set takes KEY=VALUE")
     args.out.mkdir(parents=True, exist_ok=True)
     conditions = (
         [] if args.no_control else [(f"control_seed{args.control_seed}", args.control_seed, False)]
@@ -108,6 +123,7 @@ def main() -> None:
     print(
         f"# {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, preset {args.preset}, "
         f"{args.cores} cores, landmarks {args.landmarks}, load {os.getloadavg()[0]:.1f}"
+        + "".join(f", {k}: {v}" for k, v in settings)
     )
     print(
         "| condition | seed | AU6 difference | mean AUC | mean accuracy | AUC A / B / C / D "
@@ -115,7 +131,9 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|---|")
     for name, seed, au6 in conditions:
-        r = run_condition(args.out, name, seed, au6, args.preset, args.cores, args.landmarks)
+        r = run_condition(
+            args.out, name, seed, au6, args.preset, args.cores, args.landmarks, settings
+        )
         print(
             f"| {r['condition']} | {r['seed']} | {r['au6_difference']} | {r['mean_auc']:.3f} "
             f"| {r['mean_accuracy']:.3f} | {r['aucs']} | {r['wall_min']:.1f} |",

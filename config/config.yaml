@@ -123,8 +123,8 @@ track:
   # Weight of the annotated frame's descriptor in the ssd / lincomb pattern, beside the
   # buffer's (0: the thesis's pattern, 5.5.6). Every buffered descriptor was found by the
   # search, so each step's error passes into the next pattern and the tracks drift; the
-  # annotated frame's is the one at the right place (issue #8 note: 0.5 halves the
-  # `default` psych error from an exact annotation).
+  # annotated frame's is the one at the right place (benchmarks/README.md, exp1_validity:
+  # at 0.5 the `default` psych lower lids' motion error halves).
   anchor: 0.5
   # Rings of faces in the local neighbourhood (7.2: 8).
   rings: 8

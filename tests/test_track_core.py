@@ -170,6 +170,23 @@ def test_the_anchor_limits_drift_over_a_long_track(smile) -> None:
     assert last[0.5] < 0.5 * last[0.0]
 
 
+def test_the_motion_error_cancels_the_annotations_own_error() -> None:
+    rng = np.random.default_rng(1)
+    truth = face.landmarks(face.identity_for("A", 0), face.Expression.neutral())
+    truth = truth + rng.normal(0, 2.0, (5, 1, 3)) * np.linspace(0, 1, 28)[None, :, None]
+    tracked = truth + rng.normal(0, 1.0, (1, 28, 3))  # the annotation's error, carried on
+    errors = tracking_errors(tracked, truth, annotated=2)
+    assert errors["error_pct_iod"].min() > 0
+    assert np.allclose(errors["motion_error_pct_iod"], 0.0, atol=1e-9)
+    drifted = tracked + np.arange(5)[:, None, None] * np.array([0.5, 0.0, 0.0])
+    moved = tracking_errors(drifted, truth, annotated=2).groupby("frame")["motion_error_pct_iod"]
+    iod = np.linalg.norm(truth[:, 4] - truth[:, 0], axis=1)  # the outer eye corners
+    assert np.allclose(moved.mean(), 100 * 0.5 * np.abs(np.arange(5) - 2) / iod)
+    assert "mean_motion_pct_iod" in summarise(errors).columns
+    with pytest.raises(ValueError, match="annotated frame 5"):
+        tracking_errors(tracked, truth, annotated=5)
+
+
 def test_optical_flow_baseline_tracks_the_same_sequence(smile) -> None:
     _config, clean, truth = smile
     tracks = track_sequence_flow(cleaned_frame_paths(clean), MIDDLE, truth[MIDDLE], size=384)

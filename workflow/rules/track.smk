@@ -50,6 +50,7 @@ if SYNTHETIC:
             runtime=10,
         params:
             sequences=lambda wc: [s.sequence for s in MANIFEST.select(wc.dataset)],
+            annotated=lambda wc: [s.annotated_frame for s in MANIFEST.select(wc.dataset)],
             psych=[s.sequence for s in MANIFEST.select("psych")],
             fps=MANIFEST.fps,
         script:

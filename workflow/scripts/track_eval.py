@@ -10,6 +10,7 @@ names = snakemake.params.sequences
 errors = evaluate_tracks(
     dict(zip(names, snakemake.input.tracks, strict=True)),
     {n: Path(t) / "landmarks.csv" for n, t in zip(names, snakemake.input.truth, strict=True)},
+    dict(zip(names, snakemake.params.annotated, strict=True)),
 )
 errors.to_csv(snakemake.output.errors, index=False)
 summary = tracking_summary(errors, snakemake.params.psych, snakemake.params.fps)

@@ -6,6 +6,11 @@ per landmark group, the thesis's own protocols are reproduced on synthetic truth
 every 20th frame of 4 smile sequences (thesis: 4.08 % IOD) and the first, middle and last
 frame of every psych smile (thesis: 3.96 %); its repeated manual annotation differed by
 3.52 %. Drift is the least-squares slope of the per-frame mean error over time.
+
+The *motion error* is the error of each landmark's displacement from the annotated frame,
+|(p_t - p_a) - (q_t - q_a)| for tracked p and true q: the annotation's own error, which the
+tracker carries through the sequence unchanged, cancels, and what is left is how well the
+tracker follows the face's motion (what the sequence's curves are made of, 6.4).
 """
 
 from __future__ import annotations
@@ -38,18 +43,23 @@ def landmark_group_of() -> dict[str, str]:
     return {name: group for group, names in landmark_groups().items() for name in names}
 
 
-def tracking_errors(tracked: npt.ArrayLike, truth: npt.ArrayLike) -> pd.DataFrame:
+def tracking_errors(
+    tracked: npt.ArrayLike, truth: npt.ArrayLike, annotated: int | None = None
+) -> pd.DataFrame:
     """Per-frame, per-landmark error of a track.
 
     Parameters
     ----------
     tracked, truth
         ``(F, 28, 3)`` landmarks, mm, frames 0..F-1.
+    annotated
+        The annotated frame: adds the motion error (see the module docstring).
 
     Returns
     -------
     pandas.DataFrame
-        ``frame, landmark, group, error_mm, error_pct_iod``, ``F * 28`` rows.
+        ``frame, landmark, group, error_mm, error_pct_iod`` (and ``motion_error_pct_iod``
+        with ``annotated``), ``F * 28`` rows.
     """
     tracked = np.asarray(tracked, dtype=np.float64)
     truth = np.asarray(truth, dtype=np.float64)
@@ -59,7 +69,7 @@ def tracking_errors(tracked: npt.ArrayLike, truth: npt.ArrayLike) -> pd.DataFram
     iod = np.asarray(inter_ocular_distance(truth)).reshape(-1, 1)
     n = len(tracked)
     groups = landmark_group_of()
-    return pd.DataFrame(
+    table = pd.DataFrame(
         {
             "frame": np.repeat(np.arange(n), len(LANDMARK_NAMES)),
             "landmark": np.tile(LANDMARK_NAMES, n),
@@ -68,6 +78,12 @@ def tracking_errors(tracked: npt.ArrayLike, truth: npt.ArrayLike) -> pd.DataFram
             "error_pct_iod": (100.0 * error / iod).ravel(),
         }
     )
+    if annotated is not None:
+        if not 0 <= annotated < n:
+            raise ValueError(f"annotated frame {annotated} outside the track's {n} frames")
+        moved = (tracked - tracked[annotated]) - (truth - truth[annotated])
+        table["motion_error_pct_iod"] = (100.0 * np.linalg.norm(moved, axis=2) / iod).ravel()
+    return table
 
 
 def drift_per_s(errors: pd.DataFrame, fps: float) -> float:
@@ -86,15 +102,16 @@ def summarise(errors: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for group, part in [*errors.groupby("group", sort=False), ("all", errors)]:
         e = part["error_pct_iod"]
-        rows.append(
-            {
-                "group": group,
-                "n": len(e),
-                "mean_pct_iod": e.mean(),
-                "p95_pct_iod": e.quantile(0.95),
-                "mean_mm": part["error_mm"].mean(),
-            }
-        )
+        row = {
+            "group": group,
+            "n": len(e),
+            "mean_pct_iod": e.mean(),
+            "p95_pct_iod": e.quantile(0.95),
+            "mean_mm": part["error_mm"].mean(),
+        }
+        if "motion_error_pct_iod" in part:
+            row["mean_motion_pct_iod"] = part["motion_error_pct_iod"].mean()
+        rows.append(row)
     return pd.DataFrame(rows)
 
 
@@ -120,13 +137,16 @@ def thesis_protocols(errors: Mapping[str, pd.DataFrame], psych: list[str]) -> di
 
 
 def evaluate_tracks(
-    tracks: Mapping[str, str | Path], truth: Mapping[str, str | Path]
+    tracks: Mapping[str, str | Path],
+    truth: Mapping[str, str | Path],
+    annotated: Mapping[str, int] | None = None,
 ) -> pd.DataFrame:
     """Per-frame, per-landmark errors of several sequences' track files against truth.
 
     ``tracks`` and ``truth`` map sequence name to a landmark-track file (frames 0..F-1,
-    :func:`fourdface.io.landmarks.read_landmark_track`). Returns :func:`tracking_errors`
-    with a ``sequence`` column first.
+    :func:`fourdface.io.landmarks.read_landmark_track`), ``annotated`` to the annotated
+    frame (for the motion error). Returns :func:`tracking_errors` with a ``sequence``
+    column first.
     """
     parts = []
     for name, path in tracks.items():
@@ -137,7 +157,9 @@ def evaluate_tracks(
                 f"{path}: tracks frames {frames[0]}..{frames[-1]} ({len(frames)}) but the truth "
                 f"{truth[name]} has {true_frames[0]}..{true_frames[-1]} ({len(true_frames)})"
             )
-        errors = tracking_errors(points, true_points)
+        errors = tracking_errors(
+            points, true_points, None if annotated is None else annotated[name]
+        )
         errors.insert(0, "sequence", name)
         parts.append(errors)
     return pd.concat(parts, ignore_index=True)
@@ -147,14 +169,22 @@ def tracking_summary(errors: pd.DataFrame, psych: list[str], fps: float) -> pd.D
     """The summary table beside ``results/eval/tracking_<dataset>.csv``.
 
     Rows ``metric, group, value, thesis``: mean and p95 error per landmark group and
-    overall (% IOD); the thesis protocols over ``psych`` (psych smile sequences, if any);
-    the drift (% IOD per second) of the longest sequence; values the thesis reported
-    beside them.
+    overall (% IOD), and the mean motion error where ``errors`` has it; the thesis
+    protocols over ``psych`` (psych smile sequences, if any); the drift (% IOD per
+    second) of the longest sequence; values the thesis reported beside them.
     """
     rows = []
     for _, r in summarise(errors).iterrows():
         rows.append({"metric": "mean_pct_iod", "group": r["group"], "value": r["mean_pct_iod"]})
         rows.append({"metric": "p95_pct_iod", "group": r["group"], "value": r["p95_pct_iod"]})
+        if "mean_motion_pct_iod" in r:
+            rows.append(
+                {
+                    "metric": "mean_motion_pct_iod",
+                    "group": r["group"],
+                    "value": r["mean_motion_pct_iod"],
+                }
+            )
     by_sequence = {name: part for name, part in errors.groupby("sequence", sort=False)}
     for name, value in thesis_protocols(
         by_sequence, [s for s in psych if s in by_sequence]

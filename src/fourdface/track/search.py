@@ -14,6 +14,10 @@ window X_i of X_S is a candidate. Measures (5.5.6):
   the thesis's similarity; see :func:`pca_distance_map` for the part outside the model).
   With fewer than two descriptors (the first step) it is the two-frame SSD.
 
+Beyond the thesis, the ``ssd`` and ``lincomb`` pattern can keep a share (``anchor``) of the
+annotated frame's own descriptor, against the drift of a pattern built only from the
+search's own results (:meth:`LandmarkTracker.pattern`).
+
 The best window's centre (sub-pixel by a parabola through its neighbours), located in the
 projected faces, is the tracked point: a point on the surface of frame k+1 (face and
 barycentric coordinates) with its uv in that frame's UTM (5.2.1). Texture and curvature
