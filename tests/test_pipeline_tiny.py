@@ -55,6 +55,6 @@ def test_every_experiment_table_is_well_formed(tiny_run) -> None:
 
     tracking = pd.read_csv(results / "eval/tracking_psych_summary.csv")
     overall = tracking[(tracking["metric"] == "mean_pct_iod") & (tracking["group"] == "all")]
-    # tiny meshes (~10 mm edges) track coarsely: measured 6.8 % IOD from the simulated
-    # annotation (itself 3.5 % off)
+    # tiny meshes (~10 mm edges) track coarsely: measured 5.2 % IOD from the simulated
+    # annotation (itself 2.5 % off), 6.8 % before the tracker's anchor (3.5 % off)
     assert overall["value"].iloc[0] < 10.0
