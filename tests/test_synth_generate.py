@@ -135,12 +135,13 @@ def test_annotator_noise_has_the_configured_size(micro) -> None:
     errors = np.concatenate(
         [
             np.linalg.norm(
-                annotate(identity, expression, stream(0, "t", str(i)), 3.52) - truth, axis=1
+                annotate(identity, expression, stream(0, "t", str(i)), 2.49) - truth, axis=1
             )
             for i in range(60)
         ]
     )
-    assert errors.mean() / iod * 100 == pytest.approx(3.52, rel=0.15)  # thesis 5.7.1
+    # one annotation's error: thesis 5.7.1's 3.52 % between two annotations / sqrt(2)
+    assert errors.mean() / iod * 100 == pytest.approx(2.49, rel=0.15)
     assert np.all(annotate(identity, expression, stream(0, "x"), 0.0) == truth)
 
 
