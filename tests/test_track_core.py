@@ -154,12 +154,12 @@ def test_the_anchor_blends_the_annotated_frames_descriptor_into_the_pattern(smil
 def test_the_anchor_limits_drift_over_a_long_track(smile) -> None:
     """There and back again four times (25 frames from the annotated one): the
     buffer-only pattern carries each step's error on, the anchored one returns."""
-    _config, clean, truth = smile
+    config, clean, truth = smile
     order = [*range(N_FRAMES), *range(N_FRAMES - 2, 0, -1)] * 2 + [0]
     paths = [cleaned_frame_paths(clean)[k] for k in order]
     errors = {}
     for anchor in (0.0, 0.5):
-        params = search_params({**_config["track"], "anchor": anchor})
+        params = search_params({**config["track"], "anchor": anchor})
         tracks = track_sequence(paths, 0, truth[0], params)
         errors[anchor] = tracking_errors(tracks.points, truth[order])
     mean = {a: e["error_pct_iod"].mean() for a, e in errors.items()}

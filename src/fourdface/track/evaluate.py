@@ -175,16 +175,9 @@ def tracking_summary(errors: pd.DataFrame, psych: list[str], fps: float) -> pd.D
     """
     rows = []
     for _, r in summarise(errors).iterrows():
-        rows.append({"metric": "mean_pct_iod", "group": r["group"], "value": r["mean_pct_iod"]})
-        rows.append({"metric": "p95_pct_iod", "group": r["group"], "value": r["p95_pct_iod"]})
-        if "mean_motion_pct_iod" in r:
-            rows.append(
-                {
-                    "metric": "mean_motion_pct_iod",
-                    "group": r["group"],
-                    "value": r["mean_motion_pct_iod"],
-                }
-            )
+        for metric in ("mean_pct_iod", "p95_pct_iod", "mean_motion_pct_iod"):
+            if metric in r:
+                rows.append({"metric": metric, "group": r["group"], "value": r[metric]})
     by_sequence = {name: part for name, part in errors.groupby("sequence", sort=False)}
     for name, value in thesis_protocols(
         by_sequence, [s for s in psych if s in by_sequence]

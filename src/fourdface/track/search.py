@@ -295,9 +295,9 @@ class LandmarkTracker:
 
     def _scores(self, point: int, feature: str, space: FloatArray) -> FloatArray:
         p = self.params
-        descriptors = list(self.history[point][feature])
-        if p.measure == "pca" and len(descriptors) >= 2:
-            return pca_distance_map(descriptors, space)
+        history = self.history[point][feature]
+        if p.measure == "pca" and len(history) >= 2:
+            return pca_distance_map(list(history), space)
         return ssd_map(self.pattern(point, feature), space, p.min_overlap)
 
     def step(self, frame: TrackFrame) -> list[SearchResult]:
