@@ -18,6 +18,7 @@ from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest
 from fourdface.track import DescriptorParams, LandmarkTracker, SearchParams, TrackFrame
+from fourdface.track.descriptor import rasterize_many, ring_faces
 from fourdface.track.evaluate import summarise, tracking_errors
 from fourdface.track.flow import track_sequence_flow
 from fourdface.track.search import combine, lincomb_weights, ssd_map
@@ -77,6 +78,52 @@ def test_ssd_map_is_the_masked_mean_squared_difference() -> None:
     assert scores.shape == (5, 5)
     assert scores[i, j] == pytest.approx(expected, rel=1e-5)
     assert np.argmin(ssd_map(space[2:7, 3:8], space)) == np.ravel_multi_index((2, 3), (5, 5))
+
+
+def _grid_frame(n: int = 6) -> TrackFrame:
+    """A flat ``n`` x ``n`` grid of unit squares split into triangles, in the z = 0 plane."""
+    i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
+    vertices = np.stack([j.ravel(), i.ravel(), np.zeros(i.size)], axis=1).astype(float)
+    k = (i[:-1, :-1] * (n + 1) + j[:-1, :-1]).ravel()
+    faces = np.concatenate(
+        [np.stack([k, k + 1, k + n + 2], 1), np.stack([k, k + n + 2, k + n + 1], 1)]
+    )
+    return TrackFrame(vertices, faces, vertices[:, :2] / n, np.zeros((4, 4, 3), np.float32))
+
+
+def test_ring_faces_grow_by_shared_vertices() -> None:
+    frame = _grid_frame()
+    seeds = [0, 17, 40]
+    for rings in range(4):
+        for seed, found in zip(seeds, ring_faces(frame, seeds, rings), strict=True):
+            expected = {seed}
+            for _ in range(rings):  # ring i+1: every face sharing a vertex with rings 0..i
+                verts = set(frame.faces[sorted(expected)].ravel())
+                expected |= {f for f, tri in enumerate(frame.faces) if verts & set(tri)}
+            assert found.tolist() == sorted(expected)
+
+
+def test_rasterize_many_takes_the_front_most_face() -> None:
+    frame = _grid_frame(2)
+    lower = frame.faces
+    # the same grid 1 mm higher along the plane's normal, listed after the lower one
+    frame = TrackFrame(
+        np.concatenate([frame.vertices, frame.vertices + np.array([0.0, 0.0, 1.0])]),
+        np.concatenate([lower, lower + len(frame.vertices)]),
+        np.concatenate([frame.uv, frame.uv]),
+        frame.texture,
+    )
+    axes = np.eye(3)
+    [raster] = rasterize_many(frame, [np.arange(len(frame.faces))], [[1, 1, 0]], [axes], 0.25, 5)
+    assert (raster.face >= len(lower)).all()  # every pixel sees the upper copy
+    assert np.allclose(raster.bary.sum(axis=-1), 1.0)
+    centre = frame.surface_point(raster.face[2, 2], raster.bary[2, 2])
+    assert np.allclose(centre.xyz, [1, 1, 1])
+    # flipped normal: the lower copy is now in front
+    [raster] = rasterize_many(
+        frame, [np.arange(len(frame.faces))], [[1, 1, 0]], [axes * [[1], [-1], [-1]]], 0.25, 5
+    )
+    assert (raster.face < len(lower)).all()
 
 
 def test_lincomb_weights_decrease_quadratically() -> None:

@@ -112,7 +112,8 @@ class MeshTopology:
     def __init__(self, faces: npt.NDArray[np.int64], n: int) -> None:
         self.faces = faces
         self.n = n
-        sides = np.sort(np.stack([faces, np.roll(faces, -1, axis=1)], axis=2), axis=2)
+        following = np.roll(faces, -1, axis=1)
+        sides = np.stack([np.minimum(faces, following), np.maximum(faces, following)], axis=2)
         sides = sides.reshape(-1, 2)
         keys = sides[:, 0] * np.int64(max(n, 1)) + sides[:, 1]
         order = np.argsort(keys)

@@ -32,6 +32,7 @@ import igl
 import numpy as np
 import numpy.typing as npt
 from scipy import sparse
+from scipy.sparse import csgraph
 
 from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.mesh.surface import closest_surface_points
@@ -64,6 +65,8 @@ class TrackFrame:
         ``(n, 2)`` per-vertex UTM coordinates (OBJ convention, v up).
     texture
         ``(H, W, 3) float32`` UTM in [0, 1].
+    triangles
+        ``(m, 3, 3)`` corner positions of each face, mm.
     face_normals, face_areas
         Unit normals and areas of the faces.
     median_edge
@@ -74,6 +77,7 @@ class TrackFrame:
     faces: IntArray
     uv: FloatArray
     texture: npt.NDArray[np.float32]
+    triangles: FloatArray = field(init=False)
     face_normals: FloatArray = field(init=False)
     face_areas: FloatArray = field(init=False)
     median_edge: float = field(init=False)
@@ -84,7 +88,7 @@ class TrackFrame:
         self.uv = np.ascontiguousarray(self.uv, dtype=np.float64)
         if self.uv.shape != (len(self.vertices), 2):
             raise ValueError(f"uv must have shape ({len(self.vertices)}, 2), got {self.uv.shape}")
-        tri = self.vertices[self.faces]
+        self.triangles = tri = self.vertices[self.faces]
         cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         norm = np.linalg.norm(cross, axis=1)
         self.face_areas = 0.5 * norm
@@ -127,16 +131,15 @@ class TrackFrame:
         return tree
 
     @cached_property
-    def vertex_faces(self) -> sparse.csr_matrix:
-        """``(n_vertices, n_faces)`` incidence: row i holds the faces around vertex i."""
+    def face_adjacency(self) -> sparse.csr_matrix:
+        """``(n_faces, n_faces)`` graph of faces that share at least one vertex (entries:
+        how many; the diagonal is each face itself)."""
         m = len(self.faces)
-        rows = self.faces.ravel()
-        cols = np.repeat(np.arange(m), 3)
         incidence = sparse.csr_matrix(
-            (np.ones(3 * m, dtype=bool), (rows, cols)), shape=(len(self.vertices), m)
+            (np.ones(3 * m, dtype=np.int8), (np.repeat(np.arange(m), 3), self.faces.ravel())),
+            shape=(m, len(self.vertices)),
         )
-        incidence.sort_indices()
-        return incidence
+        return incidence @ incidence.T
 
     @cached_property
     def gaussian_curvature(self) -> FloatArray:
@@ -155,36 +158,24 @@ class TrackFrame:
         return self.closest_points(np.asarray(point, dtype=np.float64)[None])[0]
 
 
-def ring_faces(frame: TrackFrame, seed_faces: npt.ArrayLike, rings: int) -> IntArray:
-    """The n-ring face neighbourhood of ``seed_faces`` (Fig. 5.14): ring i+1 adds every
-    face sharing a vertex with rings 0..i. ``rings=0`` is the seed faces themselves.
+def ring_faces(frame: TrackFrame, seed_faces: npt.ArrayLike, rings: int) -> list[IntArray]:
+    """The n-ring face neighbourhood of each of ``seed_faces`` (Fig. 5.14): ring i+1 adds
+    every face sharing a vertex with rings 0..i; ``rings=0`` is the seed face itself.
 
-    Grown from the frontier only (the vertices new in the last ring), so the cost is
-    that of the neighbourhood, not of the mesh."""
-    indptr, indices = frame.vertex_faces.indptr, frame.vertex_faces.indices
-    in_faces = np.zeros(len(frame.faces), dtype=bool)
-    in_verts = np.zeros(len(frame.vertices), dtype=bool)
-    in_faces[np.asarray(seed_faces, dtype=np.int64)] = True
-    new_faces = np.flatnonzero(in_faces)
-    # boolean masks, not np.unique: a neighbourhood is grown for every landmark of every
-    # frame, and sorting was most of its cost
-    for _ in range(rings):
-        new_verts = np.zeros_like(in_verts)
-        new_verts[frame.faces[new_faces]] = True
-        new_verts &= ~in_verts
-        verts = np.flatnonzero(new_verts)
-        if len(verts) == 0:
-            break
-        in_verts |= new_verts
-        starts, stops = indptr[verts], indptr[verts + 1]
-        counts = stops - starts
-        offsets = np.repeat(starts - np.cumsum(counts) + counts, counts)
-        grown = np.zeros_like(in_faces)
-        grown[indices[np.arange(counts.sum()) + offsets]] = True
-        grown &= ~in_faces
-        new_faces = np.flatnonzero(grown)
-        in_faces |= grown
-    return np.flatnonzero(in_faces)
+    That is every face at most ``rings`` steps from the seed in the graph of faces that
+    share a vertex (:attr:`TrackFrame.face_adjacency`), found by one breadth-first search
+    per seed that stops at ``rings`` steps.
+
+    Returns
+    -------
+    list of IntArray
+        Per seed, its neighbourhood's face indices, ascending.
+    """
+    seeds = np.atleast_1d(np.asarray(seed_faces, dtype=np.int64))
+    steps = csgraph.dijkstra(
+        frame.face_adjacency, unweighted=True, indices=seeds, limit=rings + 0.5
+    )
+    return [np.flatnonzero(row <= rings) for row in steps.reshape(len(seeds), -1)]
 
 
 def tangent_axes(frame: TrackFrame, faces: npt.ArrayLike) -> FloatArray:
@@ -227,6 +218,11 @@ class Raster:
         return np.stack([(cols - c) * self.pixel, -(rows - c) * self.pixel], axis=-1)
 
 
+def _corner_min(values: FloatArray) -> FloatArray:
+    """``values.min(axis=1)`` of an ``(m, 3)`` array (elementwise, faster on 3 columns)."""
+    return np.minimum(np.minimum(values[:, 0], values[:, 1]), values[:, 2])
+
+
 def rasterize_many(
     frame: TrackFrame,
     face_sets: list[IntArray],
@@ -248,7 +244,7 @@ def rasterize_many(
     n_sets = len(face_sets)
     f = np.concatenate([np.asarray(s, dtype=np.int64) for s in face_sets])
     lid = np.repeat(np.arange(n_sets), [len(s) for s in face_sets])
-    tri = frame.vertices[frame.faces[f]] - origins[lid][:, None, :]  # (m, 3, 3)
+    tri = frame.triangles[f] - origins[lid][:, None, :]  # (m, 3, 3)
     c = (size - 1) / 2.0
     col = np.einsum("mkd,md->mk", tri, axes[lid, 0]) / pixel + c  # fractional columns
     row = c - np.einsum("mkd,md->mk", tri, axes[lid, 1]) / pixel
@@ -260,10 +256,10 @@ def rasterize_many(
         row[:, 1] - row[:, 0]
     )
     keep = np.abs(area) > 1e-12
-    c0 = np.clip(np.ceil(col.min(axis=1)), 0, size).astype(np.int64)
-    c1 = np.clip(np.floor(col.max(axis=1)), -1, size - 1).astype(np.int64)
-    r0 = np.clip(np.ceil(row.min(axis=1)), 0, size).astype(np.int64)
-    r1 = np.clip(np.floor(row.max(axis=1)), -1, size - 1).astype(np.int64)
+    c0 = np.clip(np.ceil(_corner_min(col)), 0, size).astype(np.int64)
+    c1 = np.clip(np.floor(-_corner_min(-col)), -1, size - 1).astype(np.int64)
+    r0 = np.clip(np.ceil(_corner_min(row)), 0, size).astype(np.int64)
+    r1 = np.clip(np.floor(-_corner_min(-row)), -1, size - 1).astype(np.int64)
     nc = np.where(keep, np.maximum(c1 - c0 + 1, 0), 0)
     nr = np.where(keep, np.maximum(r1 - r0 + 1, 0), 0)
     counts = nc * nr
@@ -283,15 +279,20 @@ def rasterize_many(
         inside = (b0 >= -_INSIDE_EPS) & (b1 >= -_INSIDE_EPS) & (b2 >= -_INSIDE_EPS)
         t, pc, pr = t[inside], pc[inside], pr[inside]
         bary = np.stack([b0[inside], b1[inside], b2[inside]], axis=1)
-        z = (bary * depth[t]).sum(axis=1)
         pid = (lid[t] * size + pr) * size + pc
-        order = np.lexsort((-z, pid))  # per pixel, front-most (largest height along n) first
-        pid, t, bary = pid[order], t[order], bary[order]
-        first = np.ones(len(pid), dtype=bool)
-        first[1:] = pid[1:] != pid[:-1]
-        bary = np.clip(bary[first], 0.0, 1.0)
-        out_face.reshape(-1)[pid[first]] = f[t[first]]
-        out_bary.reshape(-1, 3)[pid[first]] = bary / bary.sum(axis=1, keepdims=True)
+        # a pixel under several triangles (on a shared edge, where the projection folds
+        # over) takes the front-most (largest height along n), the first listed on a tie
+        shared = np.flatnonzero(np.bincount(pid, minlength=out_face.size)[pid] > 1)
+        z = (bary[shared] * depth[t[shared]]).sum(axis=1)
+        order = shared[np.lexsort((-z, pid[shared]))]
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = pid[order[1:]] != pid[order[:-1]]
+        single = np.ones(len(pid), dtype=bool)
+        single[shared] = False
+        pick = np.concatenate([np.flatnonzero(single), order[first]])
+        bary = np.clip(bary[pick], 0.0, 1.0)
+        out_face.reshape(-1)[pid[pick]] = f[t[pick]]
+        out_bary.reshape(-1, 3)[pid[pick]] = bary / bary.sum(axis=1, keepdims=True)
     return [Raster(out_face[i], out_bary[i], origins[i], axes[i], pixel) for i in range(n_sets)]
 
 
@@ -304,8 +305,10 @@ def sample_texture(texture: npt.NDArray[np.float32], uv: FloatArray) -> FloatArr
     y0 = np.minimum(np.floor(y).astype(np.int64), h - 2)
     fx = (x - x0)[..., None]
     fy = (y - y0)[..., None]
-    top = texture[y0, x0] * (1 - fx) + texture[y0, x0 + 1] * fx
-    bottom = texture[y0 + 1, x0] * (1 - fx) + texture[y0 + 1, x0 + 1] * fx
+    texels = texture.reshape(h * w, -1)
+    corner = y0 * w + x0  # flat index of the top-left texel
+    top = texels[corner] * (1 - fx) + texels[corner + 1] * fx
+    bottom = texels[corner + w] * (1 - fx) + texels[corner + w + 1] * fx
     return np.asarray(top * (1 - fy) + bottom * fy, dtype=np.float64)
 
 
@@ -370,7 +373,7 @@ def descriptor_rasters(
 ) -> list[Raster]:
     """The rasterised n-ring neighbourhoods of ``points`` on their tangent planes (or on
     the planes ``axes`` given per point)."""
-    face_sets = [ring_faces(frame, [p.face], rings) for p in points]
+    face_sets = ring_faces(frame, [p.face for p in points], rings)
     if axes is None:
         axes = [tangent_axes(frame, faces) for faces in face_sets]
     return rasterize_many(frame, face_sets, [p.xyz for p in points], axes, pixel, size)

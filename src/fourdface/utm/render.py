@@ -78,12 +78,14 @@ def dilate(
     numpy.ndarray
         ``(S, S, 3) uint8``; covered texels unchanged.
     """
-    colour = rgb.astype(np.float32) * covered[..., None]
+    out = rgb * covered[..., None]
+    colour = out.astype(np.float32)
     mask = covered.astype(np.float32)
     for _ in range(rings):
         total = cv2.boxFilter(colour, -1, (3, 3), normalize=False, borderType=cv2.BORDER_CONSTANT)
         count = cv2.boxFilter(mask, -1, (3, 3), normalize=False, borderType=cv2.BORDER_CONSTANT)
-        grow = ((mask == 0) & (count > 0)).astype(np.float32)
-        colour += total * (grow / np.maximum(count, 1.0))[..., None]
-        mask += grow
-    return np.rint(colour).astype(np.uint8)
+        grow = np.nonzero((mask == 0) & (count > 0))
+        colour[grow] = total[grow] * (np.float32(1.0) / count[grow])[:, None]
+        mask[grow] = 1.0
+        out[grow] = np.rint(colour[grow])
+    return out
