@@ -200,7 +200,8 @@ interactions:
 presets:
   # CI and tests: seconds per stage, the whole chain end to end in a few minutes.
   tiny:
-    chunk_frames: 20
+    # Base chunks of 60 frames: one job per psych smile, two per conversation side (each job
+    # starts a Python process, about 1.5 CPU s of imports at this size's few seconds of work).
     synth:
       fps: 8
       vertices: 1000

@@ -19,6 +19,7 @@ from fourdface.utm import (
     split_loops,
 )
 from fourdface.utm.flatten import EAR_MARGIN
+from fourdface.utm.render import dilate
 
 SIZE = 512
 """UTM side in the tests, texels."""
@@ -169,6 +170,20 @@ def test_utm_colours_are_the_atlas_colours(frame: Frame, utm: UnifiedTextureMap)
     error = np.abs(here - there)
     for quantile, bound in COLOUR_BOUNDS.items():
         assert np.quantile(error, quantile) < bound, quantile
+
+
+def test_dilate_fills_rings_with_the_mean_of_covered_neighbours() -> None:
+    covered = np.zeros((7, 7), dtype=bool)
+    covered[3, 2:4] = True
+    rgb = np.full((7, 7, 3), 255, dtype=np.uint8)  # uncovered texels are ignored
+    rgb[3, 2], rgb[3, 3] = (10, 20, 30), (20, 40, 60)
+    out = dilate(rgb, covered, 2)
+    assert (out[3, 2] == [10, 20, 30]).all() and (out[3, 3] == [20, 40, 60]).all()
+    assert (out[2, 2] == [15, 30, 45]).all()  # ring 1: mean of both covered neighbours
+    assert (out[3, 1] == [10, 20, 30]).all() and (out[3, 4] == [20, 40, 60]).all()
+    # ring 2 averages ring 1's texels: (3, 0) sees (2, 1), (3, 1), (4, 1), all (10, 20, 30)
+    assert (out[3, 0] == [10, 20, 30]).all()
+    assert (out[0] == 0).all() and (out[:, 6] == 0).all()  # beyond two rings: black
 
 
 def test_mesh_edge_does_not_bleed_black(frame: Frame, utm: UnifiedTextureMap) -> None:

@@ -1,0 +1,80 @@
+"""How much of the smiles' expression motion the tracks carry, per landmark and smile type.
+
+    python benchmarks/expression_motion.py RUN [--dataset psych]
+
+``RUN`` is a finished workflow run on a synthetic preset (its folder holds
+``data/synthetic/<preset>`` and ``work/<preset>/track``). Per frame, the head's motion is
+taken out of the true and of the tracked landmarks alike: each frame's 28 landmarks are
+mapped onto the annotated frame's by their least-squares similarity
+(:func:`fourdface.model.procrustes.similarity_to`), and what moves then is the expression.
+Per landmark pair and smile type (D / ND for psych, FC-side / BC-side sequences are not
+split) it prints, in mm, the mean over sequences of the largest true expression
+displacement from the annotated frame, the gain of the tracked displacement on the true
+one (least-squares slope: 1 follows the motion fully, 0 not at all) and the mean error of
+the tracked displacement. The planted Duchenne difference (AU6, the cheek raiser) shows in
+the lower lids; where their error exceeds the difference between the types, no model built
+on the tracks can see it.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track
+from fourdface.model.procrustes import similarity_to
+
+PAIRS = {
+    "lower lids": ("eye_l_lower", "eye_r_lower"),
+    "upper lids": ("eye_l_upper", "eye_r_upper"),
+    "outer eye corners": ("eye_l_outer", "eye_r_outer"),
+    "lip corners": ("lip_corner_l", "lip_corner_r"),
+    "inner lower lip": ("lip_inner_lower_l", "lip_inner_lower_r"),
+}
+
+
+def expression_displacement(points: np.ndarray, annotated: int) -> np.ndarray:
+    """``(F, 28, 3)`` displacement from the annotated frame once each frame's similarity
+    onto the annotated frame is applied, mm."""
+    reference = points[annotated]
+    return np.stack([similarity_to(p, reference).apply(p) for p in points]) - reference
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("run", type=Path)
+    parser.add_argument("--dataset", default="psych")
+    args = parser.parse_args()
+    data = next((args.run / "data" / "synthetic").iterdir())
+    manifest = yaml.safe_load((data / "manifest.yaml").read_text())
+    track_dir = args.run / "work" / data.name / "track" / args.dataset
+    rows: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
+    for seq in manifest["sequences"]:
+        if seq["dataset"] != args.dataset:
+            continue
+        name, annotated = seq["sequence"], seq["annotated_frame"]
+        kind = name.split("_")[1] if args.dataset == "psych" else "all"
+        tracked = read_landmark_track(track_dir / f"{name}.csv")[1]
+        truth = read_landmark_track(data / "truth" / args.dataset / name / "landmarks.csv")[1]
+        moved = expression_displacement(truth, annotated)
+        followed = expression_displacement(tracked, annotated)
+        for pair, names in PAIRS.items():
+            idx = [LANDMARK_NAMES.index(n) for n in names]
+            true, got = moved[:, idx], followed[:, idx]
+            gain = float((got * true).sum() / max((true * true).sum(), 1e-12))
+            peak = float(np.linalg.norm(true, axis=2).max())
+            error = float(np.linalg.norm(got - true, axis=2).mean())
+            rows.setdefault((pair, kind), []).append((peak, gain, error))
+    print(f"{args.run} ({data.name}, {args.dataset}): expression motion from the annotated frame")
+    print("\n| landmarks | smiles | sequences | largest true displacement, mm | gain | error, mm |")
+    print("|---|---|---|---|---|---|")
+    for (pair, kind), values in sorted(rows.items()):
+        peak, gain, error = np.mean(values, axis=0)
+        print(f"| {pair} | {kind} | {len(values)} | {peak:.2f} | {gain:.2f} | {error:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
