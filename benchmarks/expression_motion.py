@@ -1,6 +1,6 @@
 """How much of the smiles' expression motion the tracks carry, per landmark and smile type.
 
-    python benchmarks/expression_motion.py RUN [--dataset psych]
+    python benchmarks/expression_motion.py RUN [--dataset psych] [--preset NAME]
 
 ``RUN`` is a finished workflow run on a synthetic preset (its folder holds
 ``data/synthetic/<preset>`` and ``work/<preset>/track``). Per frame, the head's motion is
@@ -47,8 +47,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("run", type=Path)
     parser.add_argument("--dataset", default="psych")
+    parser.add_argument("--preset", help="the run's preset (default: its only data set)")
     args = parser.parse_args()
-    data = next((args.run / "data" / "synthetic").iterdir())
+    presets = sorted(p.name for p in (args.run / "data" / "synthetic").iterdir() if p.is_dir())
+    if args.preset is None and len(presets) != 1:
+        parser.error(f"{args.run} holds data sets {presets}: say which with --preset")
+    data = args.run / "data" / "synthetic" / (args.preset or presets[0])
     manifest = yaml.safe_load((data / "manifest.yaml").read_text())
     track_dir = args.run / "work" / data.name / "track" / args.dataset
     rows: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
