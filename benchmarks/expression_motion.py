@@ -7,8 +7,8 @@
 taken out of the true and of the tracked landmarks alike: each frame's 28 landmarks are
 mapped onto the annotated frame's by their least-squares similarity
 (:func:`fourdface.model.procrustes.similarity_to`), and what moves then is the expression.
-Per landmark pair and smile type (D / ND for psych, FC-side / BC-side sequences are not
-split) it prints, in mm, the mean over sequences of the largest true expression
+Per landmark pair and smile type (D / ND for psych, from ``psych/labels.csv``; convo sides
+are not split) it prints, in mm, the mean over sequences of the largest true expression
 displacement from the annotated frame, the gain of the tracked displacement on the true
 one (least-squares slope: 1 follows the motion fully, 0 not at all) and the mean error of
 the tracked displacement. The planted Duchenne difference (AU6, the cheek raiser) shows in
@@ -22,9 +22,10 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from fourdface.experiments.smiles import psych_smiles
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track
+from fourdface.io.manifest import read_manifest
 from fourdface.model.procrustes import similarity_to
 
 PAIRS = {
@@ -53,16 +54,24 @@ def main() -> None:
     if args.preset is None and len(presets) != 1:
         parser.error(f"{args.run} holds data sets {presets}: say which with --preset")
     data = args.run / "data" / "synthetic" / (args.preset or presets[0])
-    manifest = yaml.safe_load((data / "manifest.yaml").read_text())
+    manifest = read_manifest(data)
     track_dir = args.run / "work" / data.name / "track" / args.dataset
+    if args.dataset == "psych":
+        labels = psych_smiles(data / "psych" / "labels.csv", manifest, validated_only=False)
+        kind_of = dict(
+            zip(labels["sequence"], labels["duchenne"].map({True: "D", False: "ND"}), strict=True)
+        )
+    else:
+        kind_of = {}
     rows: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
-    for seq in manifest["sequences"]:
-        if seq["dataset"] != args.dataset:
-            continue
-        name, annotated = seq["sequence"], seq["annotated_frame"]
-        kind = name.split("_")[1] if args.dataset == "psych" else "all"
-        tracked = read_landmark_track(track_dir / f"{name}.csv")[1]
-        truth = read_landmark_track(data / "truth" / args.dataset / name / "landmarks.csv")[1]
+    for seq in manifest.select(args.dataset):
+        track = track_dir / f"{seq.sequence}.csv"
+        frames, tracked, _ = read_landmark_track(track)
+        truth_file = data / "truth" / args.dataset / seq.sequence / "landmarks.csv"
+        true_frames, truth, _ = read_landmark_track(truth_file)
+        if not np.array_equal(frames, true_frames):
+            raise SystemExit(f"{track}: its frames are not those of {truth_file}")
+        annotated, kind = seq.annotated_frame, kind_of.get(seq.sequence, "all")
         moved = expression_displacement(truth, annotated)
         followed = expression_displacement(tracked, annotated)
         for pair, names in PAIRS.items():
