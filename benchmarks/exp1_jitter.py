@@ -20,11 +20,7 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from exp1_psych import psych_subjects, score_cells
-
-from fourdface.config import load_config
-from fourdface.experiments.smiles import read_smile_table
-from fourdface.model.aam import read_bvectors
+from exp1_psych import load_run, psych_subjects, score_cells
 
 
 def jittered(table: dict, scale: float, rng: np.random.Generator) -> dict:
@@ -40,12 +36,7 @@ def main() -> None:
     parser.add_argument("--scale", type=float, default=1e-6)
     parser.add_argument("--cores", type=int, default=2)
     args = parser.parse_args()
-    config = load_config(args.work.resolve().parents[1] / "config" / "config.yaml")
-    model = args.work / "model" / "psych"
-    smiles = read_smile_table(model / "smiles.csv")
-    smiles = smiles[smiles["dataset"] == "psych"]
-    subjects = sorted(smiles["subject"].unique())
-    tables = {s: read_bvectors(model / f"bvectors_without_{s}.csv") for s in subjects}
+    config, smiles, tables = load_run(args.work)
     print(f"# {args.work}, noise {args.scale:g} x column SD")
     print("| repeat | mean AUC | mean accuracy | AUC per subject | degree / PCs per subject |")
     print("|---|---|---|---|---|")

@@ -1,11 +1,33 @@
 """Experiment 1 on the psych smiles of some b-vectors, for the benchmark scripts
-(``exp1_signal.py``, ``exp1_jitter.py``); not a benchmark of its own."""
+(``exp1_signal.py``, ``exp1_jitter.py``, ``exp1_permutation.py``); not a benchmark of its
+own."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pandas as pd
 
+from fourdface.config import load_config
 from fourdface.experiments.exp1 import classify_dataset
+from fourdface.experiments.smiles import read_smile_table
+from fourdface.model.aam import read_bvectors
+
+
+def load_run(work: Path) -> tuple[dict, pd.DataFrame, dict]:
+    """A workflow run's configuration, psych smiles and b-vectors without each subject.
+
+    ``work`` is the run's ``work/<preset>`` folder; its ``config/config.yaml`` lies two
+    folders up. Returns ``(config, smiles, bvectors)``, ``bvectors`` as
+    :func:`psych_subjects` takes them.
+    """
+    config = load_config(work.resolve().parents[1] / "config" / "config.yaml")
+    model = work / "model" / "psych"
+    smiles = read_smile_table(model / "smiles.csv")
+    smiles = smiles[smiles["dataset"] == "psych"].reset_index(drop=True)
+    subjects = sorted(smiles["subject"].unique())
+    bvectors = {s: read_bvectors(model / f"bvectors_without_{s}.csv") for s in subjects}
+    return config, smiles, bvectors
 
 
 def psych_subjects(smiles: pd.DataFrame, bvectors: dict, config: dict, cores: int) -> pd.DataFrame:
