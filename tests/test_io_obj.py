@@ -446,17 +446,14 @@ BAD_OBJ = [
     (TRIANGLE + "f 1 2 3.0\n", 4, "non-numeric token '3.0'"),
     (TRIANGLE + "vt 0.5\nf 1 2 3\n", 4, r"vt record has 1 value\(s\); expected 2 \(u v\)"),
     ("v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", 1, r"v record has 2 value\(s\); expected 3"),
-    (TRIANGLE + "vt 0 0\nf 1/1 2/1 3/1\nf 1 2 3\n", 6, r"without texture coordinates \(vt\)"),
-    (TRIANGLE + "vt 0 0\nvn 0 0 1\nf 1/1 2/1 3/1\nf 1/1/1 2/1/1 3/1/1\n", 7, r"normals \(vn\)"),
     (TRIANGLE + "vt 0 0\nf 1/1 2 3\n", 5, "face mixes corner layouts v/vt and v"),
-    (TRIANGLE + "f 1/ 2/ 3/\n", 4, "face corner '1/' is not v, v/vt, v//vn or v/vt/vn"),
+    (TRIANGLE + "f 1/ 2/ /3\n", 4, "face corner '/3' is not v, v/vt, v//vn or v/vt/vn"),
     (TRIANGLE + "f 1/1/1/1 2 3\n", 4, "is not v, v/vt, v//vn or v/vt/vn"),
     (TRIANGLE + "vx 1 2 3\nf 1 2 3\n", 4, "unknown OBJ statement 'vx'"),
     (TRIANGLE + "vt 0 0\nf 1/1 2/1 3/1\nf 1/1 2/1 3/", 6, "looks truncated"),
     (TRIANGLE + "f 1 2 3\nv 1.5 2", 5, r"v record has 2 value\(s\).*looks truncated"),
     ("", None, r"empty mesh: the file has no v \(vertex\) records"),
     ("# only a comment\n" + TRIANGLE, None, r"empty mesh: the file has no f \(face\) records"),
-    (TRIANGLE + "usemtl skin\nf 1 2 3\n", 4, "usemtl without any mtllib"),
     ("mtllib gone.mtl\n" + TRIANGLE + "f 1 2 3\n", 1, "mtllib file 'gone.mtl' not found"),
 ]
 

@@ -8,8 +8,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
+import os
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 import yaml
@@ -93,11 +96,14 @@ def cmd_synth(args: argparse.Namespace) -> int:
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
-    """Print the topology of an OBJ: vertices, duplicates, components, non-manifolds, holes."""
+    """Print the topology of an OBJ: vertices, duplicates, components, non-manifolds, holes.
+
+    Only the geometry is read: a missing or broken MTL or texture does not matter here.
+    """
     from fourdface.io.obj import read_obj
     from fourdface.mesh import count_topology
 
-    counts = count_topology(read_obj(args.mesh, load_texture=False)).to_dict()
+    counts = count_topology(read_obj(args.mesh, load_texture=False, materials=False)).to_dict()
     if args.json:
         print(json.dumps(counts, indent=1))
     else:
@@ -114,16 +120,42 @@ def cmd_clean(args: argparse.Namespace) -> int:
 
     config = load_config(args.configfile, args.preset)
     utm = dict(config["utm"], **({"size": args.utm_size} if args.utm_size else {}))
-    qc = preprocess_frame(args.mesh, args.output, clean=config["clean"], utm=utm)
+    with _warnings_to_stderr(args.command):
+        qc = preprocess_frame(
+            args.mesh,
+            args.output,
+            clean=config["clean"],
+            utm=utm,
+            flatten=not args.no_utm,
+            require_utm=args.utm_size is not None,
+        )
     if args.report:
         Path(args.report).write_text(json.dumps(qc, indent=1, default=str) + "\n")
+    if args.no_utm:
+        texture = "not flattened (--no-utm), "
+    elif qc["utm_px"]:
+        texture = f"UTM {qc['utm_px']} px, "
+    else:
+        texture = "no texture (flattened only), "
     print(
         f"{args.output}: {qc['vertices']} vertices, {qc['faces']} faces, "
-        f"{qc['components']} component(s), "
-        + (f"UTM {qc['utm_px']} px, " if qc["utm_px"] else "no texture (flattened only), ")
-        + f"{qc['total_s']:.2f} s"
+        f"{qc['components']} component(s), {texture}{qc['total_s']:.2f} s"
     )
     return 0
+
+
+@contextmanager
+def _warnings_to_stderr(command: str) -> Iterator[None]:
+    """Print the library's logged warnings as ``fourdface COMMAND: warning: ...`` lines."""
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setLevel(logging.WARNING)
+    handler.setFormatter(logging.Formatter(f"fourdface {command}: warning: %(message)s"))
+    logger = logging.getLogger("fourdface")
+    logger.addHandler(handler)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
 
 
 def cmd_track(args: argparse.Namespace) -> int:
@@ -294,7 +326,18 @@ def build_parser() -> argparse.ArgumentParser:
     _add_preset(p)
     p.add_argument("mesh", type=Path, help="raw OBJ with its MTL and texture atlas")
     p.add_argument("-o", "--output", type=Path, required=True, help="cleaned OBJ to write")
-    p.add_argument("--utm-size", type=int, default=None, help="UTM side, pixels")
+    utm = p.add_mutually_exclusive_group()
+    utm.add_argument(
+        "--utm-size",
+        type=int,
+        default=None,
+        help="UTM side, pixels (default: the config's); a frame without texture is then refused",
+    )
+    utm.add_argument(
+        "--no-utm",
+        action="store_true",
+        help="clean without flattening (e.g. a closed surface): keep the raw texture and its uv",
+    )
     p.add_argument("--report", type=Path, default=None, help="write the QC record as JSON")
     p.set_defaults(func=cmd_clean)
 
@@ -385,7 +428,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point; returns the process exit status (2 on a bad input or configuration)."""
+    """Entry point; returns the process exit status.
+
+    Every error ends in one line on stderr, never a traceback: a bad input, configuration
+    or file system problem (the library's errors, which name the file, and ``OSError``)
+    exits with 2; an unexpected exception (a bug) exits with 1, naming the command's input
+    files. ``FOURDFACE_TRACEBACK=1`` re-raises unexpected exceptions.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     func: Callable[[argparse.Namespace], int] | None = getattr(args, "func", None)
@@ -395,8 +444,26 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return func(args)
     except FourDFaceError as exc:
-        print(f"fourdface {args.command}: error: {exc}", file=sys.stderr)
+        print(f"fourdface {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        print(f"fourdface {args.command}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:
+        if os.environ.get("FOURDFACE_TRACEBACK"):
+            raise
+        files = ", ".join(str(v) for v in vars(args).values() if isinstance(v, Path)) or "-"
+        print(
+            f"fourdface {args.command}: internal error on {files}: {type(exc).__name__}: "
+            f"{_one_line(exc)} (a bug: please report it; FOURDFACE_TRACEBACK=1 shows where)",
+            file=sys.stderr,
+        )
+        return 1
+
+
+def _one_line(exc: BaseException) -> str:
+    """The message of ``exc`` on one line."""
+    return " ".join(str(exc).splitlines()) or type(exc).__name__
 
 
 if __name__ == "__main__":

@@ -50,5 +50,10 @@ class CaptureFormatError(FourDFaceError, ValueError):
         super().__init__(f"{where}: {problem}")
 
 
+class MissingTextureError(CaptureFormatError):
+    """A frame's texture cannot be had: its MTL file, its material or its image is missing
+    or unusable. The geometry may still be read (``read_obj(path, materials=False)``)."""
+
+
 class ConfigError(FourDFaceError, ValueError):
     """A configuration key or value is invalid; the message names the key."""

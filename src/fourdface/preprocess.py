@@ -10,17 +10,21 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 
-from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.errors import CaptureFormatError, FourDFaceError, MissingTextureError
 from fourdface.io.manifest import frame_name
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.mesh import clean_frame, count_topology
+from fourdface.mesh.clean import CleanedFrame
 from fourdface.mesh.replacement import apply_replacements
 from fourdface.utm import make_utm
 from fourdface.utm.flatten import parameterize
@@ -33,14 +37,29 @@ class PreprocessError(FourDFaceError):
     component, or its flattening is not an embedding)."""
 
 
+CLOSED_SURFACE_HINT = (
+    "the cleaned mesh is a closed surface (it has no boundary), and a closed surface cannot "
+    "be flattened to a unified texture map; clean it without flattening (fourdface clean "
+    "--no-utm), or cut it open first: for a scanned head keep the face, e.g. by cropping it "
+    "to the registration mask or by cutting with a plane behind the ears"
+)
+"""Why a closed frame is refused, and what to do about it."""
+
+
 def preprocess_frame(
     raw: str | Path,
     out_obj: str | Path,
     *,
     clean: Mapping[str, Any],
     utm: Mapping[str, Any],
+    flatten: bool = True,
+    require_utm: bool = False,
 ) -> dict[str, Any]:
     """Clean one raw frame and write it with its Unified Texture Map.
+
+    A frame without a usable texture (no texture coordinates, or a missing MTL, material
+    or image) is cleaned and flattened without a UTM; where it has texture coordinates or
+    names a material, one warning naming the file says that no UTM was made.
 
     Parameters
     ----------
@@ -50,66 +69,78 @@ def preprocess_frame(
         The cleaned OBJ to write; its MTL and ``<stem>.png`` (the UTM) go beside it.
     clean, utm
         The ``clean`` and ``utm`` sections of the configuration.
+    flatten
+        Flatten the cleaned mesh and make its UTM. If False, the cleaned mesh is written
+        with its multi-view atlas uv and the raw texture image (a closed surface can be
+        cleaned so).
+    require_utm
+        Refuse a frame whose texture is missing instead of cleaning it without a UTM.
 
     Returns
     -------
     dict
         The frame's QC record: counts of what cleaning removed and filled, the cleaned
-        mesh's size, flipped and degenerate uv triangles, the UTM's side (0 for an
-        untextured scan, which is flattened but has no texture to transfer), seconds.
+        mesh's size, flipped and degenerate uv triangles, the UTM's side (0 without a
+        UTM), ``faces_without_uv`` (raw triangles without texture coordinates), seconds.
 
     Raises
     ------
     CaptureFormatError
-        The raw frame cannot be read.
-    PreprocessError, FourDFaceError
-        Cleaning or flattening failed.
+        The raw frame cannot be read or flattened (a closed surface), or a required
+        texture is missing; any library error of cleaning or flattening, naming ``raw``.
+    PreprocessError
+        Cleaning did not converge, or the flattening is not an embedding.
     """
     start = time.perf_counter()
-    mesh = read_obj(raw)
-    cleaned = clean_frame(
-        mesh,
-        small_component_fraction=clean["small_component_fraction"],
-        uv_perimeter_threshold_scale=clean["uv_perimeter_threshold_scale"],
-        hole_filling=clean["hole_filling"],
-        reject_self_intersecting_fills=clean["reject_self_intersecting_fills"],
-    )
+    raw = Path(raw)
+    mesh, atlas, why = _read_raw(raw, require_utm and flatten)
+    with _naming(raw, "cleaning failed"):
+        cleaned = clean_frame(
+            mesh,
+            small_component_fraction=clean["small_component_fraction"],
+            uv_perimeter_threshold_scale=clean["uv_perimeter_threshold_scale"],
+            hole_filling=clean["hole_filling"],
+            reject_self_intersecting_fills=clean["reject_self_intersecting_fills"],
+        )
     if not cleaned.qc["converged"]:
         raise PreprocessError(f"{raw}: cleaning did not converge ({cleaned.qc})")
     cleaned_s = time.perf_counter() - start
-    atlas = mesh.load_texture() if mesh.texture_path is not None else None
-    if atlas is None:  # an untextured scan: flatten only, no texture to transfer
-        flat = parameterize(cleaned.vertices, cleaned.faces, weights=utm["weights"])
-        uv, image, flipped, degenerate = flat.uv, None, flat.flipped, flat.degenerate
+    if why is not None and flatten:
+        log.warning("%s: no UTM was made: %s; the geometry was cleaned and flattened", raw, why)
+    if not flatten:
+        out, flipped, degenerate = _unflattened(mesh, cleaned, atlas is not None), 0, 0
     else:
-        texture = make_utm(
-            cleaned.vertices,
-            cleaned.faces,
-            cleaned.atlas_corner_uv,
-            atlas,
-            size=utm["size"],
-            weights=utm["weights"],
+        if not _has_boundary(cleaned.faces):
+            raise CaptureFormatError(raw, CLOSED_SURFACE_HINT)
+        with _naming(raw, "flattening failed"):
+            if atlas is None:  # an untextured scan: flatten only, no texture to transfer
+                flat = parameterize(cleaned.vertices, cleaned.faces, weights=utm["weights"])
+                uv, image, flipped, degenerate = flat.uv, None, flat.flipped, flat.degenerate
+            else:
+                texture = make_utm(
+                    cleaned.vertices,
+                    cleaned.faces,
+                    cleaned.atlas_corner_uv,
+                    atlas,
+                    size=utm["size"],
+                    weights=utm["weights"],
+                )
+                uv, image = texture.uv, texture.image
+                flipped, degenerate = texture.flipped, texture.degenerate
+        if flipped or degenerate:
+            raise PreprocessError(
+                f"{raw}: flattening has {flipped} flipped and {degenerate} degenerate uv triangles"
+            )
+        out = CaptureMesh(
+            vertices=cleaned.vertices,
+            faces=cleaned.faces,
+            texcoords=uv,
+            face_texcoords=cleaned.faces,
+            texture=image,
+            material="utm" if image is not None else None,
         )
-        uv, image, flipped, degenerate = (
-            texture.uv,
-            texture.image,
-            texture.flipped,
-            texture.degenerate,
-        )
-    if flipped or degenerate:
-        raise PreprocessError(
-            f"{raw}: flattening has {flipped} flipped and {degenerate} degenerate uv triangles"
-        )
-    out = CaptureMesh(
-        vertices=cleaned.vertices,
-        faces=cleaned.faces,
-        texcoords=uv,
-        face_texcoords=cleaned.faces,
-        texture=image,
-        material="utm" if image is not None else None,
-    )
     Path(out_obj).parent.mkdir(parents=True, exist_ok=True)
-    write_obj(out, out_obj, texture_format="png" if image is not None else None)
+    write_obj(out, out_obj, texture_format="png" if flatten and out.texture is not None else None)
     counts = count_topology(out)
     record: dict[str, Any] = {k: v for k, v in cleaned.qc.items() if k != "converged"}
     record.update(
@@ -123,12 +154,87 @@ def preprocess_frame(
         non_manifold_vertices=counts.non_manifold_vertices,
         flipped_uv=flipped,
         degenerate_uv=degenerate,
-        utm_px=utm["size"] if image is not None else 0,
+        faces_without_uv=_faces_without_uv(mesh),
+        utm_px=utm["size"] if flatten and out.texture is not None else 0,
         iterations=cleaned.iterations,
         clean_s=round(cleaned_s, 4),
         total_s=round(time.perf_counter() - start, 4),
     )
     return record
+
+
+def _read_raw(
+    raw: Path, require_texture: bool
+) -> tuple[CaptureMesh, npt.NDArray[np.uint8] | None, str | None]:
+    """The raw frame, its atlas (None without a usable texture) and why it has none.
+
+    ``why`` is None for a textured frame and for an untextured scan (no ``vt``, no
+    material): only a frame that looks textured but is not gets a reason to warn. A
+    missing MTL file, material or image leaves the geometry, read without materials.
+
+    Raises
+    ------
+    CaptureFormatError
+        The frame cannot be read, or ``require_texture`` and it has no usable texture.
+    """
+    try:
+        mesh, why = read_obj(raw), None
+    except MissingTextureError as error:
+        if require_texture:
+            raise CaptureFormatError(
+                raw, f"a UTM was asked for, but the texture is missing ({error})"
+            ) from error
+        mesh, why = read_obj(raw, materials=False), f"its texture is missing ({error})"
+    if mesh.texture is not None and mesh.face_texcoords is not None:
+        return mesh, mesh.texture, None
+    if why is None and mesh.material is not None:
+        why = (
+            "the frame has no texture coordinates (vt)"
+            if mesh.texture is not None
+            else f"its material {mesh.material!r} has no texture image"
+        )
+    elif why is None and mesh.face_texcoords is not None:
+        why = "the frame has texture coordinates but no material (no mtllib or usemtl)"
+    if require_texture:
+        raise CaptureFormatError(
+            raw, f"a UTM was asked for, but {why or 'the frame has no texture'}"
+        )
+    return mesh, None, why
+
+
+@contextmanager
+def _naming(raw: Path, what: str) -> Iterator[None]:
+    """Re-raise a library error of a stage that does not know the file as one naming it."""
+    try:
+        yield
+    except (FourDFaceError, ValueError) as error:
+        if isinstance(error, CaptureFormatError) and error.path is not None:
+            raise
+        if isinstance(error, PreprocessError) or str(raw) in str(error):
+            raise
+        raise CaptureFormatError(raw, f"{what}: {error}") from error
+
+
+def _has_boundary(faces: npt.NDArray[np.int64]) -> bool:
+    """Whether some edge of the ``(f, 3)`` triangles is used by exactly one of them."""
+    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return bool((counts == 1).any())
+
+
+def _faces_without_uv(mesh: CaptureMesh) -> int:
+    """Raw triangles without texture coordinates (all of them in an untextured file)."""
+    if mesh.face_texcoords is None:
+        return len(mesh.faces)
+    return 0 if mesh.face_missing_vt is None else int(mesh.face_missing_vt.sum())
+
+
+def _unflattened(mesh: CaptureMesh, cleaned: CleanedFrame, textured: bool) -> CaptureMesh:
+    """The cleaned mesh as it is: its atlas uv and the raw texture image, if any."""
+    if not textured:
+        return CaptureMesh(cleaned.vertices, cleaned.faces)
+    out = cleaned.to_capture()
+    return replace(out, material=mesh.material or out.material, texture_path=mesh.texture_path)
 
 
 def preprocess_chunk(

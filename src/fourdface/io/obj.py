@@ -17,14 +17,19 @@ Styles found in the wild, all read and written:
   in that order, and :attr:`CaptureMesh.face_polygon` records the ``f`` line each triangle
   came from.
 - Also ``f v``, ``f v//vn`` and ``f v/vt/vn``; negative indices count back from the last
-  record of their kind above the ``f`` line (OBJ specification).
+  record of their kind above the ``f`` line (OBJ specification). Empty trailing fields are
+  absent ones: ``f 2/2/ 4/4/ 1/1/`` is ``f 2/2 4/4 1/1`` and ``f 1// 2// 3//`` is ``f 1 2 3``.
+- A line ending in a backslash continues on the next line (OBJ specification); errors
+  name the line where the statement starts. Comment lines are never continued.
 
 Policies a reader of this module should know:
 
 - Every problem with an input file raises :class:`~fourdface.errors.CaptureFormatError`
   naming the file (OBJ, MTL or image), the 1-based line, and what is wrong.
-- All faces of a file share one corner layout: mixing faces with and without ``vt`` (or
-  ``vn``) is an error, not silently patched.
+- The corners of one face share one layout (``f 1/1 2 3`` is an error), but faces may
+  differ: a file whose groups have ``f a/a b/b c/c`` and ``f a b c`` is read, and the
+  triangles without ``vt`` (``vn``) are marked in :attr:`CaptureMesh.face_missing_vt`
+  (``face_missing_vn``): they have no texture there.
 - Positive indices may refer to records further down the file; index ``0`` is an error.
 - ``v`` lines may carry ``w`` or ``r g b`` after ``x y z`` and ``vt`` lines a ``w``; those
   extras are validated and dropped. ``o``, ``g``, ``s``, ``l``, ``p`` and free-form geometry
@@ -33,6 +38,11 @@ Policies a reader of this module should know:
   UTF-8 (or ASCII) text; line ends may be ``\\n``, ``\\r\\n`` or ``\\r``.
 - A file whose last line has no newline and fails to parse is reported as truncated.
   A cut that leaves a valid record (``f 1 2 3`` from ``f 1 2 34``) cannot be detected.
+- Materials are optional to the geometry: ``usemtl`` without ``mtllib`` gives a material
+  without texture, and ``read_obj(path, materials=False)`` reads the geometry only (no MTL
+  or image is opened). A missing MTL file, undefined material or missing or undecodable
+  image raises :class:`~fourdface.errors.MissingTextureError` (a ``CaptureFormatError``), so
+  that a caller may fall back to the geometry.
 - One texture per mesh: several used materials with different ``map_Kd`` images are an
   error. Of an MTL material, the name, ``map_Kd`` and the numeric statements (``Ka``, ``Kd``,
   ``Ks``, ``Ke``, ``Tf``, ``Ns``, ``Ni``, ``d``, ``Tr``, ``illum``, ``sharpness``) are kept;
@@ -55,7 +65,7 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from fourdface.errors import CaptureFormatError
+from fourdface.errors import CaptureFormatError, MissingTextureError
 from fourdface.io.texture import TEXTURE_SUFFIXES, read_texture, write_texture
 
 DEFAULT_MATERIAL = "material0"
@@ -78,6 +88,8 @@ _COORDINATE_HELP = {
 _SKELETON = str.maketrans("", "", "0123456789+-")
 _INTEGER = re.compile(r"[+-]?[0-9]+")
 _INT64_MAX = int(np.iinfo(np.int64).max)
+_EMPTY_TRAILING = re.compile(r"(?<=[0-9])/+(?=[ #]|$)", re.MULTILINE)
+"""Empty trailing fields of face corners (``2/2/``, ``1//``), which mean absent ones."""
 _MIN_BLOCK = 16
 """Face lines sharing a layout below this count are parsed line by line."""
 
@@ -150,6 +162,12 @@ class CaptureMesh:
         :meth:`load_texture`).
     source
         The OBJ file the mesh was read from, or None.
+    face_missing_vt
+        ``(m,) bool``: triangles whose ``f`` line has no ``vt`` in a file where others do
+        (no texture there; their ``face_texcoords`` rows are 0 and mean nothing), or None
+        when no triangle lacks one. Needs ``face_texcoords``.
+    face_missing_vn
+        ``(m,) bool``: the same for ``vn`` and ``face_normals``.
     """
 
     vertices: npt.NDArray[np.float64]
@@ -164,6 +182,8 @@ class CaptureMesh:
     texture_path: Path | None = None
     texture: npt.NDArray[np.uint8] | None = None
     source: Path | None = None
+    face_missing_vt: npt.NDArray[np.bool_] | None = None
+    face_missing_vn: npt.NDArray[np.bool_] | None = None
 
     def __post_init__(self) -> None:
         self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float64)
@@ -177,6 +197,10 @@ class CaptureMesh:
             self.face_texcoords = _as_index_array(self.face_texcoords, "face_texcoords")
         if self.face_normals is not None:
             self.face_normals = _as_index_array(self.face_normals, "face_normals")
+        self.face_missing_vt, self.face_texcoords = _missing(
+            self.face_missing_vt, self.face_texcoords
+        )
+        self.face_missing_vn, self.face_normals = _missing(self.face_missing_vn, self.face_normals)
         if self.texture is not None:
             self.texture = np.asarray(self.texture)
         if self.texture_path is not None:
@@ -248,7 +272,10 @@ class CaptureMesh:
 
     @property
     def corner_uv(self) -> npt.NDArray[np.float64] | None:
-        """``(m, 3, 2) float64`` texture coordinates of each triangle corner, or None."""
+        """``(m, 3, 2) float64`` texture coordinates of each triangle corner, or None.
+
+        Rows of :attr:`face_missing_vt` triangles are ``texcoords[0]`` (no meaning).
+        """
         if self.face_texcoords is None:
             return None
         return self.texcoords[self.face_texcoords]
@@ -259,7 +286,8 @@ class CaptureMesh:
         Returns
         -------
         numpy.ndarray or None
-            ``(n, 2) float64``: the (u, v) of every vertex; NaN for vertices no face uses,
+            ``(n, 2) float64``: the (u, v) of every vertex; NaN for vertices no face with
+            ``vt`` uses,
             except in a 3dMD-style mesh (``face_texcoords == faces``, one ``vt`` per ``v``),
             where it is ``texcoords`` itself. None when the faces carry no ``vt``, or when
             some vertex has different (u, v) in different faces (then it needs seam
@@ -271,15 +299,18 @@ class CaptureMesh:
             self.face_texcoords, self.faces
         ):
             return self.texcoords.copy()
-        corner_uv = self.texcoords[self.face_texcoords]
+        textured = slice(None) if self.face_missing_vt is None else ~self.face_missing_vt
+        faces = self.faces[textured]
+        corner_uv = self.texcoords[self.face_texcoords[textured]]
         uv = np.full((len(self.vertices), 2), np.nan)
-        uv[self.faces.ravel()] = corner_uv.reshape(-1, 2)
-        return uv if np.array_equal(uv[self.faces], corner_uv) else None
+        uv[faces.ravel()] = corner_uv.reshape(-1, 2)
+        return uv if np.array_equal(uv[faces], corner_uv) else None
 
     def to_vertex_uv_style(self) -> CaptureMesh:
         """A 3dMD-style copy: ``texcoords`` has one row per vertex, ``face_texcoords == faces``.
 
-        Vertices no face uses get (u, v) = (0, 0). Vertices are never split here.
+        Vertices no face with ``vt`` uses get (u, v) = (0, 0); every face then has a ``vt``.
+        Vertices are never split here.
 
         Raises
         ------
@@ -293,7 +324,12 @@ class CaptureMesh:
                 "the mesh has no texture coordinates or some vertex has several (u, v); "
                 "it cannot be written with one vt per v"
             )
-        return replace(self, texcoords=np.nan_to_num(uv, nan=0.0), face_texcoords=self.faces.copy())
+        return replace(
+            self,
+            texcoords=np.nan_to_num(uv, nan=0.0),
+            face_texcoords=self.faces.copy(),
+            face_missing_vt=None,
+        )
 
     def load_texture(self) -> npt.NDArray[np.uint8] | None:
         """The texture, read from ``texture_path`` on first use and kept in ``texture``.
@@ -329,6 +365,13 @@ class CaptureMesh:
             _check_indices(self.face_texcoords, "face_texcoords", (m, 3), len(self.texcoords))
         if self.face_normals is not None:
             _check_indices(self.face_normals, "face_normals", (m, 3), len(self.normals))
+        for name, faces in (("vt", self.face_texcoords), ("vn", self.face_normals)):
+            missing = getattr(self, f"face_missing_{name}")
+            if missing is not None and (faces is None or missing.shape != (m,)):
+                raise ValueError(
+                    f"face_missing_{name} must be ({m},) bool beside face index arrays, "
+                    f"got {missing.shape}" + (" without them" if faces is None else "")
+                )
         if self.face_polygon is None:
             raise ValueError("face_polygon must be an (m,) int64 array, got None")
         _check_indices(self.face_polygon, "face_polygon", (m,), _INT64_MAX)
@@ -339,6 +382,22 @@ class CaptureMesh:
             raise ValueError(
                 f"texture must be (H, W, 3) uint8 RGB, got {texture.dtype} {texture.shape}"
             )
+
+
+def _missing(
+    missing: npt.ArrayLike | None, faces: npt.NDArray[np.int64] | None
+) -> tuple[npt.NDArray[np.bool_] | None, npt.NDArray[np.int64] | None]:
+    """``(m,) bool`` mask of triangles without the ``faces`` index (None if none lacks it)
+    and ``faces`` with 0 in their rows, the value a read file gives them."""
+    if missing is None:
+        return None, faces
+    mask = np.ascontiguousarray(missing, dtype=bool)
+    if not mask.any():
+        return None, faces
+    if faces is not None and mask.shape == faces.shape[:1] and faces[mask].any():
+        faces = faces.copy()
+        faces[mask] = 0
+    return mask, faces
 
 
 def _as_index_array(values: npt.ArrayLike, name: str) -> npt.NDArray[np.int64]:
@@ -400,7 +459,8 @@ class _Polygons(NamedTuple):
     """``(P,)`` corners per polygon."""
     lines: npt.NDArray[np.int64]
     """``(P,)`` 1-based line number of each polygon."""
-    layout: _Layout
+    layouts: npt.NDArray[np.bool_]
+    """``(P, 2)`` whether each polygon has vt and vn."""
 
 
 @dataclass
@@ -415,7 +475,7 @@ class _Material:
     texture_line: int | None = None
 
 
-def read_obj(path: str | Path, *, load_texture: bool = True) -> CaptureMesh:
+def read_obj(path: str | Path, *, load_texture: bool = True, materials: bool = True) -> CaptureMesh:
     """Read a capture frame: OBJ, its MTL and the material's texture image.
 
     Parameters
@@ -426,6 +486,9 @@ def read_obj(path: str | Path, *, load_texture: bool = True) -> CaptureMesh:
     load_texture
         Decode the texture now. If False, only check the image exists; it is decoded by
         :meth:`CaptureMesh.load_texture` on first use.
+    materials
+        Read the ``mtllib`` files and check the texture. If False, read the geometry (and
+        the ``vt``/``vn`` records) only: the mesh has no material and no texture.
 
     Returns
     -------
@@ -435,12 +498,14 @@ def read_obj(path: str | Path, *, load_texture: bool = True) -> CaptureMesh:
     Raises
     ------
     CaptureFormatError
-        Any problem with the OBJ, MTL or texture file, naming the file and line.
+        Any problem with the OBJ, MTL or texture file, naming the file and line; a
+        missing MTL file, material or image raises its subclass
+        :class:`~fourdface.errors.MissingTextureError`.
     """
     path = Path(path)
     text = _read_text(path)
     try:
-        return _parse_obj(text, path, load_texture)
+        return _parse_obj(text, path, load_texture, materials)
     except CaptureFormatError as error:
         if error.path != path or error.line is None or not _ends_mid_line(text, error.line):
             raise
@@ -482,9 +547,9 @@ def _ends_mid_line(text: str, line: int) -> bool:
     return bool(text) and not text.endswith("\n") and line == text.count("\n") + 1
 
 
-def _parse_obj(text: str, path: Path, load_texture: bool) -> CaptureMesh:
+def _parse_obj(text: str, path: Path, load_texture: bool, materials: bool) -> CaptureMesh:
     """Build the mesh from the OBJ text (see :func:`read_obj`)."""
-    records = _split_records(text, path)
+    records = _split_records(*_statements(text), path)
     vertices = _parse_coordinates(records["v"], "v", path)
     texcoords = _parse_coordinates(records["vt"], "vt", path)
     normals = _parse_coordinates(records["vn"], "vn", path)
@@ -494,15 +559,12 @@ def _parse_obj(text: str, path: Path, load_texture: bool) -> CaptureMesh:
         raise CaptureFormatError(path, "empty mesh: the file has no f (face) records")
     polygons = _parse_faces(records["f"], path)
     triangles, face_polygon = _fan(polygons.sizes)
-    has_vt, has_vn = polygons.layout
     faces = _resolve(polygons, 0, "v", records["v"].numbers, path)[triangles]
-    face_texcoords = (
-        _resolve(polygons, 1, "vt", records["vt"].numbers, path)[triangles] if has_vt else None
-    )
-    face_normals = (
-        _resolve(polygons, 2, "vn", records["vn"].numbers, path)[triangles] if has_vn else None
-    )
-    material = _used_material(path, records["mtllib"], records["usemtl"])
+    face_texcoords, missing_vt = _resolve_optional(polygons, 1, "vt", records, path, triangles)
+    face_normals, missing_vn = _resolve_optional(polygons, 2, "vn", records, path, triangles)
+    material = None
+    if materials:
+        material = _used_material(path, records["mtllib"], records["usemtl"])
     texture = _check_texture(material, load_texture) if material is not None else None
     return CaptureMesh(
         vertices=vertices,
@@ -517,13 +579,50 @@ def _parse_obj(text: str, path: Path, load_texture: bool) -> CaptureMesh:
         texture_path=None if material is None else material.texture,
         texture=texture,
         source=path,
+        face_missing_vt=missing_vt,
+        face_missing_vn=missing_vn,
     )
 
 
-def _split_records(text: str, path: Path) -> dict[str, _Lines]:
-    """Sort the lines of an OBJ text by record kind; ignored statements are dropped."""
+def _statements(text: str) -> tuple[list[str], list[int] | None]:
+    """The statements of an OBJ text and their first lines (None: one per line).
+
+    A line ending in a backslash continues on the next (the backslash becomes a space);
+    comment lines are not continued.
+    """
+    lines = text.split("\n")
+    if "\\" not in text:
+        return lines, None
+    statements: list[str] = []
+    numbers: list[int] = []
+    pending: str | None = None
+    for number, line in enumerate(lines, 1):
+        if pending is None:
+            first = number
+            if line.lstrip().startswith("#"):
+                statements.append(line)
+                numbers.append(number)
+                continue
+        else:
+            line = pending + line
+        stripped = line.rstrip()
+        if stripped.endswith("\\"):
+            pending = stripped[:-1] + " "
+            continue
+        pending = None
+        statements.append(line)
+        numbers.append(first)
+    if pending is not None:
+        statements.append(pending)
+        numbers.append(first)
+    return statements, numbers
+
+
+def _split_records(lines: list[str], numbers: list[int] | None, path: Path) -> dict[str, _Lines]:
+    """Sort OBJ statements (with their line numbers, None: 1, 2, ...) by record kind;
+    ignored statements are dropped."""
     records = {key: _Lines() for key in _RECORDS}
-    for number, line in enumerate(text.split("\n"), 1):
+    for number, line in zip(numbers or range(1, len(lines) + 1), lines, strict=True):
         key, _, body = line.partition(" ")
         lines = records.get(key)
         if lines is None:
@@ -602,11 +701,15 @@ def _to_float(token: str, where: str, path: Path, number: int) -> float:
 def _parse_faces(lines: _Lines, path: Path) -> _Polygons:
     """Parse all ``f`` records, vectorised where possible.
 
-    Records are grouped by skeleton (their text without digits and signs: ``"/ / /"`` for
+    Empty trailing corner fields are dropped first (``1/2/`` is ``1/2``). Records are
+    grouped by skeleton (their text without digits and signs: ``"/ / /"`` for
     ``f 1/1 2/2 3/3``) and each group with a clean skeleton is parsed at NumPy speed.
     Records left over (odd spacing, comments) are tidied and grouped again; what still
     fails is parsed line by line, which names the first bad line.
     """
+    text = "\n".join(lines.bodies)
+    if "/ " in text or "/\n" in text or "/#" in text or text.endswith("/"):
+        lines = _Lines(_EMPTY_TRAILING.sub("", text).split("\n"), lines.numbers)
     bodies = lines.bodies
     blocks, slow = _parse_face_blocks(bodies, list(range(len(bodies))))
     if slow:
@@ -619,7 +722,7 @@ def _parse_faces(lines: _Lines, path: Path) -> _Polygons:
         blocks += more
     if slow:
         blocks += _parse_face_lines(lines, sorted(slow), path)
-    return _merge_face_blocks(blocks, lines.numbers, path)
+    return _merge_face_blocks(blocks, lines.numbers)
 
 
 def _parse_face_blocks(bodies: list[str], rows: list[int]) -> tuple[list[_FaceBlock], list[int]]:
@@ -769,38 +872,22 @@ def _to_index(part: str, token: str, path: Path, number: int) -> int:
     return value
 
 
-def _merge_face_blocks(blocks: list[_FaceBlock], numbers: list[int], path: Path) -> _Polygons:
-    """All blocks as one file-order polygon list; all must share the first face's layout."""
-    blocks.sort(key=lambda block: int(block.rows[0]))
-    _check_layouts(blocks, numbers, path)
+def _merge_face_blocks(blocks: list[_FaceBlock], numbers: list[int]) -> _Polygons:
+    """All blocks as one file-order polygon list, with each polygon's layout."""
+    layouts = np.empty((len(numbers), 2), dtype=bool)
     if len(blocks) == 1:
         sizes, corners = blocks[0].sizes, blocks[0].corners
+        layouts[:] = blocks[0].layout
     else:
         sizes = np.empty(len(numbers), dtype=np.int64)
         for block in blocks:
             sizes[block.rows] = block.sizes
+            layouts[block.rows] = block.layout
         starts = np.cumsum(sizes) - sizes
         corners = np.empty((int(sizes.sum()), 3), dtype=np.int64)
         for block in blocks:
             corners[_ranges(starts[block.rows], block.sizes)] = block.corners
-    return _Polygons(corners, sizes, np.asarray(numbers, dtype=np.int64), blocks[0].layout)
-
-
-def _check_layouts(blocks: list[_FaceBlock], numbers: list[int], path: Path) -> None:
-    """Raise at the first face whose corner layout differs from the first face's."""
-    reference = blocks[0].layout
-    clashes = [block for block in blocks if block.layout != reference]
-    if not clashes:
-        return
-    clash = clashes[0]  # blocks are in file order
-    missing = "texture coordinates (vt)" if clash.layout[0] != reference[0] else "normals (vn)"
-    raise CaptureFormatError(
-        path,
-        f"face corners are {_LAYOUT_NAMES[clash.layout]} but the first face (line "
-        f"{numbers[int(blocks[0].rows[0])]}) has {_LAYOUT_NAMES[reference]}: mixing faces "
-        f"with and without {missing} is not supported",
-        line=numbers[int(clash.rows[0])],
-    )
+    return _Polygons(corners, sizes, np.asarray(numbers, dtype=np.int64), layouts)
 
 
 def _ranges(starts: npt.NDArray[np.int64], lengths: npt.NDArray[np.int64]) -> np.ndarray:
@@ -833,8 +920,34 @@ def _fan(sizes: npt.NDArray[np.int64]) -> tuple[np.ndarray, np.ndarray]:
     return np.stack([first, first + i, first + i + 1], axis=1), polygon
 
 
+def _resolve_optional(
+    polygons: _Polygons,
+    column: int,
+    kind: str,
+    records: dict[str, _Lines],
+    path: Path,
+    triangles: npt.NDArray[np.int64],
+) -> tuple[npt.NDArray[np.int64] | None, npt.NDArray[np.bool_] | None]:
+    """``(m, 3)`` 0-based vt (column 1) or vn (2) indices of the triangles, or None when no
+    face has them, and the ``(m,)`` mask of triangles without them (None if none lacks)."""
+    has = polygons.layouts[:, column - 1]
+    if not has.any():
+        return None, None
+    if has.all():
+        return _resolve(polygons, column, kind, records[kind].numbers, path)[triangles], None
+    present = np.repeat(has, polygons.sizes)
+    indices = _resolve(polygons, column, kind, records[kind].numbers, path, present)
+    polygon = np.repeat(np.arange(len(has)), polygons.sizes - 2)
+    return indices[triangles], ~has[polygon]
+
+
 def _resolve(
-    polygons: _Polygons, column: int, kind: str, numbers: list[int], path: Path
+    polygons: _Polygons,
+    column: int,
+    kind: str,
+    numbers: list[int],
+    path: Path,
+    present: npt.NDArray[np.bool_] | None = None,
 ) -> npt.NDArray[np.int64]:
     """0-based ``kind`` indices of all corners from 1-based or negative (relative) ones.
 
@@ -844,6 +957,8 @@ def _resolve(
         The faces; ``polygons.corners[:, column]`` holds the raw ``kind`` indices.
     numbers
         Line numbers of the file's ``kind`` records, ascending.
+    present
+        ``(c,) bool``: corners that have the index; the others get 0. None: all.
     """
     raw = polygons.corners[:, column]
     resolved = raw - 1
@@ -853,6 +968,9 @@ def _resolve(
         before = np.searchsorted(np.asarray(numbers), np.repeat(polygons.lines, polygons.sizes))
         resolved = np.where(negative, before + raw, resolved)
     bad = (resolved < 0) | (resolved >= len(numbers))
+    if present is not None:
+        bad &= present
+        resolved = np.where(present, resolved, 0)
     if not bad.any():
         return resolved
     corner = int(np.argmax(bad))
@@ -883,12 +1001,12 @@ def _used_material(obj_path: Path, mtllib: _Lines, usemtl: _Lines) -> _Material 
     """The one material the faces use (its texture decides), or None without any MTL.
 
     Used materials are those named by ``usemtl``, or all materials of the ``mtllib`` files
-    when there is no ``usemtl``. They may differ in name but not in texture image.
+    when there is no ``usemtl``. They may differ in name but not in texture image. A
+    ``usemtl`` without any ``mtllib`` names a material without texture.
     """
     if usemtl.bodies and not mtllib.bodies:
-        raise CaptureFormatError(
-            obj_path, "usemtl without any mtllib statement in the file", line=usemtl.numbers[0]
-        )
+        name = usemtl.bodies[0].strip()
+        return _Material(name, obj_path, usemtl.numbers[0]) if name else None
     materials = _read_materials(obj_path, mtllib)
     used = [(material, None) for material in materials.values()]
     if usemtl.bodies:
@@ -931,7 +1049,7 @@ def _mtllib_paths(obj_path: Path, names: str, number: int) -> list[Path]:
     paths = [obj_path.parent / name for name in names.split()]
     for mtl_path in paths:
         if not _is_file(mtl_path):
-            raise CaptureFormatError(
+            raise MissingTextureError(
                 obj_path, f"mtllib file {mtl_path.name!r} not found ({mtl_path})", line=number
             )
     return paths
@@ -952,7 +1070,7 @@ def _material_named(
     if name in materials:
         return materials[name]
     defined = ", ".join(repr(key) for key in materials) or "none"
-    raise CaptureFormatError(
+    raise MissingTextureError(
         obj_path,
         f"usemtl {name!r}: no such material in the mtllib files (defined: {defined})",
         line=number,
@@ -1032,7 +1150,7 @@ def _check_texture(material: _Material, load: bool) -> npt.NDArray[np.uint8] | N
     if image is None:
         return None
     if not _is_file(image):
-        raise CaptureFormatError(
+        raise MissingTextureError(
             material.path,
             f"map_Kd image {image.name!r} not found ({image})",
             line=material.texture_line,
@@ -1042,7 +1160,7 @@ def _check_texture(material: _Material, load: bool) -> npt.NDArray[np.uint8] | N
     try:
         return read_texture(image)
     except CaptureFormatError as error:
-        raise CaptureFormatError(
+        raise MissingTextureError(
             material.path,
             f"map_Kd image {image.name!r} is unusable: {error}",
             line=material.texture_line,
@@ -1180,11 +1298,20 @@ def _rows_text(keyword: str, rows: npt.NDArray[np.float64]) -> str:
 
 
 def _faces_text(mesh: CaptureMesh) -> str:
-    """The ``f`` lines: fan runs of one polygon as that polygon, other triangles alone."""
-    columns = [
-        array for array in (mesh.faces, mesh.face_texcoords, mesh.face_normals) if array is not None
-    ]
-    starts = _fan_starts(mesh.face_polygon, columns)
+    """The ``f`` lines: fan runs of one polygon as that polygon, other triangles alone.
+
+    Triangles in ``face_missing_vt`` (``face_missing_vn``) are written without ``vt`` (``vn``).
+    """
+    columns, missing = [mesh.faces], [np.zeros(len(mesh.faces), dtype=bool)]
+    has = [True, mesh.face_texcoords is not None, mesh.face_normals is not None]
+    for array, absent in (
+        (mesh.face_texcoords, mesh.face_missing_vt),
+        (mesh.face_normals, mesh.face_missing_vn),
+    ):
+        if array is not None:
+            columns.append(array)
+            missing.append(np.zeros(len(array), dtype=bool) if absent is None else absent)
+    starts = _fan_starts(mesh.face_polygon, columns, missing)
     keep = np.ones(mesh.faces.shape, dtype=bool)
     keep[:, :2] = starts[:, None]
     corners = np.stack([array[keep] for array in columns], axis=1) + 1
@@ -1192,23 +1319,33 @@ def _faces_text(mesh: CaptureMesh) -> str:
     first[:, 0] = starts
     first = first[keep]
     last = np.roll(first, -1)
-    layout = (mesh.face_texcoords is not None, mesh.face_normals is not None)
-    token = re.sub("v[tn]?", "%d", _LAYOUT_NAMES[layout])
-    patterns = [token + " ", token + "\n", "f " + token + " ", "f " + token + "\n"]
-    codes = (2 * first + last).tolist()
-    return "".join([patterns[code] for code in codes]) % tuple(corners.ravel().tolist())
+    face = np.repeat(np.arange(len(mesh.faces)), keep.sum(axis=1))
+    present = ~np.stack([absent[face] for absent in missing], axis=1)
+    written = np.zeros((len(corners), 3), dtype=bool)
+    written[:, np.flatnonzero(has)] = present
+    patterns = []
+    for layout in ((False, False), (False, True), (True, False), (True, True)):
+        token = re.sub("v[tn]?", "%d", _LAYOUT_NAMES[layout])
+        patterns += [token + " ", token + "\n", "f " + token + " ", "f " + token + "\n"]
+    codes = (8 * written[:, 1] + 4 * written[:, 2] + 2 * first + last).tolist()
+    return "".join([patterns[code] for code in codes]) % tuple(corners[present].tolist())
 
 
-def _fan_starts(face_polygon: np.ndarray, columns: list[np.ndarray]) -> npt.NDArray[np.bool_]:
+def _fan_starts(
+    face_polygon: np.ndarray, columns: list[np.ndarray], missing: list[np.ndarray]
+) -> npt.NDArray[np.bool_]:
     """``(m,)`` bool: whether each triangle starts a polygon when written.
 
     Triangle t continues the polygon of triangle t-1 when both have the same
-    ``face_polygon`` and, in every index array, t = (c0, b, c) follows t-1 = (c0, a, b):
-    the fan of :func:`_fan`, which reading the polygon back reproduces.
+    ``face_polygon``, lack the same index kinds (``missing``: ``(m,)`` masks) and, in every
+    index array, t = (c0, b, c) follows t-1 = (c0, a, b): the fan of :func:`_fan`, which
+    reading the polygon back reproduces.
     """
     starts = np.ones(len(face_polygon), dtype=bool)
     same = face_polygon[1:] == face_polygon[:-1]
     for array in columns:
         same &= (array[1:, 0] == array[:-1, 0]) & (array[1:, 1] == array[:-1, 2])
+    for absent in missing:
+        same &= absent[1:] == absent[:-1]
     starts[1:] = ~same
     return starts
