@@ -13,6 +13,7 @@ import subprocess
 import sys
 import urllib.error
 import urllib.request
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -176,6 +177,15 @@ def _browser_or_skip():
     return webdriver, chromium, driver
 
 
+@dataclass(frozen=True)
+class Server:
+    """A running ``fourdface annotate``: the URL it printed, its origin and its token."""
+
+    url: str  # http://127.0.0.1:PORT/?token=...
+    base: str  # http://127.0.0.1:PORT/
+    token: str
+
+
 @pytest.fixture
 def server(data_root):
     process = subprocess.Popen(
@@ -187,7 +197,10 @@ def server(data_root):
     try:
         line = process.stdout.readline()
         assert "serving" in line, line + process.stdout.read()
-        yield line.strip().rsplit(" ", 1)[-1]
+        url = line.strip().rsplit(" ", 1)[-1]
+        base, _, token = url.partition("?token=")
+        assert base.startswith("http://127.0.0.1:") and len(token) >= 32, url
+        yield Server(url, base, token)
     finally:
         process.terminate()
         process.wait(timeout=10)
@@ -220,8 +233,15 @@ def browser(tmp_path):
         chrome.quit()
 
 
-def _call(url: str, body: bytes | None = None) -> tuple[int, dict]:
-    request = urllib.request.Request(url, data=body, method="POST" if body is not None else "GET")
+def _call(server: Server, path: str, body: bytes | None = None) -> tuple[int, dict]:
+    """An API call as the page makes it: the token header; a POST with JSON from the page's
+    own origin (test_landmarks_server_security.py sends the ones that are refused)."""
+    headers = {"X-FourDFace-Token": server.token}
+    if body is not None:
+        headers |= {"Content-Type": "application/json", "Origin": server.base.rstrip("/")}
+    request = urllib.request.Request(
+        server.base + path, data=body, headers=headers, method="GET" if body is None else "POST"
+    )
     try:
         with urllib.request.urlopen(request, timeout=30) as response:
             return response.status, json.loads(response.read())
@@ -230,21 +250,22 @@ def _call(url: str, body: bytes | None = None) -> tuple[int, dict]:
 
 
 def test_the_http_api_answers_and_names_bad_requests(server) -> None:
-    status, listing = _call(server + "api/sequences")
+    status, listing = _call(server, "api/sequences")
     assert status == 200 and len(listing["sequences"]) == 2
-    status, scheme = _call(server + "api/scheme")
+    status, scheme = _call(server, "api/scheme")
     assert status == 200 and len(scheme["landmarks"]) == N_LANDMARKS
-    with urllib.request.urlopen(server, timeout=30) as response:
+    with urllib.request.urlopen(server.url, timeout=30) as response:
         page = response.read().decode()
     assert "fourdface annotate" in page and "/static/app.js" in page
+    assert f'<meta name="fourdface-token" content="{server.token}">' in page
     open_new = json.dumps({"dataset": "psych", "sequence": NEW, "frame": 0})
-    status, answer = _call(server + "api/save", open_new.encode())
+    status, answer = _call(server, "api/save", open_new.encode())
     assert status == 400 and "expected 28 landmarks" in answer["error"]
-    status, answer = _call(server + "api/pick", b"{not json")
+    status, answer = _call(server, "api/pick", b"{not json")
     assert status == 400 and "bad request to /api/pick" in answer["error"]
-    status, answer = _call(server + "api/render", json.dumps({"dataset": "x"}).encode())
+    status, answer = _call(server, "api/render", json.dumps({"dataset": "x"}).encode())
     assert status == 400 and "no sequence x/" in answer["error"]
-    status, answer = _call(server + "api/nothing")
+    status, answer = _call(server, "api/nothing")
     assert status == 404
 
 
@@ -297,8 +318,9 @@ def _project(mesh, point: np.ndarray) -> np.ndarray:
 
 
 def test_annotate_a_sequence_in_the_browser(data_root, server, browser) -> None:
-    browser.get(server)
+    browser.get(server.url)  # the URL the server printed, with its token
     _wait(browser, "document.querySelectorAll('#sequences tbody tr').length == 2")
+    assert browser.current_url == server.base  # the page took the token out of the URL
     rows = browser.find_elements("css selector", "#sequences tbody tr")
     status = {
         r.find_elements("tag name", "td")[0].text: r.find_elements("tag name", "td")[2].text
@@ -390,7 +412,7 @@ def test_annotate_a_sequence_in_the_browser(data_root, server, browser) -> None:
     # and the list now says so
     _wait(browser, "document.querySelectorAll('#sequences tbody tr td.annotated').length == 2")
 
-    # reopening resumes from the file
+    # reopening resumes from the file (the page at / again: the cookie holds the token)
     browser.refresh()
     _wait(browser, "document.querySelectorAll('#sequences tbody tr').length == 2")
     browser.find_elements("css selector", "#sequences tbody tr")[1].click()
@@ -402,3 +424,90 @@ def test_annotate_a_sequence_in_the_browser(data_root, server, browser) -> None:
     print(f"\nbrowser round trip per view change: median {np.median(ms):.0f} ms over {len(ms)}")
     assert np.median(ms) < 1000.0
     target.unlink()
+
+
+def _serve_page(html: str):
+    """A second origin on the loopback (another port): a stdlib server of one page."""
+    import http.server
+    import threading
+
+    class Page(http.server.BaseHTTPRequestHandler):
+        def do_GET(self) -> None:
+            body = html.encode()
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html; charset=utf-8")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, *args) -> None:
+            pass
+
+    httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), Page)
+    threading.Thread(target=httpd.serve_forever, daemon=True).start()
+    return httpd
+
+
+def test_another_page_in_the_browser_cannot_save(data_root, server, browser) -> None:
+    """Issue #22: a page of another origin, in the browser that holds the tool's cookie,
+    sends what it can (a no-cors text/plain POST, a POST with a guessed token header, a
+    text/plain form): none of it reaches the file, and it cannot read the API."""
+    target = annotation_path(data_root, AnnotationSession(data_root).sequence("psych", ANNOTATED))
+    before = target.read_bytes()
+    frames, points, _ = read_landmark_track(target)
+    body = json.dumps(
+        {
+            "dataset": "psych",
+            "sequence": ANNOTATED,
+            "frame": int(frames[0]),
+            "points": (points[0] + 1.0).tolist(),
+        }
+    )
+    browser.get(server.url)  # the annotator has the tool open: its cookie is set
+    _wait(browser, "document.querySelectorAll('#sequences tbody tr').length == 2")
+    attacker = _serve_page(
+        f"""<!doctype html><html><body>
+<form id="form" method="POST" action="{server.base}api/save" enctype="text/plain">
+<input name='{body[:-1]}, "x": "' value='"}}'></form>
+<script>
+const body = {json.dumps(body)};
+window.results = {{}};
+(async () => {{
+  try {{
+    await fetch("{server.base}api/save", {{method: "POST", mode: "no-cors",
+      credentials: "include", headers: {{"Content-Type": "text/plain"}}, body}});
+    window.results.simple = "sent";
+  }} catch (err) {{ window.results.simple = "error"; }}
+  try {{
+    const r = await fetch("{server.base}api/save", {{method: "POST", credentials: "include",
+      headers: {{"Content-Type": "application/json", "X-FourDFace-Token": "guess"}}, body}});
+    window.results.preflighted = "status " + r.status;
+  }} catch (err) {{ window.results.preflighted = "blocked"; }}
+  try {{
+    const r = await fetch("{server.base}api/sequences", {{credentials: "include"}});
+    window.results.read = await r.text();
+  }} catch (err) {{ window.results.read = "blocked"; }}
+  window.results.done = true;
+}})();
+</script></body></html>"""
+    )
+    try:
+        browser.get(f"http://127.0.0.1:{attacker.server_address[1]}/")
+        from selenium.webdriver.support.ui import WebDriverWait
+
+        results = WebDriverWait(browser, 30).until(
+            lambda d: d.execute_script(
+                "return window.results && window.results.done && window.results"
+            )
+        )
+        assert results["simple"] == "sent"  # it went out (opaque answer) ...
+        assert results["preflighted"] == "blocked"  # the preflight is refused
+        assert results["read"] == "blocked"  # no CORS headers: nothing to read
+        assert target.read_bytes() == before  # ... and changed nothing
+        browser.find_element("id", "form").submit()  # a form: the browser shows the refusal
+        WebDriverWait(browser, 30).until(lambda d: "refused" in d.page_source)
+        assert "refused" in browser.find_element("tag name", "body").text
+        assert target.read_bytes() == before
+    finally:
+        attacker.shutdown()
+        attacker.server_close()

@@ -25,6 +25,15 @@ const app = {
 
 const $ = (id) => document.getElementById(id);
 
+// The session's token (the server writes it into the page it serves for the printed
+// ?token= URL or the cookie that URL set): every API call sends it in this header.
+const TOKEN_HEADER = "X-FourDFace-Token";
+const TOKEN = document.querySelector('meta[name="fourdface-token"]')?.content ?? "";
+if (new URLSearchParams(window.location.search).has("token")) {
+  // keep the token out of the address bar and the history (the cookie reopens the page)
+  window.history.replaceState(null, "", window.location.pathname);
+}
+
 function setStatus(text, error = false) {
   const el = $("status");
   el.textContent = text;
@@ -34,12 +43,13 @@ function setStatus(text, error = false) {
 async function api(path, body) {
   app.busy += 1;
   try {
-    const options = body === undefined ? {} : {
+    const headers = { [TOKEN_HEADER]: TOKEN };
+    const options = body === undefined ? { headers } : {
       method: "POST",
-      headers: { "Content-Type": "application/json" },
+      headers: { ...headers, "Content-Type": "application/json" },
       body: JSON.stringify(body),
     };
-    const response = await fetch(path, options);
+    const response = await fetch(path, { ...options, credentials: "same-origin" });
     const data = await response.json();
     if (!response.ok) throw new Error(data.error || response.statusText);
     return data;
