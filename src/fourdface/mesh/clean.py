@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from fourdface.errors import CaptureFormatError
 from fourdface.io.obj import CaptureMesh
 from fourdface.mesh.holes import HOLE_FILLING, uv_perimeter_threshold
 from fourdface.mesh.repair import Repairer
@@ -24,6 +25,27 @@ from fourdface.mesh.topology import MeshTopology
 
 MAX_ITERATIONS = 200
 """Repair iterations before cleaning gives up (``qc["converged"]`` is then False)."""
+
+_REMOVALS = {
+    "degenerate_faces_removed": "degenerate faces",
+    "duplicate_faces_removed": "duplicate faces",
+    "small_component_faces_removed": "faces of small components (4.3.1)",
+    "non_manifold_edges_repaired": "non-manifold edges repaired (4.3.2)",
+    "non_manifold_vertices_repaired": "non-manifold vertices repaired (4.3.3)",
+    "pinched_hole_vertices_removed": "pinched hole vertices (4.4.3)",
+    "dangling_hole_vertices_removed": "dangling hole vertices",
+    "hole_faces_removed": "faces on holes (4.4.2)",
+}
+
+
+class CleaningError(CaptureFormatError):
+    """A frame cannot be cleaned: no face survives the repairs of thesis 4.3-4.4.
+
+    A :class:`~fourdface.errors.CaptureFormatError` (so also a
+    :class:`~fourdface.errors.FourDFaceError` and a ``ValueError``): the message names the
+    file (:attr:`CaptureMesh.source`) and says what removed the faces. A pipeline records
+    the frame as failed and replaces it (thesis 4.7).
+    """
 
 
 @dataclass(eq=False)
@@ -103,10 +125,22 @@ def clean_frame(
     -------
     CleanedFrame
 
+    Notes
+    -----
+    The result is the largest component (components joined through shared vertices):
+    the one with the most faces; on a tie, the one of larger surface area; on a tie of
+    both (two copies of one object), the one whose first vertex comes first in the file.
+    ``qc["largest_component_ties"]`` counts the other components tied on faces (present
+    only when there is a tie).
+
     Raises
     ------
+    CleaningError
+        No face survives cleaning (for example two objects joined at one vertex only, or
+        single triangles meeting at corners: every face is on a repaired non-manifold
+        vertex or on the hole it leaves).
     ValueError
-        Unknown ``hole_filling``, or no face survives cleaning.
+        Unknown ``hole_filling``.
     """
     if hole_filling not in HOLE_FILLING:
         raise ValueError(f"hole_filling must be one of {HOLE_FILLING}, got {hole_filling!r}")
@@ -124,7 +158,7 @@ def clean_frame(
     repairer.protect_original_boundaries()
     iterations, converged = _repair_until_clean(repairer, max_iterations)
     if len(structures.faces) == 0:
-        raise ValueError("no face survives cleaning")
+        raise CleaningError(mesh.source, _nothing_left(mesh, repairer.qc))
     topology = MeshTopology(structures.faces, structures.n_vertices)
     if repairer.keep_largest_component(topology):
         topology = MeshTopology(structures.faces, structures.n_vertices)
@@ -175,3 +209,13 @@ def _repair_until_clean(repairer: Repairer, max_iterations: int) -> tuple[int, b
         else:
             return iteration, True
     return max_iterations, False
+
+
+def _nothing_left(mesh: CaptureMesh, qc: dict[str, Any]) -> str:
+    """Why no face survived: the input's size and the removals that took its faces."""
+    steps = [f"{qc[key]} {what}" for key, what in _REMOVALS.items() if qc.get(key)]
+    return (
+        f"no face survives cleaning: all {len(mesh.faces)} faces were removed "
+        f"({', '.join(steps) or 'nothing repaired'}); a mesh whose pieces meet only at "
+        "single vertices or whose faces all lie on repaired issues cannot be cleaned"
+    )

@@ -12,6 +12,12 @@ thesis's hole cases map onto this as follows:
 - pinched holes (4.4.3): a hole vertex with more than two boundary edges is a
   non-manifold vertex joining two holes; it is removed like one (:func:`pinch_vertices`)
   and the merged hole is traced again;
+- dangling boundaries: a hole vertex with one boundary edge (or any odd number) also lies
+  on a non-manifold edge that a later repair round has not reached yet, so its hole is
+  not a closed loop (a single boundary edge between two such vertices, a chain ending at
+  one); it is removed like a pinch vertex (:func:`dangling_vertices`) and the merged hole
+  is traced again. :func:`trace_loop` itself never fails: it returns None for anything
+  but one closed loop;
 - disconnected vertices (4.4.4): neighbour-list vertices that lie on the boundary but not
   on the hole are never part of it, because a hole is traced along boundary edges, not
   assembled from the neighbour list.
@@ -29,7 +35,7 @@ import numpy.typing as npt
 from scipy import sparse
 from scipy.sparse.csgraph import connected_components
 
-from fourdface.mesh.intersect import new_faces_intersect
+from fourdface.mesh.intersect import FaceIndex, new_faces_intersect
 from fourdface.mesh.structures import KeptDuplicateStructures
 from fourdface.mesh.topology import ZERO_AREA_RTOL
 
@@ -54,6 +60,17 @@ def pinch_vertices(half_edges: npt.NDArray[np.int64], n: int) -> npt.NDArray[np.
     return np.flatnonzero(degree > 2)
 
 
+def dangling_vertices(half_edges: npt.NDArray[np.int64], n: int) -> npt.NDArray[np.int64]:
+    """Vertices with an odd number of boundary edges among ``half_edges (b, 2)``.
+
+    The faces at a vertex use each of its edges twice in all, so an odd number of
+    boundary edges means an odd number of edges with three or more faces there: the
+    vertex is on a non-manifold edge, and its boundary is no closed loop.
+    """
+    degree = np.bincount(half_edges.ravel(), minlength=n)
+    return np.flatnonzero(degree % 2 == 1)
+
+
 def faces_on_hole(
     faces: npt.NDArray[np.int64], hole_vertices: npt.NDArray[np.bool_]
 ) -> npt.NDArray[np.bool_]:
@@ -61,7 +78,7 @@ def faces_on_hole(
     return hole_vertices[faces].all(axis=1)
 
 
-def trace_loop(half_edges: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
+def trace_loop(half_edges: npt.NDArray[np.int64]) -> npt.NDArray[np.int64] | None:
     """The vertices of one closed boundary loop in the direction of its half-edges.
 
     Parameters
@@ -71,10 +88,18 @@ def trace_loop(half_edges: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
 
     Returns
     -------
-    numpy.ndarray
+    numpy.ndarray or None
         ``(b,)`` loop vertices, each loop side ``l[i] -> l[i + 1]`` a side of a face
-        (where the faces around the hole disagree, the majority's direction).
+        (where the faces around the hole disagree, the majority's direction); None when
+        the sides are not one closed loop (no side, a vertex on one side or on more than
+        two, a repeated side, or several loops): such a boundary is not a hole to fill.
     """
+    half_edges = np.asarray(half_edges, dtype=np.int64).reshape(-1, 2)
+    if len(half_edges) < 3 or (half_edges[:, 0] == half_edges[:, 1]).any():
+        return None
+    _, degree = np.unique(half_edges.ravel(), return_counts=True)
+    if (degree != 2).any():
+        return None
     neighbours: dict[int, list[int]] = {}
     for a, b in half_edges.tolist():
         neighbours.setdefault(a, []).append(b)
@@ -85,6 +110,8 @@ def trace_loop(half_edges: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
         loop.append(current)
         left, right = neighbours[current]
         previous, current = current, right if left == previous else left
+    if current != start or len(loop) != len(half_edges):
+        return None  # several loops, or sides repeated between two vertices
     loop_array = np.array(loop, dtype=np.int64)
     forward = set(zip(loop_array.tolist(), np.roll(loop_array, -1).tolist(), strict=True))
     agree = sum((a, b) in forward for a, b in half_edges.tolist())
@@ -99,6 +126,7 @@ def fill_hole(
     *,
     method: str = "anchor",
     reject_self_intersecting: bool = True,
+    index: FaceIndex | None = None,
 ) -> tuple[npt.NDArray[np.int64] | None, str]:
     """Triangulate a hole with its own vertices, trying ``method`` and then the other.
 
@@ -116,6 +144,9 @@ def fill_hole(
         One of :data:`HOLE_FILLING`.
     reject_self_intersecting
         Reject fills whose new faces cross the mesh near the hole or each other.
+    index
+        A :class:`~fourdface.mesh.intersect.FaceIndex` of ``positions`` and ``faces``
+        for the self-intersection tests (built here, once, when None and needed).
 
     Returns
     -------
@@ -136,8 +167,11 @@ def fill_hole(
         for new_faces in candidates:
             if new_faces is None:
                 continue
-            if reject_self_intersecting and new_faces_intersect(positions, faces, new_faces):
-                continue
+            if reject_self_intersecting:
+                if index is None:
+                    index = FaceIndex(positions, faces)
+                if new_faces_intersect(positions, faces, new_faces, index):
+                    continue
             return new_faces, name
     return None, "none"
 

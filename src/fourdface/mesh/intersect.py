@@ -1,12 +1,25 @@
-"""Triangle-triangle intersection tests, vectorised, for rejecting hole fills (4.1.4)."""
+"""Triangle-triangle intersection tests, vectorised, for rejecting hole fills (4.1.4).
+
+A fill's faces are tested against the mesh faces near them only. Which faces are near
+comes from a :class:`FaceIndex`, a k-d tree of the faces' bounding-box centres built once
+per repair round (the faces do not change while one round's holes are filled), so one
+test costs time in the fill's neighbourhood, not in the size of the mesh.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
+from scipy.spatial import cKDTree
 
 EPSILON = 1e-9
 """Relative tolerance: contacts this close to an edge or corner do not count."""
+LARGE_FACE_FACTOR = 8.0
+"""Faces whose bounding box is more than this many times the median one's (half the
+longest box side) are not put in the tree but tested with every fill: one long face
+would otherwise widen every tree query to its size."""
+_SLACK = 1e-9
+"""Relative widening of tree queries against rounding; candidates are filtered exactly."""
 
 
 def triangle_pairs_intersect(
@@ -54,17 +67,91 @@ def _edges_pierce(
     return hit
 
 
+class FaceIndex:
+    """The faces of a mesh, indexed by position for :func:`new_faces_intersect`.
+
+    Each face's axis-aligned bounding box is stored; the boxes' centres go in a k-d tree
+    (maximum norm), except those of the few large faces (:data:`LARGE_FACE_FACTOR`),
+    which are candidates of every query. Build one per repair round: its cost is that of
+    sorting the faces once; a query then costs time in the queried neighbourhood.
+
+    Parameters
+    ----------
+    positions
+        ``(k, 3)`` vertex positions.
+    faces
+        ``(f, 3)`` the mesh's faces.
+
+    Attributes
+    ----------
+    candidates
+        Number of (new face, mesh face) candidate pairs the tree queries have returned so
+        far: the work of the tests, which depends on the fills' neighbourhoods only.
+    """
+
+    def __init__(self, positions: npt.NDArray[np.float64], faces: npt.NDArray[np.int64]) -> None:
+        self.positions = positions
+        self.faces = faces
+        corners = positions[faces]
+        self.low = corners.min(axis=1)
+        self.high = corners.max(axis=1)
+        centre = 0.5 * (self.low + self.high)
+        half = 0.5 * (self.high - self.low).max(axis=1)
+        limit = LARGE_FACE_FACTOR * float(np.median(half)) if len(half) else 0.0
+        large = half > limit
+        self.large = np.flatnonzero(large)
+        self.small = np.flatnonzero(~large)
+        self.reach = float(half[self.small].max(initial=0.0))
+        self.tree = cKDTree(centre[self.small]) if len(self.small) else None
+        self.candidates = 0
+
+    def near(
+        self, low: npt.NDArray[np.float64], high: npt.NDArray[np.float64]
+    ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
+        """Pairs (query box, face) whose boxes overlap.
+
+        Parameters
+        ----------
+        low, high
+            ``(q, 3)`` corners of the query boxes.
+
+        Returns
+        -------
+        query, face
+            ``(p,)`` each: box ``query[i]`` overlaps the box of mesh face ``face[i]``.
+        """
+        q = len(low)
+        queries, found = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
+        if self.tree is not None and q:
+            centre = 0.5 * (low + high)
+            radius = 0.5 * (high - low).max(axis=1) + self.reach
+            radius = radius * (1.0 + _SLACK) + _SLACK * (1.0 + np.abs(centre).max(axis=1))
+            hits = self.tree.query_ball_point(centre, radius, p=np.inf)
+            counts = np.fromiter((len(h) for h in hits), dtype=np.int64, count=q)
+            if counts.sum():
+                queries.append(np.repeat(np.arange(q), counts))
+                found.append(self.small[np.concatenate([h for h in hits if h]).astype(np.int64)])
+        if len(self.large) and q:
+            queries.append(np.repeat(np.arange(q), len(self.large)))
+            found.append(np.tile(self.large, q))
+        query, face = np.concatenate(queries), np.concatenate(found)
+        self.candidates += len(face)
+        overlap = np.all((low[query] <= self.high[face]) & (self.low[face] <= high[query]), axis=1)
+        return query[overlap], face[overlap]
+
+
 def new_faces_intersect(
     positions: npt.NDArray[np.float64],
     faces: npt.NDArray[np.int64],
     new_faces: npt.NDArray[np.int64],
+    index: FaceIndex | None = None,
 ) -> bool:
     """Whether new faces cross the mesh near them or each other.
 
     Only faces with a vertex in the new faces' bounding box, enlarged on every side by
     their longest side, are tested (a face reaching into the box from farther away would
-    need a longer side), and pairs sharing a vertex are skipped (they meet there by
-    construction).
+    need a longer side), only pairs whose bounding boxes overlap can cross, and pairs
+    sharing a vertex are skipped (they meet there by construction).
 
     Parameters
     ----------
@@ -74,21 +161,29 @@ def new_faces_intersect(
         ``(f, 3)`` the mesh's faces.
     new_faces
         ``(q, 3)`` the faces of a fill.
+    index
+        A :class:`FaceIndex` of ``positions`` and ``faces`` (built here when None; pass
+        one to test several fills of one round).
     """
+    if index is None:
+        index = FaceIndex(positions, faces)
     corners = positions[new_faces]
     pad = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max()
     lo, hi = corners.min(axis=(0, 1)) - pad, corners.max(axis=(0, 1)) + pad
-    inside = np.all((positions >= lo) & (positions <= hi), axis=1)
-    near = inside[faces].any(axis=1)
-    others = np.concatenate([faces[near], new_faces])
-    a, b = positions[new_faces], positions[others]
-    # only pairs whose bounding boxes overlap can cross
+    low, high = corners.min(axis=1), corners.max(axis=1)
+    # the fill against the mesh: faces with a vertex in the enlarged box, boxes overlapping
+    i, j = index.near(low, high)
+    inside = np.all((positions[faces[j]] >= lo) & (positions[faces[j]] <= hi), axis=2)
+    keep = inside.any(axis=1)
+    i, others = i[keep], faces[j[keep]]
+    # the fill against itself
     overlap = np.all(
-        (a.min(axis=1)[:, None] <= b.max(axis=1)[None])
-        & (b.min(axis=1)[None] <= a.max(axis=1)[:, None]),
+        (low[:, None] <= high[None]) & (low[None] <= high[:, None]),
         axis=2,
     )
-    i, j = np.nonzero(overlap)
-    shares = (new_faces[i][:, :, None] == others[j][:, None, :]).any(axis=(1, 2))
-    i, j = i[~shares], j[~shares]
-    return bool(triangle_pairs_intersect(a[i], b[j]).any())
+    a, b = np.nonzero(overlap)
+    i = np.concatenate([i, a])
+    others = np.concatenate([others, new_faces[b]])
+    shares = (new_faces[i][:, :, None] == others[:, None, :]).any(axis=(1, 2))
+    i, others = i[~shares], others[~shares]
+    return bool(triangle_pairs_intersect(positions[new_faces[i]], positions[others]).any())

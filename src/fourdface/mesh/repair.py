@@ -22,11 +22,13 @@ from scipy import sparse
 from fourdface.mesh.holes import (
     boundary_components,
     choose_new_face_uv,
+    dangling_vertices,
     faces_on_hole,
     fill_hole,
     pinch_vertices,
     trace_loop,
 )
+from fourdface.mesh.intersect import FaceIndex
 from fourdface.mesh.structures import KeptDuplicateStructures
 from fourdface.mesh.topology import MeshTopology, degenerate_faces, duplicate_faces
 
@@ -120,6 +122,10 @@ class Repairer:
     def keep_largest_component(self, topology: MeshTopology) -> bool:
         """Delete every component but the largest (those the fraction left are counted).
 
+        The largest has the most faces; on a tie, the larger surface area; on a tie of
+        both, the smallest input ``v`` line (it comes first in the file). Ties on faces
+        are counted in ``qc["largest_component_ties"]``.
+
         Returns
         -------
         bool
@@ -130,7 +136,20 @@ class Repairer:
         size = np.bincount(label)
         if np.count_nonzero(size) < 2:
             return False
-        other = (size > 0) & (np.arange(len(size)) != np.argmax(size))
+        largest = int(np.argmax(size))
+        tied = np.flatnonzero(size == size[largest])
+        if len(tied) > 1:
+            self.qc["largest_component_ties"] += len(tied) - 1
+            corners = s.vertices[s.faces]
+            doubled = np.linalg.norm(
+                np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
+            )
+            area = np.bincount(label, weights=doubled, minlength=len(size))[tied]
+            first = np.full(len(size), np.iinfo(np.int64).max)
+            np.minimum.at(first, label, s.source_vertex[s.faces].min(axis=1))
+            # most area first, then the earliest v line (lexsort: last key is primary)
+            largest = int(tied[np.lexsort((first[tied], -area))[0]])
+        other = (size > 0) & (np.arange(len(size)) != largest)
         self.qc["large_components_removed"] += int(other.sum())
         s.remove(faces=other[label])
         used = np.zeros(s.n_vertices, dtype=bool)
@@ -237,6 +256,10 @@ class Repairer:
     def fill_created_holes(self, touched: npt.NDArray[np.bool_]) -> None:
         """Fix the hole issues of 4.4.2-4.4.3 around ``touched`` vertices, then fill.
 
+        Vertices with more than two boundary edges (pinches) and with an odd number
+        (dangling: on a non-manifold edge not repaired yet) are removed with their faces;
+        faces with every vertex on the hole are deleted; what remains is closed loops.
+
         Parameters
         ----------
         touched
@@ -249,6 +272,7 @@ class Repairer:
             if len(half_edges) == 0:
                 return
             pinch = pinch_vertices(half_edges, s.n_vertices)
+            dangling = dangling_vertices(half_edges, s.n_vertices)
             on_hole = np.zeros(s.n_vertices, dtype=bool)
             on_hole[half_edges.ravel()] = True
             with_faces = faces_on_hole(s.faces, on_hole)
@@ -256,6 +280,10 @@ class Repairer:
                 self.qc["pinched_hole_vertices_removed"] += len(pinch)
                 touched |= self._neighbour_list(pinch)
                 touched = _shift_mask(touched, s.remove(vertices=pinch), s.n_vertices)
+            elif len(dangling):
+                self.qc["dangling_hole_vertices_removed"] += len(dangling)
+                touched |= self._neighbour_list(dangling)
+                touched = _shift_mask(touched, s.remove(vertices=dangling), s.n_vertices)
             elif with_faces.any():
                 self.qc["hole_faces_removed"] += int(with_faces.sum())
                 s.remove(faces=with_faces)
@@ -300,15 +328,21 @@ class Repairer:
         """Fill every traced loop (4.4.5) and give the new faces their uv (4.4.6).
 
         The loops belong to repairs apart from each other, so each fill is tested for
-        self-intersection against the mesh without the other loops' new faces.
+        self-intersection against the mesh without the other loops' new faces: the mesh
+        does not change until every loop is filled, so one spatial index of its faces
+        (built at the first test) serves the whole round.
         """
         s = self.s
         edge_keys = topology.edges[:, 0] * np.int64(s.n_vertices) + topology.edges[:, 1]
+        index: FaceIndex | None = None
         new = []
         for label in np.unique(component).tolist():
             loop = trace_loop(half_edges[component == label])
-            if len(loop) < 3:
+            if loop is None:  # not one closed loop: left for a later round to reach
+                self.qc["holes_left_open"] += 1
                 continue
+            if index is None and self.reject_self_intersecting:
+                index = FaceIndex(s.vertices, s.faces)
             faces, method = fill_hole(
                 loop,
                 s.vertices,
@@ -316,6 +350,7 @@ class Repairer:
                 edge_keys,
                 method=self.hole_filling,
                 reject_self_intersecting=self.reject_self_intersecting,
+                index=index,
             )
             if faces is None:
                 self.qc["holes_left_open"] += 1
