@@ -105,8 +105,6 @@ def preprocess_frame(
     if not cleaned.qc["converged"]:
         raise PreprocessError(f"{raw}: cleaning did not converge ({cleaned.qc})")
     cleaned_s = time.perf_counter() - start
-    if why is not None and flatten:
-        log.warning("%s: no UTM was made: %s; the geometry was cleaned and flattened", raw, why)
     if not flatten:
         out, flipped, degenerate = _unflattened(mesh, cleaned, atlas is not None), 0, 0
     else:
@@ -141,6 +139,8 @@ def preprocess_frame(
         )
     Path(out_obj).parent.mkdir(parents=True, exist_ok=True)
     write_obj(out, out_obj, texture_format="png" if flatten and out.texture is not None else None)
+    if why is not None and flatten:
+        log.warning("%s: no UTM was made: %s; the geometry was cleaned and flattened", raw, why)
     counts = count_topology(out)
     record: dict[str, Any] = {k: v for k, v in cleaned.qc.items() if k != "converged"}
     record.update(
@@ -207,7 +207,7 @@ def _naming(raw: Path, what: str) -> Iterator[None]:
     """Re-raise a library error of a stage that does not know the file as one naming it."""
     try:
         yield
-    except (FourDFaceError, ValueError) as error:
+    except FourDFaceError as error:
         if isinstance(error, CaptureFormatError) and error.path is not None:
             raise
         if isinstance(error, PreprocessError) or str(raw) in str(error):
