@@ -209,18 +209,44 @@ def test_cli_clean_missing_texture_and_explicit_utm_size(tmp_path: Path, capsys)
     assert err.count("\n") == 1 and f"error: {raw}: a UTM was asked for" in err
 
 
-def test_clean_counts_the_faces_without_uv(tmp_path: Path, config: dict) -> None:
-    text = grid_obj(head="mtllib frame.mtl")
-    lines = text.splitlines()
+def test_faces_without_uv_are_counted_and_have_no_texture(tmp_path: Path, config: dict) -> None:
+    lines = grid_obj(head="mtllib frame.mtl").splitlines()
     first_face = next(i for i, line in enumerate(lines) if line.startswith("f "))
     for i in range(first_face, first_face + 10):  # one group of ten faces without vt
         lines[i] = " ".join(token.split("/")[0] for token in lines[i].split())
     raw = textured_frame(tmp_path / "raw", "\n".join(lines) + "\n")
-    assert read_obj(raw).face_missing_vt.sum() == 10
+    raw_mesh = read_obj(raw)
+    assert raw_mesh.face_missing_vt.sum() == 10
     qc = preprocess_frame(raw, tmp_path / "out.obj", clean=config["clean"], utm=config["utm"])
     assert qc["faces_without_uv"] == 10
     assert qc["utm_px"] == config["utm"]["size"]
-    assert read_obj(tmp_path / "out.obj").texture.shape[:2] == (qc["utm_px"],) * 2
+    cleaned = read_obj(tmp_path / "out.obj")
+    assert cleaned.texture.shape[:2] == (qc["utm_px"],) * 2
+    bare = {centroid(raw_mesh, f) for f in np.flatnonzero(raw_mesh.face_missing_vt)}
+    is_bare = np.array([centroid(cleaned, f) in bare for f in range(len(cleaned.faces))])
+    assert is_bare.sum() == 10
+    size = qc["utm_px"]
+    uv = cleaned.corner_uv.mean(axis=1)
+    colour = cleaned.texture[((1 - uv[:, 1]) * size).astype(int), (uv[:, 0] * size).astype(int)]
+    assert (colour[is_bare] < 30).all() and (np.abs(colour[~is_bare] - 200.0) < 30).all()
+    # without flattening, the cleaned file keeps them without vt
+    out = tmp_path / "plain" / "frame.obj"
+    preprocess_frame(raw, out, clean=config["clean"], utm=config["utm"], flatten=False)
+    plain = read_obj(out)
+    bare = np.array(
+        [
+            centroid(plain, f) in {centroid(cleaned, g) for g in np.flatnonzero(is_bare)}
+            for f in range(len(plain.faces))
+        ]
+    )
+    assert np.array_equal(plain.face_missing_vt, bare)
+    textured_uv = raw_mesh.corner_uv[~raw_mesh.face_missing_vt].reshape(-1, 2)
+    assert np.array_equal(plain.texcoords, np.unique(textured_uv, axis=0))  # no mark left
+
+
+def centroid(mesh: CaptureMesh, face: int) -> tuple[float, ...]:
+    """The rounded 3D centroid of one face, to match faces across cleaning."""
+    return tuple(np.round(mesh.vertices[mesh.faces[face]].mean(axis=0), 9).tolist())
 
 
 def test_a_closed_surface_is_refused_by_name_or_cleaned_without_utm(
@@ -272,6 +298,14 @@ def test_cli_errors_are_one_line_naming_the_file(tmp_path: Path, capsys, monkeyp
     assert main(["clean", str(good), "-o", str(tmp_path / "o.obj")]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and str(good) in err and "RuntimeError: boom second line" in err
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise ValueError("a stage's own check")
+
+    monkeypatch.setattr(fourdface.preprocess, "clean_frame", refuse)
+    assert main(["clean", str(good), "-o", str(tmp_path / "o.obj")]) == 2
+    assert capsys.readouterr().err == f"fourdface clean: error: {good}: a stage's own check\n"
+    monkeypatch.setattr(fourdface.preprocess, "clean_frame", crash)
     monkeypatch.setenv("FOURDFACE_TRACEBACK", "1")
     with pytest.raises(RuntimeError):
         main(["clean", str(good), "-o", str(tmp_path / "o.obj")])

@@ -430,10 +430,11 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the process exit status.
 
-    Every error ends in one line on stderr, never a traceback: a bad input, configuration
-    or file system problem (the library's errors, which name the file, and ``OSError``)
-    exits with 2; an unexpected exception (a bug) exits with 1, naming the command's input
-    files. ``FOURDFACE_TRACEBACK=1`` re-raises unexpected exceptions.
+    Every error ends in one line on stderr, never a traceback. A bad input, configuration
+    or file (the library's errors, which name the file, ``OSError``, and a ``ValueError``
+    of a stage, prefixed with the command's input files) exits with 2; any other exception
+    (a bug) exits with 1, naming the input files. ``FOURDFACE_TRACEBACK=1`` re-raises those
+    two kinds with their traceback.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -443,19 +444,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     try:
         return func(args)
-    except FourDFaceError as exc:
-        print(f"fourdface {args.command}: error: {_one_line(exc)}", file=sys.stderr)
-        return 2
-    except OSError as exc:
+    except (FourDFaceError, OSError) as exc:
         print(f"fourdface {args.command}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except Exception as exc:
         if os.environ.get("FOURDFACE_TRACEBACK"):
             raise
-        files = ", ".join(str(v) for v in vars(args).values() if isinstance(v, Path)) or "-"
+        inputs = ", ".join(
+            str(value)
+            for key, value in vars(args).items()
+            if isinstance(value, Path) and key not in ("output", "out", "report")
+        )
+        if isinstance(exc, ValueError):
+            print(f"fourdface {args.command}: error: {inputs}: {_one_line(exc)}", file=sys.stderr)
+            return 2
         print(
-            f"fourdface {args.command}: internal error on {files}: {type(exc).__name__}: "
-            f"{_one_line(exc)} (a bug: please report it; FOURDFACE_TRACEBACK=1 shows where)",
+            f"fourdface {args.command}: internal error on {inputs or '-'}: "
+            f"{type(exc).__name__}: {_one_line(exc)} (a bug: please report it; "
+            "FOURDFACE_TRACEBACK=1 shows where)",
             file=sys.stderr,
         )
         return 1

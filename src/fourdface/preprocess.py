@@ -37,6 +37,10 @@ class PreprocessError(FourDFaceError):
     component, or its flattening is not an embedding)."""
 
 
+NO_UV = (-1.0, -1.0)
+"""Atlas uv that marks the corners of faces without texture coordinates during cleaning
+(outside the unit square, so no ``vt`` of a capture has it)."""
+
 CLOSED_SURFACE_HINT = (
     "the cleaned mesh is a closed surface (it has no boundary), and a closed surface cannot "
     "be flattened to a unified texture map; clean it without flattening (fourdface clean "
@@ -96,7 +100,7 @@ def preprocess_frame(
     mesh, atlas, why = _read_raw(raw, require_utm and flatten)
     with _naming(raw, "cleaning failed"):
         cleaned = clean_frame(
-            mesh,
+            _mark_missing_uv(mesh) if atlas is not None else mesh,
             small_component_fraction=clean["small_component_fraction"],
             uv_perimeter_threshold_scale=clean["uv_perimeter_threshold_scale"],
             hole_filling=clean["hole_filling"],
@@ -105,8 +109,11 @@ def preprocess_frame(
     if not cleaned.qc["converged"]:
         raise PreprocessError(f"{raw}: cleaning did not converge ({cleaned.qc})")
     cleaned_s = time.perf_counter() - start
+    no_uv = np.zeros(len(cleaned.faces), dtype=bool)
+    if atlas is not None and mesh.face_missing_vt is not None:
+        no_uv = (cleaned.atlas_corner_uv == NO_UV).all(axis=2).any(axis=1)
     if not flatten:
-        out, flipped, degenerate = _unflattened(mesh, cleaned, atlas is not None), 0, 0
+        out, flipped, degenerate = _unflattened(mesh, cleaned, atlas is not None, no_uv), 0, 0
     else:
         if not _has_boundary(cleaned.faces):
             raise CaptureFormatError(raw, CLOSED_SURFACE_HINT)
@@ -115,10 +122,11 @@ def preprocess_frame(
                 flat = parameterize(cleaned.vertices, cleaned.faces, weights=utm["weights"])
                 uv, image, flipped, degenerate = flat.uv, None, flat.flipped, flat.degenerate
             else:
+                corner_uv, atlas = _black_where_no_uv(cleaned.atlas_corner_uv, atlas, no_uv)
                 texture = make_utm(
                     cleaned.vertices,
                     cleaned.faces,
-                    cleaned.atlas_corner_uv,
+                    corner_uv,
                     atlas,
                     size=utm["size"],
                     weights=utm["weights"],
@@ -229,12 +237,64 @@ def _faces_without_uv(mesh: CaptureMesh) -> int:
     return 0 if mesh.face_missing_vt is None else int(mesh.face_missing_vt.sum())
 
 
-def _unflattened(mesh: CaptureMesh, cleaned: CleanedFrame, textured: bool) -> CaptureMesh:
-    """The cleaned mesh as it is: its atlas uv and the raw texture image, if any."""
-    if not textured:
+def _mark_missing_uv(mesh: CaptureMesh) -> CaptureMesh:
+    """``mesh`` with the corners of its faces without ``vt`` at uv :data:`NO_UV`, so that
+    cleaning carries the mark (new faces choose among their corners' uv, 4.4.6)."""
+    if mesh.face_missing_vt is None:
+        return mesh
+    face_texcoords = mesh.face_texcoords.copy()
+    face_texcoords[mesh.face_missing_vt] = len(mesh.texcoords)
+    return replace(
+        mesh,
+        texcoords=np.vstack([mesh.texcoords, NO_UV]),
+        face_texcoords=face_texcoords,
+        face_missing_vt=None,
+    )
+
+
+def _black_where_no_uv(
+    corner_uv: npt.NDArray[np.float64],
+    atlas: npt.NDArray[np.uint8],
+    no_uv: npt.NDArray[np.bool_],
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.uint8]]:
+    """Atlas uv and atlas with the ``no_uv`` faces mapped to two black columns added on
+    the atlas's right: faces without texture coordinates have no texture in the UTM.
+
+    Parameters
+    ----------
+    corner_uv
+        ``(f, 3, 2)`` atlas uv of the cleaned faces.
+    atlas
+        ``(H, W, 3) uint8``.
+    no_uv
+        ``(f,) bool``.
+    """
+    if not no_uv.any():
+        return corner_uv, atlas
+    width = atlas.shape[1]
+    padded = np.zeros((atlas.shape[0], width + 2, 3), dtype=np.uint8)
+    padded[:, :width] = atlas
+    uv = corner_uv * np.array([width / (width + 2), 1.0])
+    uv[no_uv] = ((width + 1) / (width + 2), 0.5)  # between the two black columns
+    return uv, padded
+
+
+def _unflattened(
+    mesh: CaptureMesh, cleaned: CleanedFrame, textured: bool, no_uv: npt.NDArray[np.bool_]
+) -> CaptureMesh:
+    """The cleaned mesh as it is: its atlas uv (none on ``no_uv`` faces) and the raw
+    texture image, if any."""
+    if not textured or no_uv.all():
         return CaptureMesh(cleaned.vertices, cleaned.faces)
-    out = cleaned.to_capture()
-    return replace(out, material=mesh.material or out.material, texture_path=mesh.texture_path)
+    corner_uv = cleaned.atlas_corner_uv.copy()
+    corner_uv[no_uv] = corner_uv[~no_uv][0, 0]  # a uv the file has; marked missing below
+    out = CaptureMesh.from_corner_uv(cleaned.vertices, cleaned.faces, corner_uv)
+    return replace(
+        out,
+        material=mesh.material or "atlas",
+        texture_path=mesh.texture_path,
+        face_missing_vt=no_uv,
+    )
 
 
 def preprocess_chunk(
