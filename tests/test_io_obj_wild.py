@@ -132,6 +132,8 @@ def test_capture_mesh_checks_the_missing_masks() -> None:
     )
     assert mesh.face_texcoords.tolist() == [[1, 1, 1], [0, 0, 0]]  # what a read file gives
     assert CaptureMesh(vertices, faces, face_missing_vt=[False, False]).face_missing_vt is None
+    nothing = CaptureMesh(vertices, faces, np.zeros((1, 2)), faces * 0, face_missing_vt=[1, 1])
+    assert nothing.face_texcoords is None and nothing.face_missing_vt is None
     with pytest.raises(ValueError, match="face_missing_vt must be"):
         CaptureMesh(vertices, faces, face_missing_vt=[True, False])
     with pytest.raises(ValueError, match="face_missing_vn must be"):
@@ -261,6 +263,9 @@ def test_a_closed_surface_is_refused_by_name_or_cleaned_without_utm(
     out = tmp_path / "closed" / "o.obj"
     assert main(["clean", str(raw), "-o", str(out), "--no-utm", "--preset", "tiny"]) == 0
     assert "not flattened (--no-utm)" in capsys.readouterr().out
+    with pytest.raises(SystemExit):  # a UTM size and no UTM contradict each other
+        main(["clean", str(raw), "-o", str(out), "--no-utm", "--utm-size", "32"])
+    assert "not allowed with argument" in capsys.readouterr().err
     cleaned = read_obj(out)
     assert len(cleaned.vertices) == 8 and len(cleaned.faces) == 12
     assert cleaned.face_texcoords is None

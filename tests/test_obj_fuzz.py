@@ -18,11 +18,23 @@ from hypothesis import strategies as st
 
 from fourdface.config import load_config
 from fourdface.errors import CaptureFormatError, FourDFaceError
-from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.preprocess import preprocess_frame
 
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck))
 CLEAN_FUZZ = settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
+
+ARRAYS = (
+    "vertices",
+    "faces",
+    "texcoords",
+    "face_texcoords",
+    "normals",
+    "face_normals",
+    "face_polygon",
+    "face_missing_vt",
+    "face_missing_vn",
+)
 
 LAYOUTS = ((False, False), (True, False), (False, True), (True, True))
 """Corner layouts (has vt, has vn)."""
@@ -156,6 +168,9 @@ def test_well_formed_files_are_read_exactly(
     assert same(mesh.face_missing_vn, obj.missing_vn)
     assert same(mesh.face_polygon, obj.face_polygon)
     assert mesh.texture is None
+    again = read_obj(write_obj(mesh, path.with_name("written.obj")))  # and written back exactly
+    for name in ARRAYS:
+        assert same(getattr(again, name), getattr(mesh, name)), name
 
 
 @st.composite

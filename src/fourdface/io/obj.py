@@ -388,12 +388,15 @@ def _missing(
     missing: npt.ArrayLike | None, faces: npt.NDArray[np.int64] | None
 ) -> tuple[npt.NDArray[np.bool_] | None, npt.NDArray[np.int64] | None]:
     """``(m,) bool`` mask of triangles without the ``faces`` index (None if none lacks it)
-    and ``faces`` with 0 in their rows, the value a read file gives them."""
+    and ``faces`` with 0 in their rows, the value a read file gives them (None where every
+    triangle lacks it, as a read file has no index then)."""
     if missing is None:
         return None, faces
     mask = np.ascontiguousarray(missing, dtype=bool)
     if not mask.any():
         return None, faces
+    if faces is not None and mask.shape == faces.shape[:1] and mask.all():
+        return None, None
     if faces is not None and mask.shape == faces.shape[:1] and faces[mask].any():
         faces = faces.copy()
         faces[mask] = 0
@@ -618,11 +621,13 @@ def _statements(text: str) -> tuple[list[str], list[int] | None]:
     return statements, numbers
 
 
-def _split_records(lines: list[str], numbers: list[int] | None, path: Path) -> dict[str, _Lines]:
+def _split_records(
+    statements: list[str], numbers: list[int] | None, path: Path
+) -> dict[str, _Lines]:
     """Sort OBJ statements (with their line numbers, None: 1, 2, ...) by record kind;
     ignored statements are dropped."""
     records = {key: _Lines() for key in _RECORDS}
-    for number, line in zip(numbers or range(1, len(lines) + 1), lines, strict=True):
+    for number, line in zip(numbers or range(1, len(statements) + 1), statements, strict=True):
         key, _, body = line.partition(" ")
         lines = records.get(key)
         if lines is None:
