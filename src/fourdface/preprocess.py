@@ -63,7 +63,8 @@ def preprocess_frame(
 
     A frame without a usable texture (no texture coordinates, or a missing MTL, material
     or image) is cleaned and flattened without a UTM; where it has texture coordinates or
-    names a material, one warning naming the file says that no UTM was made.
+    names a material, one warning naming the file says that no UTM was made. Faces
+    without texture coordinates in a textured frame are black in the UTM.
 
     Parameters
     ----------
