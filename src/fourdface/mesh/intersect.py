@@ -14,10 +14,11 @@ from scipy.spatial import cKDTree
 
 EPSILON = 1e-9
 """Relative tolerance: contacts this close to an edge or corner do not count."""
-LARGE_FACE_FACTOR = 8.0
-"""Faces whose bounding box is more than this many times the median one's (half the
-longest box side) are not put in the tree but tested with every fill: one long face
-would otherwise widen every tree query to its size."""
+SIZE_CLASS_RATIO = 2.0
+"""Faces are indexed in classes of box size (half the longest box side), each class's
+largest this many times its smallest (the first class: up to this many times the median
+face's): a query reaches as far as the largest face of each class, so one long face
+widens the queries of its own class only."""
 _SLACK = 1e-9
 """Relative widening of tree queries against rounding; candidates are filtered exactly."""
 
@@ -70,10 +71,10 @@ def _edges_pierce(
 class FaceIndex:
     """The faces of a mesh, indexed by position for :func:`new_faces_intersect`.
 
-    Each face's axis-aligned bounding box is stored; the boxes' centres go in a k-d tree
-    (maximum norm), except those of the few large faces (:data:`LARGE_FACE_FACTOR`),
-    which are candidates of every query. Build one per repair round: its cost is that of
-    sorting the faces once; a query then costs time in the queried neighbourhood.
+    Each face's axis-aligned bounding box is stored, and the boxes' centres go in k-d
+    trees (maximum norm), one per class of box size (:data:`SIZE_CLASS_RATIO`). Build one
+    per repair round: its cost is that of sorting the faces once; a query then costs time
+    in the queried neighbourhood.
 
     Parameters
     ----------
@@ -85,25 +86,35 @@ class FaceIndex:
     Attributes
     ----------
     candidates
-        Number of (new face, mesh face) candidate pairs the tree queries have returned so
+        Number of (query box, mesh face) candidate pairs the tree queries have returned so
         far: the work of the tests, which depends on the fills' neighbourhoods only.
     """
 
     def __init__(self, positions: npt.NDArray[np.float64], faces: npt.NDArray[np.int64]) -> None:
         self.positions = positions
         self.faces = faces
+        self.candidates = 0
         corners = positions[faces]
         self.low = corners.min(axis=1)
         self.high = corners.max(axis=1)
         centre = 0.5 * (self.low + self.high)
         half = 0.5 * (self.high - self.low).max(axis=1)
-        limit = LARGE_FACE_FACTOR * float(np.median(half)) if len(half) else 0.0
-        large = half > limit
-        self.large = np.flatnonzero(large)
-        self.small = np.flatnonzero(~large)
-        self.reach = float(half[self.small].max(initial=0.0))
-        self.tree = cKDTree(centre[self.small]) if len(self.small) else None
-        self.candidates = 0
+        self.classes: list[tuple[npt.NDArray[np.int64], float, cKDTree]] = []
+        if not len(faces):
+            return
+        order = np.argsort(half, kind="stable")
+        size = half[order]
+        bound = max(float(size[len(size) // 2]), 1e-300) * SIZE_CLASS_RATIO
+        start = 0
+        while start < len(order):
+            stop = int(np.searchsorted(size, bound, side="right"))
+            if stop == start:  # no face in this class: the next starts at the next face
+                bound = float(size[start]) * SIZE_CLASS_RATIO
+                continue
+            members = order[start:stop]
+            tree = cKDTree(centre[members], balanced_tree=False, compact_nodes=False)
+            self.classes.append((members, float(size[stop - 1]), tree))
+            start, bound = stop, bound * SIZE_CLASS_RATIO
 
     def near(
         self, low: npt.NDArray[np.float64], high: npt.NDArray[np.float64]
@@ -122,18 +133,16 @@ class FaceIndex:
         """
         q = len(low)
         queries, found = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
-        if self.tree is not None and q:
-            centre = 0.5 * (low + high)
-            radius = 0.5 * (high - low).max(axis=1) + self.reach
-            radius = radius * (1.0 + _SLACK) + _SLACK * (1.0 + np.abs(centre).max(axis=1))
-            hits = self.tree.query_ball_point(centre, radius, p=np.inf)
+        centre = 0.5 * (low + high)
+        half = 0.5 * (high - low).max(axis=1)
+        slack = _SLACK * (1.0 + np.abs(centre).max(axis=1, initial=0.0))
+        for members, reach, tree in self.classes if q else ():
+            radius = (half + reach) * (1.0 + _SLACK) + slack
+            hits = tree.query_ball_point(centre, radius, p=np.inf)
             counts = np.fromiter((len(h) for h in hits), dtype=np.int64, count=q)
             if counts.sum():
                 queries.append(np.repeat(np.arange(q), counts))
-                found.append(self.small[np.concatenate([h for h in hits if h]).astype(np.int64)])
-        if len(self.large) and q:
-            queries.append(np.repeat(np.arange(q), len(self.large)))
-            found.append(np.tile(self.large, q))
+                found.append(members[np.concatenate([h for h in hits if h]).astype(np.int64)])
         query, face = np.concatenate(queries), np.concatenate(found)
         self.candidates += len(face)
         overlap = np.all((low[query] <= self.high[face]) & (self.low[face] <= high[query]), axis=1)

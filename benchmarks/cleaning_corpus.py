@@ -1,0 +1,617 @@
+"""Robustness corpus of cleaning + flattening (issue #22): every defect kind, everywhere.
+
+Each *case* is one host mesh with defects of one kind of thesis 4.1-4.4 (or all kinds at
+once) injected at random places, rates and seeds by the synthetic generator's own
+placement code (:mod:`fourdface.synth.defects`, its planted effects unchanged), with the
+placement weight replaced by one of three:
+
+* ``random``: every vertex equally (the central face included);
+* ``holes``: vertices within a few rings of the host's own holes (eyes, mouth, nostrils,
+  the scan's gaps; every boundary loop but the outline);
+* ``seams``: vertices within a few rings of a texture seam (a position with several
+  ``v`` lines).
+
+Hosts:
+
+* ``meshmonk``: the real MeshMonk demo scan (``../shared/data/meshmonk/DemoFace_10K.obj``,
+  10,000 vertices, 18,324 faces, with its own 21 non-manifold vertices, 15 boundary loops
+  and 4 face components), re-exported as a 3dMD frame would be: three camera views
+  (left, centre, right), each face textured from the view facing it best (smoothed), one
+  ``v`` line per (vertex, view) pair in use (seam duplicates) and a 1024² three-view atlas;
+* ``meshmonk4``: the same scan subdivided once (midpoints, 4 faces per face: about
+  40,000 positions, 73,000 faces), the size of a thesis frame, re-exported the same way;
+* ``synthetic``: thesis-size synthetic frames (``thesis`` preset, 30,000 vertices, 2048²
+  atlas) captured *without* defects, one per seed, defects then injected per case.
+
+Every case is cleaned with :func:`fourdface.mesh.clean_frame` and flattened + rendered with
+:func:`fourdface.utm.make_utm` (``clean`` and ``utm`` sections of the ``thesis`` preset) on
+one core; PyMeshLab's repair-only chain (the one of ``benchmarks/cleaning.py``, no hole
+closing beyond 20 edges, no UTM) runs on the same mesh as a peer when ``pymeshlab`` is
+installed. A case *fails* when cleaning or flattening raises, cleaning does not converge,
+the cleaned mesh has a non-manifold edge or vertex or more than one component, or the map
+has a flipped or degenerate uv triangle. Run from the repository root::
+
+    python benchmarks/cleaning_corpus.py [--seeds 5] [--hosts meshmonk meshmonk4 synthetic]
+
+It prints one line per case and Markdown tables per host and kind and per host and
+placement. ``--hashes FILE`` writes a hash of every cleaned mesh (to compare two versions
+of the code byte for byte); ``--no-utm`` times cleaning only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import hashlib
+import json
+import os
+import platform
+import time
+import traceback
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import sparse
+
+from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.mesh import clean_frame, count_topology
+from fourdface.synth.defects import DEFECT_KINDS, DefectRates, _Editor
+
+MESHMONK = Path(__file__).resolve().parents[2] / "shared/data/meshmonk/DemoFace_10K.obj"
+HOSTS = ("meshmonk", "meshmonk4", "synthetic")
+PLACEMENTS = ("random", "holes", "seams")
+KINDS = (*DEFECT_KINDS, "all")
+RINGS = 4
+"""Rings around a hole or seam vertex that count as next to it."""
+VIEW_YAW_DEG = (-60.0, 0.0, 60.0)
+ATLAS_SIZE = 1024
+RATE = (1.0, 8.0)
+"""Range of the expected count of the one kind a case injects (uniform draw)."""
+ALL_SCALE = (0.5, 4.0)
+"""Range of the factor on the generator's default rates of a case with every kind."""
+
+
+# --------------------------------------------------------------------------- hosts
+
+
+@dataclass
+class Host:
+    """A clean 3dMD-style frame to inject defects into."""
+
+    name: str
+    mesh: CaptureMesh
+    canonical: np.ndarray
+
+
+def _face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    c = vertices[faces]
+    n = np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0])
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+
+
+def _face_adjacency(faces: np.ndarray) -> sparse.csr_matrix:
+    """Faces sharing an edge."""
+    m = len(faces)
+    sides = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), 1)
+    key = sides[:, 0] * (faces.max() + 1) + sides[:, 1]
+    owner = np.tile(np.arange(m), 3)
+    order = np.argsort(key, kind="stable")
+    same = key[order][1:] == key[order][:-1]
+    a, b = owner[order][:-1][same], owner[order][1:][same]
+    return sparse.coo_matrix((np.ones(2 * len(a)), (np.r_[a, b], np.r_[b, a])), (m, m)).tocsr()
+
+
+def reexport_3dmd(
+    vertices: np.ndarray, faces: np.ndarray, name: str, rng: np.random.Generator
+) -> Host:
+    """A mesh as a three-view 3dMD frame: seam duplicates, per-view atlas uv, an atlas."""
+    normals = _face_normals(vertices, faces)
+    front = normals.sum(axis=0)
+    up = np.array([0.0, 1.0, 0.0])
+    front = front - np.dot(front, up) * up
+    front /= np.linalg.norm(front)
+    right = np.cross(up, front)
+    yaw = np.deg2rad(VIEW_YAW_DEG)
+    directions = np.stack([np.cos(a) * front + np.sin(a) * right for a in yaw])
+    score = normals @ directions.T
+    labels = np.argmax(score, axis=1)
+    adjacency = _face_adjacency(faces)
+    degree = np.maximum(np.asarray(adjacency.sum(axis=1)), 1.0)
+    for _ in range(4):  # remove speckle: contiguous patches per view
+        onehot = np.eye(len(yaw))[labels]
+        labels = np.argmax(score + 0.8 * (adjacency @ onehot) / degree, axis=1)
+    n = len(vertices)
+    order = np.argsort(labels, kind="stable")
+    faces, labels = faces[order], labels[order]
+    keys, inverse = np.unique(labels[:, None] * n + faces, return_inverse=True)
+    view, vertex = keys // n, keys % n
+    lines = inverse.reshape(-1, 3)
+    uv = np.empty((len(keys), 2))
+    for k, direction in enumerate(directions):
+        mine = view == k
+        side = np.cross(up, direction)
+        p = vertices[vertex[mine]]
+        xy = np.stack([p @ side, p @ up], axis=1)
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        unit = (xy - lo) / np.maximum(hi - lo, 1e-9)
+        uv[mine, 0] = (k + 0.05 + 0.9 * unit[:, 0]) / len(yaw)
+        uv[mine, 1] = 0.1 + 0.8 * unit[:, 1]
+    y, x = np.mgrid[0:ATLAS_SIZE, 0:ATLAS_SIZE] / ATLAS_SIZE
+    atlas = np.stack(
+        [
+            128 + 100 * np.sin(23 * x + 3 * rng.random()),
+            128 + 100 * np.sin(17 * y + 3 * rng.random()),
+            128 + 100 * np.sin(11 * (x + y)),
+        ],
+        axis=2,
+    ).astype(np.uint8)
+    vertex_normals = np.zeros((n, 3))
+    np.add.at(vertex_normals, faces.ravel(), np.repeat(_face_normals(vertices, faces), 3, 0))
+    vertex_normals /= np.maximum(np.linalg.norm(vertex_normals, axis=1, keepdims=True), 1e-300)
+    mesh = CaptureMesh(
+        vertices=vertices[vertex],
+        faces=lines,
+        texcoords=uv,
+        face_texcoords=lines.copy(),
+        normals=vertex_normals[vertex],
+        face_normals=lines.copy(),
+        material="material0",
+        texture=atlas,
+    )
+    return Host(name, mesh, np.zeros((len(keys), 2)))
+
+
+def subdivide(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """One midpoint subdivision: every face into four, positions unmoved."""
+    n = len(vertices)
+    sides = np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2)
+    key = np.sort(sides, axis=1) @ np.array([n, 1])
+    unique, inverse = np.unique(key, return_inverse=True)
+    middle = 0.5 * (vertices[unique // n] + vertices[unique % n])
+    m = (n + inverse).reshape(-1, 3)  # m[:, k]: midpoint of side k (corner k to k + 1)
+    a, b, c = faces.T
+    new = np.concatenate(
+        [
+            np.stack([a, m[:, 0], m[:, 2]], 1),
+            np.stack([m[:, 0], b, m[:, 1]], 1),
+            np.stack([m[:, 2], m[:, 1], c], 1),
+            np.stack([m[:, 0], m[:, 1], m[:, 2]], 1),
+        ]
+    )
+    return np.concatenate([vertices, middle]), new
+
+
+def meshmonk_host(subdivisions: int = 0) -> Host:
+    """The MeshMonk demo scan re-exported as a three-view 3dMD frame."""
+    scan = read_obj(MESHMONK, load_texture=False)
+    vertices, faces = scan.vertices, scan.faces
+    for _ in range(subdivisions):
+        vertices, faces = subdivide(vertices, faces)
+    name = "meshmonk" if not subdivisions else f"meshmonk{4**subdivisions}"
+    return reexport_3dmd(vertices, faces, name, np.random.default_rng(subdivisions))
+
+
+def synthetic_host(seed: int) -> Host:
+    """A thesis-size synthetic frame of seed ``seed`` captured without defects."""
+    from fourdface.config import load_config
+    from fourdface.synth import face, generate, texture
+    from fourdface.synth.capture import capture_frame
+    from fourdface.synth.plan import plan_manifest, stream
+
+    config = load_config(preset="thesis")
+    config["seed"] = seed
+    synth = config["synth"]
+    seq = plan_manifest(config).select("psych")[0]
+    identity = face.identity_for(seq.subject, seed)
+    track = generate.expression_track(config, generate.sequence_scenario(config, seq))
+    k = (37 * seed) % seq.n_frames
+    expression = track.at(k)
+    raw = capture_frame(
+        lambda st: face.surface(identity, st, expression),
+        lambda st: texture.albedo(identity, st, expression),
+        lambda st: face.hole_mask(identity, st, expression),
+        stream(seed, seq.dataset, seq.sequence, "frame", str(k)),
+        n_vertices=synth["vertices"],
+        atlas_size=synth["atlas_size"],
+        views=synth["views"],
+        noise_mm=synth["noise_mm"],
+        defect_rates=None,
+    )
+    return Host(f"synthetic", raw.mesh, raw.canonical)
+
+
+# --------------------------------------------------------------------------- cases
+
+
+def _within_rings(ring: sparse.csr_matrix, seeds: np.ndarray, rings: int) -> np.ndarray:
+    near = seeds.copy()
+    for _ in range(rings):
+        near = near | (ring @ near.astype(np.float64) > 0)
+    return near
+
+
+def placement_weight(editor: _Editor, placement: str) -> np.ndarray:
+    """``(n_welded,)`` chance of a defect per welded vertex for a placement."""
+    n = editor.ring.shape[0]
+    if placement == "random":
+        return np.ones(n)
+    if placement == "holes":
+        edges = editor.boundary_edges
+        graph = sparse.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), (n, n))
+        label = sparse.csgraph.connected_components(graph, directed=False)[1][edges[:, 0]]
+        outline = np.argmax(np.bincount(label))
+        seeds = np.zeros(n, dtype=bool)
+        seeds[edges[label != outline].ravel()] = True
+    else:  # seams: positions with several v lines
+        seeds = np.bincount(editor.weld, minlength=n) > 1
+    return _within_rings(editor.ring, seeds, RINGS).astype(np.float64)
+
+
+def inject(
+    host: Host, kind: str, placement: str, rng: np.random.Generator
+) -> tuple[CaptureMesh, dict[str, int]]:
+    """The host with defects of ``kind`` (or ``"all"``) at ``placement`` places.
+
+    The placement loop of :func:`fourdface.synth.defects.inject_defects`, with the
+    generator's region weight (neck, chest, ears) replaced by the placement's.
+    """
+    if kind == "all":
+        scale = rng.uniform(*ALL_SCALE)
+        defaults = DefectRates()
+        rates = {k: scale * getattr(defaults, k) for k in DEFECT_KINDS}
+    else:
+        rates = {k: (rng.uniform(*RATE) if k == kind else 0.0) for k in DEFECT_KINDS}
+    editor = _Editor(host.mesh, host.canonical)
+    editor.weight = placement_weight(editor, placement)
+    editor.chest = editor.weight
+    place = {
+        "pinched_holes": editor.pinched_hole,
+        "holes_with_faces": editor.hole_with_faces,
+        "non_manifold_vertices": editor.bowtie,
+        "non_manifold_edges": editor.fin,
+        "degenerate_faces": editor.degenerate_face,
+        "small_components": editor.fragment,
+        "duplicate_faces": editor.duplicate_face,
+        "isolated_vertices": editor.isolated_vertex,
+    }
+    report = dict.fromkeys(DEFECT_KINDS, 0)
+    for name, make in place.items():
+        for _ in range(int(rng.poisson(rates[name]))):
+            report[name] += bool(any(make(rng) for _ in range(30)))
+    mesh, _ = editor.build(rng)
+    return mesh, report
+
+
+@dataclass
+class Case:
+    """One corpus case."""
+
+    host: str
+    kind: str
+    placement: str
+    seed: int
+    mesh: CaptureMesh
+    injected: dict[str, int]
+
+
+def cases(hosts: list[Host], seeds: list[int], kinds=KINDS, placements=PLACEMENTS) -> Iterator[Case]:
+    """Every (host, kind, placement, seed) case, defects drawn from its own stream."""
+    for host in hosts:
+        for seed in seeds:
+            for kind in kinds:
+                for placement in placements:
+                    digest = hashlib.sha256(f"{host.name}/{kind}/{placement}".encode()).digest()
+                    words = np.frombuffer(digest[:8], dtype=np.uint32).tolist()
+                    rng = np.random.default_rng(np.random.SeedSequence([seed, *words]))
+                    mesh, report = inject(host, kind, placement, rng)
+                    yield Case(host.name, kind, placement, seed, mesh, report)
+
+
+# --------------------------------------------------------------------------- running
+
+
+def mesh_hash(cleaned: Any) -> str:
+    """A hash of every array of a cleaned frame."""
+    digest = hashlib.sha256()
+    for array in (
+        cleaned.vertices,
+        cleaned.faces,
+        cleaned.source_vertex,
+        cleaned.atlas_corner_uv,
+        cleaned.corner_source_vertex,
+        cleaned.new_face,
+    ):
+        digest.update(np.ascontiguousarray(array).tobytes())
+    return digest.hexdigest()[:16]
+
+
+def run_case(case: Case, *, utm: str = "render") -> dict[str, Any]:
+    """Clean (and flatten: ``utm`` ``"render"``, ``"flatten"`` or ``"none"``) one case."""
+    from fourdface.config import load_config
+    from fourdface.utm import make_utm
+    from fourdface.utm.flatten import parameterize
+
+    config = load_config(preset="thesis")
+    clean = config["clean"]
+    row: dict[str, Any] = {"host": case.host, "kind": case.kind, "placement": case.placement}
+    row["seed"] = case.seed
+    row["injected"] = sum(case.injected.values())
+    distinct = len(np.unique(case.mesh.vertices, axis=0))
+    start = time.process_time()
+    try:
+        cleaned = clean_frame(
+            case.mesh,
+            small_component_fraction=clean["small_component_fraction"],
+            uv_perimeter_threshold_scale=clean["uv_perimeter_threshold_scale"],
+            hole_filling=clean["hole_filling"],
+            reject_self_intersecting_fills=clean["reject_self_intersecting_fills"],
+        )
+        row["clean_s"] = time.process_time() - start
+        flipped = 0
+        if utm == "render":
+            texture = make_utm(
+                cleaned.vertices,
+                cleaned.faces,
+                cleaned.atlas_corner_uv,
+                case.mesh.texture,
+                size=config["utm"]["size"],
+                weights=config["utm"]["weights"],
+            )
+            flipped = texture.flipped + texture.degenerate
+        elif utm == "flatten":
+            flat = parameterize(cleaned.vertices, cleaned.faces, weights=config["utm"]["weights"])
+            flipped = flat.flipped + flat.degenerate
+        row["total_s"] = time.process_time() - start
+        counts = count_topology(CaptureMesh(cleaned.vertices, cleaned.faces))
+        row.update(
+            kept=len(cleaned.vertices) / distinct,
+            nm=counts.non_manifold_edges + counts.non_manifold_vertices,
+            components=counts.components,
+            flips=flipped,
+            converged=bool(cleaned.qc["converged"]),
+            hash=mesh_hash(cleaned),
+            error="",
+        )
+        row["failed"] = bool(
+            not row["converged"] or row["nm"] or row["components"] != 1 or row["flips"]
+        )
+    except Exception as exc:  # a failed case is a result
+        row.update(failed=True, error=f"{type(exc).__name__}: {exc}"[:200], hash="")
+        row.setdefault("total_s", time.process_time() - start)
+        traceback.print_exc(limit=3)
+    return row
+
+
+def run_pymeshlab(mesh: CaptureMesh, fraction: float = 0.05) -> float | None:
+    """CPU seconds of PyMeshLab's repair-only chain on the mesh, or None without it."""
+    try:
+        import pymeshlab
+    except ImportError:
+        return None
+    ms = pymeshlab.MeshSet()
+    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=mesh.vertices, face_matrix=mesh.faces.astype(np.int32)))
+    start = time.process_time()
+    ms.meshing_remove_duplicate_vertices()
+    ms.meshing_remove_duplicate_faces()
+    ms.meshing_remove_null_faces()
+    ms.meshing_repair_non_manifold_edges()
+    ms.meshing_repair_non_manifold_vertices()
+    ms.meshing_remove_connected_component_by_face_number(
+        mincomponentsize=int(np.ceil(fraction * ms.current_mesh().face_number()))
+    )
+    ms.meshing_remove_unreferenced_vertices()
+    ms.meshing_close_holes(maxholesize=20)
+    return time.process_time() - start
+
+
+# --------------------------------------------------------------------------- thesis frames
+
+
+def thesis_frames(seed: int, n: int) -> Iterator[tuple[str, Any]]:
+    """``n`` thesis-size raw frames of seed ``seed`` as the workflow generates them
+    (defects at the generator's rates), spread over the psych sequences.
+
+    Yields ``(name, raw)``: ``raw`` a :class:`fourdface.synth.capture.RawFrame` whose mesh
+    went through an OBJ file and back (as the pipeline reads it; texture kept in memory).
+    """
+    import dataclasses
+    import tempfile
+
+    from fourdface.config import load_config
+    from fourdface.io.obj import write_obj
+    from fourdface.synth import face, generate, texture
+    from fourdface.synth.capture import capture_frame
+    from fourdface.synth.plan import plan_manifest, stream
+
+    config = load_config(preset="thesis")
+    config["seed"] = seed
+    synth = config["synth"]
+    sequences = plan_manifest(config).select("psych")
+    tracks: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(n):
+            seq = sequences[i % len(sequences)]
+            if seq.sequence not in tracks:
+                identity = face.identity_for(seq.subject, seed)
+                scenario = generate.sequence_scenario(config, seq)
+                tracks[seq.sequence] = (identity, generate.expression_track(config, scenario))
+            identity, track = tracks[seq.sequence]
+            k = (i // len(sequences) * 7919 + 13 * i) % seq.n_frames
+            expression = track.at(k)
+            raw = capture_frame(
+                lambda st, e=expression, d=identity: face.surface(d, st, e),
+                lambda st, e=expression, d=identity: texture.albedo(d, st, e),
+                lambda st, e=expression, d=identity: face.hole_mask(d, st, e),
+                stream(seed, seq.dataset, seq.sequence, "frame", str(k)),
+                n_vertices=synth["vertices"],
+                atlas_size=synth["atlas_size"],
+                views=synth["views"],
+                noise_mm=synth["noise_mm"],
+                defect_rates=DefectRates(**synth["defects"]),
+            )
+            path = Path(tmp) / "frame.obj"
+            bare = dataclasses.replace(raw.mesh, texture=None, texture_path=None, material=None)
+            write_obj(bare, path)
+            mesh = dataclasses.replace(read_obj(path, load_texture=False), texture=raw.atlas)
+            yield f"{seed}/{seq.sequence}/{k}", mesh
+
+
+def run_thesis_frames(seeds: list[int], n: int) -> list[dict[str, Any]]:
+    """Clean + UTM of ``n`` thesis frames per seed; failures recorded and replaced (4.7)."""
+    import pandas as pd
+
+    from fourdface.mesh.replacement import apply_replacements
+
+    rows = []
+    for seed in seeds:
+        table = []
+        for i, (name, mesh) in enumerate(thesis_frames(seed, n)):
+            case = Case("thesis-frame", "generator", "generator", seed, mesh, {})
+            row = run_case(case, utm="render")
+            row.update(frame=i, name=name, ok=not row["failed"])
+            table.append(row)
+            print(
+                f"{name}: clean {row.get('clean_s', 0):.3f} s, total {row['total_s']:.3f} s"
+                + (" FAILED " + row["error"] if row["failed"] else ""),
+                flush=True,
+            )
+        qc = apply_replacements(pd.DataFrame(table))
+        replaced = qc[qc["replaced"]]
+        for _, r in replaced.iterrows():
+            print(f"seed {seed} frame {r['frame']} failed ({r['error']}): replaced by {r['source_frame']}")
+        rows += table
+    return rows
+
+
+# --------------------------------------------------------------------------- report
+
+
+def _fmt(values: list[float], how: str) -> str:
+    if not values:
+        return "–"
+    value = {"median": np.median, "max": np.max, "min": np.min, "mean": np.mean}[how](values)
+    return f"{value:.3f}"
+
+
+def table(rows: list[dict[str, Any]], by: tuple[str, ...]) -> str:
+    """Markdown table of the rows grouped by the ``by`` columns."""
+    head = (
+        "| " + " | ".join(by) + " | cases | failed | median s | max s | clean median s "
+        "| PyMeshLab median s | PyMeshLab max s | fourdface clean slower | kept min / mean "
+        "| NM left | flips |"
+    )
+    lines = [head, "|" + "---|" * (len(by) + 11)]
+    groups: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
+    for row in rows:
+        groups.setdefault(tuple(row[k] for k in by), []).append(row)
+    for key, group in groups.items():
+        ok = [r for r in group if "kept" in r]
+        meshlab = [r["pymeshlab_s"] for r in group if r.get("pymeshlab_s") is not None]
+        slower = sum(
+            1 for r in ok if r.get("pymeshlab_s") is not None and r["clean_s"] > r["pymeshlab_s"]
+        )
+        lines.append(
+            "| "
+            + " | ".join(str(k) for k in key)
+            + f" | {len(group)} | {sum(r['failed'] for r in group)}"
+            + f" | {_fmt([r['total_s'] for r in group], 'median')}"
+            + f" | {_fmt([r['total_s'] for r in group], 'max')}"
+            + f" | {_fmt([r['clean_s'] for r in ok], 'median')}"
+            + f" | {_fmt(meshlab, 'median')} | {_fmt(meshlab, 'max')}"
+            + f" | {slower if meshlab else '–'}"
+            + f" | {_fmt([100 * r['kept'] for r in ok], 'min')} / "
+            + f"{_fmt([100 * r['kept'] for r in ok], 'mean')} %"
+            + f" | {sum(r['nm'] for r in ok)} | {sum(r['flips'] for r in ok)} |"
+        )
+    return "\n".join(lines)
+
+
+def main() -> None:
+    for var in (
+        "OMP_NUM_THREADS",
+        "OPENBLAS_NUM_THREADS",
+        "MKL_NUM_THREADS",
+        "NUMEXPR_NUM_THREADS",
+        "LP_NUM_THREADS",
+    ):
+        os.environ.setdefault(var, "1")
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--hosts", nargs="+", default=list(HOSTS), choices=HOSTS)
+    parser.add_argument("--seeds", type=int, default=5, help="seeds per meshmonk host")
+    parser.add_argument("--synthetic-seeds", type=int, default=3)
+    parser.add_argument("--meshmonk4-seeds", type=int, default=2)
+    parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
+    parser.add_argument("--no-utm", action="store_true", help="time cleaning only")
+    parser.add_argument("--no-pymeshlab", action="store_true")
+    parser.add_argument("--hashes", type=Path, help="write case -> cleaned-mesh hash JSON")
+    parser.add_argument("--rows", type=Path, help="write every row as JSON")
+    parser.add_argument(
+        "--thesis-frames",
+        type=int,
+        default=0,
+        help="instead of the corpus: this many generator frames per --frame-seeds seed",
+    )
+    parser.add_argument("--frame-seeds", type=int, nargs="+", default=[0, 1, 2])
+    args = parser.parse_args()
+    load_before = os.getloadavg()
+    rows: list[dict[str, Any]] = []
+    if args.thesis_frames:
+        rows = run_thesis_frames(args.frame_seeds, args.thesis_frames)
+        total = [r["total_s"] for r in rows]
+        clean = [r["clean_s"] for r in rows if "clean_s" in r]
+        print(
+            f"\n{datetime.date.today()}, {platform.node()}, load average "
+            f"{load_before[0]:.2f} before / {os.getloadavg()[0]:.2f} after: {len(rows)} thesis "
+            f"frames, seeds {args.frame_seeds}, {sum(r['failed'] for r in rows)} failed; "
+            f"clean + UTM median {np.median(total):.3f} s, max {np.max(total):.3f} s; "
+            f"clean median {np.median(clean):.3f} s, max {np.max(clean):.3f} s"
+        )
+        if args.rows:
+            args.rows.write_text(json.dumps(rows, indent=1, default=str))
+        return
+    for name in args.hosts:
+        if name == "synthetic":
+            hosts, seeds = [synthetic_host(s) for s in range(args.synthetic_seeds)], [0]
+        elif name == "meshmonk4":
+            hosts, seeds = [meshmonk_host(1)], list(range(args.meshmonk4_seeds))
+        else:
+            hosts, seeds = [meshmonk_host(0)], list(range(args.seeds))
+        for i, host in enumerate(hosts):
+            host_seeds = seeds if name != "synthetic" else [i]
+            for case in cases([host], host_seeds, args.kinds):
+                row = run_case(case, utm="none" if args.no_utm else "render")
+                row["pymeshlab_s"] = None if args.no_pymeshlab else run_pymeshlab(case.mesh)
+                rows.append(row)
+                print(
+                    f"{row['host']} {row['kind']} {row['placement']} seed {row['seed']}: "
+                    f"{row['injected']} defects, {row['total_s']:.3f} s"
+                    + (f" (PyMeshLab {row['pymeshlab_s']:.3f} s)" if row["pymeshlab_s"] else "")
+                    + (" FAILED " + row.get("error", "") if row["failed"] else ""),
+                    flush=True,
+                )
+    load_after = os.getloadavg()
+    print()
+    print(
+        f"{datetime.date.today()}, {platform.node()}, {os.cpu_count()} CPUs, pinned to "
+        f"{sorted(os.sched_getaffinity(0)) if hasattr(os, 'sched_getaffinity') else '?'}, "
+        f"load average {load_before[0]:.2f} before / {load_after[0]:.2f} after, "
+        f"{len(rows)} cases, {sum(r['failed'] for r in rows)} failed"
+    )
+    print()
+    print(table(rows, ("host", "kind")))
+    print()
+    print(table(rows, ("host", "placement")))
+    if args.hashes:
+        hashes = {f"{r['host']}/{r['kind']}/{r['placement']}/{r['seed']}": r["hash"] for r in rows}
+        args.hashes.write_text(json.dumps(hashes, indent=1, sort_keys=True))
+    if args.rows:
+        args.rows.write_text(json.dumps(rows, indent=1, default=str))
+
+
+if __name__ == "__main__":
+    main()
