@@ -220,7 +220,7 @@ def synthetic_host(seed: int) -> Host:
         noise_mm=synth["noise_mm"],
         defect_rates=None,
     )
-    return Host(f"synthetic", raw.mesh, raw.canonical)
+    return Host("synthetic", raw.mesh, raw.canonical)
 
 
 # --------------------------------------------------------------------------- cases
@@ -297,7 +297,9 @@ class Case:
     injected: dict[str, int]
 
 
-def cases(hosts: list[Host], seeds: list[int], kinds=KINDS, placements=PLACEMENTS) -> Iterator[Case]:
+def cases(
+    hosts: list[Host], seeds: list[int], kinds=KINDS, placements=PLACEMENTS
+) -> Iterator[Case]:
     """Every (host, kind, placement, seed) case, defects drawn from its own stream."""
     for host in hosts:
         for seed in seeds:
@@ -392,7 +394,9 @@ def run_pymeshlab(mesh: CaptureMesh, fraction: float = 0.05) -> float | None:
     except ImportError:
         return None
     ms = pymeshlab.MeshSet()
-    ms.add_mesh(pymeshlab.Mesh(vertex_matrix=mesh.vertices, face_matrix=mesh.faces.astype(np.int32)))
+    ms.add_mesh(
+        pymeshlab.Mesh(vertex_matrix=mesh.vertices, face_matrix=mesh.faces.astype(np.int32))
+    )
     start = time.process_time()
     ms.meshing_remove_duplicate_vertices()
     ms.meshing_remove_duplicate_faces()
@@ -410,12 +414,12 @@ def run_pymeshlab(mesh: CaptureMesh, fraction: float = 0.05) -> float | None:
 # --------------------------------------------------------------------------- thesis frames
 
 
-def thesis_frames(seed: int, n: int) -> Iterator[tuple[str, Any]]:
+def thesis_frames(seed: int, n: int, indices: list[int] | None = None) -> Iterator[tuple[str, Any]]:
     """``n`` thesis-size raw frames of seed ``seed`` as the workflow generates them
     (defects at the generator's rates), spread over the psych sequences.
 
-    Yields ``(name, raw)``: ``raw`` a :class:`fourdface.synth.capture.RawFrame` whose mesh
-    went through an OBJ file and back (as the pipeline reads it; texture kept in memory).
+    Yields ``(name, mesh)``: the raw mesh through an OBJ file and back (as the pipeline
+    reads it), its atlas in memory; only frames ``indices`` of the ``n`` when given.
     """
     import dataclasses
     import tempfile
@@ -432,7 +436,7 @@ def thesis_frames(seed: int, n: int) -> Iterator[tuple[str, Any]]:
     sequences = plan_manifest(config).select("psych")
     tracks: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for i in range(n):
+        for i in range(n) if indices is None else indices:
             seq = sequences[i % len(sequences)]
             if seq.sequence not in tracks:
                 identity = face.identity_for(seq.subject, seed)
@@ -481,7 +485,10 @@ def run_thesis_frames(seeds: list[int], n: int) -> list[dict[str, Any]]:
         qc = apply_replacements(pd.DataFrame(table))
         replaced = qc[qc["replaced"]]
         for _, r in replaced.iterrows():
-            print(f"seed {seed} frame {r['frame']} failed ({r['error']}): replaced by {r['source_frame']}")
+            reason = r["error"] or "flipped/degenerate uv or not manifold"
+            print(
+                f"seed {seed} frame {r['frame']} failed ({reason}): replaced by {r['source_frame']}"
+            )
         rows += table
     return rows
 

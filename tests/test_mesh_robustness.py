@@ -4,6 +4,7 @@ neighbourhood only (issue #22), and a slice of the robustness corpus cleans with
 
 from __future__ import annotations
 
+import importlib
 import sys
 from pathlib import Path
 
@@ -30,12 +31,13 @@ TETRA = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
 
 def test_of_two_equal_components_the_first_in_the_file_is_kept_and_the_tie_counted() -> None:
     vertices, faces = grid(5)
-    both = np.vstack([vertices + [30.0, 0, 0], vertices])  # the copy's v lines come first
+    shift = np.array([30.0, 0.0, 0.0])
+    both = np.vstack([vertices + shift, vertices])  # the copy's v lines come first
     result = clean_frame(capture(both, np.vstack([faces, faces + len(vertices)])))
     assert result.qc["largest_component_ties"] == 1
     assert result.qc["large_components_removed"] == 1
     assert result.source_vertex.max() < len(vertices)  # the first 25 v lines: the copy
-    assert np.allclose(result.vertices, vertices + [30.0, 0, 0])
+    assert np.allclose(result.vertices, vertices + shift)
 
 
 def test_on_equal_face_counts_the_larger_surface_is_kept() -> None:
@@ -269,3 +271,57 @@ def test_a_slice_of_the_corpus_cleans_and_flattens_without_failure() -> None:
     assert len(rows) == 6 and sum(r["injected"] for r in rows) > 6
     assert [r["error"] for r in rows if r["failed"]] == []
     assert min(r["kept"] for r in rows) > 0.95
+
+
+# --- flattening a frame whose hole is not star-shaped (issue #22) ---------------------
+
+
+def strip_into_hole(size: int = 21) -> tuple[np.ndarray, np.ndarray]:
+    """A flat grid with a rectangular hole (squares of columns 5-15, rows 8-11) and a strip
+    one square wide (row 10, columns 5-14) reaching into it from its left side, held by
+    one edge at its root: the shape of a mouth closed in the middle."""
+    vertices, faces = grid(size)
+    vertices[:, 2] = 0.0
+    keep = np.ones(len(faces), dtype=bool)
+    for row in range(8, 12):
+        for col in range(5, 16):
+            if not (row == 10 and col < 15):
+                square = 2 * (row * (size - 1) + col)
+                keep[square : square + 2] = False
+    faces = faces[keep]
+    used = np.unique(faces)
+    remap = np.full(len(vertices), -1)
+    remap[used] = np.arange(len(used))
+    return vertices[used], remap[faces]
+
+
+def test_a_strip_reaching_into_a_hole_is_flattened_without_degenerate_triangles(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    flatten_module = importlib.import_module("fourdface.utm.flatten")  # not utm.flatten()
+    vertices, faces = strip_into_hole()
+    flat = flatten_module.parameterize(vertices, faces)
+    assert flat.flipped == flat.degenerate == 0 and flat.hole_splits == 1
+    assert len(flat.loops.holes) == 1  # the hole stays one hole; only its cap was split
+    monkeypatch.setattr(flatten_module, "MAX_HOLE_SPLITS", 0)  # the fan alone collapses it
+    assert flatten_module.parameterize(vertices, faces).degenerate > 0
+
+
+def test_split_holes_bridges_the_narrow_place_and_keeps_the_orientation() -> None:
+    from fourdface.utm.boundary import split_holes, split_loops
+    from fourdface.utm.flatten import parameterize
+
+    vertices, faces = strip_into_hole()
+    loops = split_loops(vertices, faces)
+    bad = np.zeros(len(vertices), dtype=bool)
+    flat = parameterize(vertices, faces)
+    assert split_holes(vertices, faces, loops.holes, bad) == loops.holes  # nothing bad
+    hole = loops.holes[0]
+    tip = hole[np.argmax(vertices[hole, 0] * (vertices[hole, 1] == 10))]  # the strip's end
+    bad[tip] = True
+    halves = split_holes(vertices, faces, loops.holes, bad)
+    assert len(halves) == 2 and sum(len(h) for h in halves) == len(loops.holes[0]) + 2
+    sides = {s for h in halves for s in zip(h.tolist(), np.roll(h, -1).tolist(), strict=True)}
+    original = set(zip(loops.holes[0].tolist(), np.roll(loops.holes[0], -1).tolist(), strict=True))
+    assert original < sides and len(sides - original) == 2  # the bridge, once each way
+    assert flat.flipped == 0

@@ -166,6 +166,75 @@ def cap_holes(
     return np.vstack([v, centres]), np.vstack([f, *caps])
 
 
+def split_holes(
+    vertices: npt.ArrayLike,
+    faces: npt.ArrayLike,
+    holes: tuple[IntArray, ...],
+    bad: npt.ArrayLike,
+) -> tuple[IntArray, ...]:
+    """Split the holes next to bad uv triangles in two, for capping (the solve only).
+
+    A fan cap makes its hole star-shaped around the centre in the map. A hole whose two
+    sides nearly touch (a mouth closed in the middle; a strip of faces reaching into the
+    hole, held by one edge) is not: the part beyond the narrow place collapses onto rays
+    from the centre. Each hole with a vertex in ``bad`` is split by a *bridge* from one of
+    those vertices to the nearest (in space) loop vertex at least three sides away along
+    the loop both ways, not beside a bad vertex, and not already joined to it by an edge;
+    each half then gets its own fan.
+
+    Parameters
+    ----------
+    vertices
+        ``(k, 3)`` positions, mm.
+    faces
+        ``(f, 3)`` triangles (for the edges a bridge must not repeat).
+    holes
+        The hole loops, each in the faces' orientation.
+    bad
+        ``(k,) bool``: vertices of flipped or degenerate uv triangles.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The loops to cap: each hole, or its two halves (same orientation; the bridge is
+        a side of both, once in each direction).
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    bad = np.asarray(bad, dtype=bool)
+    n = np.int64(len(v))
+    sides = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    edge_keys = np.unique(np.sort(sides, axis=1) @ np.array([n, 1]))
+    out: list[IntArray] = []
+    for loop in holes:
+        k = len(loop)
+        position = np.arange(k)
+        at_bad = position[bad[loop]]
+        if k < 6 or not len(at_bad):
+            out.append(loop)
+            continue
+        gap = np.abs(position[:, None] - at_bad[None, :])
+        gap = np.minimum(gap, k - gap)  # (k, b) loop distance to each bad loop vertex
+        far = gap >= 3
+        far &= (gap.min(axis=1) >= 2)[:, None]  # not a bad vertex or beside one
+        i, j = np.nonzero(far.T)  # i: index into at_bad, j: loop position
+        if not len(i):
+            out.append(loop)
+            continue
+        a, b = loop[at_bad[i]], loop[j]
+        keys = np.minimum(a, b) * n + np.maximum(a, b)
+        new = ~np.isin(keys, edge_keys)
+        if not new.any():
+            out.append(loop)
+            continue
+        distance = np.linalg.norm(v[a] - v[b], axis=1)
+        distance[~new] = np.inf
+        best = int(np.argmin(distance))
+        first, last = sorted((int(at_bad[i[best]]), int(j[best])))
+        out += [loop[first : last + 1], np.concatenate([loop[last:], loop[: first + 1]])]
+    return tuple(out)
+
+
 def check_disk(n_vertices: int, faces: IntArray, n_boundary: int) -> None:
     """Raise :class:`FlattenError` unless ``faces`` form a topological disk.
 

@@ -8,6 +8,12 @@ with three fixes for the ways it failed or could fail:
    (:func:`~fourdface.utm.boundary.split_loops`; the failure of thesis Fig. 4.25).
 2. Interior holes (eyes, mouth, nostrils) are capped by a fan around a temporary centre
    vertex, so the solve sees a disk; the caps are dropped afterwards and the holes stay.
+   A fan makes its hole star-shaped in the map; where a hole is not (its sides nearly
+   touch, or a strip of faces held by one edge reaches into it, as at a mouth closed in
+   the middle), the part beyond the narrow place collapses and its uv triangles are
+   degenerate. The solve is then repeated with each such hole split in two by a bridge
+   across the narrow place, each half with its own fan
+   (:func:`~fourdface.utm.boundary.split_holes`, up to :data:`MAX_HOLE_SPLITS` times).
 3. Tutte's theorem (Floater 2003) guarantees an embedding for a convex boundary only if
    no interior edge joins two vertices of one straight side. A boundary "ear" (a triangle
    with two boundary edges) whose chord lands on one side collapses to a segment; a
@@ -35,12 +41,15 @@ from fourdface.utm.boundary import (
     Loops,
     cap_holes,
     check_disk,
+    split_holes,
     split_loops,
 )
 
 Weights = Literal["uniform", "cotangent"]
 EAR_MARGIN = 2e-3
 """Default height (uv units) of the strip that lifted ear arcs occupy along the sides."""
+MAX_HOLE_SPLITS = 4
+"""Rounds of hole splitting tried while the map has flipped or degenerate triangles."""
 DEGENERATE_AREA = 1e-8
 """A uv triangle is degenerate below this share of the mean uv triangle area."""
 _SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
@@ -67,6 +76,8 @@ class Flattening:
         Number of outline arcs lifted off the square's sides (see the module notes).
     flipped, degenerate
         Counts of uv triangles with negative or (near) zero signed area.
+    hole_splits
+        Bridges added across holes for the solve that was kept (see the module notes).
     """
 
     uv: FloatArray
@@ -76,6 +87,7 @@ class Flattening:
     lifted_arcs: int
     flipped: int
     degenerate: int
+    hole_splits: int = 0
 
 
 def flatten(
@@ -155,6 +167,19 @@ def parameterize(
         uv = _solve(capped_v, capped_f, outer, boundary_uv, "uniform")[: len(v)]
         used = "uniform"
         flipped, degenerate = count_bad_triangles(uv, f)
+    holes, splits = loops.holes, 0
+    for _ in range(MAX_HOLE_SPLITS if loops.holes else 0):
+        if not flipped + degenerate:
+            break
+        split = split_holes(v, f, holes, _bad_vertices(uv, f, len(v)))
+        if len(split) == len(holes):
+            break
+        holes = split
+        retry = _solve(*cap_holes(v, f, holes), outer, boundary_uv, used)[: len(v)]
+        bad = count_bad_triangles(retry, f)
+        if sum(bad) >= flipped + degenerate:
+            break
+        uv, (flipped, degenerate), splits = retry, bad, len(holes) - len(loops.holes)
     return Flattening(
         uv=np.clip(uv, 0.0, 1.0),
         loops=loops,
@@ -163,6 +188,7 @@ def parameterize(
         lifted_arcs=lifted,
         flipped=flipped,
         degenerate=degenerate,
+        hole_splits=splits,
     )
 
 
@@ -183,6 +209,14 @@ def count_bad_triangles(uv: npt.ArrayLike, faces: npt.ArrayLike) -> tuple[int, i
     area = signed_areas(uv, faces)
     tol = DEGENERATE_AREA / max(len(area), 1)
     return int(np.sum(area < -tol)), int(np.sum(np.abs(area) <= tol))
+
+
+def _bad_vertices(uv: FloatArray, faces: IntArray, n: int) -> npt.NDArray[np.bool_]:
+    """``(n,) bool``: vertices of flipped or degenerate uv triangles."""
+    area = signed_areas(uv, faces)
+    bad = np.zeros(n, dtype=bool)
+    bad[faces[area <= DEGENERATE_AREA / max(len(area), 1)].ravel()] = True
+    return bad
 
 
 def mean_normal(vertices: FloatArray, faces: IntArray) -> FloatArray:
