@@ -211,8 +211,10 @@ def test_the_indexed_test_gives_exactly_the_brute_force_answer() -> None:
         if rng.random() < 0.3:  # a few long faces, outside the tree
             positions[[0, 3, 6]] += [20.0, 0, 0]
         expected = brute_force_intersect(positions, faces, new_faces)
-        index = FaceIndex(positions, faces)
-        assert new_faces_intersect(positions, faces, new_faces, index) == expected
+        for scan_tests in (0, 1):  # the trees, and the scan of the first tests of a round
+            index = FaceIndex(positions, faces, scan_tests=scan_tests)
+            assert new_faces_intersect(positions, faces, new_faces, index) == expected
+            assert (index.classes is None) == bool(scan_tests)
         answers.append(expected)
     assert 0 < sum(answers) < len(answers)
 
@@ -241,7 +243,7 @@ def test_a_fill_test_costs_the_same_next_to_5000_and_50000_faces() -> None:
         positions, faces, loop = bumped_grid(size)
         topology = MeshTopology(faces, len(positions))
         keys = topology.edges[:, 0] * np.int64(len(positions)) + topology.edges[:, 1]
-        index = FaceIndex(positions, faces)
+        index = FaceIndex(positions, faces, scan_tests=0)  # the trees from the first test
         new_faces, _ = fill_hole(loop, positions, faces, keys, index=index)
         assert new_faces is not None
         work.append(index.candidates)

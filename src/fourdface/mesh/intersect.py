@@ -19,6 +19,10 @@ SIZE_CLASS_RATIO = 2.0
 largest this many times its smallest (the first class: up to this many times the median
 face's): a query reaches as far as the largest face of each class, so one long face
 widens the queries of its own class only."""
+SCAN_TESTS = 16
+"""Tests per repair round that may scan the vertex array before the trees are built."""
+SCAN_PAIRS = 200_000
+"""A scanning test whose new faces times nearby faces exceed this builds the trees."""
 _SLACK = 1e-9
 """Relative widening of tree queries against rounding; candidates are filtered exactly."""
 
@@ -72,9 +76,12 @@ class FaceIndex:
     """The faces of a mesh, indexed by position for :func:`new_faces_intersect`.
 
     Each face's axis-aligned bounding box is stored, and the boxes' centres go in k-d
-    trees (maximum norm), one per class of box size (:data:`SIZE_CLASS_RATIO`). Build one
-    per repair round: its cost is that of sorting the faces once; a query then costs time
-    in the queried neighbourhood.
+    trees (maximum norm), one per class of box size (:data:`SIZE_CLASS_RATIO`). Make one
+    per repair round. The trees are built at the first test that needs them: the first
+    :data:`SCAN_TESTS` tests of a round whose enlarged box holds few faces scan the
+    vertex array instead (a millisecond on a thesis frame, less than building the
+    trees), so rounds with a few small holes cost what they did; every later test, and
+    every test near many faces, costs time in the fill's neighbourhood only.
 
     Parameters
     ----------
@@ -82,25 +89,44 @@ class FaceIndex:
         ``(k, 3)`` vertex positions.
     faces
         ``(f, 3)`` the mesh's faces.
+    scan_tests
+        Tests that may scan the vertex array before the trees are built.
 
     Attributes
     ----------
     candidates
-        Number of (query box, mesh face) candidate pairs the tree queries have returned so
-        far: the work of the tests, which depends on the fills' neighbourhoods only.
+        Number of (new face, mesh face) candidate pairs examined so far: those the tree
+        queries returned, or those of the scan: the work of the tests, which depends on
+        the fills' neighbourhoods only.
+    tests
+        Number of tests run with this index.
     """
 
-    def __init__(self, positions: npt.NDArray[np.float64], faces: npt.NDArray[np.int64]) -> None:
+    def __init__(
+        self,
+        positions: npt.NDArray[np.float64],
+        faces: npt.NDArray[np.int64],
+        *,
+        scan_tests: int | None = None,
+    ) -> None:
         self.positions = positions
         self.faces = faces
+        self.scan_tests = SCAN_TESTS if scan_tests is None else scan_tests
         self.candidates = 0
-        corners = positions[faces]
+        self.tests = 0
+        self.classes: list[tuple[npt.NDArray[np.int64], float, cKDTree]] | None = None
+
+    def build(self) -> None:
+        """Build the boxes and trees (done by the first query that needs them)."""
+        if self.classes is not None:
+            return
+        corners = self.positions[self.faces]
         self.low = corners.min(axis=1)
         self.high = corners.max(axis=1)
         centre = 0.5 * (self.low + self.high)
         half = 0.5 * (self.high - self.low).max(axis=1)
-        self.classes: list[tuple[npt.NDArray[np.int64], float, cKDTree]] = []
-        if not len(faces):
+        self.classes = []
+        if not len(self.faces):
             return
         order = np.argsort(half, kind="stable")
         size = half[order]
@@ -131,6 +157,8 @@ class FaceIndex:
         query, face
             ``(p,)`` each: box ``query[i]`` overlaps the box of mesh face ``face[i]``.
         """
+        self.build()
+        assert self.classes is not None
         q = len(low)
         queries, found = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
         centre = 0.5 * (low + high)
@@ -176,15 +204,31 @@ def new_faces_intersect(
     """
     if index is None:
         index = FaceIndex(positions, faces)
+    index.tests += 1
     corners = positions[new_faces]
     pad = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max()
     lo, hi = corners.min(axis=(0, 1)) - pad, corners.max(axis=(0, 1)) + pad
     low, high = corners.min(axis=1), corners.max(axis=1)
     # the fill against the mesh: faces with a vertex in the enlarged box, boxes overlapping
-    i, j = index.near(low, high)
-    inside = np.all((positions[faces[j]] >= lo) & (positions[faces[j]] <= hi), axis=2)
-    keep = inside.any(axis=1)
-    i, others = i[keep], faces[j[keep]]
+    scanned = None
+    if index.classes is None and index.tests <= index.scan_tests:
+        inside = np.all((positions >= lo) & (positions <= hi), axis=1)
+        scanned = np.flatnonzero(inside[faces].any(axis=1))
+        if len(scanned) * len(new_faces) > SCAN_PAIRS:
+            scanned = None  # many faces near: the trees pay for themselves
+    if scanned is not None:
+        index.candidates += len(scanned) * len(new_faces)
+        near_low, near_high = corners_box(positions, faces[scanned])
+        overlap = np.all(
+            (low[:, None] <= near_high[None]) & (near_low[None] <= high[:, None]), axis=2
+        )
+        i, j = np.nonzero(overlap)
+        others = faces[scanned[j]]
+    else:
+        i, j = index.near(low, high)
+        inside = np.all((positions[faces[j]] >= lo) & (positions[faces[j]] <= hi), axis=2)
+        keep = inside.any(axis=1)
+        i, others = i[keep], faces[j[keep]]
     # the fill against itself
     overlap = np.all(
         (low[:, None] <= high[None]) & (low[None] <= high[:, None]),
@@ -196,3 +240,11 @@ def new_faces_intersect(
     shares = (new_faces[i][:, :, None] == others[:, None, :]).any(axis=(1, 2))
     i, others = i[~shares], others[~shares]
     return bool(triangle_pairs_intersect(positions[new_faces[i]], positions[others]).any())
+
+
+def corners_box(
+    positions: npt.NDArray[np.float64], faces: npt.NDArray[np.int64]
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """``(f, 3)`` lower and upper corners of the faces' bounding boxes."""
+    corners = positions[faces]
+    return corners.min(axis=1), corners.max(axis=1)
