@@ -196,12 +196,13 @@ def meshmonk_host(subdivisions: int = 0) -> Host:
 
 def synthetic_host(seed: int) -> Host:
     """A thesis-size synthetic frame of seed ``seed`` captured without defects."""
-    from fourdface.config import load_config
+    import copy
+
     from fourdface.synth import face, generate, texture
     from fourdface.synth.capture import capture_frame
     from fourdface.synth.plan import plan_manifest, stream
 
-    config = load_config(preset="thesis")
+    config = copy.deepcopy(thesis_config())
     config["seed"] = seed
     synth = config["synth"]
     seq = plan_manifest(config).select("psych")[0]
@@ -330,13 +331,24 @@ def mesh_hash(cleaned: Any) -> str:
     return digest.hexdigest()[:16]
 
 
+_CONFIG: dict[str, Any] = {}
+
+
+def thesis_config() -> dict[str, Any]:
+    """The ``thesis`` preset, read once per run (a later edit of the file is not seen)."""
+    if not _CONFIG:
+        from fourdface.config import load_config
+
+        _CONFIG.update(load_config(preset="thesis"))
+    return _CONFIG
+
+
 def run_case(case: Case, *, utm: str = "render") -> dict[str, Any]:
     """Clean (and flatten: ``utm`` ``"render"``, ``"flatten"`` or ``"none"``) one case."""
-    from fourdface.config import load_config
     from fourdface.utm import make_utm
     from fourdface.utm.flatten import parameterize
 
-    config = load_config(preset="thesis")
+    config = thesis_config()
     clean = config["clean"]
     row: dict[str, Any] = {"host": case.host, "kind": case.kind, "placement": case.placement}
     row["seed"] = case.seed
@@ -421,16 +433,16 @@ def thesis_frames(seed: int, n: int, indices: list[int] | None = None) -> Iterat
     Yields ``(name, mesh)``: the raw mesh through an OBJ file and back (as the pipeline
     reads it), its atlas in memory; only frames ``indices`` of the ``n`` when given.
     """
+    import copy
     import dataclasses
     import tempfile
 
-    from fourdface.config import load_config
     from fourdface.io.obj import write_obj
     from fourdface.synth import face, generate, texture
     from fourdface.synth.capture import capture_frame
     from fourdface.synth.plan import plan_manifest, stream
 
-    config = load_config(preset="thesis")
+    config = copy.deepcopy(thesis_config())
     config["seed"] = seed
     synth = config["synth"]
     sequences = plan_manifest(config).select("psych")
@@ -565,6 +577,7 @@ def main() -> None:
     )
     parser.add_argument("--frame-seeds", type=int, nargs="+", default=[0, 1, 2])
     args = parser.parse_args()
+    thesis_config()
     load_before = os.getloadavg()
     rows: list[dict[str, Any]] = []
     if args.thesis_frames:

@@ -327,3 +327,29 @@ def test_split_holes_bridges_the_narrow_place_and_keeps_the_orientation() -> Non
     original = set(zip(loops.holes[0].tolist(), np.roll(loops.holes[0], -1).tolist(), strict=True))
     assert original < sides and len(sides - original) == 2  # the bridge, once each way
     assert flat.flipped == 0
+
+
+def test_a_frame_that_cannot_be_cleaned_is_recorded_and_replaced(tmp_path: Path) -> None:
+    from fourdface.io.obj import write_obj
+    from fourdface.preprocess import preprocess_chunk, sequence_qc
+
+    vertices, faces = grid(9)
+    good = capture(vertices, faces)
+    points = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [-1, 0, 0], [0, -1, 0], [0, 0, -1]]
+    second = np.array([[0, 4, 5], [0, 6, 4], [0, 5, 6], [4, 6, 5]])
+    tetras = capture(np.array(points, dtype=float), np.vstack([TETRA, second]))
+    frames = [tmp_path / name for name in ("a.obj", "tetras.obj", "c.obj")]
+    for path, mesh in zip(frames, (good, tetras, good), strict=True):
+        write_obj(mesh, path)
+    clean = {
+        "small_component_fraction": 0.05,
+        "uv_perimeter_threshold_scale": 10.0,
+        "hole_filling": "anchor",
+        "reject_self_intersecting_fills": True,
+    }
+    utm = {"size": 64, "weights": "uniform"}
+    qc = preprocess_chunk(frames, 0, tmp_path / "0000", clean=clean, utm=utm)
+    assert qc["ok"].tolist() == [True, False, True]
+    assert "tetras.obj: no face survives cleaning" in qc.loc[1, "reason"]
+    table = sequence_qc([tmp_path / "0000"])
+    assert table["source_frame"].tolist() == [0, 0, 2] and table["replaced"].tolist()[1]
