@@ -265,12 +265,12 @@ def test_a_slice_of_the_corpus_cleans_and_flattens_without_failure() -> None:
     finally:
         sys.path.remove(str(BENCHMARKS))
     host = cleaning_corpus.meshmonk_host()
-    kinds = ("non_manifold_edges", "pinched_holes", "all")
+    # every defect kind at once, at random places, next to the holes, next to the seams
     rows = [
         cleaning_corpus.run_case(case, utm="flatten")
-        for case in cleaning_corpus.cases([host], [0], kinds, ("holes", "seams"))
+        for case in cleaning_corpus.cases([host], [0], ("all",), cleaning_corpus.PLACEMENTS)
     ]
-    assert len(rows) == 6 and sum(r["injected"] for r in rows) > 6
+    assert len(rows) == 3 and min(r["injected"] for r in rows) > 8
     assert [r["error"] for r in rows if r["failed"]] == []
     assert min(r["kept"] for r in rows) > 0.95
 
