@@ -353,3 +353,24 @@ def test_a_frame_that_cannot_be_cleaned_is_recorded_and_replaced(tmp_path: Path)
     assert "tetras.obj: no face survives cleaning" in qc.loc[1, "reason"]
     table = sequence_qc([tmp_path / "0000"])
     assert table["source_frame"].tolist() == [0, 0, 2] and table["replaced"].tolist()[1]
+
+
+def test_bowed_sides_are_strictly_convex_and_stay_in_the_square() -> None:
+    flatten_module = importlib.import_module("fourdface.utm.flatten")
+    vertices, faces = grid(9)
+    loops = flatten_module.split_loops(vertices, faces)
+    corners = flatten_module.choose_corners(vertices, faces, loops.outer, np.array([0, 1.0, 0]))
+    outer, corner_at = flatten_module._start_at(loops.outer, corners)
+    margin = flatten_module.EAR_MARGIN
+    straight, _ = flatten_module.pin_outline(vertices, faces, outer, corner_at, margin)
+    bulge = flatten_module.BULGE * margin
+    bowed, _ = flatten_module.pin_outline(vertices, faces, outer, corner_at, margin, bulge)
+    assert (bowed >= 0).all() and (bowed <= 1).all()
+    assert np.abs(bowed - straight).max() <= 2 * bulge + 1e-12
+    # every outline vertex is a strict left turn: no three on a line
+    a, b, c = bowed, np.roll(bowed, -1, axis=0), np.roll(bowed, -2, axis=0)
+    turn = (b - a)[:, 0] * (c - b)[:, 1] - (b - a)[:, 1] * (c - b)[:, 0]
+    assert (turn > 0).all()
+    a, b, c = straight, np.roll(straight, -1, axis=0), np.roll(straight, -2, axis=0)
+    turn = (b - a)[:, 0] * (c - b)[:, 1] - (b - a)[:, 1] * (c - b)[:, 0]
+    assert np.isclose(turn, 0.0, atol=1e-15).sum() > len(turn) - 8  # straight but corners

@@ -14,6 +14,15 @@ with three fixes for the ways it failed or could fail:
    degenerate. The solve is then repeated with each such hole split in two by a bridge
    across the narrow place, each half with its own fan
    (:func:`~fourdface.utm.boundary.split_holes`, up to :data:`MAX_HOLE_SPLITS` times).
+4. The ear lifting of 3 covers arcs cut off by one interior edge. An arc cut off by a
+   path of two or more interior edges (an outline notch whose mouth is bridged by faces
+   around one interior vertex) still lies on a straight side, and the patch behind the
+   path collapses onto it. Where the map has flipped or degenerate triangles after 2,
+   the solve is repeated with every side bowed outward into a parabola of height
+   :data:`BULGE` ``* ear_margin`` (the square inset by that much more): the outline is
+   then strictly convex between the corners, so no patch can lie on a straight side,
+   and the lifted arcs and the rest are bounded by convex curves as before. Outline
+   vertices then lie within ``(1 + BULGE) * ear_margin`` of the square.
 3. Tutte's theorem (Floater 2003) guarantees an embedding for a convex boundary only if
    no interior edge joins two vertices of one straight side. A boundary "ear" (a triangle
    with two boundary edges) whose chord lands on one side collapses to a segment; a
@@ -48,6 +57,8 @@ from fourdface.utm.boundary import (
 Weights = Literal["uniform", "cotangent"]
 EAR_MARGIN = 2e-3
 """Default height (uv units) of the strip that lifted ear arcs occupy along the sides."""
+BULGE = 0.5
+"""Height of the bowed sides of the second fallback, as a share of ``ear_margin``."""
 MAX_HOLE_SPLITS = 4
 """Rounds of hole splitting tried while the map has flipped or degenerate triangles."""
 DEGENERATE_AREA = 1e-8
@@ -78,6 +89,8 @@ class Flattening:
         Counts of uv triangles with negative or (near) zero signed area.
     hole_splits
         Bridges added across holes for the solve that was kept (see the module notes).
+    bowed
+        Whether the square's sides were bowed outward for the solve that was kept.
     """
 
     uv: FloatArray
@@ -88,6 +101,7 @@ class Flattening:
     flipped: int
     degenerate: int
     hole_splits: int = 0
+    bowed: bool = False
 
 
 def flatten(
@@ -167,19 +181,30 @@ def parameterize(
         uv = _solve(capped_v, capped_f, outer, boundary_uv, "uniform")[: len(v)]
         used = "uniform"
         flipped, degenerate = count_bad_triangles(uv, f)
-    holes, splits = loops.holes, 0
-    for _ in range(MAX_HOLE_SPLITS if loops.holes else 0):
+    holes, splits, bowed = loops.holes, 0, False
+    for bulge in (0.0, BULGE * ear_margin):
         if not flipped + degenerate:
             break
-        split = split_holes(v, f, holes, _bad_vertices(uv, f, len(v)))
-        if len(split) == len(holes):
-            break
-        holes = split
-        retry = _solve(*cap_holes(v, f, holes), outer, boundary_uv, used)[: len(v)]
-        bad = count_bad_triangles(retry, f)
-        if sum(bad) >= flipped + degenerate:
-            break
-        uv, (flipped, degenerate), splits = retry, bad, len(holes) - len(loops.holes)
+        if bulge:  # the second fallback: strictly convex sides (see the module notes)
+            bowed_uv, bowed_lifted = pin_outline(v, f, outer, corner_at, ear_margin, bulge)
+            retry = _solve(*cap_holes(v, f, holes), outer, bowed_uv, used)[: len(v)]
+            bad = count_bad_triangles(retry, f)
+            if sum(bad) >= flipped + degenerate:
+                break
+            uv, (flipped, degenerate), bowed = retry, bad, True
+            boundary_uv, lifted = bowed_uv, bowed_lifted
+        for _ in range(MAX_HOLE_SPLITS if loops.holes else 0):
+            if not flipped + degenerate:
+                break
+            split = split_holes(v, f, holes, _bad_vertices(uv, f, len(v)))
+            if len(split) == len(holes):
+                break
+            retry = _solve(*cap_holes(v, f, split), outer, boundary_uv, used)[: len(v)]
+            bad = count_bad_triangles(retry, f)
+            if sum(bad) >= flipped + degenerate:
+                break
+            holes, uv, (flipped, degenerate) = split, retry, bad
+            splits = len(holes) - len(loops.holes)
     return Flattening(
         uv=np.clip(uv, 0.0, 1.0),
         loops=loops,
@@ -189,6 +214,7 @@ def parameterize(
         flipped=flipped,
         degenerate=degenerate,
         hole_splits=splits,
+        bowed=bowed,
     )
 
 
@@ -275,6 +301,7 @@ def pin_outline(
     outer: IntArray,
     corner_at: IntArray,
     ear_margin: float,
+    bulge: float = 0.0,
 ) -> tuple[FloatArray, int]:
     """uv of the outline: on the square by arc length, ear arcs lifted off the sides.
 
@@ -288,6 +315,9 @@ def pin_outline(
         ``(4,)`` increasing positions of the corners in ``outer`` (the first is 0).
     ear_margin
         Inset of the square and height of the lifted arcs, uv units.
+    bulge
+        Height of the outward parabola each side is bowed into (0: straight sides); the
+        square is inset by that much more.
 
     Returns
     -------
@@ -303,9 +333,11 @@ def pin_outline(
     along = (length[:b] - length[ends[side]]) / (length[ends[side + 1]] - length[ends[side]])
     arcs = _collapsing_arcs(faces, outer, ends, len(vertices))
     margin = ear_margin if len(arcs) else 0.0
-    square = margin + (1.0 - 2.0 * margin) * _SQUARE
+    inset = margin + bulge
+    square = inset + (1.0 - 2.0 * inset) * _SQUARE
     start, stop = square[side], square[(side + 1) % 4]
     uv = start + along[:, None] * (stop - start)
+    uv += (4.0 * bulge * along * (1.0 - along))[:, None] * _OUTWARD[side]
     closed = np.vstack([uv, uv[:1]])
     for first, last, k in arcs:
         inside = np.arange(first + 1, last)
