@@ -214,7 +214,7 @@ def test_the_indexed_test_gives_exactly_the_brute_force_answer() -> None:
         for scan_tests in (0, 1):  # the trees, and the scan of the first tests of a round
             index = FaceIndex(positions, faces, scan_tests=scan_tests)
             assert new_faces_intersect(positions, faces, new_faces, index) == expected
-            assert (index.classes is None) == bool(scan_tests)
+            assert index.classes is None or not scan_tests  # the scan builds no trees
         answers.append(expected)
     assert 0 < sum(answers) < len(answers)
 

@@ -23,6 +23,8 @@ SCAN_TESTS = 16
 """Tests per repair round that may scan the vertex array before the trees are built."""
 SCAN_PAIRS = 200_000
 """A scanning test whose new faces times nearby faces exceed this builds the trees."""
+CHUNK_FACES = 16
+"""New faces tested together; the test stops at the first chunk that crosses the mesh."""
 _SLACK = 1e-9
 """Relative widening of tree queries against rounding; candidates are filtered exactly."""
 
@@ -216,6 +218,10 @@ def new_faces_intersect(
         scanned = np.flatnonzero(inside[faces].any(axis=1))
         if len(scanned) * len(new_faces) > SCAN_PAIRS:
             scanned = None  # many faces near: the trees pay for themselves
+    # the fill against itself
+    a, b = np.nonzero(np.all((low[:, None] <= high[None]) & (low[None] <= high[:, None]), axis=2))
+    if _cross(positions, new_faces, a, new_faces[b]):
+        return True
     if scanned is not None:
         index.candidates += len(scanned) * len(new_faces)
         near_low, near_high = corners_box(positions, faces[scanned])
@@ -223,20 +229,26 @@ def new_faces_intersect(
             (low[:, None] <= near_high[None]) & (near_low[None] <= high[:, None]), axis=2
         )
         i, j = np.nonzero(overlap)
-        others = faces[scanned[j]]
-    else:
-        i, j = index.near(low, high)
+        return _cross(positions, new_faces, i, faces[scanned[j]])
+    # a chunk of new faces at a time: a large fill that crosses the mesh stops early
+    for first in range(0, len(new_faces), CHUNK_FACES):
+        chunk = slice(first, first + CHUNK_FACES)
+        i, j = index.near(low[chunk], high[chunk])
         inside = np.all((positions[faces[j]] >= lo) & (positions[faces[j]] <= hi), axis=2)
         keep = inside.any(axis=1)
-        i, others = i[keep], faces[j[keep]]
-    # the fill against itself
-    overlap = np.all(
-        (low[:, None] <= high[None]) & (low[None] <= high[:, None]),
-        axis=2,
-    )
-    a, b = np.nonzero(overlap)
-    i = np.concatenate([i, a])
-    others = np.concatenate([others, new_faces[b]])
+        if _cross(positions, new_faces, first + i[keep], faces[j[keep]]):
+            return True
+    return False
+
+
+def _cross(
+    positions: npt.NDArray[np.float64],
+    new_faces: npt.NDArray[np.int64],
+    i: npt.NDArray[np.int64],
+    others: npt.NDArray[np.int64],
+) -> bool:
+    """Whether new face ``i[p]`` crosses face ``others[p]`` for some pair not sharing a
+    vertex."""
     shares = (new_faces[i][:, :, None] == others[:, None, :]).any(axis=(1, 2))
     i, others = i[~shares], others[~shares]
     return bool(triangle_pairs_intersect(positions[new_faces[i]], positions[others]).any())
