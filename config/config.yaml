@@ -106,6 +106,10 @@ utm:
   boundary: square
 
 track:
+  # How the 28 landmarks follow a sequence: "descriptor" (the thesis's tracker: 3D
+  # neighbourhood descriptors and a local search, frame after frame, 5.5) or "dense" (the
+  # annotated frame's landmarks carried to every frame by the dense map of `dense`).
+  method: descriptor
   # Landmarks of each sequence's annotated frame (5.5.3): "annotation" reads the data
   # root's annotations/<dataset>/<sequence>.csv and places them automatically (issue #10:
   # from an annotated frame of the data root, or a template face while none is) for
@@ -132,6 +136,10 @@ track:
   descriptor_size: 21
 
 register:
+  # How frames are registered to the mask: "tps" (the thesis's: a thin-plate spline from
+  # each frame's tracked landmarks, snapped, 5.6) or "dense" (the annotated frame
+  # registered so once; every other frame through the dense map from it, `dense`).
+  method: dense
   # Registration mask: "auto" (face region of the reference frame bounded by the
   # landmarks with a margin) or a path to a hand-made mask OBJ (5.6.1, 7.2).
   mask: auto
@@ -144,6 +152,21 @@ register:
   # Landmarks each frame is registered with: "track" (the tracker's output, 5.5) or, for
   # synthetic data only, "truth" (the true landmarks: registration measured on its own).
   landmarks: track
+
+dense:
+  # Dense within-sequence correspondence (beyond the thesis; fourdface.register.dense): the
+  # annotated frame's face rigidly aligned to frame t (ICP), its UTM texels carried to t's
+  # closest surface points, then a residual DIS optical flow between the annotated UTM and
+  # t's UTM pulled back through that prior. Grid step of the prior, UTM texels.
+  stride: 4
+  # The face region aligned and mapped: within this share of the IOD of a landmark (must
+  # cover the registration mask: register.mask_margin_iod).
+  region_iod: 0.6
+  # DIS preset ("ultrafast", "fast", "medium") or "none" (the geometric prior alone).
+  flow: medium
+  # DIS variational refinement: smoothness weight and iterations (OpenCV: 20 and 5).
+  refinement_alpha: 80.0
+  refinement_iterations: 20
 
 aam:
   # Share of the eigen-energy kept by each PCA (6.3, 7.3: 95 %).

@@ -41,6 +41,7 @@ def test_thesis_preset_has_thesis_sizes() -> None:
 def test_thesis_protocol_values() -> None:
     config = load_config(preset="default")
     assert config["track"] == {
+        "method": "descriptor",  # the thesis's tracker (5.5)
         "initialisation": "annotation",
         "features": ["texture"],
         "measure": "lincomb",
@@ -50,6 +51,7 @@ def test_thesis_protocol_values() -> None:
         "rings": 8,
         "descriptor_size": 21,
     }
+    assert config["register"]["method"] == "dense"  # beyond the thesis; "tps" is its method
     assert config["aam"]["energy"] == 0.95
     assert config["clean"]["uv_perimeter_threshold_scale"] == 10.0
     assert (config["exp2"]["degree"], config["exp2"]["n_pcs"]) == (14, 3)

@@ -58,7 +58,9 @@ def test_dry_run_plans_experiment1(repo, tmp_path, preset: str) -> None:
     n_chunks = sum(len(chunks(s.n_frames, config["chunk_frames"])) for s in manifest.sequences)
     counts = job_counts(result.stdout)
     assert counts["clean_chunk"] == counts["register_chunk"] == n_chunks
-    assert counts["track_sequence"] == len(manifest.sequences)
+    # registered through the dense map from each annotated frame, no frame needs a track
+    tracked = len(manifest.sequences) if config["register"]["method"] == "tps" else 0
+    assert counts.get("track_sequence", 0) == tracked
     # one AAM per target subject and data set, from the other subjects' frames (7.3)
     n_targets = sum(len({s.subject for s in manifest.select(d)}) for d in ("psych", "convo"))
     assert counts["aam_without_subject"] == n_targets

@@ -206,11 +206,14 @@ def utm_figure_inputs(wildcards):
 
 
 def landmarks_file(dataset, sequence):
-    """The landmarks a sequence is registered with: its track, or the synthetic truth."""
+    """The landmarks a sequence is registered with: its track (`register.method: dense`:
+    its annotated frame's alone), or the synthetic truth."""
     if CFG["register"]["landmarks"] == "truth":
         if not SYNTHETIC:
             raise ValueError("register.landmarks: 'truth' needs the synthetic data set")
         return DATA / "truth" / dataset / sequence  # a folder: its landmarks.csv
+    if CFG["register"]["method"] == "dense":
+        return annotation_file(MANIFEST.get(dataset, sequence))
     return WORK / "track" / dataset / f"{sequence}.csv"
 
 

@@ -1,5 +1,7 @@
-# The registration mask and dense inter-subject registration (thesis 5.6): thin-plate
-# spline warp of the mask to each frame's tracked landmarks, snapped onto the surface.
+# The registration mask and dense inter-subject registration (thesis 5.6): the mask warped
+# by a thin-plate spline to each frame's tracked landmarks and snapped onto the surface
+# (register.method: tps), or to the annotated frame's only and carried from there to every
+# frame by the dense within-sequence map (dense).
 
 
 rule register_all:
@@ -58,6 +60,7 @@ rule register_chunk:
         sequence=sequence_of,
         chunk_frames=CHUNK,
         register=CFG["register"],
+        dense=CFG["dense"],
     script:
         "../scripts/register_chunk.py"
 

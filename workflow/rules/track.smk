@@ -21,6 +21,7 @@ rule track_sequence:
         runtime=120,
     params:
         track=CFG["track"],
+        dense=CFG["dense"],
         frame=lambda wc: sequence_of(wc).annotated_frame,
     script:
         "../scripts/track_sequence.py"

@@ -41,7 +41,7 @@ $defs:
 type: object
 additionalProperties: false
 required: [preset, data_root, work_dir, results_dir, seed, chunk_frames, synth, clean, utm,
-           track, register, aam, curves, exp1, exp2, exp3, exp4, interactions, presets]
+           track, register, dense, aam, curves, exp1, exp2, exp3, exp4, interactions, presets]
 properties:
   preset:
     type: string
@@ -129,8 +129,12 @@ properties:
     type: object
     additionalProperties: false
     required:
-      [initialisation, features, measure, coefficient, buffer, anchor, rings, descriptor_size]
+      [method, initialisation, features, measure, coefficient, buffer, anchor, rings,
+       descriptor_size]
     properties:
+      method:
+        enum: [descriptor, dense]
+        description: The thesis's descriptor tracker, or the dense within-sequence map.
       features:
         type: array
         items: {enum: [texture, curvature]}
@@ -150,8 +154,11 @@ properties:
   register:
     type: object
     additionalProperties: false
-    required: [mask, mask_subject, mask_margin_iod, texture_size, landmarks]
+    required: [method, mask, mask_subject, mask_margin_iod, texture_size, landmarks]
     properties:
+      method:
+        enum: [tps, dense]
+        description: TPS from every frame's landmarks, or the dense map from the annotated frame.
       mask:
         type: string
         description: '"auto" or the path of a hand-made mask OBJ.'
@@ -162,6 +169,16 @@ properties:
       landmarks:
         enum: [track, truth]
         description: Tracked landmarks, or the synthetic truth (synthetic data only).
+  dense:
+    type: object
+    additionalProperties: false
+    required: [stride, region_iod, flow, refinement_alpha, refinement_iterations]
+    properties:
+      stride: {$ref: "#/$defs/positive_int"}
+      region_iod: {type: number, exclusiveMinimum: 0}
+      flow: {enum: [none, ultrafast, fast, medium]}
+      refinement_alpha: {type: number, minimum: 0}
+      refinement_iterations: {type: integer, minimum: 0}
   aam:
     type: object
     additionalProperties: false

@@ -2,11 +2,14 @@
 
 from fourdface.io.manifest import chunk_frames_range
 from fourdface.register import read_mask, register_chunk
+from fourdface.register.dense import DenseParams
 from fourdface.workflow import log_to_rule_log
 
 log = log_to_rule_log(snakemake)
-n_frames = snakemake.params.sequence.n_frames
-frames = chunk_frames_range(snakemake.wildcards.chunk, snakemake.params.chunk_frames, n_frames)
+sequence = snakemake.params.sequence
+frames = chunk_frames_range(
+    snakemake.wildcards.chunk, snakemake.params.chunk_frames, sequence.n_frames
+)
 qc = register_chunk(
     read_mask(snakemake.input.mask, snakemake.input.mask_landmarks),
     snakemake.input.qc,
@@ -14,5 +17,8 @@ qc = register_chunk(
     frames,
     snakemake.output[0],
     texture_size=snakemake.params.register["texture_size"],
+    method=snakemake.params.register["method"],
+    annotated_frame=sequence.annotated_frame,
+    dense=DenseParams.from_config(snakemake.params.dense),
 )
 log.info("registered %d of %d frames", int(qc["ok"].sum()), len(qc))

@@ -2,6 +2,7 @@
 
 from pathlib import Path
 
+from fourdface.register.dense import DenseParams
 from fourdface.track.sequence import track_cleaned_sequence
 from fourdface.workflow import log_to_rule_log
 
@@ -12,4 +13,5 @@ track_cleaned_sequence(
     snakemake.output[0],
     snakemake.params.track,
     frame=snakemake.params.frame,
+    dense=DenseParams.from_config(snakemake.params.dense),
 )

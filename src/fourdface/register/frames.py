@@ -1,8 +1,17 @@
 """Registering frames to the mask, and the registered-frame files (thesis 5.6).
 
-One frame: TPS-warp the mask's vertices from the mask's landmarks to the frame's tracked
-landmarks (:mod:`.tps`), snap them onto the frame's surface (:mod:`.snap`), and warp the
-frame's UTM into the mask's texture layout (:mod:`.texture`).
+Two methods (``register.method``):
+
+``tps`` (the thesis's)
+    Every frame: TPS-warp the mask's vertices from the mask's landmarks to the frame's
+    tracked landmarks (:mod:`.tps`) and snap them onto the frame's surface (:mod:`.snap`).
+``dense``
+    The sequence's annotated frame is registered so, once, from its annotation; every
+    other frame takes the mask's vertices from it through the dense within-sequence map
+    (:mod:`.dense`), straight onto its surface. Frames stay independent of each other.
+
+Either way the frame's UTM is then warped into the mask's texture layout
+(:mod:`.texture`).
 
 Files, per chunk folder ``register/{dataset}/{sequence}/{chunk}/``:
 
@@ -26,6 +35,7 @@ import logging
 import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -36,11 +46,12 @@ import pandas as pd
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.landmarks import check_landmark_array, read_landmark_track
 from fourdface.io.manifest import frame_name
-from fourdface.io.obj import read_obj
 from fourdface.io.texture import read_texture, write_texture
+from fourdface.mesh.surface import SurfacePoints
 from fourdface.preprocess import cleaned_frame_sources
+from fourdface.register.dense import DenseFrame, DenseParams, DenseReference, dense_frame
 from fourdface.register.mask import RegistrationMask
-from fourdface.register.snap import Snapped, SurfaceSnapper
+from fourdface.register.snap import CASE_FACE, Snapped, SurfaceSnapper
 from fourdface.register.texture import warp_texture
 from fourdface.register.tps import fit_tps
 
@@ -207,6 +218,41 @@ def registered_frame_paths(chunk_dirs: Iterable[str | Path]) -> list[tuple[int, 
     return sorted(out, key=lambda row: row[0])
 
 
+def register_from_reference(
+    mask: RegistrationMask,
+    reference: DenseReference,
+    on_reference: SurfacePoints,
+    frame: DenseFrame,
+    *,
+    texture_size: int = 512,
+) -> RegisteredFrame:
+    """Register one frame through the dense map from its sequence's annotated frame.
+
+    Parameters
+    ----------
+    mask
+        The registration mask.
+    reference
+        The annotated frame, prepared for the dense map.
+    on_reference
+        Where each mask vertex lies on the annotated frame (its own registration,
+        :func:`register_frame`).
+    frame
+        The frame to register (another frame of the same capture).
+    texture_size
+        Side of the registered texture map, texels.
+    """
+    ref = reference.frame
+    uv_ref = on_reference.uv(ref.uv, ref.faces)
+    mapped = reference.map_to(frame)
+    found, distance = mapped.surface_points(uv_ref)
+    positions = found.xyz(frame.vertices, frame.faces)
+    frame_uv = found.uv(frame.uv, frame.faces)
+    texture, _ = warp_texture(mask.uv, mask.faces, frame_uv, frame.utm, texture_size)
+    snapped = Snapped(found, np.full(len(found), CASE_FACE, dtype=np.int8), distance)
+    return RegisteredFrame(positions, texture, snapped, positions, frame_uv)
+
+
 def register_chunk(
     mask: RegistrationMask,
     clean_qc: str | Path,
@@ -215,8 +261,11 @@ def register_chunk(
     out_dir: str | Path,
     *,
     texture_size: int,
+    method: str = "tps",
+    annotated_frame: int | None = None,
+    dense: DenseParams | None = None,
 ) -> pd.DataFrame:
-    """Register consecutive frames of a sequence; a failing frame is recorded, not dropped.
+    """Register frames of a sequence; a failing frame is recorded, not dropped.
 
     Parameters
     ----------
@@ -228,13 +277,20 @@ def register_chunk(
         ``source_chunk``).
     track
         The sequence's landmark track (``frame, landmark, x, y, z``...), or a folder holding
-        one as ``landmarks.csv`` (the synthetic ground truth).
+        one as ``landmarks.csv`` (the synthetic ground truth). With ``method="dense"``
+        only its annotated frame's row is used: the annotation file will do.
     frames
         Frame indices to register.
     out_dir
         The chunk folder to write (``frame_NNNNN.npz/.png`` and ``qc.csv``).
     texture_size
         Side of the registered texture maps.
+    method
+        ``"tps"`` (every frame from its landmarks) or ``"dense"`` (module notes).
+    annotated_frame
+        The sequence's annotated frame (``method="dense"``).
+    dense
+        Parameters of the dense map (default :class:`DenseParams`).
 
     Returns
     -------
@@ -248,18 +304,28 @@ def register_chunk(
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    if method not in ("tps", "dense"):
+        raise ValueError(f"register method must be 'tps' or 'dense', got {method!r}")
     sources = cleaned_frame_sources(clean_qc)
     track = Path(track)
     track_frames, track_points, _ = read_landmark_track(
         track / "landmarks.csv" if track.is_dir() else track
     )
     landmark_of = {int(k): p for k, p in zip(track_frames, track_points, strict=True)}
+    register_one = partial(_register_one, mask, sources, landmark_of)
+    if method == "dense":
+        if annotated_frame is None:
+            raise ValueError("method 'dense' needs the sequence's annotated frame")
+        annotated = _annotated(
+            mask, sources, landmark_of, int(annotated_frame), dense or DenseParams(), texture_size
+        )
+        register_one = partial(_register_dense, mask, sources, annotated)
     rows = []
     for k in frames:
         start = time.perf_counter()
         row: dict[str, Any] = {"frame": int(k), "ok": False, "error": ""}
         try:
-            row.update(_register_one(mask, sources, landmark_of, int(k), out_dir, texture_size))
+            row.update(register_one(int(k), out_dir, texture_size))
             row["ok"] = True
         except (FourDFaceError, ValueError, OSError) as exc:
             row["error"] = str(exc)
@@ -301,24 +367,77 @@ def _register_one(
     if k not in landmark_of:
         raise RegistrationError(f"frame {k} has no tracked landmarks")
     source = sources.loc[k]
-    mesh = read_obj(source["path"])
-    uv = mesh.vertex_uv()
-    if uv is None or np.isnan(uv).any():
-        raise CaptureFormatError(source["path"], "a cleaned frame needs one uv per vertex")
-    if mesh.texture is None:
-        raise CaptureFormatError(source["path"], "the cleaned frame has no UTM texture")
+    frame = dense_frame(source["path"])
     # the landmarks of the surface registered to: a failed frame is its replacement (4.7)
     on = int(source["source_frame"]) if int(source["source_frame"]) in landmark_of else k
     landmarks = check_landmark_array(landmark_of[on], f"track, frame {on}")
     registered = register_frame(
         mask,
-        mesh.vertices,
-        mesh.faces,
+        frame.vertices,
+        frame.faces,
         landmarks,
-        uv=uv,
-        utm=mesh.texture,
+        uv=frame.uv,
+        utm=frame.utm,
         texture_size=texture_size,
     )
+    return _write(out_dir, k, source, registered)
+
+
+def _register_dense(
+    mask: RegistrationMask,
+    sources: pd.DataFrame,
+    annotated: tuple[Path, DenseReference, RegisteredFrame],
+    k: int,
+    out_dir: Path,
+    texture_size: int,
+) -> dict[str, Any]:
+    if k not in sources.index:
+        raise RegistrationError(f"frame {k} is not in the cleaning QC table")
+    path, reference, on_reference = annotated
+    source = sources.loc[k]
+    if Path(source["path"]) == path:
+        registered = on_reference  # the annotated frame itself, or a frame replaced by it
+    else:
+        registered = register_from_reference(
+            mask,
+            reference,
+            on_reference.snapped.surface,
+            dense_frame(source["path"]),
+            texture_size=texture_size,
+        )
+    return _write(out_dir, k, source, registered)
+
+
+def _annotated(
+    mask: RegistrationMask,
+    sources: pd.DataFrame,
+    landmark_of: Mapping[int, FloatArray],
+    a: int,
+    params: DenseParams,
+    texture_size: int,
+) -> tuple[Path, DenseReference, RegisteredFrame]:
+    """The annotated frame's cleaned file, dense reference and own registration."""
+    if a not in sources.index:
+        raise RegistrationError(f"the annotated frame {a} is not in the cleaning QC table")
+    if a not in landmark_of:
+        raise RegistrationError(f"the annotated frame {a} has no landmarks")
+    path = Path(sources.loc[a, "path"])
+    frame = dense_frame(path)
+    landmarks = check_landmark_array(landmark_of[a], f"annotated frame {a}")
+    registered = register_frame(
+        mask,
+        frame.vertices,
+        frame.faces,
+        landmarks,
+        uv=frame.uv,
+        utm=frame.utm,
+        texture_size=texture_size,
+    )
+    return path, DenseReference(frame, landmarks, params), registered
+
+
+def _write(out_dir: Path, k: int, source: pd.Series, registered: RegisteredFrame) -> dict[str, Any]:
+    """Write a registered frame; its QC row's fields."""
     write_registered_frame(out_dir, k, registered)
     counts = registered.snapped.case_counts()
     return {

@@ -34,6 +34,7 @@ from fourdface.io.landmarks import (
     write_landmark_track,
 )
 from fourdface.preprocess import cleaned_frame_sources
+from fourdface.register.dense import DenseFrame, DenseParams, DenseReference, dense_frame
 from fourdface.track.descriptor import DescriptorParams, TrackFrame
 from fourdface.track.search import LandmarkTracker, SearchParams
 
@@ -223,6 +224,61 @@ def track_sequence(
     return Tracks(points, uv, score, source_frames(paths), annotated_frame, seconds)
 
 
+def track_sequence_dense(
+    paths: Sequence[str | Path],
+    annotated_frame: int,
+    landmarks: npt.ArrayLike,
+    params: DenseParams | None = None,
+    *,
+    progress: Callable[[int, int], None] | None = None,
+) -> Tracks:
+    """The 28 landmarks of every frame through the dense map from the annotated frame.
+
+    Each frame is mapped from the annotated frame on its own
+    (:class:`fourdface.register.dense.DenseReference`), so no error passes from one
+    frame to the next. ``score`` is the map's ICP residual (median distance of the
+    aligned face region to the frame's surface, mm). Parameters as
+    :func:`track_sequence`.
+    """
+    paths = [Path(p) for p in paths]
+    n = len(paths)
+    if not 0 <= annotated_frame < n:
+        raise FourDFaceError(
+            f"annotated frame {annotated_frame} lies outside the sequence's {n} frames (0..{n - 1})"
+        )
+    landmarks = check_landmark_array(landmarks, "annotated landmarks")
+    start = time.perf_counter()
+    frames: dict[Path, DenseFrame] = {}
+
+    def frame_of(path: Path) -> DenseFrame:
+        if path not in frames:
+            frames.clear()  # consecutive frames share a replacement, nothing else
+            frames[path] = dense_frame(path)
+        return frames[path]
+
+    anchor = dense_frame(paths[annotated_frame])
+    reference = DenseReference(anchor, landmarks, params)
+    on_anchor, _ = anchor.closest(landmarks)
+    uv_anchor = on_anchor.uv(anchor.uv, anchor.faces)
+    points = np.empty((n, len(LANDMARK_NAMES), 3))
+    uv = np.empty((n, len(LANDMARK_NAMES), 2))
+    score = np.zeros((n, len(LANDMARK_NAMES)))
+    for k, path in enumerate(paths):
+        if path == paths[annotated_frame]:
+            found, target = on_anchor, anchor
+        else:
+            target = frame_of(path)
+            mapped = reference.map_to(target)
+            found, _ = mapped.surface_points(uv_anchor)
+            score[k] = mapped.icp_residual
+        points[k] = found.xyz(target.vertices, target.faces)
+        uv[k] = found.uv(target.uv, target.faces)
+        if progress is not None:
+            progress(k + 1, n)
+    seconds = time.perf_counter() - start
+    return Tracks(points, uv, score, source_frames(paths), annotated_frame, seconds)
+
+
 def track_cleaned_sequence(
     clean_dir: str | Path,
     annotation: str | Path,
@@ -230,11 +286,14 @@ def track_cleaned_sequence(
     track: Mapping[str, Any],
     *,
     frame: int | None = None,
+    dense: DenseParams | None = None,
 ) -> Tracks:
     """Track a sequence's cleaned frames from its annotation file and write the table.
 
-    ``track`` is the ``track`` section of the configuration; ``frame`` the annotated
-    frame when the annotation file has no frame column. Progress is logged every 10 %.
+    ``track`` is the ``track`` section of the configuration (its ``method``:
+    ``descriptor``, the thesis's tracker, or ``dense``, :func:`track_sequence_dense` with
+    ``dense``'s parameters); ``frame`` the annotated frame when the annotation file has
+    no frame column. Progress is logged every 10 %.
     """
     paths = cleaned_frame_paths(clean_dir)
     annotated, landmarks = read_annotation(annotation, frame)
@@ -244,7 +303,10 @@ def track_cleaned_sequence(
         if done % step == 0 or done == total:
             log.info("%s: tracked %d/%d frames", clean_dir, done, total)
 
-    tracks = track_sequence(paths, annotated, landmarks, search_params(track), progress=report)
+    if track["method"] == "dense":
+        tracks = track_sequence_dense(paths, annotated, landmarks, dense, progress=report)
+    else:
+        tracks = track_sequence(paths, annotated, landmarks, search_params(track), progress=report)
     tracks.write(output)
     log.info(
         "%s: %d frames in %.1f s (%.1f frames/s) from frame %d",

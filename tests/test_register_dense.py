@@ -1,0 +1,168 @@
+"""The dense within-sequence map and registration through it, against the synthetic truth."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy.spatial import cKDTree
+from synthetic_config import micro_raw
+
+from fourdface.config import resolve_config
+from fourdface.io.landmarks import write_landmark_track
+from fourdface.io.obj import read_obj
+from fourdface.preprocess import preprocess_chunk, sequence_qc
+from fourdface.register import auto_mask, register_chunk
+from fourdface.register.dense import DenseParams, DenseReference, dense_frame, rigid_icp
+from fourdface.register.evaluate import ChartPositions, canonical_of, read_canonical
+from fourdface.register.frames import read_registered_frame
+from fourdface.synth import face
+from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.plan import plan_manifest
+
+pytestmark = pytest.mark.slow  # one synthetic smile of 5 frames, cleaned: ~20 s
+
+SEQUENCE = "A_D_open_01"
+
+
+@pytest.fixture(scope="module")
+def smile(tmp_path_factory) -> dict:
+    """A cleaned synthetic smile (onset to apex) with its truth and true landmarks."""
+    raw_config = micro_raw()
+    micro = raw_config["presets"]["micro"]
+    micro["synth"].update(vertices=3000, fps=10, atlas_size=768, texture_format="jpg")
+    micro["synth"]["psych_validated"]["A"] = [0, 1, 0, 0]
+    micro["utm"] = {"size": 512}
+    config = resolve_config(raw_config, "micro")
+    seq = plan_manifest(config).get("psych", SEQUENCE)
+    identity = face.identity_for(seq.subject, config["seed"])
+    track = expression_track(config, sequence_scenario(config, seq))
+    frames = [0, 3, 6, 9, 12]
+    out = tmp_path_factory.mktemp("smile")
+    raw_dir, truth_dir, clean_dir = out / "raw", out / "truth", out / "clean"
+    raw_dir.mkdir()
+    truth_dir.mkdir()
+    for k in frames:
+        generate_frame(config, seq, identity, track.at(k), k, raw_dir, truth_dir)
+    chunk = clean_dir / "0000"
+    raw = [raw_dir / f"frame_{k:05d}.obj" for k in frames]
+    # cleaned as consecutive frames 0..4 of a sequence
+    preprocess_chunk(raw, 0, chunk, clean=config["clean"], utm=config["utm"])
+    sequence_qc([chunk]).to_csv(clean_dir / "qc.csv", index=False)
+    landmarks = np.stack([face.landmarks(identity, track.at(k)) for k in frames])
+    return {
+        "frames": frames,
+        "clean": [chunk / f"frame_{i:05d}.obj" for i in range(len(frames))],
+        "qc": clean_dir / "qc.csv",
+        "raw": [read_obj(p, load_texture=False) for p in raw],
+        "canonical": [read_canonical(truth_dir / f"frame_{k:05d}.npz") for k in frames],
+        "landmarks": landmarks,
+    }
+
+
+def _face_points(smile: dict, radius: float = 25.0):
+    """The annotated frame's vertices near its landmarks, their uv and canonical st."""
+    mesh = read_obj(smile["clean"][0], load_texture=False)
+    st = canonical_of(mesh.vertices, smile["raw"][0].vertices, smile["canonical"][0])
+    distance, _ = cKDTree(smile["landmarks"][0]).query(mesh.vertices)
+    chosen = np.flatnonzero((distance <= radius) & np.isfinite(st).all(axis=1))
+    return chosen, st[chosen]
+
+
+def _truth(smile: dict, i: int, st: np.ndarray) -> np.ndarray:
+    return ChartPositions(smile["raw"][i].vertices, smile["canonical"][i])(st)
+
+
+def test_dense_map_follows_the_skin(smile) -> None:
+    chosen, st = _face_points(smile)
+    annotated = dense_frame(smile["clean"][0])
+    reference = DenseReference(annotated, smile["landmarks"][0])
+    prior_only = DenseReference(annotated, smile["landmarks"][0], DenseParams(flow="none"))
+    for i in range(1, len(smile["frames"])):
+        target = dense_frame(smile["clean"][i])
+        truth = _truth(smile, i, st)
+        ok = np.isfinite(truth).all(axis=1)
+        found, distance = reference.map_to(target).surface_points(annotated.uv[chosen])
+        error = np.linalg.norm(found.xyz(target.vertices, target.faces) - truth, axis=1)[ok]
+        prior, _ = prior_only.map_to(target).surface_points(annotated.uv[chosen])
+        prior_error = np.linalg.norm(prior.xyz(target.vertices, target.faces) - truth, axis=1)
+        still = np.linalg.norm(annotated.vertices[chosen] - truth, axis=1)[ok]
+        # measured 0.41-1.58 mm mean over the smile (the prior alone 0.50-1.82), against
+        # 1.5-4.0 mm of not moving
+        assert error.mean() < 2.0, i
+        assert error.mean() < 0.5 * still.mean(), i
+        assert error.mean() <= prior_error[ok].mean() + 0.05, i
+        assert distance.max() < 1e-6 or np.median(distance) < 0.5
+
+
+def test_each_frame_is_mapped_on_its_own(smile) -> None:
+    annotated = dense_frame(smile["clean"][0])
+    uv = annotated.uv[::7]
+    busy = DenseReference(annotated, smile["landmarks"][0])
+    for i in (1, 2, 4):
+        busy.map_to(dense_frame(smile["clean"][i]))
+    fresh = DenseReference(dense_frame(smile["clean"][0]), smile["landmarks"][0])
+    target = dense_frame(smile["clean"][3])
+    a, _ = busy.map_to(target).surface_points(uv)
+    b, _ = fresh.map_to(dense_frame(smile["clean"][3])).surface_points(uv)
+    assert np.array_equal(a.face, b.face) and np.array_equal(a.bary, b.bary)
+    # the annotated frame onto itself: the identity
+    found, _ = fresh.map_to(annotated).surface_points(uv)
+    moved = found.xyz(annotated.vertices, annotated.faces)
+    assert np.abs(moved - annotated.vertices[::7]).max() < 0.1
+
+
+def test_icp_recovers_a_rigid_motion(smile) -> None:
+    frame = dense_frame(smile["clean"][0])
+    angle = np.radians(6.0)
+    turn = np.array(
+        [[np.cos(angle), 0.0, np.sin(angle)], [0.0, 1.0, 0.0], [-np.sin(angle), 0.0, np.cos(angle)]]
+    )
+    moved = frame.vertices @ turn.T + np.array([3.0, -2.0, 1.5])
+    target = dense_frame(smile["clean"][0])
+    target.vertices = moved
+    distance, _ = cKDTree(smile["landmarks"][0]).query(frame.vertices)
+    source = frame.vertices[distance < 40.0][::3]
+    rotation, translation, residual = rigid_icp(source, target, 30)
+    assert np.abs(rotation - turn).max() < 1e-3
+    assert np.abs(translation - [3.0, -2.0, 1.5]).max() < 0.05
+    assert residual < 0.05
+
+
+def test_register_chunk_dense_against_tps(smile, tmp_path: Path) -> None:
+    annotated = read_obj(smile["clean"][0], load_texture=False)
+    mask = auto_mask(annotated.vertices, annotated.faces, smile["landmarks"][0], 0.35)
+    st = canonical_of(annotated.vertices, smile["raw"][0].vertices, smile["canonical"][0])
+    mask_st = st[mask.source_vertices]
+    track = tmp_path / "truth.csv"
+    n = len(smile["frames"])
+    write_landmark_track(track, range(n), smile["landmarks"])
+    tables = {}
+    for method in ("tps", "dense"):
+        tables[method] = register_chunk(
+            mask,
+            smile["qc"],
+            track,
+            range(n),
+            tmp_path / method,
+            texture_size=64,
+            method=method,
+            annotated_frame=0,
+        )
+        assert tables[method]["ok"].all()
+    # the annotated frame is registered the same way by both
+    for name in ("frame_00000.npz", "frame_00000.png"):
+        assert (tmp_path / "tps" / name).read_bytes() == (tmp_path / "dense" / name).read_bytes()
+    errors = {"tps": [], "dense": []}
+    for i in range(1, n):
+        truth = _truth(smile, i, mask_st)
+        for method in errors:
+            vertices, texture = read_registered_frame(tmp_path / method, i)
+            assert texture.shape == (64, 64, 3)
+            errors[method].append(np.nanmean(np.linalg.norm(vertices - truth, axis=1)))
+    # from the annotation alone the dense map does about as well as TPS from the true
+    # landmarks of every frame (measured 1.00 against 1.04 mm over the mask)
+    assert np.mean(errors["dense"]) < np.mean(errors["tps"]) + 0.2
+    assert isinstance(tables["dense"], pd.DataFrame)
