@@ -16,7 +16,7 @@ The true position of each vertex in frame t is that of its canonical chart coord
 face region (eyes, lower lids, nose, mouth, cheeks, rest), and CPU s per frame. Run::
 
     python benchmarks/dense_correspondence.py data/synthetic/default work/default \\
-        --sequences A_D_closed_01 D_ND_open_01 --every 3
+        --preset default --sequences A_D_closed_01 D_ND_open_01 --every 3
 """
 
 from __future__ import annotations
@@ -34,14 +34,16 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
+from fourdface.config import load_config  # noqa: E402
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track  # noqa: E402
-from fourdface.io.manifest import frame_name, read_manifest  # noqa: E402
+from fourdface.io.manifest import frame_name  # noqa: E402
 from fourdface.io.obj import read_obj  # noqa: E402
 from fourdface.preprocess import cleaned_frame_sources  # noqa: E402
 from fourdface.register.dense import DenseFrame, DenseParams, DenseReference  # noqa: E402
 from fourdface.register.evaluate import ChartPositions, canonical_of, read_canonical  # noqa: E402
 from fourdface.register.snap import SurfaceSnapper  # noqa: E402
 from fourdface.register.tps import fit_tps  # noqa: E402
+from fourdface.synth.plan import plan_manifest  # noqa: E402
 
 REGIONS = {
     "lower_lids": ("eye_r_lower", "eye_l_lower"),
@@ -72,6 +74,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("data_root", type=Path)
     parser.add_argument("work", type=Path, help="the run's work folder of the preset")
+    parser.add_argument("--preset", default="default", help="the synthetic data set's preset")
     parser.add_argument("--dataset", default="psych")
     parser.add_argument("--sequences", nargs="*")
     parser.add_argument("--every", type=int, default=3)
@@ -81,7 +84,7 @@ def main() -> None:
     parser.add_argument("--tracks", action="store_true", help="also TPS from the run's tracks")
     args = parser.parse_args()
 
-    manifest = read_manifest(args.data_root)
+    manifest = plan_manifest(load_config(preset=args.preset))
     names = args.sequences or [s.sequence for s in manifest.select(args.dataset)][:3]
     params = DenseParams(stride=args.stride, flow=args.flow)
     rows = []

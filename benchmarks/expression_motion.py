@@ -10,8 +10,10 @@ mapped onto the annotated frame's by their least-squares similarity
 Per landmark pair and smile type (D / ND for psych, from ``psych/labels.csv``; convo sides
 are not split) it prints, in mm, the mean over sequences of the largest true expression
 displacement from the annotated frame, the gain of the tracked displacement on the true
-one (least-squares slope: 1 follows the motion fully, 0 not at all) and the mean error of
-the tracked displacement. The planted Duchenne difference (AU6, the cheek raiser) shows in
+one (least-squares slope: 1 follows the motion fully, 0 not at all), the mean error of
+the tracked displacement and r^2 = 1 - SSE / SS(true displacement) (0: no better than
+predicting no motion; a tracker that does not move scores a small error where the motion
+is small, but not a positive r^2). The planted Duchenne difference (AU6, the cheek raiser) shows in
 the lower lids; where their error exceeds the difference between the types, no model built
 on the tracks can see it.
 """
@@ -80,13 +82,20 @@ def main() -> None:
             gain = float((got * true).sum() / max((true * true).sum(), 1e-12))
             peak = float(np.linalg.norm(true, axis=2).max())
             error = float(np.linalg.norm(got - true, axis=2).mean())
-            rows.setdefault((pair, kind), []).append((peak, gain, error))
+            r2 = 1.0 - float(((got - true) ** 2).sum() / max((true * true).sum(), 1e-12))
+            rows.setdefault((pair, kind), []).append((peak, gain, error, r2))
     print(f"{args.run} ({data.name}, {args.dataset}): expression motion from the annotated frame")
-    print("\n| landmarks | smiles | sequences | largest true displacement, mm | gain | error, mm |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "\n| landmarks | smiles | sequences | largest true displacement, mm | gain | error, mm "
+        "| r^2 |"
+    )
+    print("|---|---|---|---|---|---|---|")
     for (pair, kind), values in sorted(rows.items()):
-        peak, gain, error = np.mean(values, axis=0)
-        print(f"| {pair} | {kind} | {len(values)} | {peak:.2f} | {gain:.2f} | {error:.2f} |")
+        peak, gain, error, r2 = np.mean(values, axis=0)
+        print(
+            f"| {pair} | {kind} | {len(values)} | {peak:.2f} | {gain:.2f} | {error:.2f} "
+            f"| {r2:.2f} |"
+        )
 
 
 if __name__ == "__main__":

@@ -329,8 +329,14 @@ def test_the_register_command(grid_mask, tmp_path, capsys) -> None:
     write_landmark_track(tmp_path / "track.csv", [0, 1], np.stack([landmarks, landmarks]))
     argv = ["register", str(tmp_path / "clean"), "--landmarks", str(tmp_path / "track.csv")]
     argv += ["--mask", str(tmp_path / "mask.obj"), "-o", str(tmp_path / "out")]
-    assert main([*argv, "--texture-size", "32"]) == 0
+    assert main([*argv, "--texture-size", "32", "--method", "tps"]) == 0
     assert "2 of 2 frames registered" in capsys.readouterr().out
     assert [k for k, _, _ in registered_frame_paths([tmp_path / "out"])] == [0, 1]
+    dense = [*argv[:-1], str(tmp_path / "dense"), "--method", "dense", "--annotated-frame", "0"]
+    assert main([*dense, "--texture-size", "32"]) == 0
+    assert "2 of 2 frames registered" in capsys.readouterr().out
+    v, _ = read_registered_frame(tmp_path / "dense", 1)
+    # the same surface twice: the two methods agree up to the flow's noise on a plain grid
+    assert np.abs(v - read_registered_frame(tmp_path / "out", 1)[0]).max() < 0.25
     assert main([*argv[:-4], "--mask", str(tmp_path / "none.obj"), "-o", "x"]) == 2
     assert "give --reference and --annotation" in capsys.readouterr().err

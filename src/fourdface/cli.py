@@ -163,15 +163,26 @@ def cmd_track(args: argparse.Namespace) -> int:
     import logging
 
     from fourdface.config import load_config
+    from fourdface.register.dense import DenseParams
     from fourdface.track.sequence import track_cleaned_sequence
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
-    track = load_config(args.configfile, args.preset)["track"]
+    config = load_config(args.configfile, args.preset)
+    track = config["track"]
+    if args.method:
+        track["method"] = args.method
     if args.measure:
         track["measure"] = args.measure
     if args.features:
         track["features"] = args.features.split(",")
-    tracks = track_cleaned_sequence(args.clean_dir, args.init, args.output, track, frame=args.frame)
+    tracks = track_cleaned_sequence(
+        args.clean_dir,
+        args.init,
+        args.output,
+        track,
+        frame=args.frame,
+        dense=DenseParams.from_config(config["dense"]),
+    )
     print(
         f"{args.output}: 28 landmarks x {tracks.n_frames} frames from frame "
         f"{tracks.annotated_frame}, {tracks.n_frames / max(tracks.seconds, 1e-9):.1f} frames/s"
@@ -184,10 +195,14 @@ def cmd_register(args: argparse.Namespace) -> int:
     from fourdface.config import load_config
     from fourdface.preprocess import cleaned_frame_sources
     from fourdface.register import read_mask, register_chunk
+    from fourdface.register.dense import DenseParams
     from fourdface.register.mask import make_registration_mask
+    from fourdface.track.sequence import read_annotation
 
-    cfg = load_config(args.configfile, args.preset)["register"]
+    config = load_config(args.configfile, args.preset)
+    cfg = config["register"]
     size = args.texture_size or cfg["texture_size"]
+    method = args.method or cfg["method"]
     mask_landmarks = args.mask.with_name(f"{args.mask.stem}_landmarks.csv")
     if not args.mask.is_file():
         if args.reference is None or args.annotation is None:
@@ -208,7 +223,20 @@ def cmd_register(args: argparse.Namespace) -> int:
     if args.frames:
         start, _, stop = args.frames.partition(":")
         frames = range(int(start), int(stop) if stop else int(start) + 1)
-    qc = register_chunk(mask, qc_path, args.landmarks, frames, args.output, texture_size=size)
+    annotated = args.annotated_frame
+    if method == "dense" and annotated is None:
+        annotated, _ = read_annotation(args.landmarks)
+    qc = register_chunk(
+        mask,
+        qc_path,
+        args.landmarks,
+        frames,
+        args.output,
+        texture_size=size,
+        method=method,
+        annotated_frame=annotated,
+        dense=DenseParams.from_config(config["dense"]),
+    )
     print(
         f"{args.output}: {int(qc['ok'].sum())} of {len(qc)} frames registered to a mask of "
         f"{len(mask.vertices)} vertices, {qc['seconds'].mean():.3f} s per frame"
@@ -351,6 +379,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--init", type=Path, required=True, help="annotated landmarks (28, named)")
     p.add_argument("--frame", type=int, default=None, help="annotated frame, if --init has none")
     p.add_argument("-o", "--output", type=Path, required=True, help="tracks table to write")
+    p.add_argument(
+        "--method",
+        choices=["descriptor", "dense"],
+        default=None,
+        help="the thesis's descriptor tracker or the dense map (default: track.method)",
+    )
     p.add_argument("--measure", choices=["ssd", "lincomb", "pca"], default=None)
     p.add_argument("--features", default=None, help="texture, curvature or texture,curvature")
     p.set_defaults(func=cmd_track)
@@ -363,7 +397,22 @@ def build_parser() -> argparse.ArgumentParser:
         "clean_dir", type=Path, help="the sequence's cleaned frames (chunk folders + qc.csv)"
     )
     p.add_argument(
-        "--landmarks", type=Path, required=True, help="the sequence's landmark track (CSV)"
+        "--landmarks",
+        type=Path,
+        required=True,
+        help="the sequence's landmark track (CSV); --method dense: its annotated frame will do",
+    )
+    p.add_argument(
+        "--method",
+        choices=["tps", "dense"],
+        default=None,
+        help="TPS from every frame's landmarks, or the dense map (default: register.method)",
+    )
+    p.add_argument(
+        "--annotated-frame",
+        type=int,
+        default=None,
+        help="--method dense: the annotated frame (default: the --landmarks file's only one)",
     )
     p.add_argument(
         "--mask",
