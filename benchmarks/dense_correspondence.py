@@ -8,8 +8,8 @@ landmarks) are carried to every ``--every``-th frame by
   then DIS residual flow in the annotated UTM's layout), and ``prior`` (the same without
   the flow);
 * ``tps``: the thesis's way, a thin-plate spline from the annotated frame's landmarks to
-  frame t's landmarks of a track file (``--tracks``: the run's ``WORK/track``), snapped
-  onto t; and ``tps_truth`` from the true landmarks.
+  frame t's landmarks of a track file (``--tracks DIR``, e.g. the run's
+  ``WORK/track/psych``), snapped onto t; and ``tps_truth`` from the true landmarks.
 
 The true position of each vertex in frame t is that of its canonical chart coordinate
 (:mod:`fourdface.register.evaluate`). Prints mean and 95th percentile (mm) per method and
@@ -81,7 +81,9 @@ def main() -> None:
     parser.add_argument("--radius", type=float, default=25.0)
     parser.add_argument("--flow", default="medium")
     parser.add_argument("--stride", type=int, default=4)
-    parser.add_argument("--tracks", action="store_true", help="also TPS from the run's tracks")
+    parser.add_argument(
+        "--tracks", type=Path, help="also TPS from these tracks (a folder of <sequence>.csv)"
+    )
     args = parser.parse_args()
 
     manifest = plan_manifest(load_config(preset=args.preset))
@@ -95,7 +97,7 @@ def main() -> None:
         sources = cleaned_frame_sources(args.work / "clean" / args.dataset / name / "qc.csv")
         tracked = None
         if args.tracks:
-            _, tracked, _ = read_landmark_track(args.work / "track" / args.dataset / f"{name}.csv")
+            _, tracked, _ = read_landmark_track(args.tracks / f"{name}.csv")
         a = seq.annotated_frame
         ref_mesh = read_obj(sources.loc[a, "path"])
         raw_a = read_obj(args.data_root / seq.path / f"{frame_name(a)}.obj", load_texture=False)
@@ -130,11 +132,11 @@ def main() -> None:
             found, _ = prior_ref.map_to(target).surface_points(uv_a)
             methods["prior"] = found.xyz(target.vertices, target.faces)
             snapper = SurfaceSnapper(target.vertices, target.faces)
-            landmark_sets = {"tps_truth": true_points[t]}
-            if tracked is not None:
-                landmark_sets["tps"] = tracked[t]
-            for method, lm in landmark_sets.items():
-                warped = fit_tps(true_points[a], lm)(ref_mesh.vertices[chosen])
+            landmark_sets = {"tps_truth": (true_points[a], true_points[t])}
+            if tracked is not None:  # from the annotation (tracked[a]) to the track
+                landmark_sets["tps"] = (tracked[a], tracked[t])
+            for method, (source, lm) in landmark_sets.items():
+                warped = fit_tps(source, lm)(ref_mesh.vertices[chosen])
                 methods[method] = snapper(warped).surface.xyz(target.vertices, target.faces)
             for method, xyz in methods.items():
                 err = np.linalg.norm(xyz - truth, axis=1)

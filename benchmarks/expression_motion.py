@@ -1,6 +1,7 @@
 """How much of the smiles' expression motion the tracks carry, per landmark and smile type.
 
-    python benchmarks/expression_motion.py RUN [--dataset psych] [--preset NAME]
+    python benchmarks/expression_motion.py RUN [--dataset psych] [--preset NAME] \\
+        [--tracks DIR] [--sequences NAME ...]
 
 ``RUN`` is a finished workflow run on a synthetic preset (its folder holds
 ``data/synthetic/<preset>`` and ``work/<preset>/track``). Per frame, the head's motion is
@@ -51,13 +52,15 @@ def main() -> None:
     parser.add_argument("run", type=Path)
     parser.add_argument("--dataset", default="psych")
     parser.add_argument("--preset", help="the run's preset (default: its only data set)")
+    parser.add_argument("--tracks", type=Path, help="folder of the tracks (default: the run's)")
+    parser.add_argument("--sequences", nargs="*", help="only these sequences")
     args = parser.parse_args()
     presets = sorted(p.name for p in (args.run / "data" / "synthetic").iterdir() if p.is_dir())
     if args.preset is None and len(presets) != 1:
         parser.error(f"{args.run} holds data sets {presets}: say which with --preset")
     data = args.run / "data" / "synthetic" / (args.preset or presets[0])
     manifest = read_manifest(data)
-    track_dir = args.run / "work" / data.name / "track" / args.dataset
+    track_dir = args.tracks or args.run / "work" / data.name / "track" / args.dataset
     if args.dataset == "psych":
         labels = psych_smiles(data / "psych" / "labels.csv", manifest, validated_only=False)
         kind_of = dict(
@@ -67,6 +70,8 @@ def main() -> None:
         kind_of = {}
     rows: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
     for seq in manifest.select(args.dataset):
+        if args.sequences and seq.sequence not in args.sequences:
+            continue
         track = track_dir / f"{seq.sequence}.csv"
         frames, tracked, _ = read_landmark_track(track)
         truth_file = data / "truth" / args.dataset / seq.sequence / "landmarks.csv"

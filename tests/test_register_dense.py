@@ -11,7 +11,7 @@ from scipy.spatial import cKDTree
 from synthetic_config import micro_raw
 
 from fourdface.config import resolve_config
-from fourdface.io.landmarks import write_landmark_track
+from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.obj import read_obj
 from fourdface.preprocess import preprocess_chunk, sequence_qc
 from fourdface.register import auto_mask, register_chunk
@@ -21,6 +21,7 @@ from fourdface.register.frames import read_registered_frame
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest
+from fourdface.track.sequence import track_sequence_dense
 
 pytestmark = pytest.mark.slow  # one synthetic smile of 5 frames, cleaned: ~20 s
 
@@ -166,3 +167,18 @@ def test_register_chunk_dense_against_tps(smile, tmp_path: Path) -> None:
     # landmarks of every frame (measured 1.00 against 1.04 mm over the mask)
     assert np.mean(errors["dense"]) < np.mean(errors["tps"]) + 0.2
     assert isinstance(tables["dense"], pd.DataFrame)
+
+
+def test_landmarks_through_the_dense_map(smile) -> None:
+    truth = smile["landmarks"]
+    tracks = track_sequence_dense(smile["clean"], 0, truth[0])
+    assert tracks.points.shape == (len(smile["frames"]), 28, 3)
+    error = np.linalg.norm(tracks.points - truth, axis=2)
+    # the annotated frame: the true points put on its (noisy) cleaned surface
+    assert error[0].mean() < 0.5  # measured 0.32 mm
+    lids = [LANDMARK_NAMES.index(n) for n in ("eye_r_lower", "eye_l_lower")]
+    # measured 0.6-1.3 mm at the lower lids; 0.3-3.4 mm over all 28 (the inner lips of
+    # the opened mouth lie over its hole, off any surface)
+    assert error[:, lids].max() < 2.0
+    assert error.mean() < 2.5
+    assert (tracks.source_frame == np.arange(len(smile["frames"]))).all()

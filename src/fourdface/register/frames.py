@@ -371,16 +371,7 @@ def _register_one(
     # the landmarks of the surface registered to: a failed frame is its replacement (4.7)
     on = int(source["source_frame"]) if int(source["source_frame"]) in landmark_of else k
     landmarks = check_landmark_array(landmark_of[on], f"track, frame {on}")
-    registered = register_frame(
-        mask,
-        frame.vertices,
-        frame.faces,
-        landmarks,
-        uv=frame.uv,
-        utm=frame.utm,
-        texture_size=texture_size,
-    )
-    return _write(out_dir, k, source, registered)
+    return _write(out_dir, k, source, _register_tps(mask, frame, landmarks, texture_size))
 
 
 def _register_dense(
@@ -424,7 +415,15 @@ def _annotated(
     path = Path(sources.loc[a, "path"])
     frame = dense_frame(path)
     landmarks = check_landmark_array(landmark_of[a], f"annotated frame {a}")
-    registered = register_frame(
+    registered = _register_tps(mask, frame, landmarks, texture_size)
+    return path, DenseReference(frame, landmarks, params), registered
+
+
+def _register_tps(
+    mask: RegistrationMask, frame: DenseFrame, landmarks: FloatArray, texture_size: int
+) -> RegisteredFrame:
+    """:func:`register_frame` of a cleaned frame read for the dense map."""
+    return register_frame(
         mask,
         frame.vertices,
         frame.faces,
@@ -433,7 +432,6 @@ def _annotated(
         utm=frame.utm,
         texture_size=texture_size,
     )
-    return path, DenseReference(frame, landmarks, params), registered
 
 
 def _write(out_dir: Path, k: int, source: pd.Series, registered: RegisteredFrame) -> dict[str, Any]:

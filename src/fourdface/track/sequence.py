@@ -159,6 +159,15 @@ def source_frames(frames: Sequence[Path | TrackFrame]) -> np.ndarray:
     )
 
 
+def _check_annotation(annotated_frame: int, n: int, landmarks: npt.ArrayLike) -> np.ndarray:
+    """The ``(28, 3)`` annotated landmarks, checked, and the frame inside ``0..n-1``."""
+    if not 0 <= annotated_frame < n:
+        raise FourDFaceError(
+            f"annotated frame {annotated_frame} lies outside the sequence's {n} frames (0..{n - 1})"
+        )
+    return check_landmark_array(landmarks, "annotated landmarks")
+
+
 def _frame(entry: Path | TrackFrame) -> TrackFrame:
     return entry if isinstance(entry, TrackFrame) else TrackFrame.read(entry)
 
@@ -196,11 +205,7 @@ def track_sequence(
     """
     paths = [p if isinstance(p, TrackFrame) else Path(p) for p in paths]
     n = len(paths)
-    if not 0 <= annotated_frame < n:
-        raise FourDFaceError(
-            f"annotated frame {annotated_frame} lies outside the sequence's {n} frames (0..{n - 1})"
-        )
-    landmarks = check_landmark_array(landmarks, "annotated landmarks")
+    landmarks = _check_annotation(annotated_frame, n, landmarks)
     params = params or SearchParams()
     start = time.perf_counter()
     points = np.empty((n, len(LANDMARK_NAMES), 3))
@@ -242,11 +247,7 @@ def track_sequence_dense(
     """
     paths = [Path(p) for p in paths]
     n = len(paths)
-    if not 0 <= annotated_frame < n:
-        raise FourDFaceError(
-            f"annotated frame {annotated_frame} lies outside the sequence's {n} frames (0..{n - 1})"
-        )
-    landmarks = check_landmark_array(landmarks, "annotated landmarks")
+    landmarks = _check_annotation(annotated_frame, n, landmarks)
     start = time.perf_counter()
     frames: dict[Path, DenseFrame] = {}
 
