@@ -6,10 +6,12 @@ module maps the annotated frame's surface onto frame ``t`` of the same capture d
 with no landmarks and no other frame involved (frames are independent: no drift, and a
 failed frame costs only itself), in two steps:
 
-1. **Geometric prior.** The annotated frame's face region is aligned rigidly to frame
-   ``t`` (ICP, trimmed point-to-surface, from the identity), and every texel of a grid
-   over the annotated frame's Unified Texture Map (UTM) is carried to the closest point of
-   ``t``'s surface. That gives, per texel, a point of ``t`` and its uv in ``t``'s UTM.
+1. **Geometric prior.** The annotated frame's face region is aligned to frame ``t``:
+   the head rigidly (trimmed point-to-plane ICP from the identity), then the jaw opened
+   about its hinge by the angle that fits the chin and lower lip best (:class:`FaceMotion`),
+   and every texel of a grid over the annotated frame's Unified Texture Map (UTM) is
+   carried to the closest point of ``t``'s surface. That gives, per texel, a point of
+   ``t`` and its uv in ``t``'s UTM.
 2. **Residual optical flow.** ``t``'s UTM is pulled back into the annotated frame's UTM
    layout through the prior; the tangential motion the closest point misses (skin sliding
    over the face: cheeks up, lids narrowing) shows as a small residual displacement
@@ -93,8 +95,9 @@ class DenseParams:
     Attributes
     ----------
     stride
-        Texels of the UTM per grid step of the geometric prior (the prior is interpolated
-        bilinearly in between).
+        Texels of the UTM per grid step of the geometric prior that pulls the target's UTM
+        back (interpolated bilinearly in between; mapped points themselves go through the
+        exact prior).
     region_iod
         The face region: surface within this share of the inter-ocular distance of a
         landmark (it must cover the registration mask, whose margin is 0.35 IOD).
