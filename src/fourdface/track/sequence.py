@@ -34,7 +34,7 @@ from fourdface.io.landmarks import (
     write_landmark_track,
 )
 from fourdface.preprocess import cleaned_frame_sources
-from fourdface.register.dense import DenseFrame, DenseParams, DenseReference, dense_frame
+from fourdface.register.dense import DenseParams, DenseReference, dense_frame
 from fourdface.track.descriptor import DescriptorParams, TrackFrame
 from fourdface.track.search import LandmarkTracker, SearchParams
 
@@ -249,14 +249,6 @@ def track_sequence_dense(
     n = len(paths)
     landmarks = _check_annotation(annotated_frame, n, landmarks)
     start = time.perf_counter()
-    frames: dict[Path, DenseFrame] = {}
-
-    def frame_of(path: Path) -> DenseFrame:
-        if path not in frames:
-            frames.clear()  # consecutive frames share a replacement, nothing else
-            frames[path] = dense_frame(path)
-        return frames[path]
-
     anchor = dense_frame(paths[annotated_frame])
     reference = DenseReference(anchor, landmarks, params)
     on_anchor, _ = anchor.closest(landmarks)
@@ -264,14 +256,20 @@ def track_sequence_dense(
     points = np.empty((n, len(LANDMARK_NAMES), 3))
     uv = np.empty((n, len(LANDMARK_NAMES), 2))
     score = np.zeros((n, len(LANDMARK_NAMES)))
+    # consecutive failed frames share one replacement (4.7): it is mapped once
+    previous = (paths[annotated_frame], on_anchor, anchor, 0.0)
     for k, path in enumerate(paths):
         if path == paths[annotated_frame]:
-            found, target = on_anchor, anchor
+            found, target, residual = on_anchor, anchor, 0.0
+        elif path == previous[0]:
+            _, found, target, residual = previous
         else:
-            target = frame_of(path)
+            target = dense_frame(path)
             mapped = reference.map_to(target)
             found, _ = mapped.surface_points(uv_anchor)
-            score[k] = mapped.icp_residual
+            residual = mapped.icp_residual
+            previous = (path, found, target, residual)
+        score[k] = residual
         points[k] = found.xyz(target.vertices, target.faces)
         uv[k] = found.uv(target.uv, target.faces)
         if progress is not None:
