@@ -6,7 +6,7 @@ folder: a ``--side`` x ``--side`` grid of vertices (``side^2`` vertices; 55 give
 ``default`` preset's mask size) deformed by ``--rank`` latent factors plus noise, and
 ``--texture`` squared texture maps driven by the same factors. Then, in a child process
 (so its peak resident memory is its own), builds the AAM from disk with
-:class:`fourdface.model.aam.RegisteredFrames` and reports wall time, peak RSS, the modes
+:class:`fourdface.stages.model.RegisteredFrames` and reports wall time, peak RSS, the modes
 kept and the held-out reconstruction error; finally renders unprojected frames with the
 fixed-camera renderer and reports frames per second.
 
@@ -60,7 +60,8 @@ def write_frames(folder: Path, n: int, side: int, size: int, rank: int, seed: in
 
 
 def build(paths: list, held_out: list, energy: float, out: Path, queue) -> None:
-    from fourdface.model.aam import AAM, RegisteredFrames
+    from fourdface.model.aam import AAM
+    from fourdface.stages.model import RegisteredFrames
 
     start = time.perf_counter()
     model, _ = AAM.build(RegisteredFrames(paths), energy=energy)

@@ -11,7 +11,7 @@ import pandas as pd
 from fourdface.config import load_config
 from fourdface.experiments.exp1 import classify_dataset
 from fourdface.experiments.smiles import read_smile_table
-from fourdface.model.aam import read_bvectors
+from fourdface.model.bvectors import read_bvectors
 
 
 def load_run(work: Path) -> tuple[dict, pd.DataFrame, dict]:

@@ -38,8 +38,8 @@ from sklearn.decomposition import PCA
 
 from fourdface.config import load_config
 from fourdface.experiments.smiles import read_smile_table
-from fourdface.model.aam import read_shape, smile_frame_paths
 from fourdface.model.procrustes import generalised_procrustes
+from fourdface.stages.model import read_shape, smile_frame_paths
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, sequence_scenario
 from fourdface.synth.plan import SMILE_TYPES, psych_sequences

@@ -4,7 +4,7 @@
 
 ``WORK`` is a workflow run's ``work/<preset>`` folder (after ``register`` and the smile
 table: ``model/<dataset>/smiles.csv``, ``register/mask.obj``, ``register/<dataset>/...``).
-Runs what the rule runs (:func:`fourdface.model.aam.build_smile_aam`: the AAM of every
+Runs what the rule runs (:func:`fourdface.stages.model.build_smile_aam`: the AAM of every
 smile frame but the subject's, and the b-vectors of every smile frame) on one core, and
 prints one Markdown row: CPU and wall seconds, peak resident memory, minor page faults,
 training frames, and the shape / texture / combined modes. To compare two versions of
@@ -25,7 +25,7 @@ from pathlib import Path  # noqa: E402
 
 import fourdface  # noqa: E402
 from fourdface.experiments.smiles import read_smile_table  # noqa: E402
-from fourdface.model.aam import build_smile_aam  # noqa: E402
+from fourdface.stages.model import build_smile_aam  # noqa: E402
 
 
 def main() -> None:

@@ -8,7 +8,7 @@ import pytest
 
 from fourdface.experiments.exp1 import CLASSIFICATION_COLUMNS, CONFUSION_COLUMNS, experiment1
 from fourdface.experiments.smiles import SMILE_COLUMNS
-from fourdface.model.aam import write_bvectors
+from fourdface.model.bvectors import write_bvectors
 
 GRID = {
     "degrees": [3],

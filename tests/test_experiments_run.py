@@ -19,7 +19,7 @@ from fourdface.experiments.run import (
 )
 from fourdface.io.elan import CCDB_TIERS, frame_to_ms, write_eaf
 from fourdface.io.manifest import Manifest, Sequence, write_manifest
-from fourdface.model.aam import write_bvectors
+from fourdface.model.bvectors import write_bvectors
 
 FPS, N = 10, 200
 SUBJECTS = ["A", "B", "C", "D"]

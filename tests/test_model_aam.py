@@ -8,16 +8,12 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from fourdface.errors import CaptureFormatError, FourDFaceError
-from fourdface.model.aam import (
-    AAM,
-    ArrayFrames,
-    RegisteredFrames,
-    read_bvectors,
-    streamed_pca,
-    write_bvectors,
-)
+from fourdface.model.aam import AAM, ArrayFrames
+from fourdface.model.bvectors import read_bvectors, write_bvectors
+from fourdface.model.pca import streamed_pca
 from fourdface.model.procrustes import generalised_procrustes, similarity_to
 from fourdface.register.texture import mask_coverage
+from fourdface.stages.model import RegisteredFrames, build_smile_aam
 
 
 def low_rank_frames(n_frames=40, n_vertices=150, side=24, seed=0, pose=True):
@@ -98,7 +94,7 @@ def test_flat_spectrum_skips_the_larger_randomized_range(caplog):
     """Noise needs most of its modes for 95 %: the first randomized range shows that the
     larger one cannot reach it, so the PCA goes straight to the exact decomposition."""
     data = np.random.default_rng(2).normal(size=(300, 2000)).astype(np.float32)
-    with caplog.at_level("INFO", logger="fourdface.model.aam"):
+    with caplog.at_level("INFO", logger="fourdface.model.pca"):
         pca, scores = streamed_pca(data, 0.95, rank=4)
     assert sum("do not reach" in r.message for r in caplog.records) == 1
     centred = data.astype(np.float64) - data.mean(axis=0)
@@ -220,7 +216,6 @@ def test_smile_aam_b_vectors_of_training_and_held_out_frames(tmp_path):
     import pandas as pd
 
     from fourdface.io.manifest import frame_name
-    from fourdface.model.aam import build_smile_aam
 
     shapes, maps = low_rank_frames(n_frames=36, seed=3)
     chunks, rows = [], []

@@ -247,7 +247,8 @@ def cmd_register(args: argparse.Namespace) -> int:
 def cmd_aam(args: argparse.Namespace) -> int:
     """Build a 3D AAM of registered frames and write their b-vectors (thesis 6.3)."""
     from fourdface.config import load_config
-    from fourdface.model.aam import build_registered_aam, write_bvectors
+    from fourdface.model.bvectors import write_bvectors
+    from fourdface.stages.model import build_registered_aam
 
     energy = args.energy or load_config(args.configfile, args.preset)["aam"]["energy"]
     model, table = build_registered_aam(args.chunk_dirs, args.mask, energy=energy)

@@ -2,7 +2,8 @@
 and the b-vectors of the data set's (or the sequence's) smile frames."""
 
 from fourdface.experiments.smiles import read_smile_table
-from fourdface.model.aam import build_smile_aam, write_bvectors
+from fourdface.model.bvectors import write_bvectors
+from fourdface.stages.model import build_smile_aam
 from fourdface.workflow import log_to_rule_log
 
 log = log_to_rule_log(snakemake)

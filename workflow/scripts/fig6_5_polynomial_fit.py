@@ -3,7 +3,7 @@ and piecewise fits (thesis Figs. 6.5, 6.7), and the fit errors."""
 
 import matplotlib.pyplot as plt
 
-from fourdface.model.aam import read_bvectors
+from fourdface.model.bvectors import read_bvectors
 from fourdface.model.curves import compare_fits
 from fourdface.workflow import log_to_rule_log
 

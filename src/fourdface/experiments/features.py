@@ -35,14 +35,14 @@ def default_featuriser() -> Featuriser:
 def read_bvector_table(path: str | Path) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray]]:
     """Read a wide b-vector CSV (``dataset, sequence, frame, b1..bk``, issue #7's contract).
 
-    Delegates to :func:`fourdface.model.aam.read_bvectors`.
+    Delegates to :func:`fourdface.model.bvectors.read_bvectors`.
 
     Returns
     -------
     dict
         ``(dataset, sequence) -> (frames (n,) int64 ascending, B (n, k) float64)``.
     """
-    from fourdface.model.aam import read_bvectors
+    from fourdface.model.bvectors import read_bvectors
 
     return read_bvectors(path)
 

@@ -1,6 +1,8 @@
 """Statistical models of registered sequences (thesis ch. 6): the 3D AAM, sequence curves
 and their manipulation."""
 
-from fourdface.model.aam import AAM, ArrayFrames, RegisteredFrames, read_bvectors, write_bvectors
+from fourdface.model.aam import AAM, ArrayFrames
+from fourdface.model.bvectors import read_bvectors, write_bvectors
+from fourdface.model.pca import PCA, streamed_pca
 
-__all__ = ["AAM", "ArrayFrames", "RegisteredFrames", "read_bvectors", "write_bvectors"]
+__all__ = ["AAM", "PCA", "ArrayFrames", "read_bvectors", "streamed_pca", "write_bvectors"]

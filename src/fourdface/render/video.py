@@ -195,10 +195,12 @@ def amplitude_videos(
         ``level -> frames written``.
     """
     from fourdface.io.texture import write_texture
-    from fourdface.model.aam import AAM, RegisteredFrames, read_bvectors
+    from fourdface.model.aam import AAM
+    from fourdface.model.bvectors import read_bvectors
     from fourdface.model.manipulate import amplitude_levels
     from fourdface.model.procrustes import similarity_to
     from fourdface.register import registered_frame_paths
+    from fourdface.stages.model import RegisteredFrames
     from fourdface.utm.render import dilate
 
     if len(level_videos) != len(levels):
