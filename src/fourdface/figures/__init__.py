@@ -1,4 +1,31 @@
-"""Drawing functions of the thesis's figures, one module per chapter (``ch4`` .. ``ch7``):
-arrays and tables in, a :class:`matplotlib.figure.Figure` (or an image) out. The
-file-to-file entry points that read the workflow's outputs live in
-:mod:`fourdface.stages` (``figures_chN``)."""
+"""The thesis's figures drawn from the workflow's outputs, one module per chapter
+(``ch3``, ``ch4``, ...) and the contact sheet of them all (``sheet``).
+
+Drawing functions take arrays and tables and return a :class:`matplotlib.figure.Figure`
+(or an image); the file-to-file entry points of the figure rules live in
+:mod:`fourdface.stages`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+from matplotlib.figure import Figure
+
+
+def save_figure(
+    fig: Figure, png: str | Path, table: pd.DataFrame, csv: str | Path, *, dpi: int = 110
+) -> pd.DataFrame:
+    """Write a figure as PNG and the data it shows as CSV beside it (folders made).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``table``, as written.
+    """
+    for path in (png, csv):
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png, dpi=dpi)
+    table.to_csv(csv, index=False)
+    return table
