@@ -9,12 +9,16 @@ import pandas as pd
 import pytest
 
 from fourdface.experiments.study import (
+    STUDY_COLUMNS,
     analyse_levels,
     analyse_similarity,
     balanced_groups,
+    complete_participants,
     durstenfeld_shuffle,
     repeated_measures_anova,
+    simulate_ratings,
     stimulus_design,
+    study_trials,
     valid_trials,
 )
 from fourdface.io.texture import read_texture
@@ -198,3 +202,59 @@ def test_ratings_command_writes_the_tables(tmp_path) -> None:
         == 0
     )
     assert (tmp_path / "e4" / "similarity.csv").exists()
+
+
+def _tiny_design() -> pd.DataFrame:
+    psych = _psych_units()
+    convo = pd.DataFrame(
+        {"smile": [f"bc{i}" for i in range(22)], "subject": list("ABCD") * 5 + ["A", "B"]}
+    ).assign(smile_type="BC")
+    return pd.concat(
+        [
+            stimulus_design(psych, dataset="psych", n_groups=4, amplitudes=LEVELS, seed=0),
+            stimulus_design(convo, dataset="convo", n_groups=2, amplitudes=LEVELS, seed=1),
+        ],
+        ignore_index=True,
+    )
+
+
+def test_study_trials_pair_experiment_4_videos() -> None:
+    design = _tiny_design()
+    trials = study_trials(design)
+    for (dataset, group), block in trials.groupby(["dataset", "group"]):
+        rows = design[(design["dataset"] == dataset) & (design["group"] == group)]
+        e2, e4 = (rows["experiment"] == 2).sum(), (rows["experiment"] == 4).sum()
+        assert len(block) == e2 + e4 // 2  # one similarity trial per smile (7.8.1: 10-11)
+        assert block["position"].tolist() == list(range(1, len(block) + 1))
+        # the design's shuffled order is kept: exp-2 videos in the same relative order
+        order = rows[rows["experiment"] == 2].sort_values("position")["stimulus"].tolist()
+        assert block[block["experiment"] == 2]["stimulus"].tolist() == order
+    e4 = trials[trials["experiment"] == 4]
+    assert (e4["level"] == "predicted").all() and e4["video"].str.endswith("_e4.mp4").all()
+    with pytest.raises(ValueError, match="original and a predicted"):
+        study_trials(design[design["level"] != "original"])
+
+
+def test_simulated_ratings_have_the_study_shape_and_the_thesis_means() -> None:
+    design = _tiny_design()
+    ratings = simulate_ratings(design, seed=0, incomplete=2)
+    assert list(ratings.columns) == [*STUDY_COLUMNS, "simulated"]
+    assert ratings["simulated"].all() and ratings["participant"].str.startswith("SIMULATED-").all()
+    assert ratings["rating"].between(1, 4).all()
+    people = ratings.groupby("participant")["group"].first()
+    psych = people[people.index.str.contains("psych")]
+    # Table 7.6's participants per group, and 2 incomplete ones in group 1
+    assert psych.value_counts().sort_index().tolist() == [18 + 2, 16, 21, 17]
+    done = complete_participants(ratings)
+    assert done["participant"].nunique() == 72 + 28
+    e2 = done[(done["dataset"] == "psych") & (done["experiment"] == 2)]
+    assert set(e2["question"]) == {"expression", "image"}
+    table, _ = analyse_levels(e2[e2["question"] == "expression"], min_seconds=3.0)
+    by_level = table.set_index("level")["mean"]
+    assert by_level["70"] > by_level["130"] > by_level["170"]  # Table 7.9's shape
+    assert abs(by_level["170"] - 1.63) < 0.3 and abs(by_level["30"] - 3.18) < 0.3
+    assert table.iloc[0]["n_participants"] == 72  # the incomplete participants dropped
+    similarity = ratings[(ratings["dataset"] == "convo") & (ratings["experiment"] == 4)]
+    assert analyse_similarity(similarity, 1.667).set_index("group").loc["all", "mean"] > 2.5
+    again = simulate_ratings(design, seed=0, incomplete=2)
+    pd.testing.assert_frame_equal(ratings, again)

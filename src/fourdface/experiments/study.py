@@ -31,6 +31,81 @@ MIDPOINT = 2.5
 """Midpoint of the 4-point rating scale."""
 
 RATING_COLUMNS: tuple[str, ...] = ("participant", "group", "stimulus", "level", "rating", "seconds")
+STUDY_COLUMNS: tuple[str, ...] = (
+    *RATING_COLUMNS,
+    "question",
+    "dataset",
+    "experiment",
+    "position",
+    "n_trials",
+    "video_seconds",
+    "gender",
+    "age_range",
+    "nationality",
+)
+"""Columns of a study's data file (one row per rating; the experiment writes these):
+:data:`RATING_COLUMNS`, the rating's ``question`` (:data:`QUESTIONS`), the trial's data set,
+experiment (2 or 4) and ``position`` in the participant's order, ``n_trials`` of the
+participant's group, the length of the trial's video (s), and the self-reported
+demographics (Tables 7.7, 7.8; empty where the participant opted out)."""
+
+QUESTIONS: dict[str, str] = {
+    "expression": "How realistic is the facial expression?",
+    "image": "How realistic is the image quality of the video?",
+    "similarity": "How similar is the predicted expression (right) to the original (left)?",
+}
+"""The rating questions: experiment 2's two (7.5), experiment 4's one (7.8)."""
+
+SCALES: dict[str, tuple[str, ...]] = {
+    "expression": (
+        "(1) Not at all realistic",
+        "(2) Somewhat unrealistic",
+        "(3) Somewhat realistic",
+        "(4) Highly realistic",
+    ),
+    "similarity": (
+        "(1) Very dissimilar",
+        "(2) Somewhat dissimilar",
+        "(3) Somewhat similar",
+        "(4) Very similar",
+    ),
+}
+SCALES["image"] = SCALES["expression"]
+
+GROUP_ROTATION: tuple[tuple[str, int], ...] = (
+    ("convo", 1),
+    ("psych", 1),
+    ("convo", 2),
+    ("psych", 2),
+    ("psych", 3),
+    ("psych", 4),
+)
+"""The order in which participants were assigned to groups (7.5)."""
+
+GENDERS: tuple[str, ...] = ("Male", "Female")
+AGE_RANGES: tuple[str, ...] = ("18-25", "26-33", "34-40", "41-48", "49-60", "60+")
+"""Table 7.7's age ranges."""
+NATIONALITIES: tuple[str, ...] = (
+    "Great Britain",
+    "United States",
+    "Germany",
+    "Poland",
+    "China",
+    "Canada",
+    "Italy",
+    "Bulgaria",
+    "Pakistan",
+    "Estonia",
+    "Brunei",
+    "New Zealand",
+    "Czech Republic",
+    "Greece",
+    "Taiwan",
+    "France",
+    "Switzerland",
+    "Nigeria",
+)
+"""Table 7.8's nationalities (the experiment also offers "Other" and opting out)."""
 DESIGN_COLUMNS: tuple[str, ...] = (
     "dataset",
     "group",
@@ -135,6 +210,208 @@ def stimulus_design(
     return pd.DataFrame(rows, columns=list(DESIGN_COLUMNS))
 
 
+TRIAL_COLUMNS: tuple[str, ...] = (
+    "dataset",
+    "group",
+    "position",
+    "stimulus",
+    "experiment",
+    "smile",
+    "subject",
+    "smile_type",
+    "level",
+    "video",
+)
+
+
+def study_trials(design: pd.DataFrame) -> pd.DataFrame:
+    """The trials a participant of each group takes, in the design's shuffled order.
+
+    An experiment-2 video is one trial (rated for expression and image realism); a
+    smile's two experiment-4 videos, original and predicted, are one trial (rated for
+    similarity: 7.8.1's 10 or 11 trials per participant), at the position of whichever of
+    the two the shuffle put first, showing one video of the two side by side.
+
+    Parameters
+    ----------
+    design
+        Rows of :func:`stimulus_design` (:data:`DESIGN_COLUMNS`), one or more data sets.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`TRIAL_COLUMNS`, per data set and group ``position`` 1..n; ``stimulus`` the
+        design's id (experiment 4: ``<dataset>_<smile>_e4``, ``level`` ``predicted``) and
+        ``video`` its file name, ``<stimulus>.mp4``.
+    """
+    missing = [c for c in DESIGN_COLUMNS if c not in design.columns]
+    if missing:
+        raise ValueError(f"study design lacks column(s) {', '.join(missing)}")
+    rows = design.sort_values(["dataset", "group", "position"], kind="stable")
+    e4 = rows["experiment"] == 4
+    pairs = rows[e4].groupby(["dataset", "group", "smile"], sort=False)
+    incomplete = pairs["level"].agg(lambda v: sorted(v) != ["original", "predicted"])
+    if incomplete.any():
+        raise ValueError(
+            "experiment 4 needs an original and a predicted video per smile; not so for "
+            + ", ".join(f"{d} group {g} {s}" for d, g, s in incomplete[incomplete].index)
+        )
+    first = rows[e4].drop_duplicates(["dataset", "group", "smile"]).copy()
+    first["stimulus"] = first["dataset"] + "_" + first["smile"].astype(str) + "_e4"
+    first["level"] = "predicted"
+    trials = pd.concat([rows[~e4], first]).sort_values(
+        ["dataset", "group", "position"], kind="stable"
+    )
+    trials["position"] = trials.groupby(["dataset", "group"]).cumcount() + 1
+    trials["video"] = trials["stimulus"] + ".mp4"
+    return trials.reset_index(drop=True)[list(TRIAL_COLUMNS)]
+
+
+def questions_of(experiment: int) -> tuple[str, ...]:
+    """The rating questions of an experiment's trials (keys of :data:`QUESTIONS`)."""
+    return ("expression", "image") if int(experiment) == 2 else ("similarity",)
+
+
+# Reference values of the simulation: the thesis's mean ratings (Tables 7.11, 7.12: psych
+# per group and level; 7.13, 7.14: convo per level; 7.17, 7.18: similarity per group).
+_THESIS_MEANS = {
+    ("psych", "expression"): {
+        1: (3.0444, 3.3316, 3.0229, 2.4049, 1.5535),
+        2: (3.2159, 3.2599, 2.8343, 2.1548, 1.3977),
+        3: (3.2836, 3.3056, 3.0827, 2.6922, 1.8675),
+        4: (3.1889, 3.4754, 3.1706, 2.5797, 1.6578),
+    },
+    ("psych", "image"): {
+        1: (3.0934, 3.2441, 3.0037, 2.3716, 1.6452),
+        2: (3.1335, 3.1070, 2.8627, 2.5620, 2.0000),
+        3: (3.3275, 3.2749, 3.1416, 2.9827, 2.4229),
+        4: (3.3007, 3.2235, 3.1706, 2.8749, 2.1214),
+    },
+    ("convo", "expression"): {1: (2.95, 3.14, 3.00, 2.83, 2.40)},
+    ("convo", "image"): {1: (2.98, 3.04, 2.99, 2.84, 2.43)},
+    ("psych", "similarity"): {1: (3.18,), 2: (3.32,), 3: (3.41,), 4: (3.52,)},
+    ("convo", "similarity"): {1: (2.92,), 2: (2.87,)},
+}
+_THESIS_LEVELS = (30.0, 70.0, 100.0, 130.0, 170.0)
+_THESIS_PARTICIPANTS = {"psych": (18, 16, 21, 17), "convo": (18, 10)}  # Table 7.6
+# Table 7.7 (gender, age range) and Table 7.8 (nationality) counts, psych and convo.
+_THESIS_DEMOGRAPHICS = {
+    "gender": {"psych": (45, 26), "convo": (17, 11)},
+    "age_range": {"psych": (33, 16, 3, 5, 10, 4), "convo": (12, 5, 4, 3, 4, 0)},
+    "nationality": {
+        "psych": (28, 21, 7, 7, 1, 1, 1, 1, 1, 0, 1, 0, 0, 0, 0, 1, 1, 0),
+        "convo": (10, 5, 1, 2, 3, 1, 0, 0, 0, 1, 0, 1, 1, 1, 1, 0, 0, 1),
+    },
+}
+_CHOICES = {"gender": GENDERS, "age_range": AGE_RANGES, "nationality": NATIONALITIES}
+
+
+def _thesis_mean(dataset: str, question: str, group: int, level: str) -> float:
+    """The thesis's mean rating nearest to a simulated trial (its group and level)."""
+    table = _THESIS_MEANS[(dataset, question)]
+    means = table[(group - 1) % len(table) + 1]
+    if question == "similarity":
+        return means[0]
+    return float(np.interp(float(level), _THESIS_LEVELS, means))
+
+
+def simulate_ratings(
+    design: pd.DataFrame,
+    seed: int,
+    *,
+    participants: int | None = None,
+    incomplete: int = 0,
+    video_seconds: tuple[float, float] = (3.0, 6.0),
+    short_trials: float = 0.015,
+) -> pd.DataFrame:
+    """A SIMULATED data file of the studies, for drawing their tables and figures where no
+    study has been run: never a result.
+
+    Every simulated participant takes their group's trials (:func:`study_trials`) in
+    order; a rating is the thesis's mean for the trial's data set, question, group and
+    level (Tables 7.11-7.14, 7.17, 7.18; other levels interpolated, other groups
+    cycling through the thesis's), plus a participant offset (sd 0.35) and trial noise
+    (sd 0.7), rounded and clipped to 1-4. Time on trial is the video's length plus a
+    log-normal pause, except a share ``short_trials`` of trials cut short (which the
+    analysis discards, 7.8.1). Demographics are drawn from Tables 7.7 and 7.8's
+    proportions; one participant in 72 opts out.
+
+    Parameters
+    ----------
+    design
+        The stimulus design (:func:`stimulus_design`, ``study_design.csv``).
+    seed
+        Seed of every draw.
+    participants
+        Participants per group; ``None``: Table 7.6's (groups beyond the thesis's cycle).
+    incomplete
+        Further participants per data set who stop halfway through (discarded by the
+        analysis, as the thesis kept completers only).
+    video_seconds
+        Range of the simulated videos' lengths, s (each stimulus drawn once).
+    short_trials
+        Share of trials ended before the video did.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`STUDY_COLUMNS` plus ``simulated`` (always ``True``); participant ids start
+        with ``SIMULATED-``.
+    """
+    rng = np.random.default_rng(seed)
+    trials = study_trials(design)
+    lengths = {
+        stimulus: float(rng.uniform(*video_seconds)) for stimulus in trials["stimulus"].unique()
+    }
+    rows = []
+    for (dataset, group), block in trials.groupby(["dataset", "group"], sort=True):
+        thesis_n = _THESIS_PARTICIPANTS.get(dataset, (10,))
+        n = participants if participants is not None else thesis_n[(group - 1) % len(thesis_n)]
+        n_incomplete = (
+            incomplete if group == trials.loc[trials["dataset"] == dataset, "group"].min() else 0
+        )
+        for p in range(n + n_incomplete):
+            person = f"SIMULATED-{dataset}-g{group}-{p + 1:02d}"
+            demographics = {
+                key: str(rng.choice(_CHOICES[key], p=np.divide(c, sum(c))))
+                for key, counts in _THESIS_DEMOGRAPHICS.items()
+                for c in [counts.get(dataset, counts["psych"])]
+            }
+            if rng.random() < 1 / 72:
+                demographics = dict.fromkeys(demographics, "")
+            offset = rng.normal(0, 0.35)
+            taken = block if p < n else block.iloc[: len(block) // 2]
+            for trial in taken.itertuples(index=False):
+                length = lengths[trial.stimulus]
+                if rng.random() < short_trials:
+                    seconds = float(rng.uniform(0.3, length))
+                else:
+                    seconds = length + float(rng.lognormal(1.0, 0.5))
+                for question in questions_of(trial.experiment):
+                    mean = _thesis_mean(dataset, question, int(group), trial.level)
+                    rating = np.clip(np.rint(mean + offset + rng.normal(0, 0.7)), 1, 4)
+                    rows.append(
+                        {
+                            "participant": person,
+                            "group": int(group),
+                            "stimulus": trial.stimulus,
+                            "level": trial.level,
+                            "rating": int(rating),
+                            "seconds": round(seconds, 3),
+                            "question": question,
+                            "dataset": dataset,
+                            "experiment": int(trial.experiment),
+                            "position": int(trial.position),
+                            "n_trials": len(block),
+                            "video_seconds": round(length, 3),
+                            **demographics,
+                        }
+                    )
+    out = pd.DataFrame(rows, columns=list(STUDY_COLUMNS))
+    out["simulated"] = True
+    return out
+
+
 def valid_trials(ratings: pd.DataFrame, min_seconds: float) -> pd.DataFrame:
     """Drop trials with a missing rating or watched for less than ``min_seconds`` (the
     shortest video, 7.8.1), and check the ratings are on the 1-4 scale.
@@ -152,6 +429,24 @@ def valid_trials(ratings: pd.DataFrame, min_seconds: float) -> pd.DataFrame:
     if not out["rating"].between(1, 4).all():
         raise ValueError("ratings must lie on the 1-4 scale")
     return out
+
+
+def complete_participants(ratings: pd.DataFrame) -> pd.DataFrame:
+    """Keep only the participants who finished their group's trials (7.5: "only
+    participants who completed the study were used").
+
+    A participant is complete when they have a row for every trial position
+    ``1..n_trials`` of their group (rows with a missing rating count: those trials are
+    input errors, dropped trial by trial by :func:`valid_trials`). Data without the
+    ``position`` and ``n_trials`` columns is returned as it is.
+    """
+    if not {"position", "n_trials"} <= set(ratings.columns):
+        return ratings
+    done = ratings.groupby("participant").agg(
+        positions=("position", "nunique"), n_trials=("n_trials", "max")
+    )
+    keep = done.index[done["positions"] >= done["n_trials"]]
+    return ratings[ratings["participant"].isin(keep)]
 
 
 def repeated_measures_anova(means: pd.DataFrame) -> dict:
