@@ -58,6 +58,8 @@ def cmd_manifest(args: argparse.Namespace) -> int:
     """Summarise the sequences of a data root (or the synthetic set a preset plans)."""
     from fourdface.io.manifest import frame_files, read_manifest
 
+    if args.init:
+        return _init_manifest(args)
     if args.data_root is not None:
         manifest = read_manifest(args.data_root)
         if args.check:
@@ -77,6 +79,38 @@ def cmd_manifest(args: argparse.Namespace) -> int:
         frames = sum(s.n_frames for s in seqs)
         print(f"  {dataset}: {len(seqs)} sequences, {frames} frames")
     print(f"  total: {len(manifest.sequences)} sequences, {manifest.n_frames} frames")
+    return 0
+
+
+def _init_manifest(args: argparse.Namespace) -> int:
+    """``fourdface manifest --init``: write manifest.yaml and psych/labels.csv stubs."""
+    from fourdface.io.manifest import init_manifest, write_manifest_stubs
+
+    if args.data_root is None:
+        raise FourDFaceError("manifest --init needs the DATA_ROOT to scan")
+    try:
+        manifest = init_manifest(
+            args.data_root,
+            fps=args.fps,
+            name=args.name,
+            subject_pattern=args.subject_pattern,
+            conversation_pattern=args.conversation_pattern,
+        )
+        written = write_manifest_stubs(manifest, args.data_root, force=args.force)
+    except FourDFaceError:
+        raise
+    except (ValueError, FileExistsError) as exc:
+        raise FourDFaceError(str(exc)) from None
+    for path in filter(None, written):
+        print(f"wrote {path}")
+    for dataset in ("psych", "convo"):
+        seqs = manifest.select(dataset)
+        frames = sum(s.n_frames for s in seqs)
+        print(f"  {dataset}: {len(seqs)} sequences, {frames} frames")
+    print(
+        f"  subjects {', '.join(manifest.subjects)}; fps {manifest.fps} (check it); "
+        "fill in psych/labels.csv (smile_type, duchenne, open_mouth, validated)"
+    )
     return 0
 
 
@@ -193,10 +227,9 @@ def cmd_track(args: argparse.Namespace) -> int:
 def cmd_register(args: argparse.Namespace) -> int:
     """Register a sequence's cleaned frames to the registration mask (thesis 5.6)."""
     from fourdface.config import load_config
-    from fourdface.preprocess import cleaned_frame_sources
-    from fourdface.register import read_mask, register_chunk
+    from fourdface.layout import cleaned_frame_sources
     from fourdface.register.dense import DenseParams
-    from fourdface.register.mask import make_registration_mask
+    from fourdface.stages.register import make_registration_mask, read_mask, register_chunk
     from fourdface.track.sequence import read_annotation
 
     config = load_config(args.configfile, args.preset)
@@ -335,6 +368,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("data_root", nargs="?", type=Path, help="data root with manifest.yaml")
     p.add_argument("--check", action="store_true", help="also check every frame folder")
     p.add_argument("--json", action="store_true", help="print the manifest as JSON")
+    p.add_argument(
+        "--init",
+        action="store_true",
+        help="scan DATA_ROOT's folders of OBJ frames and write manifest.yaml and "
+        "psych/labels.csv stubs (rule: docs/manifest.md)",
+    )
+    p.add_argument(
+        "--fps", type=int, default=60, help="with --init: capture rate (default 60, 3dMD's)"
+    )
+    p.add_argument("--name", default=None, help="with --init: manifest name (default: folder)")
+    p.add_argument(
+        "--subject-pattern",
+        default=None,
+        help="with --init: regex with group (?P<subject>...) matched against each psych "
+        "folder name (default: the name up to the first '_')",
+    )
+    p.add_argument(
+        "--conversation-pattern",
+        default=None,
+        help="with --init: regex matched against each convo/<conv> folder name, with "
+        "groups (?P<c1>..)(?P<c2>..) or (?P<first>..)(?P<second>..)(?P<session>..) "
+        "(default: the two subjects' names, '_', the session; sides swap every session)",
+    )
+    p.add_argument("--force", action="store_true", help="with --init: overwrite existing stubs")
     p.set_defaults(func=cmd_manifest)
 
     p = sub.add_parser("synth", help="generate the synthetic 4D capture data set of a preset")

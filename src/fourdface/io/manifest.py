@@ -20,15 +20,20 @@ frames are its ``*.obj`` files in natural order (``frame_00002.obj`` before
 ``annotations/<dataset>/<sequence>.csv`` (a named landmark table, see
 :mod:`fourdface.io.landmarks`). The job graph is planned from this file alone, so
 ``snakemake -n`` is fast at the thesis's 135,000 frames and works before frames exist.
+
+:func:`init_manifest` writes a first manifest for a folder of captures from its folder
+names (``fourdface manifest --init DATA_ROOT``; the rule is in ``docs/manifest.md``).
 """
 
 from __future__ import annotations
 
 import re
-from dataclasses import asdict, dataclass, field
+from collections.abc import Iterable
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
 import yaml
 
 from fourdface.errors import CaptureFormatError
@@ -275,3 +280,263 @@ def write_manifest(manifest: Manifest, root_or_file: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(yaml.safe_dump(manifest.to_dict(), sort_keys=False))
     return path
+
+
+DEFAULT_SUBJECT_PATTERN = r"(?P<subject>[A-Za-z0-9-]+)_.+"
+"""A psych sequence's subject is its folder name up to the first ``_`` (``A_D_closed_01``)."""
+
+DEFAULT_FPS = 60
+"""The 3dMD systems' capture rate (thesis 3.2); the folder layout cannot say it."""
+
+_SIDE = re.compile(r"^(?P<conversation>.+)_(?P<side>C[12])$")
+_SMILE_TYPE = re.compile(r"(?:^|_)(?P<type>(?P<nd>N?D)_(?P<mouth>closed|open))(?:_|$)")
+
+
+def _regex(pattern: str, alternatives: list[tuple[str, ...]], option: str) -> re.Pattern[str]:
+    """Compile a user's folder-name pattern; ValueError naming ``option`` if unusable.
+
+    ``alternatives``: the sets of named groups it may have; it needs one of them.
+    """
+    try:
+        regex = re.compile(pattern)
+    except re.error as exc:
+        raise ValueError(f"{option}: {pattern!r} is not a regular expression ({exc})") from None
+    if not any(set(g) <= set(regex.groupindex) for g in alternatives):
+        wanted = " or ".join("(" + ", ".join(g) + ")" for g in alternatives)
+        raise ValueError(f"{option}: {pattern!r} needs the named group(s) {wanted}")
+    return regex
+
+
+def default_conversation_pattern(subjects: Iterable[str]) -> str:
+    """The conversation folder rule: the two subjects' names joined, ``_``, the session.
+
+    ``AB_2`` is subjects ``A`` and ``B``, session 2. A subject's name is one of
+    ``subjects`` (the psych subjects, longest first) or any one letter or digit.
+    """
+    names = sorted(set(subjects), key=lambda s: (-len(s), s))
+    one = "|".join([*(re.escape(s) for s in names), "[A-Za-z0-9]"])
+    return rf"(?P<first>{one})(?P<second>{one})_(?P<session>\d+)"
+
+
+def _obj_count(folder: Path) -> int:
+    return sum(1 for p in folder.glob("*.obj") if p.is_file())
+
+
+def _stray_objs(folder: Path, why: str) -> None:
+    objs = sorted(p for p in folder.glob("*.obj") if p.is_file())
+    if objs:
+        raise CaptureFormatError(objs[0], f"{why}; cannot place its {len(objs)} OBJ file(s)")
+
+
+def _annotated_frame(root: Path, seq: Sequence) -> int:
+    """The frame of the sequence's annotation file, else 0 (psych) or the middle (convo)."""
+    path = annotation_path(root, seq)
+    if not path.is_file():
+        return 0 if seq.dataset == "psych" else seq.n_frames // 2
+    try:
+        frames = pd.read_csv(path, usecols=["frame"])["frame"].dropna().unique()
+    except (ValueError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
+        raise CaptureFormatError(path, f"cannot read its frame column ({exc})") from None
+    if len(frames) != 1 or float(frames[0]) != int(frames[0]):
+        raise CaptureFormatError(path, "an annotated frame is one frame index", element="frame")
+    frame = int(frames[0])
+    if not 0 <= frame < seq.n_frames:
+        raise CaptureFormatError(
+            path,
+            f"annotated frame {frame} is outside the sequence's {seq.n_frames} frames",
+            element="frame",
+        )
+    return frame
+
+
+def _psych_sequences(root: Path, subject_re: re.Pattern[str]) -> list[Sequence]:
+    folder = root / "psych"
+    if not folder.is_dir():
+        return []
+    _stray_objs(folder, "OBJ files directly in psych/ (each sequence needs its own folder)")
+    out = []
+    for sub in sorted((p for p in folder.iterdir() if p.is_dir()), key=_natural_key):
+        n = _obj_count(sub)
+        if n == 0:
+            raise CaptureFormatError(sub, "a psych folder without OBJ frames")
+        if not _NAME.match(sub.name):
+            raise CaptureFormatError(sub, "sequence names are letters, digits, '_' and '-'")
+        match = subject_re.fullmatch(sub.name)
+        if match is None:
+            raise CaptureFormatError(
+                sub, f"folder name does not match the subject pattern {subject_re.pattern!r}"
+            )
+        subject = match["subject"]
+        seq = Sequence("psych", sub.name, subject, n, f"psych/{sub.name}")
+        out.append(seq)
+    return out
+
+
+def _convo_sides(root: Path, conversation_re: re.Pattern[str]) -> list[tuple[int, Sequence]]:
+    folder = root / "convo"
+    if not folder.is_dir():
+        return []
+    _stray_objs(folder, "OBJ files directly in convo/ (expected convo/<conv>/<conv>_C1/)")
+    out = []
+    for conv in sorted((p for p in folder.iterdir() if p.is_dir()), key=_natural_key):
+        _stray_objs(conv, "OBJ files directly in a conversation folder (expected <conv>_C1/)")
+        sides = [p for p in conv.iterdir() if p.is_dir()]
+        if not sides:
+            raise CaptureFormatError(conv, "a conversation folder without side folders")
+        match = conversation_re.fullmatch(conv.name)
+        if match is None:
+            raise CaptureFormatError(
+                conv,
+                f"conversation name does not match the pattern {conversation_re.pattern!r}",
+            )
+        groups = match.groupdict()
+        if groups.get("c1") is not None:
+            by_side, session = {"C1": groups["c1"], "C2": groups["c2"]}, 0
+        else:
+            session = int(groups["session"])
+            pair = (groups["first"], groups["second"])
+            if pair[0] == pair[1]:
+                raise CaptureFormatError(conv, f"both sides are subject {pair[0]!r}")
+            if session % 2 == 0:
+                pair = pair[::-1]
+            by_side = dict(zip(("C1", "C2"), pair, strict=True))
+        for side in sorted(sides, key=_natural_key):
+            parsed = _SIDE.match(side.name)
+            if parsed is None or parsed["conversation"] != conv.name:
+                raise CaptureFormatError(
+                    side, f"a side folder of {conv.name} is {conv.name}_C1 or {conv.name}_C2"
+                )
+            n = _obj_count(side)
+            if n == 0:
+                raise CaptureFormatError(side, "a conversation side without OBJ frames")
+            s = parsed["side"]
+            seq = Sequence(
+                "convo",
+                side.name,
+                by_side[s],
+                n,
+                f"convo/{conv.name}/{side.name}",
+                conversation=conv.name,
+                side=s,
+            )
+            out.append((session, seq))
+    return out
+
+
+def init_manifest(
+    root: str | Path,
+    *,
+    fps: int = DEFAULT_FPS,
+    name: str | None = None,
+    subject_pattern: str | None = None,
+    conversation_pattern: str | None = None,
+) -> Manifest:
+    """A first manifest of a data root of captures, from its folder names.
+
+    The rule (``docs/manifest.md``): every folder ``psych/<sequence>/`` holding ``*.obj``
+    files is a psych sequence whose subject is the named group ``subject`` of
+    ``subject_pattern`` matched against the whole folder name; every folder
+    ``convo/<conv>/<conv>_C1/`` (and ``_C2``) is one side of conversation ``<conv>``,
+    whose name ``conversation_pattern`` matches: its groups ``c1`` and ``c2`` name the
+    subject on each side, or ``first``, ``second`` and ``session`` name the pair and the
+    session, the subjects swapping systems every session (C1 is ``first`` in odd
+    sessions, ``second`` in even ones: the thesis's rotation, 3.3). ``n_frames`` counts
+    the OBJ files; ``annotated_frame`` is the frame of
+    ``annotations/<dataset>/<sequence>.csv`` where it exists, else 0 (psych) or the
+    middle frame (convo). Psych sequences come in name order, conversations by session,
+    then name.
+
+    Parameters
+    ----------
+    root
+        The data root.
+    fps
+        Capture rate, frames per second (not in the files).
+    name
+        The manifest's ``name`` (default: the root folder's name).
+    subject_pattern
+        Regular expression with the named group ``subject``; default
+        :data:`DEFAULT_SUBJECT_PATTERN`.
+    conversation_pattern
+        Regular expression with the named groups ``c1, c2`` or ``first, second,
+        session``; default :func:`default_conversation_pattern` of the psych subjects.
+
+    Raises
+    ------
+    CaptureFormatError
+        Naming the first folder or file the rule cannot place: OBJ files outside a
+        sequence folder, a sequence folder without frames, a name the patterns do not
+        match, or an annotation file naming no single frame of its sequence.
+    ValueError
+        If a pattern is not a regular expression with the groups it needs.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise CaptureFormatError(root, "data root folder not found")
+    subject_re = _regex(
+        subject_pattern or DEFAULT_SUBJECT_PATTERN, [("subject",)], "--subject-pattern"
+    )
+    psych = _psych_sequences(root, subject_re)
+    if conversation_pattern is None:
+        conversation_pattern = default_conversation_pattern(s.subject for s in psych)
+    conversation_re = _regex(
+        conversation_pattern,
+        [("c1", "c2"), ("first", "second", "session")],
+        "--conversation-pattern",
+    )
+    convo = [s for _, s in sorted(_convo_sides(root, conversation_re), key=lambda t: t[0])]
+    _stray_objs(root, "OBJ files directly in the data root (expected psych/ and convo/)")
+    sequences = [replace(s, annotated_frame=_annotated_frame(root, s)) for s in psych + convo]
+    if not sequences:
+        raise CaptureFormatError(
+            root, "no sequences: expected psych/<sequence>/*.obj or convo/<conv>/<conv>_C1/*.obj"
+        )
+    subjects = sorted({s.subject for s in sequences}, key=lambda s: _natural_key(Path(s)))
+    return Manifest(
+        fps=fps, subjects=subjects, sequences=sequences, name=name or root.resolve().name
+    )
+
+
+def labels_stub(manifest: Manifest) -> pd.DataFrame:
+    """The ``psych/labels.csv`` of a manifest's psych sequences, to fill in.
+
+    Columns those of the synthetic set's labels (``subject, sequence, smile_type,
+    duchenne, open_mouth, validated, n_frames, fps``). ``smile_type``, ``duchenne`` and
+    ``open_mouth`` are filled where the sequence name holds a smile type of Table 3.1 as
+    ``_``-separated parts (``D_closed``, ``D_open``, ``ND_closed``, ``ND_open``), and empty
+    otherwise; ``validated`` (the FACS coder's verdict) is always empty.
+    """
+    from fourdface.synth.annotate import LABEL_COLUMNS
+
+    rows = []
+    for seq in manifest.select("psych"):
+        hit = _SMILE_TYPE.search(seq.sequence[len(seq.subject) :])
+        smile, duchenne, open_mouth = "", "", ""
+        if hit is not None:
+            smile = hit["type"]
+            duchenne, open_mouth = str(hit["nd"] == "D"), str(hit["mouth"] == "open")
+        rows.append(
+            (seq.subject, seq.sequence, smile, duchenne, open_mouth, "", seq.n_frames, manifest.fps)
+        )
+    return pd.DataFrame(rows, columns=list(LABEL_COLUMNS))
+
+
+def write_manifest_stubs(
+    manifest: Manifest, root: str | Path, *, force: bool = False
+) -> tuple[Path, Path | None]:
+    """Write ``manifest.yaml`` and (where there are psych sequences) ``psych/labels.csv``.
+
+    Refuses (FileExistsError naming it) to overwrite either unless ``force``.
+    """
+    root = Path(root)
+    targets = [root / "manifest.yaml"]
+    if manifest.select("psych"):
+        targets.append(root / "psych" / "labels.csv")
+    existing = [p for p in targets if p.exists()]
+    if existing and not force:
+        raise FileExistsError(f"{existing[0]} exists (--force overwrites it)")
+    path = write_manifest(manifest, targets[0])
+    if len(targets) == 1:
+        return path, None
+    labels_stub(manifest).to_csv(targets[1], index=False)
+    return path, targets[1]
