@@ -1,5 +1,6 @@
 # Figures a person looks at; each is named after the thesis figure it mirrors and has the
-# CSV of its data beside it.
+# CSV of its data beside it. `snakemake --cores 2 figures` draws every one (not part of the
+# default target) and the contact sheet of them all; docs/figures.md lists them.
 
 if SYNTHETIC:
 
@@ -55,3 +56,51 @@ rule fig4_20_unified_texture_map:
         sequence=MANIFEST.sequences[0],
     script:
         "../scripts/fig4_20_unified_texture_map.py"
+
+
+# Every thesis figure the workflow draws, in the order of the chapter lists (included
+# before this file); the contact sheet puts them in thesis order.
+THESIS_FIGURES = list(
+    dict.fromkeys(
+        str(p)
+        for p in [
+            *([RESULTS / "figures" / "fig3_12_synthetic_smiles.png"] if SYNTHETIC else []),
+            RESULTS / "figures" / "fig4_20_unified_texture_map.png",
+            *FIGURES_CH4,
+            *FIGURES_CH5,
+            *FIGURES_CH6,
+            *FIGURES_CH7,
+        ]
+    )
+)
+
+
+rule contact_sheet:
+    input:
+        THESIS_FIGURES,
+    output:
+        png=report(
+            RESULTS / "figures" / "contact_sheet.png",
+            caption="../report/contact_sheet.rst",
+            category="Figures",
+        ),
+        csv=RESULTS / "figures" / "contact_sheet.csv",
+    log:
+        LOGS / "contact_sheet.log",
+    benchmark:
+        BENCH / "contact_sheet.tsv"
+    conda:
+        CONDA_ENV
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=5,
+    script:
+        "../scripts/contact_sheet.py"
+
+
+# Every thesis figure and the contact sheet: `snakemake --cores 2 figures`.
+rule figures:
+    input:
+        THESIS_FIGURES,
+        rules.contact_sheet.output.png,

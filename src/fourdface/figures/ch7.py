@@ -97,9 +97,9 @@ def trial_page_figure(
     """
     n = len(panels)
     rows = 2 + len(questions)
-    fig = Figure(figsize=(max(4.2, 3.4 * n), 1.3 + 3.4 + 0.9 * len(questions)))
+    fig = Figure(figsize=(max(6.0, 3.6 * n), 1.3 + 3.4 + 1.0 * len(questions)))
     fig.patch.set_facecolor("white")
-    grid = fig.add_gridspec(rows, n, height_ratios=[0.35, 3.4, *[0.9] * len(questions)])
+    grid = fig.add_gridspec(rows, n, height_ratios=[0.35, 3.4, *[1.0] * len(questions)])
     top = fig.add_subplot(grid[0, :])
     top.axis("off")
     top.text(0.5, 0.75, heading, ha="center", va="center", fontsize=11, weight="bold")
@@ -119,7 +119,8 @@ def trial_page_figure(
         for k, anchor in enumerate(scale):
             x = (k + 0.5) / len(scale)
             ax.scatter([x], [0.45], s=60, facecolors="white", edgecolors="0.2")
-            ax.text(x, 0.1, anchor, ha="center", va="center", fontsize=7)
+            label = anchor.replace(") ", ")\n", 1)  # "(1)" above its words
+            ax.text(x, 0.05, label, ha="center", va="center", fontsize=7)
     fig.tight_layout()
     return fig
 

@@ -20,6 +20,7 @@ from fourdface.experiments.study import (
     analyse_levels,
     complete_participants,
     simulate_ratings,
+    study_trials,
     valid_trials,
 )
 from fourdface.figures import save_figure
@@ -287,14 +288,16 @@ def fig7_ratings(
 
 
 def trial_heading(design: pd.DataFrame, stimulus: str) -> str:
-    """``"Psych group 2 - trial 7 of 63"``: where a stimulus lies in the study design (the
-    first group that shows it), or the data set alone where the design lacks it."""
+    """``"Psych group 2 - trial 7 of 63"``: where a stimulus is shown in the study (the
+    first group that shows it; :func:`~fourdface.experiments.study.study_trials`), or the
+    data set alone where the design lacks it."""
     dataset = stimulus.split("_", 1)[0]
-    rows = design[design["stimulus"] == stimulus]
+    trials = study_trials(design)
+    rows = trials[trials["stimulus"] == stimulus]
     if rows.empty:
         return f"{dataset.capitalize()} group"
     row = rows.iloc[0]
-    n = int((design["dataset"].eq(row["dataset"]) & design["group"].eq(row["group"])).sum())
+    n = int((trials["dataset"].eq(row["dataset"]) & trials["group"].eq(row["group"])).sum())
     return f"{dataset.capitalize()} group {row['group']} - trial {row['position']} of {n}"
 
 
