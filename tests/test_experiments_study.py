@@ -162,46 +162,61 @@ def test_similarity_analysis() -> None:
     assert (comparison["df"], comparison["df_error"]) == (3, 24)
 
 
-def test_ratings_command_writes_the_tables(tmp_path) -> None:
+def _participant_files(ratings: pd.DataFrame, folder) -> None:
+    """One CSV per participant, as the experiment downloads them."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for person, rows in ratings.groupby("participant"):
+        rows.drop(columns="simulated").to_csv(folder / f"fourdface_{person}.csv", index=False)
+
+
+def test_ratings_command_reads_many_files_and_discards(tmp_path, capsys) -> None:
     from fourdface.cli import main
 
-    path = tmp_path / "ratings.csv"
-    _simulated(np.array([0.8, 0.8, 0.7, 0.0, -0.9]), 12, 1).to_csv(path, index=False)
-    assert (
-        main(
-            [
-                "ratings",
-                str(path),
-                "--experiment",
-                "2",
-                "--min-seconds",
-                "3",
-                "-o",
-                str(tmp_path / "e2"),
-            ]
-        )
-        == 0
-    )
-    levels = pd.read_csv(tmp_path / "e2" / "levels.csv")
-    assert levels["level"].tolist() == ["30", "70", "100", "130", "170", "anova"]
-    figure = read_texture(tmp_path / "e2" / "levels.png")  # Figs. 7.3/7.4 style
-    assert figure.shape[1] > figure.shape[0] > 300 and figure.std() > 10
-    assert (
-        main(
-            [
-                "ratings",
-                str(path),
-                "--experiment",
-                "4",
-                "--min-seconds",
-                "3",
-                "-o",
-                str(tmp_path / "e4"),
-            ]
-        )
-        == 0
-    )
-    assert (tmp_path / "e4" / "similarity.csv").exists()
+    ratings = simulate_ratings(_tiny_design(), seed=2, participants=6, incomplete=1)
+    _participant_files(ratings[ratings["dataset"] == "psych"], tmp_path / "a")
+    _participant_files(ratings[ratings["dataset"] == "convo"], tmp_path / "b")
+    args = [str(tmp_path / "a"), str(tmp_path / "b" / "*.csv"), "-o", str(tmp_path / "out")]
+    assert main(["ratings", *args]) == 0
+    out = tmp_path / "out"
+    assert "38 participants (2 incomplete, discarded)" in capsys.readouterr().out
+    discarded = pd.read_csv(out / "discarded.csv").iloc[0]
+    e2 = ratings[ratings["experiment"] == 2].drop_duplicates(["participant", "position"])
+    short = ratings["seconds"] < ratings.groupby(["dataset", "experiment"])[
+        "video_seconds"
+    ].transform("min")
+    kept = ratings[~ratings["participant"].str.endswith("-07")]
+    short = kept[short.loc[kept.index]].drop_duplicates(["participant", "position"])
+    assert discarded["short_trials"] == len(short) > 0 and len(e2) > 0
+    levels = pd.read_csv(out / "table7_9_psych_expression.csv")
+    assert levels["level"].astype(str).tolist() == ["30", "70", "100", "130", "170", "anova"]
+    assert (levels["n_participants"] == 24).all()  # 6 per group; the incomplete one dropped
+    groups = pd.read_csv(out / "table7_11_psych_expression_groups.csv")
+    assert groups["group"].astype(str).tolist() == ["1", "2", "3", "4", "combined average"]
+    assert pd.read_csv(out / "table7_13_convo_expression.csv")["n_participants"].iloc[0] == 12
+    similarity = pd.read_csv(out / "table7_18_convo_similarity.csv").set_index("group")
+    assert similarity.loc["groups", "df"] == 10  # two groups of 6: t(10)
+    details = pd.read_csv(out / "fig7_5_psych_expression_details.csv")
+    assert (details["min"] <= details["mean"]).all() and (details["mean"] <= details["max"]).all()
+    demographics = pd.read_csv(out / "table7_7_8_demographics.csv")
+    assert demographics.groupby("item")["psych"].sum().eq(24).all()
+    for figure in ("fig7_3_psych_levels", "fig7_4_psych_expression_groups", "fig7_9_convo_levels"):
+        image = read_texture(out / f"{figure}.png")
+        assert image.shape[1] > image.shape[0] > 300 and image.std() > 10
+    # the simulated file as a whole is analysed alike, every output labelled SIMULATED
+    ratings.to_csv(tmp_path / "simulated.csv", index=False)
+    assert main(["ratings", str(tmp_path / "simulated.csv"), "-o", str(tmp_path / "sim")]) == 0
+    assert (tmp_path / "sim" / "SIMULATED_table7_9_psych_expression.csv").is_file()
+
+
+def test_ratings_reader_names_the_bad_file(tmp_path) -> None:
+    from fourdface.errors import FourDFaceError
+    from fourdface.stages.study import read_ratings
+
+    pd.DataFrame({"participant": ["a"], "rating": [3]}).to_csv(tmp_path / "x.csv", index=False)
+    with pytest.raises(FourDFaceError, match=r"x\.csv.*no column group"):
+        read_ratings([tmp_path])
+    with pytest.raises(FourDFaceError, match="no ratings file"):
+        read_ratings([str(tmp_path / "none*.csv")])
 
 
 def _tiny_design() -> pd.DataFrame:

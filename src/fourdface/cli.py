@@ -118,13 +118,13 @@ def cmd_synth(args: argparse.Namespace) -> int:
     """Generate the synthetic 4D capture data set of a preset into a data root."""
     import logging
 
-    from fourdface.config import load_config
-    from fourdface.synth.generate import generate_dataset
+    from fourdface.config import load_config, synth_config
+    from fourdface.stages.synth import generate_dataset
 
     overrides = {"seed": args.seed} if args.seed is not None else None
     config = load_config(args.configfile, args.preset, overrides)
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
-    manifest = generate_dataset(config, args.out, jobs=args.jobs)
+    manifest = generate_dataset(synth_config(config), args.out, jobs=args.jobs)
     print(f"{args.out}: {len(manifest.sequences)} sequences, {manifest.n_frames} frames")
     return 0
 
@@ -149,16 +149,18 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
 def cmd_clean(args: argparse.Namespace) -> int:
     """Clean a raw frame and write it with its Unified Texture Map (thesis 4.6)."""
-    from fourdface.config import load_config
+    from dataclasses import replace
+
+    from fourdface.config import load_settings
     from fourdface.preprocess import preprocess_frame
 
-    config = load_config(args.configfile, args.preset)
-    utm = dict(config["utm"], **({"size": args.utm_size} if args.utm_size else {}))
+    settings = load_settings(args.configfile, args.preset)
+    utm = replace(settings.utm, size=args.utm_size) if args.utm_size else settings.utm
     with _warnings_to_stderr(args.command):
         qc = preprocess_frame(
             args.mesh,
             args.output,
-            clean=config["clean"],
+            clean=settings.clean,
             utm=utm,
             flatten=not args.no_utm,
             require_utm=args.utm_size is not None,
@@ -195,27 +197,21 @@ def _warnings_to_stderr(command: str) -> Iterator[None]:
 def cmd_track(args: argparse.Namespace) -> int:
     """Track the 28 landmarks through a sequence's cleaned frames (thesis 5.5)."""
     import logging
+    from dataclasses import replace
 
-    from fourdface.config import load_config
-    from fourdface.register.dense import DenseParams
-    from fourdface.track.sequence import track_cleaned_sequence
+    from fourdface.config import load_settings
+    from fourdface.stages.track import track_cleaned_sequence
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
-    config = load_config(args.configfile, args.preset)
-    track = config["track"]
-    if args.method:
-        track["method"] = args.method
+    settings = load_settings(args.configfile, args.preset)
+    track, search = settings.track, settings.track.search
     if args.measure:
-        track["measure"] = args.measure
+        search = replace(search, measure=args.measure)
     if args.features:
-        track["features"] = args.features.split(",")
+        search = replace(search, features=tuple(args.features.split(",")))
+    track = replace(track, method=args.method or track.method, search=search)
     tracks = track_cleaned_sequence(
-        args.clean_dir,
-        args.init,
-        args.output,
-        track,
-        frame=args.frame,
-        dense=DenseParams.from_config(config["dense"]),
+        args.clean_dir, args.init, args.output, track, frame=args.frame, dense=settings.dense
     )
     print(
         f"{args.output}: 28 landmarks x {tracks.n_frames} frames from frame "
@@ -322,23 +318,19 @@ def cmd_annotate(args: argparse.Namespace) -> int:
 
 
 def cmd_ratings(args: argparse.Namespace) -> int:
-    """Analyse a perceptual study's ratings (thesis 7.5, 7.8: Tables 7.9-7.14, 7.17-7.18)."""
-    import pandas as pd
+    """Analyse the perceptual studies' data files (thesis 7.5, 7.8: Tables 7.7-7.14,
+    7.17-7.18, Figures 7.3-7.7, 7.9)."""
+    from fourdface.stages.study import write_ratings_analysis
 
-    from fourdface.experiments.study import analyse_levels, analyse_similarity, plot_levels
-
-    ratings = pd.read_csv(args.ratings)
-    args.output.mkdir(parents=True, exist_ok=True)
-    if args.experiment == 2:
-        levels, groups = analyse_levels(ratings, args.min_seconds)
-        levels.to_csv(args.output / "levels.csv", index=False)
-        groups.to_csv(args.output / "groups.csv", index=False)
-        plot_levels(levels, groups, args.output / "levels.png", args.ratings.stem)
-        print(levels.to_string(index=False))
-    else:
-        table = analyse_similarity(ratings, args.min_seconds)
-        table.to_csv(args.output / "similarity.csv", index=False)
-        print(table.to_string(index=False))
+    tables, counts = write_ratings_analysis(args.ratings, args.output, min_seconds=args.min_seconds)
+    print(
+        f"{counts['participants']} participants ({counts['incomplete_participants']} "
+        f"incomplete, discarded); {counts['trials']} trials of the others, "
+        f"{counts['short_trials']} shorter than the shortest video and "
+        f"{counts['missing_ratings']} missing ratings discarded"
+    )
+    for name, table in tables.items():
+        print(f"\n{name}\n{table.to_string(index=False)}")
     return 0
 
 
@@ -520,14 +512,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser(
         "ratings",
-        help="analyse a perceptual study's ratings (experiments 2 and 4, thesis 7.5, 7.8)",
+        help="analyse the perceptual studies' data files (experiments 2 and 4, thesis 7.5, 7.8)",
     )
     p.add_argument(
-        "ratings", type=Path, help="CSV: participant, group, stimulus, level, rating, seconds"
+        "ratings",
+        nargs="+",
+        help="the study's downloaded CSVs: files, folders of them (JATOS exports too) or globs",
     )
-    p.add_argument("--experiment", type=int, choices=[2, 4], required=True)
     p.add_argument(
-        "--min-seconds", type=float, required=True, help="length of the shortest video, s"
+        "--min-seconds",
+        type=float,
+        default=None,
+        help="discard trials shorter than this, s (default: each experiment's shortest video)",
     )
     p.add_argument("-o", "--output", type=Path, required=True, help="folder for the tables")
     p.set_defaults(func=cmd_ratings)

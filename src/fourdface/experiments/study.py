@@ -21,7 +21,7 @@ a one-way ANOVA (7.8.1: F(3, 68)) or, for two groups, a t-test (7.8.2: t(26)).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -495,7 +495,8 @@ def analyse_levels(ratings: pd.DataFrame, min_seconds: float) -> tuple[pd.DataFr
         Per level (Tables 7.9/7.10): ``level, n_participants, mean, sd, t, df, p,
         p_bonferroni``, plus a row ``level = "anova"`` with ``F, df_effect, df_error, p``
         in columns ``t, df, df_error, p`` (see the column names); and per group and level
-        the mean and sd of participant means (Tables 7.11/7.12).
+        the minimum, maximum, mean and sd of participant means (Tables 7.11/7.12, the
+        per-group details of Figures 7.5/7.7).
     """
     trials = valid_trials(ratings, min_seconds)
     per = trials.groupby(["participant", "level"])["rating"].mean().unstack("level")
@@ -536,7 +537,7 @@ def analyse_levels(ratings: pd.DataFrame, min_seconds: float) -> tuple[pd.DataFr
     long["group"] = long["participant"].map(group_of)
     groups = (
         long.groupby(["group", "level"])["rating"]
-        .agg(n_participants="count", mean="mean", sd="std")
+        .agg(n_participants="count", min="min", max="max", mean="mean", sd="std")
         .reset_index()
     )
     return pd.DataFrame(rows), groups
@@ -623,6 +624,162 @@ def plot_levels(levels: pd.DataFrame, groups: pd.DataFrame, path, title: str = "
         ax.set_ylim(1, 4)
         ax.legend(loc="lower left")
     left.set_ylabel("rating (1-4)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def shortest_videos(ratings: pd.DataFrame) -> dict[tuple[str, int], float]:
+    """The discard threshold of each data set and experiment: its shortest video, s
+    (7.8.1: "less than 3.02 seconds (this being the length of the shortest video)").
+
+    Needs the ``dataset, experiment, video_seconds`` columns the experiment writes.
+    """
+    needed = {"dataset", "experiment", "video_seconds"}
+    if not needed <= set(ratings.columns):
+        raise ValueError(
+            f"the ratings lack {', '.join(sorted(needed - set(ratings.columns)))}: "
+            "give the shortest video's length (--min-seconds)"
+        )
+    table = ratings.groupby(["dataset", "experiment"])["video_seconds"].min()
+    return {(str(d), int(e)): float(v) for (d, e), v in table.items()}
+
+
+def demographics(ratings: pd.DataFrame, opt_out: str = "Prefer not to say") -> pd.DataFrame:
+    """Tables 7.7 and 7.8: participants per gender, age range and nationality, per data set.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``item`` (``gender``, ``age_range``, ``nationality``), ``value`` (an answer, or
+        ``opted out`` for the opt-out and empty answers), then one count column per data
+        set.
+    """
+    people = ratings.drop_duplicates("participant")
+    rows = []
+    for item in ("gender", "age_range", "nationality"):
+        if item not in people:
+            continue
+        answers = people[item].fillna("").astype(str).replace({opt_out: "", "nan": ""})
+        answers = answers.where(answers != "", "opted out")
+        counts = pd.crosstab(answers, people["dataset"] if "dataset" in people else "all")
+        for value, row in counts.iterrows():
+            rows.append({"item": item, "value": value, **row.to_dict()})
+    return pd.DataFrame(rows)
+
+
+def analyse_study(
+    ratings: pd.DataFrame, min_seconds: float | None = None
+) -> tuple[dict[str, pd.DataFrame], dict[str, int]]:
+    """Every table of the studies from their data files (7.5, 7.8).
+
+    Incomplete participants are discarded (:func:`complete_participants`), then trials
+    with a missing rating or shorter than the data set's and experiment's shortest video
+    (or ``min_seconds``) (:func:`valid_trials`).
+
+    Parameters
+    ----------
+    ratings
+        Rows of :data:`STUDY_COLUMNS` (every data set and experiment, many participants).
+    min_seconds
+        Discard threshold, s; ``None``: :func:`shortest_videos`.
+
+    Returns
+    -------
+    tuple
+        Tables by name (``table7_9_psych_expression`` ... ``table7_18_convo_similarity``,
+        ``table7_11_psych_expression_groups`` as group x level means with the combined
+        average, ``fig7_5_psych_expression_details`` per group and level, and
+        ``table7_7_8_demographics``), and the counts of what was discarded.
+    """
+    missing = [c for c in ("experiment", "question", "dataset") if c not in ratings.columns]
+    if missing:
+        raise ValueError(f"ratings lack column(s) {', '.join(missing)}")
+    complete = complete_participants(ratings)
+    thresholds = (
+        shortest_videos(complete)
+        if min_seconds is None
+        else {
+            (str(d), int(e)): float(min_seconds)
+            for d, e in complete[["dataset", "experiment"]]
+            .drop_duplicates()
+            .itertuples(index=False)
+        }
+    )
+    counts = {
+        "participants": int(ratings["participant"].nunique()),
+        "incomplete_participants": int(
+            ratings["participant"].nunique() - complete["participant"].nunique()
+        ),
+        "trials": 0,
+        "short_trials": 0,
+        "missing_ratings": 0,
+    }
+    tables: dict[str, pd.DataFrame] = {}
+    numbers = {
+        ("psych", "expression"): ("7_9", "7_11", "fig7_5"),
+        ("psych", "image"): ("7_10", "7_12", "fig7_7"),
+        ("convo", "expression"): ("7_13", "7_13_groups", "fig7_9_expression"),
+        ("convo", "image"): ("7_14", "7_14_groups", "fig7_9_image"),
+    }
+    for (dataset, experiment), part in complete.groupby(["dataset", "experiment"], sort=True):
+        dataset, experiment = str(dataset), int(experiment)
+        threshold = thresholds[(dataset, experiment)]
+        trials = part.drop_duplicates(["participant", "position"])
+        counts["trials"] += len(trials)
+        counts["short_trials"] += int((trials["seconds"] < threshold).sum())
+        counts["missing_ratings"] += int(part["rating"].isna().sum())
+        if experiment == 4:
+            number = "7_17" if dataset == "psych" else "7_18"
+            tables[f"table{number}_{dataset}_similarity"] = analyse_similarity(part, threshold)
+            continue
+        for question, rated in part.groupby("question", sort=True):
+            levels, groups = analyse_levels(rated, threshold)
+            table, wide, details = numbers.get(
+                (dataset, str(question)), (f"_{dataset}", f"_{dataset}_groups", f"_{dataset}")
+            )
+            tables[f"table{table}_{dataset}_{question}"] = levels
+            means = groups.pivot(index="group", columns="level", values="mean")
+            means = means[sorted(means.columns, key=float)]
+            combined = levels[levels["level"] != "anova"].set_index("level")["mean"]
+            means.loc["combined average"] = combined.reindex(means.columns).to_numpy()
+            tables[f"table{wide}_{dataset}_{question}_groups"] = means.reset_index()
+            tables[f"{details}_{dataset}_{question}_details"] = groups
+    tables["table7_7_8_demographics"] = demographics(complete)
+    return tables, counts
+
+
+def plot_questions(levels: Mapping[str, pd.DataFrame], path, title: str = "") -> None:
+    """Figures 7.3 and 7.9: mean rating +- sd per modification level, one panel per
+    question (expression realism, image quality), the scale midpoint in red.
+
+    Parameters
+    ----------
+    levels
+        ``question -> `` the levels table of :func:`analyse_levels`.
+    path
+        PNG to write.
+    title
+        The data set, for the titles.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = {"expression": "expression realism", "image": "image quality"}
+    fig, axes = plt.subplots(1, len(levels), figsize=(5.5 * len(levels), 4), sharey=True)
+    for ax, (question, table) in zip(np.atleast_1d(axes), levels.items(), strict=True):
+        per = table[table["level"] != "anova"]
+        x = per["level"].astype(float).to_numpy()
+        ax.errorbar(x, per["mean"], yerr=per["sd"], fmt="o-", capsize=4, label="mean +- sd")
+        ax.axhline(MIDPOINT, color="red", lw=1, label="scale midpoint")
+        ax.set_title(f"{title} {names.get(question, question)}".strip())
+        ax.set_xticks(x, [f"{v:g} %" for v in x])
+        ax.set_xlabel("modification level (amplitude)")
+        ax.set_ylim(1, 4)
+        ax.legend(loc="lower left")
+    np.atleast_1d(axes)[0].set_ylabel("rating (1-4)")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
