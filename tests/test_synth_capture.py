@@ -14,8 +14,8 @@ from scipy.sparse.csgraph import connected_components
 
 from fourdface.io.bayer import BAYER_PATTERNS, demosaic
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
-from fourdface.render import offscreen
-from fourdface.render.offscreen import RenderContextError
+from fourdface.render import gl
+from fourdface.render.gl import RenderContextError
 from fourdface.synth import face, texture
 from fourdface.synth.capture import (
     LAYOUTS,
@@ -396,9 +396,9 @@ def test_render_context_failure_is_a_clear_error(monkeypatch: pytest.MonkeyPatch
     def no_egl(**_: object) -> None:
         raise RuntimeError("no EGL display")
 
-    monkeypatch.setattr(offscreen.moderngl, "create_standalone_context", no_egl)
+    monkeypatch.setattr(gl.moderngl, "create_standalone_context", no_egl)
     with pytest.raises(RenderContextError, match=r"EGL.*libegl1"):
-        offscreen.create_context()
+        gl.create_context()
 
 
 # --- defects ------------------------------------------------------------------------------

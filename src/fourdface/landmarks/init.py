@@ -36,6 +36,7 @@ from scipy.spatial import cKDTree
 
 from fourdface.errors import FourDFaceError
 from fourdface.io.landmarks import LANDMARK_NAMES, N_LANDMARKS, check_landmark_array
+from fourdface.mesh.geometry import boundary_edges
 from fourdface.mesh.surface import SurfacePoints, closest_surface_points
 
 FloatArray = npt.NDArray[np.float64]
@@ -152,10 +153,8 @@ def _near_landmarks(
 
 def _boundary_faces(faces: npt.NDArray[np.int64], n_vertices: int) -> npt.NDArray[np.bool_]:
     """``(m,)`` mask of the faces touching a boundary vertex (an edge used by one face)."""
-    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    unique, counts = np.unique(edges, axis=0, return_counts=True)
     on_boundary = np.zeros(n_vertices, dtype=bool)
-    on_boundary[unique[counts == 1].ravel()] = True
+    on_boundary[boundary_edges(faces).ravel()] = True
     return on_boundary[faces].any(axis=1)
 
 

@@ -6,14 +6,15 @@ full control of the view (rotate, zoom, pan) while the 28 points are placed in s
 order, and needs nothing but a browser: a local HTTP server (standard library,
 ``127.0.0.1`` only) serves one page and a small JSON API.
 
-Rendering happens on the server, with moderngl on the library's one shared EGL context
-(:func:`fourdface.render.offscreen.gl_context`; Mesa's llvmpipe where there is no GPU):
-each view change renders the textured frame into a colour buffer and a *face-id buffer*
-(``gl_PrimitiveID``) and returns a JPEG plus the screen positions and visibility of the
-landmarks. A click is turned into a surface point by reading the face id under the
-cursor and intersecting the viewing ray with that triangle (exact barycentric
-coordinates, so the saved point lies on the mesh). The page needs no WebGL, which makes
-it work the same in a headless browser without a GPU.
+Rendering happens on the server, through the library's rendering core
+(:mod:`fourdface.render.gl`: the one shared EGL context, Mesa's llvmpipe where there is no
+GPU, and its textured-mesh program): each view change renders the textured frame into a
+colour buffer and the program's *face-id buffer* (``gl_PrimitiveID``) and returns a
+JPEG plus the screen positions and visibility of the landmarks. A click is turned into a
+surface point by reading the face id under the cursor and intersecting the viewing ray
+with that triangle (exact barycentric coordinates, so the saved point lies on the mesh).
+The page needs no WebGL, which makes it work the same in a headless browser without a
+GPU.
 
 Which mesh is shown
     The frame's raw OBJ from the data root (always there), or with ``--clean-dir`` the
@@ -119,9 +120,10 @@ from fourdface.io.manifest import (
     read_manifest,
 )
 from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.mesh.geometry import face_normals
 from fourdface.mesh.surface import barycentric
 from fourdface.preprocess import cleaned_frame_sources
-from fourdface.render.offscreen import gl_context
+from fourdface.render.gl import MeshView, OffscreenTarget, gl_context, mesh_program, rgb_texture
 
 log = logging.getLogger(__name__)
 
@@ -241,43 +243,6 @@ class ViewParams:
         return rx @ ry
 
 
-_VERTEX = """
-#version 330
-uniform mat3 rotation;
-uniform vec3 centre;
-uniform float scale;
-uniform float depth_scale;
-uniform vec2 aspect;
-uniform vec2 pan;
-in vec3 in_position;
-in vec3 in_normal;
-in vec2 in_uv;
-out vec3 normal;
-out vec2 uv;
-void main() {
-    vec3 q = rotation * (in_position - centre);
-    gl_Position = vec4(q.x * scale * aspect.x + pan.x, q.y * scale * aspect.y + pan.y,
-                       -q.z * depth_scale, 1.0);
-    normal = rotation * in_normal;
-    uv = in_uv;
-}
-"""
-_FRAGMENT = """
-#version 330
-uniform sampler2D image;
-uniform float ambient;
-in vec3 normal;
-in vec2 uv;
-layout(location = 0) out vec4 colour;
-layout(location = 1) out float face_id;
-void main() {
-    float light = ambient + (1.0 - ambient) * abs(normalize(normal).z);
-    colour = vec4(texture(image, uv).rgb * light, 1.0);
-    face_id = float(gl_PrimitiveID + 1);  // 0 = background (exact in float32 to 2^24)
-}
-"""
-
-
 class FrameView:
     """A frame uploaded to the GPU once, rendered and picked for any :class:`ViewParams`.
 
@@ -297,8 +262,8 @@ class FrameView:
         low, high = corners.reshape(-1, 3).min(axis=0), corners.reshape(-1, 3).max(axis=0)
         self.centre = 0.5 * (low + high)
         self.radius = float(np.linalg.norm(corners.reshape(-1, 3) - self.centre, axis=1).max())
-        normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-        normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), 1e-12)
+        normal = face_normals(self.vertices, self.faces)
+        self.ambient = float(ambient)
         uv = mesh.corner_uv
         texture = mesh.texture
         if uv is None or texture is None:
@@ -307,28 +272,24 @@ class FrameView:
         attributes = np.concatenate(
             [corners.reshape(-1, 3), np.repeat(normal, 3, axis=0), uv.reshape(-1, 2)], axis=1
         ).astype("f4")
-        image = np.ascontiguousarray(np.asarray(texture, dtype=np.uint8)[::-1, :, :3])
         self.ctx = gl_context()
-        self.program = self.ctx.program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
-        self.program["ambient"].value = float(ambient)
-        self.texture = self.ctx.texture((image.shape[1], image.shape[0]), 3, image.tobytes())
-        self.texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        self.program = mesh_program()
+        self.texture = rgb_texture(texture)
         self.vbo = self.ctx.buffer(attributes.tobytes())
         self.vao = self.ctx.vertex_array(
             self.program, [(self.vbo, "3f 3f 2f", "in_position", "in_normal", "in_uv")]
         )
-        self._fbo: tuple[ViewParams, Any, list[Any]] | None = None
+        self._fbo: tuple[ViewParams, OffscreenTarget] | None = None
 
     def release(self) -> None:
         """Free the GPU resources."""
         self._release_fbo()
-        for resource in (self.vao, self.vbo, self.texture, self.program):
+        for resource in (self.vao, self.vbo, self.texture):
             resource.release()
 
     def _release_fbo(self) -> None:
         if self._fbo is not None:
-            for resource in reversed(self._fbo[2]):
-                resource.release()
+            self._fbo[1].release()
             self._fbo = None
 
     def _scale(self, params: ViewParams) -> tuple[float, tuple[float, float]]:
@@ -344,31 +305,28 @@ class FrameView:
             return self._fbo[1]
         self._release_fbo()
         ctx = self.ctx
-        resources_ = [
-            colour := ctx.renderbuffer(params.size, 4),
-            ids := ctx.renderbuffer(params.size, 1, dtype="f4"),
-            depth := ctx.depth_renderbuffer(params.size),
-            fbo := ctx.framebuffer([colour, ids], depth),
-        ]
+        target = OffscreenTarget(params.size, ((4, "f1"), (1, "f4")))
         scale, aspect = self._scale(params)
-        self.program["rotation"].write(params.rotation().T.astype("f4").tobytes())
-        self.program["centre"].value = tuple(self.centre)
-        self.program["scale"].value = scale
-        self.program["depth_scale"].value = 1.0 / (self.radius * 1.05)
-        self.program["aspect"].value = aspect
-        self.program["pan"].value = (params.pan_x, params.pan_y)
-        fbo.use()
-        fbo.clear(0.16, 0.16, 0.18, 1.0, depth=1.0)  # ids: 0.16 rounds to 0, no face
+        MeshView(
+            rotation=params.rotation(),
+            centre=tuple(self.centre),
+            scale=scale,
+            aspect=aspect,
+            depth_scale=1.0 / (self.radius * 1.05),
+            ambient=self.ambient,
+            pan=(params.pan_x, params.pan_y),
+        ).apply(self.program)
+        target.use(clear=(0.16, 0.16, 0.18, 1.0))  # ids: 0.16 rounds to 0, no face
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
         self.texture.use(0)
         self.vao.render(moderngl.TRIANGLES)
-        self._fbo = (params, fbo, resources_)
-        return fbo
+        self._fbo = (params, target)
+        return target
 
-    def _face_id(self, fbo: Any, x: int, y: int) -> int:
+    def _face_id(self, target: OffscreenTarget, x: int, y: int) -> int:
         """Face under framebuffer pixel ``(x, y)`` (origin bottom left), -1 for none."""
-        raw = fbo.read(viewport=(x, y, 1, 1), components=1, attachment=1, dtype="f4")
+        raw = target.fbo.read(viewport=(x, y, 1, 1), components=1, attachment=1, dtype="f4")
         return round(float(np.frombuffer(raw, dtype="f4")[0])) - 1
 
     def project(self, params: ViewParams, points: npt.ArrayLike) -> FloatArray:
@@ -401,9 +359,8 @@ class FrameView:
             ``[x, y, visible]`` in pixels or ``None``), ``render_ms`` (server time).
         """
         start = time.perf_counter()
-        fbo = self._draw(params)
-        pixels = np.frombuffer(fbo.read(components=3, attachment=0), dtype=np.uint8)
-        image = pixels.reshape(params.height, params.width, 3)[::-1]
+        target = self._draw(params)
+        image = target.read(components=3)
         ok, jpeg = cv2.imencode(".jpg", image[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, 88])
         if not ok:
             raise AnnotateError("JPEG encoding of the view failed")
@@ -420,7 +377,7 @@ class FrameView:
                 visible = False
                 if 0 <= col < params.width and 0 <= row < params.height:
                     # occluded when the depth buffer holds something nearer at its pixel
-                    raw = fbo.read(
+                    raw = target.fbo.read(
                         viewport=(col, params.height - 1 - row, 1, 1),
                         components=1,
                         attachment=-1,
@@ -447,15 +404,15 @@ class FrameView:
         col, row = int(np.floor(x)), int(np.floor(y))
         if not (0 <= col < params.width and 0 <= row < params.height):
             return None
-        fbo = self._draw(params)
+        target = self._draw(params)
         # the faces seen in the 3 x 3 pixels around the cursor: the one the viewing ray
         # meets inside (the pixel centre's face may be a neighbour at a triangle's edge)
         x0, y0 = max(col - 1, 0), max(params.height - 2 - row, 0)
         w = min(col + 2, params.width) - x0
         h = min(params.height + 1 - row, params.height) - y0
-        raw = fbo.read(viewport=(x0, y0, w, h), components=1, attachment=1, dtype="f4")
+        raw = target.fbo.read(viewport=(x0, y0, w, h), components=1, attachment=1, dtype="f4")
         ids = np.rint(np.frombuffer(raw, dtype="f4")).astype(np.int64) - 1
-        centre_id = self._face_id(fbo, col, params.height - 1 - row)
+        centre_id = self._face_id(target, col, params.height - 1 - row)
         candidates = [centre_id] + [int(f) for f in np.unique(ids) if f != centre_id]
         candidates = [f for f in candidates if 0 <= f < len(self.faces)]
         if centre_id < 0 or not candidates:

@@ -32,9 +32,8 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from scipy import sparse
-from scipy.sparse.csgraph import connected_components
 
+from fourdface.mesh.geometry import vertex_components
 from fourdface.mesh.intersect import FaceIndex, new_faces_intersect
 from fourdface.mesh.structures import KeptDuplicateStructures
 from fourdface.mesh.topology import ZERO_AREA_RTOL
@@ -48,10 +47,7 @@ _SCALE_STEPS = 60
 
 def boundary_components(half_edges: npt.NDArray[np.int64], n: int) -> npt.NDArray[np.int64]:
     """``(b,)`` boundary component of each boundary half-edge ``(b, 2)`` (``n`` vertices)."""
-    graph = sparse.coo_matrix(
-        (np.ones(len(half_edges)), (half_edges[:, 0], half_edges[:, 1])), shape=(n, n)
-    )
-    return connected_components(graph, directed=False)[1][half_edges[:, 0]]
+    return vertex_components(half_edges, n)[half_edges[:, 0]]
 
 
 def pinch_vertices(half_edges: npt.NDArray[np.int64], n: int) -> npt.NDArray[np.int64]:

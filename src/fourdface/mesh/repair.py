@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy import sparse
 
+from fourdface.mesh.geometry import MeshTopology, doubled_areas
 from fourdface.mesh.holes import (
     boundary_components,
     choose_new_face_uv,
@@ -30,7 +31,7 @@ from fourdface.mesh.holes import (
 )
 from fourdface.mesh.intersect import FaceIndex
 from fourdface.mesh.structures import KeptDuplicateStructures
-from fourdface.mesh.topology import MeshTopology, degenerate_faces, duplicate_faces
+from fourdface.mesh.topology import degenerate_faces, duplicate_faces
 
 MAX_FILL_ROUNDS = 20
 """Rounds of hole-issue fixing (4.4.2, 4.4.3) before the holes of one repair are filled."""
@@ -140,10 +141,7 @@ class Repairer:
         tied = np.flatnonzero(size == size[largest])
         if len(tied) > 1:
             self.qc["largest_component_ties"] += len(tied) - 1
-            corners = s.vertices[s.faces]
-            doubled = np.linalg.norm(
-                np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
-            )
+            doubled = doubled_areas(s.vertices, s.faces)
             area = np.bincount(label, weights=doubled, minlength=len(size))[tied]
             first = np.full(len(size), np.iinfo(np.int64).max)
             np.minimum.at(first, label, s.source_vertex[s.faces].min(axis=1))

@@ -41,14 +41,16 @@ import numpy.typing as npt
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
-from fourdface.errors import CaptureFormatError
 from fourdface.io.landmarks import LANDMARK_NAMES, inter_ocular_distance
 from fourdface.io.obj import read_obj
+from fourdface.mesh.geometry import face_normals
 from fourdface.mesh.surface import (
     SurfacePoints,
     barycentric,
+    cleaned_frame_maps,
     closest_surface_points,
     interpolate,
+    scan_triangles,
 )
 from fourdface.register.mask import face_axes
 
@@ -185,9 +187,7 @@ class DenseFrame:
     @cached_property
     def face_normals(self) -> FloatArray:
         """``(F, 3)`` unit face normals."""
-        tri = self.vertices[self.faces]
-        cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-        return cross / np.maximum(np.linalg.norm(cross, axis=1, keepdims=True), 1e-300)
+        return face_normals(self.vertices, self.faces)
 
     @cached_property
     def tree(self) -> igl.AABB:
@@ -206,15 +206,11 @@ def dense_frame(path: str | Path) -> DenseFrame:
     Raises
     ------
     CaptureFormatError
-        The frame has no per-vertex uv or no UTM texture.
+        The frame has no per-vertex uv or no UTM texture
+        (:func:`~fourdface.mesh.surface.cleaned_frame_maps`).
     """
     mesh = read_obj(path)
-    uv = mesh.vertex_uv()
-    if uv is None or np.isnan(uv).any():
-        raise CaptureFormatError(path, "a cleaned frame needs one uv per vertex")
-    if mesh.texture is None:
-        raise CaptureFormatError(path, "the cleaned frame has no UTM texture")
-    return DenseFrame(mesh.vertices, mesh.faces, uv, mesh.texture)
+    return DenseFrame(mesh.vertices, mesh.faces, *cleaned_frame_maps(mesh))
 
 
 def uv_to_pixel(uv: npt.ArrayLike, size: int) -> FloatArray:
@@ -249,36 +245,13 @@ def rasterize_uv(
     g = size // stride
     pix = (uv_to_pixel(uv, size) - (stride - 1) / 2.0) / stride  # grid units
     col, row = pix[f, 0], pix[f, 1]  # (F, 3)
-    area = (col[:, 1] - col[:, 0]) * (row[:, 2] - row[:, 0]) - (col[:, 2] - col[:, 0]) * (
-        row[:, 1] - row[:, 0]
-    )
-    keep = np.abs(area) > 1e-14
-    c0 = np.clip(np.ceil(col.min(axis=1)), 0, g).astype(np.int64)
-    c1 = np.clip(np.floor(col.max(axis=1)), -1, g - 1).astype(np.int64)
-    r0 = np.clip(np.ceil(row.min(axis=1)), 0, g).astype(np.int64)
-    r1 = np.clip(np.floor(row.max(axis=1)), -1, g - 1).astype(np.int64)
-    nc = np.where(keep, np.maximum(c1 - c0 + 1, 0), 0)
-    nr = np.where(keep, np.maximum(r1 - r0 + 1, 0), 0)
-    counts = nc * nr
     out_face = np.full((g, g), -1, dtype=np.int64)
     out_bary = np.zeros((g, g, 3))
-    total = int(counts.sum())
-    if total == 0:
-        return out_face, out_bary
-    t = np.repeat(np.arange(len(f)), counts)
-    local = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
-    pc = c0[t] + local % nc[t]
-    pr = r0[t] + local // nc[t]
-    x0, x1, x2 = col[t, 0], col[t, 1], col[t, 2]
-    y0, y1, y2 = row[t, 0], row[t, 1], row[t, 2]
-    b1 = ((pc - x0) * (y2 - y0) - (x2 - x0) * (pr - y0)) / area[t]
-    b2 = ((x1 - x0) * (pr - y0) - (pc - x0) * (y1 - y0)) / area[t]
-    b0 = 1.0 - b1 - b2
-    inside = (b0 >= -1e-9) & (b1 >= -1e-9) & (b2 >= -1e-9)
-    bary = np.clip(np.stack([b0, b1, b2], axis=1)[inside], 0.0, 1.0)
+    t, pr, pc, bary = scan_triangles(col, row, g, 1e-14)
+    bary = np.clip(bary, 0.0, 1.0)
     # on a shared edge the last face written wins: either is exact there
-    out_face[pr[inside], pc[inside]] = t[inside]
-    out_bary[pr[inside], pc[inside]] = bary / bary.sum(axis=1, keepdims=True)
+    out_face[pr, pc] = t
+    out_bary[pr, pc] = bary / bary.sum(axis=1, keepdims=True)
     return out_face, out_bary
 
 

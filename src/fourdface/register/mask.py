@@ -36,7 +36,6 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 from matplotlib.path import Path as PolygonPath
-from scipy import sparse
 from scipy.sparse import csgraph
 from scipy.spatial import ConvexHull
 
@@ -51,6 +50,7 @@ from fourdface.io.landmarks import (
 )
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.io.texture import write_texture
+from fourdface.mesh.geometry import edge_length_graph, face_components, vertex_normals
 from fourdface.mesh.surface import closest_surface_points
 from fourdface.register.texture import mask_coverage
 from fourdface.utm.flatten import parameterize
@@ -115,26 +115,6 @@ def face_axes(landmarks: npt.ArrayLike) -> FloatArray:
     return np.stack([x, y, np.cross(x, y)])
 
 
-def vertex_normals(vertices: FloatArray, faces: IntArray) -> FloatArray:
-    """``(n, 3)`` area-weighted unit vertex normals."""
-    corners = vertices[faces]
-    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    out = np.zeros_like(vertices)
-    for k in range(3):
-        np.add.at(out, faces[:, k], normal)
-    return out / np.maximum(np.linalg.norm(out, axis=1, keepdims=True), 1e-12)
-
-
-def edge_graph(vertices: FloatArray, faces: IntArray) -> sparse.csr_matrix:
-    """``(n, n)`` symmetric sparse matrix of edge lengths, mm."""
-    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    edges = np.unique(np.sort(edges, axis=1), axis=0)
-    length = np.linalg.norm(vertices[edges[:, 0]] - vertices[edges[:, 1]], axis=1)
-    n = len(vertices)
-    graph = sparse.coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(n, n))
-    return (graph + graph.T).tocsr()
-
-
 def landmark_region(vertices: FloatArray, faces: IntArray, landmarks: FloatArray) -> IntArray:
     """Indices of the vertices inside the landmarks' hull (step 2 of the module notes)."""
     axes = face_axes(landmarks)
@@ -146,30 +126,16 @@ def landmark_region(vertices: FloatArray, faces: IntArray, landmarks: FloatArray
     inside &= vertex_normals(vertices, faces) @ axes[2] > 0.0
     nose = int(np.argmin(np.linalg.norm(vertices - landmarks[_INDEX["nose_tip"]], axis=1)))
     inside[nose] = True
-    graph = edge_graph(vertices, faces)
+    graph = edge_length_graph(vertices, faces)
     keep = np.flatnonzero(inside)
     _, labels = csgraph.connected_components(graph[keep][:, keep], directed=False)
     return keep[labels == labels[np.searchsorted(keep, nose)]]
 
 
-def _face_components(faces: IntArray, n: int) -> IntArray:
-    """``(m,)`` label of the edge-connected component of each face."""
-    m = len(faces)
-    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    key = np.sort(edges, axis=1)
-    key = key[:, 0] * n + key[:, 1]
-    owner = np.tile(np.arange(m), 3)
-    order = np.argsort(key, kind="stable")
-    same = key[order][1:] == key[order][:-1]
-    a, b = owner[order][:-1][same], owner[order][1:][same]
-    graph = sparse.coo_matrix((np.ones(len(a)), (a, b)), shape=(m, m))
-    return csgraph.connected_components(graph, directed=False)[1]
-
-
 def _largest(faces: IntArray, n: int) -> IntArray:
     if len(faces) == 0:
         return faces
-    labels = _face_components(faces, n)
+    labels = face_components(faces, n)
     return faces[labels == np.bincount(labels).argmax()]
 
 
@@ -243,7 +209,7 @@ def auto_mask(
     lm = check_landmark_array(landmarks, "reference landmarks")
     margin = float(margin_iod) * float(inter_ocular_distance(lm))
     seeds = landmark_region(v, f, lm)
-    distance = csgraph.dijkstra(edge_graph(v, f), indices=seeds, min_only=True, limit=margin)
+    distance = csgraph.dijkstra(edge_length_graph(v, f), indices=seeds, min_only=True, limit=margin)
     keep = np.isfinite(distance)
     axes = face_axes(lm)
     below_chin = (lm[_INDEX["chin"]] - v) @ axes[1]

@@ -48,20 +48,32 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import lru_cache
 from typing import Any
 
 import moderngl
 import numpy as np
 import numpy.typing as npt
-from scipy import ndimage, sparse
-from scipy.sparse.csgraph import connected_components
+from scipy import ndimage
 from scipy.spatial import Delaunay
 
 from fourdface.io.bayer import BAYER_PATTERNS
 from fourdface.io.obj import CaptureMesh
-from fourdface.render.offscreen import gl_context
-from fourdface.synth.defects import DEFECT_KINDS, DefectRates, inject_defects, triangle_edges
+from fourdface.mesh.geometry import (
+    doubled_areas,
+    edge_adjacency,
+    face_cross,
+    triangle_edges,
+    vertex_components,
+    vertex_normals,
+)
+from fourdface.render.gl import (
+    OffscreenTarget,
+    PinholeCamera,
+    gl_context,
+    perspective_clip,
+    program,
+)
+from fourdface.synth.defects import DEFECT_KINDS, DefectRates, inject_defects
 from fourdface.synth.texture import shade
 
 ChartFn = Callable[[npt.NDArray[np.float64]], npt.NDArray[Any]]
@@ -142,22 +154,15 @@ void main() {
 
 
 @dataclass(frozen=True)
-class ViewCamera:
-    """One colour camera of the rig, framed for one frame.
+class ViewCamera(PinholeCamera):
+    """One colour camera of the rig, framed for one frame: a
+    :class:`~fourdface.render.gl.PinholeCamera` (``position``, ``rotation``, ``focal_px``,
+    ``principal_px``; ``project`` gives view-image pixels) with its place in the atlas.
 
     Attributes
     ----------
     name
         ``"left"``, ``"centre"`` or ``"right"`` (see :data:`VIEW_NAMES`).
-    position
-        ``(3,)`` mm, the optical centre.
-    rotation
-        ``(3, 3)``: rows are the camera's right, up and forward (viewing) unit vectors in
-        head coordinates.
-    focal_px
-        Focal length, pixels.
-    principal_px
-        ``(2,)``: the principal point in the view image, pixels (x right, y down).
     rect
         ``(x0, y0, w, h)``: the view image's place in the atlas, pixels from the top left.
     light_dir
@@ -167,24 +172,9 @@ class ViewCamera:
     """
 
     name: str
-    position: npt.NDArray[np.float64]
-    rotation: npt.NDArray[np.float64]
-    focal_px: float
-    principal_px: npt.NDArray[np.float64]
     rect: tuple[int, int, int, int]
     light_dir: npt.NDArray[np.float64]
     gain: npt.NDArray[np.float64]
-
-    def camera_coordinates(self, points: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """``(N, 3)`` mm points in camera coordinates (right, up, forward depth)."""
-        return (np.asarray(points, dtype=np.float64) - self.position) @ self.rotation.T
-
-    def project(self, points: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """``(N, 3)`` mm points to ``(N, 2)`` view-image pixels (x right, y down)."""
-        q = self.camera_coordinates(points)
-        x = self.principal_px[0] + self.focal_px * q[:, 0] / q[:, 2]
-        y = self.principal_px[1] - self.focal_px * q[:, 1] / q[:, 2]
-        return np.stack([x, y], axis=1)
 
     def atlas_uv(self, pixels: npt.ArrayLike, atlas_size: int) -> npt.NDArray[np.float64]:
         """``(N, 2)`` view-image pixels to atlas ``uv`` (OBJ: v up, origin bottom left)."""
@@ -542,9 +532,7 @@ def _well_shaped(
     length = np.linalg.norm(corners[:, [1, 2, 0]] - corners, axis=2)
     chart = np.linalg.norm(st[faces][:, [1, 2, 0]] - st[faces], axis=2)
     expected = chart * 0.5 * (scale[faces] + scale[faces][:, [1, 2, 0]])
-    area_3d = 0.5 * np.linalg.norm(
-        np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
-    )
+    area_3d = 0.5 * doubled_areas(xyz, faces)
     a, b, c = st[faces[:, 0]], st[faces[:, 1]], st[faces[:, 2]]
     area_chart = 0.5 * np.abs(_cross2(b - a, c - a))
     fat = (_quality(area_3d, length) >= MIN_QUALITY[0]) & (
@@ -621,17 +609,18 @@ def _cameras(
         )
         gain = np.asarray(CAMERA_GAIN[name]) * (1.0 + rng.normal(0.0, GAIN_FLICKER, 3))
         cameras.append(
-            ViewCamera(name, position, rotation, float(focal), principal, rect, back, gain)
+            ViewCamera(
+                position=position,
+                rotation=rotation,
+                focal_px=float(focal),
+                principal_px=principal,
+                name=name,
+                rect=rect,
+                light_dir=back,
+                gain=gain,
+            )
         )
     return cameras
-
-
-@lru_cache(maxsize=1)
-def _gl() -> tuple[moderngl.Context, moderngl.Program]:
-    """The process's shared OpenGL context and the capture shader program."""
-    ctx = gl_context()
-    program = ctx.program(vertex_shader=_VERTEX_SHADER, fragment_shader=_FRAGMENT_SHADER)
-    return ctx, program
 
 
 def _shoot(
@@ -698,46 +687,28 @@ def _render_view(
     normal_buffer
         ``(h, w, 4) float32``: the interpolated unit surface normal, coverage.
     """
-    ctx, program = _gl()
+    ctx = gl_context()
     w, h = rect[2], rect[3]
-    near, far = 0.5 * depth.min(), 2.0 * depth.max()
-    clip = np.stack(
-        [
-            (2.0 * pixels[:, 0] / w - 1.0) * depth,
-            (1.0 - 2.0 * pixels[:, 1] / h) * depth,
-            ((far + near) * depth - 2.0 * far * near) / (far - near),
-            depth,
-        ],
-        axis=1,
-    )
+    clip = perspective_clip(pixels, depth, (w, h))
     attributes = np.concatenate([clip, st, normals], axis=1).astype("f4")
-    resources = [
-        vbo := ctx.buffer(attributes.tobytes()),
-        ibo := ctx.buffer(faces.astype("i4").tobytes()),
-        vao := ctx.vertex_array(
-            program, [(vbo, "4f 2f 3f", "in_clip", "in_st", "in_normal")], index_buffer=ibo
-        ),
-        colour0 := ctx.renderbuffer((w, h), 4, dtype="f4"),
-        colour1 := ctx.renderbuffer((w, h), 4, dtype="f4"),
-        depth_buffer := ctx.depth_renderbuffer((w, h)),
-        fbo := ctx.framebuffer([colour0, colour1], depth_buffer),
-    ]
-    try:
-        fbo.use()
-        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
-        ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-        ctx.front_face = "ccw"
-        vao.render(moderngl.TRIANGLES)
-        buffers = [
-            np.frombuffer(fbo.read(components=4, attachment=k, dtype="f4"), dtype=np.float32)
-            .reshape(h, w, 4)[::-1]
-            .copy()
-            for k in (0, 1)
-        ]
-    finally:
-        for resource in reversed(resources):
-            resource.release()
-    return buffers[0], buffers[1]
+    with OffscreenTarget((w, h), ((4, "f4"), (4, "f4"))) as target:
+        vbo = ctx.buffer(attributes.tobytes())
+        ibo = ctx.buffer(faces.astype("i4").tobytes())
+        vao = ctx.vertex_array(
+            program(_VERTEX_SHADER, _FRAGMENT_SHADER),
+            [(vbo, "4f 2f 3f", "in_clip", "in_st", "in_normal")],
+            index_buffer=ibo,
+        )
+        try:
+            target.use()
+            ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+            ctx.front_face = "ccw"
+            vao.render(moderngl.TRIANGLES)
+            st_buffer, normal_buffer = (target.read(4, k, "f4") for k in (0, 1))
+        finally:
+            for resource in (vao, ibo, vbo):
+                resource.release()
+    return st_buffer, normal_buffer
 
 
 def _photograph(
@@ -815,7 +786,7 @@ def _visibility(
     cosine = np.sum(normal * toward, axis=1) / np.maximum(
         np.linalg.norm(normal, axis=1) * np.linalg.norm(toward, axis=1), 1e-300
     )
-    measured = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    measured = face_cross(xyz, faces)
     front = (np.sum(measured * toward, axis=1) > 0.0) & (cosine > 0.0)
     pixel, depth = pixels[faces], depth[faces]
     h, w = st_buffer.shape[:2]
@@ -870,27 +841,10 @@ def _manifold_component(faces: npt.NDArray[np.int64], n_vertices: int) -> npt.ND
             break
         keep[np.flatnonzero(keep)[at_bowtie]] = False
     kept = np.flatnonzero(keep)
-    graph = sparse.coo_matrix(
-        (np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n_vertices, n_vertices)
-    )
-    _, label = connected_components(graph, directed=False)
-    face_label = label[faces[kept, 0]]
+    face_label = vertex_components(edges, n_vertices)[faces[kept, 0]]
     largest = np.argmax(np.bincount(face_label))
     keep[kept[face_label != largest]] = False
     return keep
-
-
-def _face_adjacency(faces: npt.NDArray[np.int64]) -> sparse.csr_matrix:
-    """``(m, m)`` symmetric 0/1 matrix of triangles sharing an edge."""
-    _, side = triangle_edges(faces)
-    order = np.argsort(side.ravel(), kind="stable")
-    edge_ids = side.ravel()[order]
-    face_ids = order // 3
-    pair = np.flatnonzero(edge_ids[1:] == edge_ids[:-1])
-    a, b = face_ids[pair], face_ids[pair + 1]
-    m = len(faces)
-    ones = np.ones(2 * len(pair))
-    return sparse.csr_matrix((ones, (np.r_[a, b], np.r_[b, a])), shape=(m, m))
 
 
 def _assign_views(
@@ -908,7 +862,7 @@ def _assign_views(
     iterations, weight = VIEW_SMOOTHING
     score = np.where(visible, cosine, -np.inf)
     labels = np.argmax(score, axis=1)
-    adjacency = _face_adjacency(faces)
+    adjacency = edge_adjacency(faces)
     degree = np.maximum(np.asarray(adjacency.sum(axis=1)), 1.0)
     rows = np.arange(len(faces))
     for _ in range(iterations):
@@ -945,7 +899,7 @@ def _seam_mesh(
     for k, camera in enumerate(cameras):
         mine = view == k
         uv[mine] = camera.atlas_uv(camera.project(xyz[vertex[mine]]), atlas.shape[0])
-    normals = _vertex_normals(xyz, faces)[vertex]
+    normals = vertex_normals(xyz, faces)[vertex]
     mesh = CaptureMesh(
         vertices=xyz[vertex],
         faces=lines,
@@ -957,16 +911,3 @@ def _seam_mesh(
         texture=atlas,
     )
     return mesh, st[vertex]
-
-
-def _vertex_normals(
-    xyz: npt.NDArray[np.float64], faces: npt.NDArray[np.int64]
-) -> npt.NDArray[np.float64]:
-    """``(n, 3)`` area-weighted unit vertex normals of the mesh (zero where unused)."""
-    corners = xyz[faces]
-    face_normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    normals = np.zeros_like(xyz)
-    for k in range(3):
-        np.add.at(normals, faces[:, k], face_normal)
-    length = np.linalg.norm(normals, axis=1)
-    return normals / np.where(length > 0, length, 1.0)[:, None]

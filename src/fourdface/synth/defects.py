@@ -56,6 +56,7 @@ import numpy.typing as npt
 from scipy import sparse
 
 from fourdface.io.obj import CaptureMesh
+from fourdface.mesh.geometry import triangle_edges
 
 
 @dataclass(frozen=True)
@@ -193,30 +194,6 @@ def expected_counts(report: dict[str, int]) -> dict[str, int]:
         "duplicate_faces": report["duplicate_faces"],
         "degenerate_faces": report["degenerate_faces"],
     }
-
-
-def triangle_edges(
-    faces: npt.NDArray[np.int64],
-) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
-    """Undirected edges of triangles.
-
-    Parameters
-    ----------
-    faces
-        ``(m, 3)`` vertex indices.
-
-    Returns
-    -------
-    edges
-        ``(E, 2)`` sorted vertex pairs, each once, in lexicographic order.
-    edge_of_side
-        ``(m, 3)`` index into ``edges`` of each triangle's sides (corner k to k + 1).
-    """
-    sides = np.sort(np.stack([faces, np.roll(faces, -1, axis=1)], axis=2).reshape(-1, 2), axis=1)
-    base = int(sides.max(initial=0)) + 1
-    keys, inverse = np.unique(sides[:, 0] * base + sides[:, 1], return_inverse=True)
-    edges = np.stack([keys // base, keys % base], axis=1)
-    return edges, inverse.reshape(-1, 3)
 
 
 def region_weight(st: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:

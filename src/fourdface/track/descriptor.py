@@ -35,12 +35,11 @@ from scipy import sparse
 from scipy.sparse import csgraph
 
 from fourdface.io.obj import CaptureMesh, read_obj
-from fourdface.mesh.surface import closest_surface_points
+from fourdface.mesh.geometry import doubled_areas, face_normals, vertex_sharing
+from fourdface.mesh.surface import cleaned_frame_maps, closest_surface_points, scan_triangles
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
-
-_INSIDE_EPS = 1e-9
 
 
 @dataclass(frozen=True)
@@ -89,22 +88,21 @@ class TrackFrame:
         if self.uv.shape != (len(self.vertices), 2):
             raise ValueError(f"uv must have shape ({len(self.vertices)}, 2), got {self.uv.shape}")
         self.triangles = tri = self.vertices[self.faces]
-        cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-        norm = np.linalg.norm(cross, axis=1)
-        self.face_areas = 0.5 * norm
-        self.face_normals = cross / np.maximum(norm, 1e-300)[:, None]
+        self.face_areas = 0.5 * doubled_areas(self.vertices, self.faces)
+        self.face_normals = face_normals(self.vertices, self.faces)
         edges = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2)
         self.median_edge = float(np.median(edges))
 
     @classmethod
     def from_mesh(cls, mesh: CaptureMesh) -> TrackFrame:
-        """From a cleaned mesh (one uv per vertex, texture = its UTM)."""
-        uv = mesh.vertex_uv()
-        if uv is None:
-            raise ValueError(f"{mesh.source or 'mesh'}: a cleaned frame needs one uv per vertex")
-        image = mesh.texture if mesh.texture is not None else mesh.load_texture()
-        if image is None:
-            raise ValueError(f"{mesh.source or 'mesh'}: a cleaned frame needs its UTM texture")
+        """From a cleaned mesh (one uv per vertex, texture = its UTM).
+
+        Raises
+        ------
+        CaptureFormatError
+            The mesh is no cleaned frame (:func:`~fourdface.mesh.surface.cleaned_frame_maps`).
+        """
+        uv, image = cleaned_frame_maps(mesh)
         texture = np.asarray(image, dtype=np.float32)[..., :3] / 255.0
         return cls(mesh.vertices, mesh.faces, uv, texture)
 
@@ -134,12 +132,7 @@ class TrackFrame:
     def face_adjacency(self) -> sparse.csr_matrix:
         """``(n_faces, n_faces)`` graph of faces that share at least one vertex (entries:
         how many; the diagonal is each face itself)."""
-        m = len(self.faces)
-        incidence = sparse.csr_matrix(
-            (np.ones(3 * m, dtype=np.int8), (np.repeat(np.arange(m), 3), self.faces.ravel())),
-            shape=(m, len(self.vertices)),
-        )
-        return incidence @ incidence.T
+        return vertex_sharing(self.faces, len(self.vertices))
 
     @cached_property
     def gaussian_curvature(self) -> FloatArray:
@@ -218,11 +211,6 @@ class Raster:
         return np.stack([(cols - c) * self.pixel, -(rows - c) * self.pixel], axis=-1)
 
 
-def _corner_min(values: FloatArray) -> FloatArray:
-    """``values.min(axis=1)`` of an ``(m, 3)`` array (elementwise, faster on 3 columns)."""
-    return np.minimum(np.minimum(values[:, 0], values[:, 1]), values[:, 2])
-
-
 def rasterize_many(
     frame: TrackFrame,
     face_sets: list[IntArray],
@@ -251,34 +239,8 @@ def rasterize_many(
     depth = np.einsum("mkd,md->mk", tri, axes[lid, 2])
     out_face = np.full((n_sets, size, size), -1, dtype=np.int64)
     out_bary = np.zeros((n_sets, size, size, 3))
-    # signed doubled area in pixel units; drop degenerate projections
-    area = (col[:, 1] - col[:, 0]) * (row[:, 2] - row[:, 0]) - (col[:, 2] - col[:, 0]) * (
-        row[:, 1] - row[:, 0]
-    )
-    keep = np.abs(area) > 1e-12
-    c0 = np.clip(np.ceil(_corner_min(col)), 0, size).astype(np.int64)
-    c1 = np.clip(np.floor(-_corner_min(-col)), -1, size - 1).astype(np.int64)
-    r0 = np.clip(np.ceil(_corner_min(row)), 0, size).astype(np.int64)
-    r1 = np.clip(np.floor(-_corner_min(-row)), -1, size - 1).astype(np.int64)
-    nc = np.where(keep, np.maximum(c1 - c0 + 1, 0), 0)
-    nr = np.where(keep, np.maximum(r1 - r0 + 1, 0), 0)
-    counts = nc * nr
-    total = int(counts.sum())
-    if total:
-        t = np.repeat(np.arange(len(f)), counts)
-        local = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts)
-        pc = c0[t] + local % nc[t]
-        pr = r0[t] + local // nc[t]
-        # barycentric coordinates of the pixel centres in their candidate triangles
-        x0, x1, x2 = col[t, 0], col[t, 1], col[t, 2]
-        y0, y1, y2 = row[t, 0], row[t, 1], row[t, 2]
-        a = area[t]
-        b1 = ((pc - x0) * (y2 - y0) - (x2 - x0) * (pr - y0)) / a
-        b2 = ((x1 - x0) * (pr - y0) - (pc - x0) * (y1 - y0)) / a
-        b0 = 1.0 - b1 - b2
-        inside = (b0 >= -_INSIDE_EPS) & (b1 >= -_INSIDE_EPS) & (b2 >= -_INSIDE_EPS)
-        t, pc, pr = t[inside], pc[inside], pr[inside]
-        bary = np.stack([b0[inside], b1[inside], b2[inside]], axis=1)
+    t, pr, pc, bary = scan_triangles(col, row, size, 1e-12)
+    if len(t):
         pid = (lid[t] * size + pr) * size + pc
         # a pixel under several triangles (on a shared edge, where the projection folds
         # over) takes the front-most (largest height along n), the first listed on a tie

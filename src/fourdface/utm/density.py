@@ -7,6 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from fourdface.mesh.geometry import doubled_areas
+
 
 @dataclass(frozen=True)
 class TexelDensity:
@@ -57,10 +59,7 @@ def texel_density(
     f = np.asarray(faces, dtype=np.int64)
     uv = np.asarray(corner_uv, dtype=np.float64)
     keep = np.ones(len(f), dtype=bool) if region is None else np.asarray(region, dtype=bool)
-    corners = v[f[keep]]
-    area3d = 0.5 * np.linalg.norm(
-        np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
-    )
+    area3d = 0.5 * doubled_areas(v, f[keep])
     a, b = uv[keep, 1] - uv[keep, 0], uv[keep, 2] - uv[keep, 0]
     texels = 0.5 * np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) * image_shape[0] * image_shape[1]
     measured = area3d > 0

@@ -1,0 +1,222 @@
+"""Geometry and connectivity of triangle meshes: the library's one copy of each.
+
+Normals, edges, adjacency, connected components and boundary edges of a mesh given as
+``vertices (n, 3)`` (mm) and ``faces (m, 3)`` (0-based vertex indices), used by every
+stage (cleaning, flattening, tracking, registration, rendering, the generator and the
+landmarking server). The module depends on numpy and scipy only, so that any package of
+the library can import it.
+
+Conventions: side ``k`` of a face runs from corner ``k`` to corner ``k + 1`` (mod 3); an
+*edge* is a sorted vertex pair, listed once; components are labelled as
+:func:`scipy.sparse.csgraph.connected_components` labels them (in order of their lowest
+vertex or face index), so that the labels depend on the partition only.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from scipy import sparse
+from scipy.sparse.csgraph import connected_components
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+
+def face_cross(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
+    """``(m, 3)`` cross products ``(c1 - c0) x (c2 - c0)`` of the faces' corners.
+
+    Each is normal to its face (right-handed with the corner order) and as long as twice
+    the face's area, mm^2.
+    """
+    corners = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
+    return np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+
+
+def doubled_areas(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
+    """``(m,)`` twice the area of each face, mm^2."""
+    return np.linalg.norm(face_cross(vertices, faces), axis=1)
+
+
+def face_normals(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
+    """``(m, 3)`` unit face normals (zero for faces of zero area)."""
+    cross = face_cross(vertices, faces)
+    return cross / np.maximum(np.linalg.norm(cross, axis=1), 1e-300)[:, None]
+
+
+def vertex_normals(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
+    """``(n, 3)`` area-weighted unit vertex normals (zero at vertices no face uses).
+
+    Each vertex sums the :func:`face_cross` of its faces, corner 0 of every face first,
+    then corner 1, then corner 2 (one fixed order of the float sums), and is scaled to
+    unit length.
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    cross = face_cross(v, f)
+    corner = f.T.ravel()
+    n = len(v)
+    total = np.stack(
+        [np.bincount(corner, np.tile(cross[:, i], 3), minlength=n) for i in range(3)], axis=1
+    )
+    return total / np.maximum(np.linalg.norm(total, axis=1, keepdims=True), 1e-12)
+
+
+def triangle_edges(faces: npt.ArrayLike) -> tuple[IntArray, IntArray]:
+    """Undirected edges of triangles.
+
+    Parameters
+    ----------
+    faces
+        ``(m, 3)`` vertex indices.
+
+    Returns
+    -------
+    edges
+        ``(E, 2)`` sorted vertex pairs, each once, in lexicographic order.
+    edge_of_side
+        ``(m, 3)`` index into ``edges`` of each triangle's sides (corner k to k + 1).
+    """
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    sides = np.sort(np.stack([f, np.roll(f, -1, axis=1)], axis=2).reshape(-1, 2), axis=1)
+    base = int(sides.max(initial=0)) + 1
+    keys, inverse = np.unique(sides[:, 0] * base + sides[:, 1], return_inverse=True)
+    edges = np.stack([keys // base, keys % base], axis=1)
+    return edges, inverse.reshape(-1, 3)
+
+
+def boundary_edges(faces: npt.ArrayLike) -> IntArray:
+    """``(b, 2)`` the edges used by exactly one face, sorted pairs in lexicographic order."""
+    edges, side = triangle_edges(faces)
+    return edges[np.bincount(side.ravel(), minlength=len(edges)) == 1]
+
+
+def edge_length_graph(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> sparse.csr_matrix:
+    """``(n, n)`` symmetric sparse matrix of the mesh's edge lengths, mm."""
+    v = np.asarray(vertices, dtype=np.float64)
+    edges, _ = triangle_edges(faces)
+    length = np.linalg.norm(v[edges[:, 0]] - v[edges[:, 1]], axis=1)
+    n = len(v)
+    graph = sparse.coo_matrix((length, (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return (graph + graph.T).tocsr()
+
+
+def edge_adjacency(faces: npt.ArrayLike) -> sparse.csr_matrix:
+    """``(m, m)`` symmetric 0/1 matrix of the faces that share an edge.
+
+    On an edge with more than two faces, the faces are chained in index order (each
+    joined to the next), which keeps the components and one entry per manifold edge.
+    """
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    _, side = triangle_edges(f)
+    order = np.argsort(side.ravel(), kind="stable")
+    edge_ids = side.ravel()[order]
+    face_ids = order // 3
+    pair = np.flatnonzero(edge_ids[1:] == edge_ids[:-1])
+    a, b = face_ids[pair], face_ids[pair + 1]
+    m = len(f)
+    ones = np.ones(2 * len(pair))
+    return sparse.csr_matrix((ones, (np.r_[a, b], np.r_[b, a])), shape=(m, m))
+
+
+def vertex_sharing(faces: npt.ArrayLike, n: int) -> sparse.csr_matrix:
+    """``(m, m)`` graph of faces that share at least one vertex (entries: how many; the
+    diagonal is each face itself, 3). ``n`` is the number of vertices."""
+    f = np.asarray(faces, dtype=np.int64)
+    m = len(f)
+    incidence = sparse.csr_matrix(
+        (np.ones(3 * m, dtype=np.int8), (np.repeat(np.arange(m), 3), f.ravel())), shape=(m, n)
+    )
+    return incidence @ incidence.T
+
+
+def vertex_components(edges: npt.ArrayLike, n: int) -> IntArray:
+    """``(n,)`` component label of each of ``n`` vertices joined by ``edges (E, 2)``."""
+    e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    graph = sparse.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
+
+
+def face_components(faces: npt.ArrayLike, n: int) -> IntArray:
+    """``(m,)`` label of the edge-connected component of each face (``n`` vertices)."""
+    return MeshTopology(np.asarray(faces, dtype=np.int64), n).face_components()
+
+
+class MeshTopology:
+    """Edges and adjacency of triangles with three distinct vertices, built with one sort.
+
+    Parameters
+    ----------
+    faces
+        ``(f, 3)`` vertex indices.
+    n
+        Number of vertices.
+
+    Attributes
+    ----------
+    edges
+        ``(E, 2)`` sorted vertex pairs, each once, lexicographic.
+    edge_of_side
+        ``(f, 3)`` index into ``edges`` of side k (corner k to corner k + 1) of each face.
+    edge_face_count
+        ``(E,)`` number of faces on each edge.
+    pair_sides
+        Two ``(P,)`` arrays of sides ``3 f + k``: consecutive faces on one edge, so that
+        every edge's faces are chained.
+    """
+
+    def __init__(self, faces: npt.NDArray[np.int64], n: int) -> None:
+        self.faces = faces
+        self.n = n
+        following = np.roll(faces, -1, axis=1)
+        sides = np.stack([np.minimum(faces, following), np.maximum(faces, following)], axis=2)
+        sides = sides.reshape(-1, 2)
+        keys = sides[:, 0] * np.int64(max(n, 1)) + sides[:, 1]
+        order = np.argsort(keys)
+        sorted_keys = keys[order]
+        first = np.ones(len(keys), dtype=bool)
+        first[1:] = sorted_keys[1:] != sorted_keys[:-1]
+        side = np.empty(len(keys), dtype=np.int64)
+        side[order] = np.cumsum(first) - 1
+        self.edges = sides[order[first]]
+        self.edge_of_side = side.reshape(-1, 3)
+        self.edge_face_count = np.bincount(side, minlength=len(self.edges))
+        pair = np.flatnonzero(~first[1:])
+        self.pair_sides = (order[pair], order[pair + 1])
+
+    def face_components(self) -> IntArray:
+        """``(f,)`` component label of each face, faces joined through shared edges."""
+        m = len(self.faces)
+        a, b = self.pair_sides
+        graph = sparse.coo_matrix((np.ones(len(a)), (a // 3, b // 3)), shape=(m, m))
+        return connected_components(graph, directed=False)[1]
+
+    def vertex_components(self) -> IntArray:
+        """``(n,)`` component label of each vertex, vertices joined through edges."""
+        return vertex_components(self.edges, self.n)
+
+    def fan_count(self) -> IntArray:
+        """``(n,)`` number of fans around each vertex (0 for unused vertices).
+
+        Face corners at one vertex are joined when their faces share an edge at the
+        vertex; the fans are the groups of corners.
+        """
+        faces = self.faces
+        m = len(faces)
+        f1, k1 = np.divmod(self.pair_sides[0], 3)
+        f2, k2 = np.divmod(self.pair_sides[1], 3)
+        same = faces[f1, k1] == faces[f2, k2]
+        c1a, c1b = 3 * f1 + k1, 3 * f1 + (k1 + 1) % 3
+        c2a = 3 * f2 + np.where(same, k2, (k2 + 1) % 3)
+        c2b = 3 * f2 + np.where(same, (k2 + 1) % 3, k2)
+        rows, cols = np.r_[c1a, c1b], np.r_[c2a, c2b]
+        graph = sparse.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
+        label = connected_components(graph, directed=False)[1]
+        fans = np.unique(faces.ravel() * np.int64(3 * m) + label)
+        return np.bincount(fans // (3 * m), minlength=self.n)
+
+    def boundary_half_edges(self) -> IntArray:
+        """``(b, 2)`` boundary sides (a, b), oriented as in their one face."""
+        on_boundary = self.edge_face_count[self.edge_of_side] == 1
+        sides = np.stack([self.faces, np.roll(self.faces, -1, axis=1)], axis=2)
+        return sides[on_boundary]
