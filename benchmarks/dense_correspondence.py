@@ -38,7 +38,7 @@ from fourdface.config import load_config  # noqa: E402
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track  # noqa: E402
 from fourdface.io.manifest import frame_name  # noqa: E402
 from fourdface.io.obj import read_obj  # noqa: E402
-from fourdface.preprocess import cleaned_frame_sources  # noqa: E402
+from fourdface.layout import cleaned_frame_sources  # noqa: E402
 from fourdface.register.dense import DenseFrame, DenseParams, DenseReference  # noqa: E402
 from fourdface.register.evaluate import ChartPositions, canonical_of, read_canonical  # noqa: E402
 from fourdface.register.snap import SurfaceSnapper  # noqa: E402

@@ -1,7 +1,7 @@
 """Tracking error from automatic initialisation beside that from the annotation (issue #10).
 
 For every sequence of a dataset of a preset's synthetic data set, places the annotated
-frame's landmarks automatically (:func:`fourdface.landmarks.sequence.initialise_sequence`,
+frame's landmarks automatically (:func:`fourdface.stages.track.initialise_sequence`,
 from the template face: the case of a data root with no annotated frame), tracks the
 sequence from them, and compares the error against the truth with that of the workflow's
 own tracks (from the generator's simulated manual annotation, whose noise is
@@ -20,12 +20,13 @@ from pathlib import Path
 
 import pandas as pd
 
-from fourdface.config import data_root, load_config, work_dir
+from fourdface import layout
+from fourdface.config import load_settings
 from fourdface.io.landmarks import read_landmark_track
 from fourdface.io.manifest import read_manifest
-from fourdface.landmarks.sequence import initialise_sequence
+from fourdface.stages.track import initialise_sequence
 from fourdface.track.evaluate import summarise, tracking_errors
-from fourdface.track.sequence import cleaned_frame_paths, search_params, track_sequence
+from fourdface.track.sequence import track_sequence
 
 
 def main() -> None:
@@ -33,24 +34,24 @@ def main() -> None:
     parser.add_argument("--preset", default="tiny")
     parser.add_argument("--dataset", default="psych")
     args = parser.parse_args()
-    config = load_config(None, args.preset)
-    data, work = data_root(config), work_dir(config)
-    manual = f"annotation (simulated manual, {config['synth']['annotator_noise_pct_iod']} % IOD)"
+    settings = load_settings(None, args.preset)
+    data, work = settings.data_root, settings.work_dir
+    noise = settings.synth["synth"]["annotator_noise_pct_iod"]
+    manual = f"annotation (simulated manual, {noise} % IOD)"
     rows = {manual: [], "automatic (template face)": []}
     init_errors = []
     with tempfile.TemporaryDirectory() as tmp:
         for seq in read_manifest(data).select(args.dataset):
-            clean = work / "clean" / seq.dataset / seq.sequence
-            truth = read_landmark_track(
-                data / "truth" / seq.dataset / seq.sequence / "landmarks.csv"
-            )[1]
-            tracked = read_landmark_track(work / "track" / seq.dataset / f"{seq.sequence}.csv")[1]
+            names = {"dataset": seq.dataset, "sequence": seq.sequence}
+            clean = layout.CLEAN_QC.path(work, **names)
+            truth = read_landmark_track(layout.truth_landmarks(layout.TRUTH.path(data, **names)))[1]
+            tracked = read_landmark_track(layout.TRACK.path(work, **names))[1]
             rows[manual].append(tracking_errors(tracked, truth))
             frame = seq.annotated_frame
             points = initialise_sequence(clean, frame, Path(tmp) / "a.csv", Path(tmp) / "r.csv")
             init_errors.append(tracking_errors(points[None], truth[frame][None]))
             tracks = track_sequence(
-                cleaned_frame_paths(clean), frame, points, search_params(config["track"])
+                layout.cleaned_frame_paths(clean), frame, points, settings.track.search
             )
             rows["automatic (template face)"].append(tracking_errors(tracks.points, truth))
             print(f"{seq.sequence}: done", flush=True)

@@ -46,7 +46,7 @@ def synthetic_frame(
     Path, numpy.ndarray
         The cleaned OBJ and the frame's true landmarks ``(28, 3)`` mm.
     """
-    from fourdface.preprocess import preprocess_frame
+    from fourdface.preprocess import CleanParams, UtmParams, preprocess_frame
     from fourdface.synth import face
     from fourdface.synth.generate import (
         expression_track,
@@ -66,7 +66,10 @@ def synthetic_frame(
         clean_dir.mkdir(parents=True, exist_ok=True)
         generate_frame(config, seq, identity, expression, k, raw_dir, raw_dir)
         preprocess_frame(
-            raw_dir / f"frame_{k:05d}.obj", cleaned, clean=config["clean"], utm=config["utm"]
+            raw_dir / f"frame_{k:05d}.obj",
+            cleaned,
+            clean=CleanParams.from_mapping(config["clean"]),
+            utm=UtmParams.from_mapping(config["utm"]),
         )
     return cleaned, truth
 

@@ -56,7 +56,7 @@ import trimesh  # noqa: E402
 from fourdface.config import load_config  # noqa: E402
 from fourdface.io.obj import read_obj  # noqa: E402
 from fourdface.mesh.surface import closest_surface_points  # noqa: E402
-from fourdface.preprocess import preprocess_frame  # noqa: E402
+from fourdface.preprocess import CleanParams, UtmParams, preprocess_frame  # noqa: E402
 from fourdface.register import auto_mask, register_frame  # noqa: E402
 from fourdface.register.evaluate import canonical_of, frame_errors, read_canonical  # noqa: E402
 from fourdface.synth import face  # noqa: E402
@@ -91,7 +91,12 @@ def make_frames(config: dict[str, Any], n_frames: int, out: Path) -> list[dict[s
             generate_frame(config, seq, identity, expression, k, folder, folder)
             raw = folder / f"frame_{k:05d}.obj"
             cleaned = folder / f"clean_{k:05d}.obj"
-            preprocess_frame(raw, cleaned, clean=config["clean"], utm=config["utm"])
+            preprocess_frame(
+                raw,
+                cleaned,
+                clean=CleanParams.from_mapping(config["clean"]),
+                utm=UtmParams.from_mapping(config["utm"]),
+            )
             frames.append(
                 {
                     "sequence": seq.sequence,

@@ -46,13 +46,24 @@ def worker(out: Path, preset: str, dataset: str, sequence: str) -> None:
     """Generate, clean and track one sequence with the ``fourdface`` on ``sys.path``;
     print the CPU and wall seconds of each stage as JSON."""
     from fourdface.config import load_config
-    from fourdface.preprocess import preprocess_chunk, sequence_qc
     from fourdface.synth.generate import generate_sequence, planned_sequence
-    from fourdface.track.sequence import track_cleaned_sequence
+
+    config = load_config(preset=preset)
+    try:  # the stage layer (fourdface.stages) and typed configuration
+        from fourdface.config import Settings
+        from fourdface.stages.clean import preprocess_chunk, sequence_qc
+        from fourdface.stages.track import track_cleaned_sequence
+
+        settings = Settings.from_mapping(config)
+        clean_params, utm_params, track_params = settings.clean, settings.utm, settings.track
+    except ImportError:  # a commit before them (f5b95b2 and earlier)
+        from fourdface.preprocess import preprocess_chunk, sequence_qc
+        from fourdface.track.sequence import track_cleaned_sequence
+
+        clean_params, utm_params, track_params = config["clean"], config["utm"], config["track"]
 
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-    config = load_config(preset=preset)
     seq = planned_sequence(config, dataset, sequence)
     raw, annotation, clean = out / "raw", out / "annotation.csv", out / "clean"
     times: dict[str, tuple[float, float]] = {}
@@ -69,15 +80,13 @@ def worker(out: Path, preset: str, dataset: str, sequence: str) -> None:
     frames = sorted(raw.glob("frame_*.obj"))
     timed(
         "cleaning",
-        lambda: preprocess_chunk(
-            frames, 0, clean / "0000", clean=config["clean"], utm=config["utm"]
-        ),
+        lambda: preprocess_chunk(frames, 0, clean / "0000", clean=clean_params, utm=utm_params),
     )
     sequence_qc([clean / "0000"]).to_csv(clean / "qc.csv", index=False)
     timed(
         "tracking",
         lambda: track_cleaned_sequence(
-            clean, annotation, out / "track.csv", config["track"], frame=seq.annotated_frame
+            clean, annotation, out / "track.csv", track_params, frame=seq.annotated_frame
         ),
     )
     print(json.dumps({"frames": len(frames), "times": times}))

@@ -38,17 +38,17 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from fourdface.config import load_config  # noqa: E402
+from fourdface.config import TrackSettings, load_config  # noqa: E402
 from fourdface.errors import FourDFaceError  # noqa: E402
 from fourdface.io.landmarks import inter_ocular_distance  # noqa: E402
-from fourdface.preprocess import preprocess_frame  # noqa: E402
+from fourdface.preprocess import CleanParams, UtmParams, preprocess_frame  # noqa: E402
 from fourdface.synth import face  # noqa: E402
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
 from fourdface.track import TrackFrame  # noqa: E402
 from fourdface.track.evaluate import drift_per_s, summarise, tracking_errors  # noqa: E402
 from fourdface.track.flow import track_sequence_flow  # noqa: E402
-from fourdface.track.sequence import search_params, track_sequence  # noqa: E402
+from fourdface.track.sequence import track_sequence  # noqa: E402
 
 
 def make_sequence(
@@ -67,7 +67,12 @@ def make_sequence(
         generate_frame(config, seq, identity, expression.at(start + k), k, raw, raw)
         out = clean / f"frame_{k:05d}.obj"
         try:
-            preprocess_frame(raw / out.name, out, clean=config["clean"], utm=config["utm"])
+            preprocess_frame(
+                raw / out.name,
+                out,
+                clean=CleanParams.from_mapping(config["clean"]),
+                utm=UtmParams.from_mapping(config["utm"]),
+            )
             paths.append(out)
         except FourDFaceError:
             failed += 1
@@ -124,7 +129,7 @@ def main() -> None:
         mid = args.frames // 2
         noise = thesis["synth"]["annotator_noise_pct_iod"]
         for features in (["texture"], ["texture", "curvature"]):
-            params = search_params(dict(thesis["track"], features=features))
+            params = TrackSettings.from_mapping(dict(thesis["track"], features=features)).search
             for label, init in (
                 ("exact", truth[mid]),
                 (f"noise {noise} %", noisy(truth[mid], noise, 1)),
@@ -167,7 +172,9 @@ def main() -> None:
         )
         mid = args.convo_frames // 2
         cpu = time.process_time()
-        tracks = track_sequence(paths, mid, truth[mid], search_params(default["track"]))
+        tracks = track_sequence(
+            paths, mid, truth[mid], TrackSettings.from_mapping(default["track"]).search
+        )
         cpu = time.process_time() - cpu
         e = tracking_errors(tracks.points, truth)
         flow_e = tracking_errors(track_sequence_flow(paths, mid, truth[mid]).points, truth)

@@ -3,7 +3,8 @@
 # Choose a preset on the command line:  snakemake --config preset=tiny ...
 # (the fourdface CLI takes --preset NAME). A preset is a set of overrides deep-merged over
 # the base values below, so every parameter has one place where its meaning and thesis
-# value are written down. Validated at start-up against workflow/schemas/config.schema.yaml.
+# value are written down. Validated at start-up against the package's schema,
+# src/fourdface/resources/config.schema.yaml (workflow/schemas/ links to it).
 #
 # Section numbers refer to the thesis (shared/thesis/thesis.txt).
 
@@ -100,10 +101,8 @@ utm:
   # multi-view atlas's ~4 (benchmarks/cleaning.py); larger only oversamples.
   size: 1024
   # Flattening weights: "uniform" (combinatorial Laplacian, the thesis's, 4.5) or
-  # "cotangent".
+  # "cotangent". The boundary of the parameter domain is the unit square (4.5).
   weights: uniform
-  # Boundary of the parameter domain: the unit square (4.5).
-  boundary: square
 
 track:
   # How the 28 landmarks follow a sequence: "descriptor" (the thesis's tracker: 3D
@@ -204,6 +203,7 @@ exp3:
   degree: 7
   n_pcs: 3
   k: 15
+  # Shared with experiment 4 (7.6: experiments 3 and 4 both impute PC by PC).
   imputation: pc_by_pc
 
 exp4:

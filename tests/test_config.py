@@ -7,7 +7,16 @@ import copy
 import pytest
 import yaml
 
-from fourdface.config import DEFAULT_CONFIG, data_root, deep_merge, load_config, resolve_config
+from fourdface.config import (
+    DEFAULT_CONFIG,
+    REPO_ROOT,
+    Settings,
+    data_root,
+    deep_merge,
+    load_config,
+    load_schema,
+    resolve_config,
+)
 from fourdface.errors import ConfigError
 
 
@@ -120,3 +129,28 @@ def test_a_preset_replaces_tables_keyed_by_subject(raw: dict) -> None:
     tiny = resolve_config(bad, "tiny")
     assert sorted(tiny["synth"]["psych_validated"]) == ["A", "B"]
     assert tiny["synth"]["defects"] == raw["synth"]["defects"]  # a section still merges
+
+
+@pytest.mark.parametrize("preset", ["tiny", "default", "thesis"])
+def test_settings_type_every_section_as_configured(preset: str) -> None:
+    config = load_config(preset=preset)
+    settings = Settings.from_mapping(config)
+    assert settings.preset == preset and settings.chunk_frames == config["chunk_frames"]
+    assert settings.work_dir.as_posix() == f"work/{preset}"
+    assert settings.clean.hole_filling == config["clean"]["hole_filling"]
+    assert settings.utm.size == config["utm"]["size"]
+    search = settings.track.search
+    assert settings.track.method == config["track"]["method"]
+    assert search.descriptor.rings == config["track"]["rings"]
+    assert search.anchor == config["track"]["anchor"]
+    assert search.features == tuple(config["track"]["features"])
+    assert settings.dense.flow == config["dense"]["flow"]
+    assert settings.synth["synth"] == config["synth"] and settings.synth["seed"] == config["seed"]
+    with pytest.raises(TypeError):
+        settings.mapping["seed"] = 1  # read-only
+
+
+def test_the_schema_ships_with_the_package_and_the_workflow_reads_the_same() -> None:
+    workflow_copy = REPO_ROOT / "workflow" / "schemas" / "config.schema.yaml"
+    assert yaml.safe_load(workflow_copy.read_text()) == load_schema()
+    assert load_schema()["properties"]["utm"]["required"] == ["size", "weights"]

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from fourdface.cli import main
-from fourdface.config import load_config
+from fourdface.config import Settings, load_settings
 from fourdface.errors import CaptureFormatError, MissingTextureError
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.io.texture import write_texture
@@ -166,8 +166,8 @@ def test_missing_mtl_is_named_and_inspect_reads_the_geometry(tmp_path: Path, cap
 
 
 @pytest.fixture(scope="module")
-def config() -> dict:
-    return load_config(preset="tiny")
+def config() -> Settings:
+    return load_settings(preset="tiny")
 
 
 def textured_frame(folder: Path, obj: str, image: bool = True) -> Path:
@@ -180,11 +180,11 @@ def textured_frame(folder: Path, obj: str, image: bool = True) -> Path:
 
 
 def test_clean_of_a_frame_whose_texture_is_missing_warns_once(
-    tmp_path: Path, config: dict, caplog
+    tmp_path: Path, config: Settings, caplog
 ) -> None:
     raw = textured_frame(tmp_path / "raw", grid_obj(head="mtllib frame.mtl\nusemtl skin"), False)
     with caplog.at_level(logging.WARNING, logger="fourdface"):
-        qc = preprocess_frame(raw, tmp_path / "out.obj", clean=config["clean"], utm=config["utm"])
+        qc = preprocess_frame(raw, tmp_path / "out.obj", clean=config.clean, utm=config.utm)
     warnings = [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING]
     assert len(warnings) == 1
     assert warnings[0].startswith(f"{raw}: no UTM was made: its texture is missing")
@@ -194,7 +194,7 @@ def test_clean_of_a_frame_whose_texture_is_missing_warns_once(
     assert out.texture_path is None and out.vertex_uv() is not None  # flattened
     with pytest.raises(CaptureFormatError, match=rf"^{raw}: a UTM was asked for.*t\.bmp"):
         preprocess_frame(
-            raw, tmp_path / "x.obj", clean=config["clean"], utm=config["utm"], require_utm=True
+            raw, tmp_path / "x.obj", clean=config.clean, utm=config.utm, require_utm=True
         )
 
 
@@ -211,7 +211,7 @@ def test_cli_clean_missing_texture_and_explicit_utm_size(tmp_path: Path, capsys)
     assert err.count("\n") == 1 and f"error: {raw}: a UTM was asked for" in err
 
 
-def test_faces_without_uv_are_counted_and_have_no_texture(tmp_path: Path, config: dict) -> None:
+def test_faces_without_uv_are_counted_and_have_no_texture(tmp_path: Path, config: Settings) -> None:
     lines = grid_obj(head="mtllib frame.mtl").splitlines()
     first_face = next(i for i, line in enumerate(lines) if line.startswith("f "))
     for i in range(first_face, first_face + 10):  # one group of ten faces without vt
@@ -219,9 +219,9 @@ def test_faces_without_uv_are_counted_and_have_no_texture(tmp_path: Path, config
     raw = textured_frame(tmp_path / "raw", "\n".join(lines) + "\n")
     raw_mesh = read_obj(raw)
     assert raw_mesh.face_missing_vt.sum() == 10
-    qc = preprocess_frame(raw, tmp_path / "out.obj", clean=config["clean"], utm=config["utm"])
+    qc = preprocess_frame(raw, tmp_path / "out.obj", clean=config.clean, utm=config.utm)
     assert qc["faces_without_uv"] == 10
-    assert qc["utm_px"] == config["utm"]["size"]
+    assert qc["utm_px"] == config.utm.size
     cleaned = read_obj(tmp_path / "out.obj")
     assert cleaned.texture.shape[:2] == (qc["utm_px"],) * 2
     bare = {centroid(raw_mesh, f) for f in np.flatnonzero(raw_mesh.face_missing_vt)}
@@ -233,7 +233,7 @@ def test_faces_without_uv_are_counted_and_have_no_texture(tmp_path: Path, config
     assert (colour[is_bare] < 30).all() and (np.abs(colour[~is_bare] - 200.0) < 30).all()
     # without flattening, the cleaned file keeps them without vt
     out = tmp_path / "plain" / "frame.obj"
-    preprocess_frame(raw, out, clean=config["clean"], utm=config["utm"], flatten=False)
+    preprocess_frame(raw, out, clean=config.clean, utm=config.utm, flatten=False)
     plain = read_obj(out)
     bare = np.array(
         [
@@ -252,11 +252,11 @@ def centroid(mesh: CaptureMesh, face: int) -> tuple[float, ...]:
 
 
 def test_a_closed_surface_is_refused_by_name_or_cleaned_without_utm(
-    tmp_path: Path, config: dict, capsys
+    tmp_path: Path, config: Settings, capsys
 ) -> None:
     raw = write(tmp_path, "head.obj", CUBE)
     with pytest.raises(CaptureFormatError, match=rf"^{raw}: .*closed surface.*--no-utm"):
-        preprocess_frame(raw, tmp_path / "o.obj", clean=config["clean"], utm=config["utm"])
+        preprocess_frame(raw, tmp_path / "o.obj", clean=config.clean, utm=config.utm)
     assert main(["clean", str(raw), "-o", str(tmp_path / "o.obj")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and str(raw) in err and "behind the ears" in err
@@ -271,11 +271,11 @@ def test_a_closed_surface_is_refused_by_name_or_cleaned_without_utm(
     assert cleaned.face_texcoords is None
 
 
-def test_no_utm_keeps_the_raw_texture_and_its_uv(tmp_path: Path, config: dict) -> None:
+def test_no_utm_keeps_the_raw_texture_and_its_uv(tmp_path: Path, config: Settings) -> None:
     raw = textured_frame(tmp_path / "raw", grid_obj(head="mtllib frame.mtl"))
     out = tmp_path / "out" / "frame.obj"
     qc = preprocess_frame(
-        raw, out, clean=config["clean"], utm=config["utm"], flatten=False, require_utm=True
+        raw, out, clean=config.clean, utm=config.utm, flatten=False, require_utm=True
     )
     assert qc["utm_px"] == 0
     cleaned = read_obj(out)
@@ -317,7 +317,7 @@ def test_cli_errors_are_one_line_naming_the_file(tmp_path: Path, capsys, monkeyp
 
 
 def test_cleaning_errors_are_renamed_with_the_frame(
-    tmp_path: Path, config: dict, monkeypatch
+    tmp_path: Path, config: Settings, monkeypatch
 ) -> None:
     import fourdface.preprocess
     from fourdface.errors import FourDFaceError
@@ -328,4 +328,4 @@ def test_cleaning_errors_are_renamed_with_the_frame(
     monkeypatch.setattr(fourdface.preprocess, "clean_frame", fail)
     raw = write(tmp_path, "two.obj", TRIANGLE + "f 1 2 3\n")
     with pytest.raises(CaptureFormatError, match=rf"^{raw}: cleaning failed: no single main"):
-        preprocess_frame(raw, tmp_path / "o.obj", clean=config["clean"], utm=config["utm"])
+        preprocess_frame(raw, tmp_path / "o.obj", clean=config.clean, utm=config.utm)

@@ -20,7 +20,7 @@ from fourdface.io.manifest import (
     read_manifest,
     write_manifest_stubs,
 )
-from fourdface.synth.generate import generate_dataset
+from fourdface.stages.synth import generate_dataset
 
 OBJ = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
 

@@ -331,7 +331,8 @@ def test_split_holes_bridges_the_narrow_place_and_keeps_the_orientation() -> Non
 
 def test_a_frame_that_cannot_be_cleaned_is_recorded_and_replaced(tmp_path: Path) -> None:
     from fourdface.io.obj import write_obj
-    from fourdface.preprocess import preprocess_chunk, sequence_qc
+    from fourdface.preprocess import CleanParams, UtmParams
+    from fourdface.stages.clean import preprocess_chunk, sequence_qc
 
     vertices, faces = grid(9)
     good = capture(vertices, faces)
@@ -341,14 +342,7 @@ def test_a_frame_that_cannot_be_cleaned_is_recorded_and_replaced(tmp_path: Path)
     frames = [tmp_path / name for name in ("a.obj", "tetras.obj", "c.obj")]
     for path, mesh in zip(frames, (good, tetras, good), strict=True):
         write_obj(mesh, path)
-    clean = {
-        "small_component_fraction": 0.05,
-        "uv_perimeter_threshold_scale": 10.0,
-        "hole_filling": "anchor",
-        "reject_self_intersecting_fills": True,
-    }
-    utm = {"size": 64, "weights": "uniform"}
-    qc = preprocess_chunk(frames, 0, tmp_path / "0000", clean=clean, utm=utm)
+    qc = preprocess_chunk(frames, 0, tmp_path / "0000", clean=CleanParams(), utm=UtmParams(64))
     assert qc["ok"].tolist() == [True, False, True]
     assert "tetras.obj: no face survives cleaning" in qc.loc[1, "reason"]
     table = sequence_qc([tmp_path / "0000"])

@@ -9,17 +9,17 @@ them must write a mesh or raise the project's error type, never another exceptio
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fourdface.config import load_config
+from fourdface.config import Settings, load_settings
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
-from fourdface.preprocess import preprocess_frame
+from fourdface.preprocess import UtmParams, preprocess_frame
 
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck))
 CLEAN_FUZZ = settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
@@ -245,10 +245,8 @@ def damaged_grids(draw: st.DrawFn) -> str:
 
 
 @pytest.fixture(scope="module")
-def config() -> dict:
-    config = load_config(preset="tiny")
-    config["utm"]["size"] = 32
-    return config
+def config() -> Settings:
+    return replace(load_settings(preset="tiny"), utm=UtmParams(size=32))
 
 
 @CLEAN_FUZZ
@@ -257,14 +255,14 @@ def config() -> dict:
     flatten=st.booleans(),
 )
 def test_cleaning_writes_a_mesh_or_raises_the_projects_error(
-    tmp_path_factory: pytest.TempPathFactory, config: dict, text: str, flatten: bool
+    tmp_path_factory: pytest.TempPathFactory, config: Settings, text: str, flatten: bool
 ) -> None:
     folder = tmp_path_factory.mktemp("clean")
     raw = folder / "raw.obj"
     raw.write_text(text, encoding="utf-8", newline="")
     out = folder / "out" / "clean.obj"
     try:
-        qc = preprocess_frame(raw, out, clean=config["clean"], utm=config["utm"], flatten=flatten)
+        qc = preprocess_frame(raw, out, clean=config.clean, utm=config.utm, flatten=flatten)
     except FourDFaceError as error:
         assert str(raw) in str(error)
     else:

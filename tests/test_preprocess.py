@@ -11,11 +11,12 @@ import pytest
 from synthetic_config import micro_raw
 
 from fourdface.cli import main
-from fourdface.config import resolve_config
+from fourdface.config import Settings, resolve_config
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.obj import read_obj
+from fourdface.layout import cleaned_frame_sources
 from fourdface.mesh import count_topology
-from fourdface.preprocess import cleaned_frame_sources, preprocess_chunk, sequence_qc
+from fourdface.stages.clean import preprocess_chunk, sequence_qc
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest
@@ -24,6 +25,11 @@ from fourdface.synth.plan import plan_manifest
 @pytest.fixture(scope="module")
 def config() -> dict:
     return resolve_config(micro_raw(), "micro")
+
+
+@pytest.fixture(scope="module")
+def settings(config) -> Settings:
+    return Settings.from_mapping(config)
 
 
 @pytest.fixture(scope="module")
@@ -46,8 +52,8 @@ def _sample(image: np.ndarray, uv: np.ndarray) -> np.ndarray:
     return image[rows, cols].astype(float)
 
 
-def test_cleaned_frames_are_manifold_with_a_faithful_utm(config, raw_frames, tmp_path) -> None:
-    qc = preprocess_chunk(raw_frames, 0, tmp_path, clean=config["clean"], utm=config["utm"])
+def test_cleaned_frames_are_manifold_with_a_faithful_utm(settings, raw_frames, tmp_path) -> None:
+    qc = preprocess_chunk(raw_frames, 0, tmp_path, clean=settings.clean, utm=settings.utm)
     assert qc["ok"].all()
     assert (tmp_path / "qc.csv").is_file()
     for k, raw_path in enumerate(raw_frames):
@@ -84,12 +90,12 @@ def _matching_faces(raw, cleaned) -> np.ndarray:
     return np.array([(raw_keys[k], i) for k, i in clean_keys.items() if k in raw_keys])
 
 
-def test_a_failed_frame_is_recorded_and_replaced(config, raw_frames, tmp_path) -> None:
+def test_a_failed_frame_is_recorded_and_replaced(settings, raw_frames, tmp_path) -> None:
     broken = tmp_path / "raw" / "broken.obj"
     broken.parent.mkdir()
     broken.write_text("v 0 0 0\nv 1 0 0\nf 1 2 3\n")
     frames = [raw_frames[0], broken, raw_frames[2]]
-    qc = preprocess_chunk(frames, 0, tmp_path / "0000", clean=config["clean"], utm=config["utm"])
+    qc = preprocess_chunk(frames, 0, tmp_path / "0000", clean=settings.clean, utm=settings.utm)
     assert qc["ok"].tolist() == [True, False, True]
     assert "broken.obj:3" in qc.loc[1, "reason"]
     table = sequence_qc([tmp_path / "0000"])

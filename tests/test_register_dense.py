@@ -10,14 +10,14 @@ import pytest
 from scipy.spatial import cKDTree
 from synthetic_config import micro_raw
 
-from fourdface.config import resolve_config
+from fourdface.config import Settings, resolve_config
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.obj import read_obj
-from fourdface.preprocess import preprocess_chunk, sequence_qc
 from fourdface.register import auto_mask, register_chunk
 from fourdface.register.dense import DenseParams, DenseReference, dense_frame, rigid_icp
 from fourdface.register.evaluate import ChartPositions, canonical_of, read_canonical
 from fourdface.register.frames import read_registered_frame
+from fourdface.stages.clean import preprocess_chunk, sequence_qc
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest
@@ -50,7 +50,8 @@ def smile(tmp_path_factory) -> dict:
     chunk = clean_dir / "0000"
     raw = [raw_dir / f"frame_{k:05d}.obj" for k in frames]
     # cleaned as consecutive frames 0..4 of a sequence
-    preprocess_chunk(raw, 0, chunk, clean=config["clean"], utm=config["utm"])
+    settings = Settings.from_mapping(config)
+    preprocess_chunk(raw, 0, chunk, clean=settings.clean, utm=settings.utm)
     sequence_qc([chunk]).to_csv(clean_dir / "qc.csv", index=False)
     landmarks = np.stack([face.landmarks(identity, track.at(k)) for k in frames])
     return {

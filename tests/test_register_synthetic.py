@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from synthetic_config import micro_raw
 
-from fourdface.config import resolve_config
+from fourdface.config import Settings, resolve_config
 from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.mesh import count_topology
 from fourdface.preprocess import preprocess_frame
@@ -31,6 +31,7 @@ def captures(tmp_path_factory) -> dict:
     raw_config = micro_raw()
     raw_config["presets"]["micro"]["synth"]["vertices"] = VERTICES
     config = resolve_config(raw_config, "micro")
+    settings = Settings.from_mapping(config)
     manifest = plan_manifest(config)
     out = tmp_path_factory.mktemp("captures")
     frames = {}
@@ -43,7 +44,7 @@ def captures(tmp_path_factory) -> dict:
         generate_frame(config, seq, identity, expression, k, folder, folder)
         raw = folder / f"frame_{k:05d}.obj"
         cleaned = folder / f"clean_{k:05d}.obj"
-        preprocess_frame(raw, cleaned, clean=config["clean"], utm=config["utm"])
+        preprocess_frame(raw, cleaned, clean=settings.clean, utm=settings.utm)
         frames[(name, k)] = {
             "raw": read_obj(raw, load_texture=False),
             "cleaned": read_obj(cleaned),

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -10,9 +11,10 @@ import pytest
 from synthetic_config import micro_raw
 
 from fourdface.cli import main
-from fourdface.config import resolve_config
+from fourdface.config import Settings, TrackSettings, resolve_config
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track, write_landmarks
+from fourdface.layout import cleaned_frame_paths
 from fourdface.preprocess import preprocess_frame
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
@@ -22,12 +24,7 @@ from fourdface.track.descriptor import rasterize_many, ring_faces
 from fourdface.track.evaluate import summarise, tracking_errors
 from fourdface.track.flow import track_sequence_flow
 from fourdface.track.search import combine, lincomb_weights, ssd_map
-from fourdface.track.sequence import (
-    cleaned_frame_paths,
-    read_annotation,
-    search_params,
-    track_sequence,
-)
+from fourdface.track.sequence import read_annotation, track_sequence
 
 N_FRAMES = 7
 MIDDLE = 3
@@ -46,6 +43,7 @@ def smile(tmp_path_factory):
     )
     raw_config["presets"]["micro"]["utm"] = {"size": 512}
     config = resolve_config(raw_config, "micro")
+    settings = Settings.from_mapping(config)
     raw = tmp_path_factory.mktemp("raw")
     clean = tmp_path_factory.mktemp("clean")
     seq = plan_manifest(config).get("psych", "A_D_closed_01")
@@ -58,8 +56,8 @@ def smile(tmp_path_factory):
         preprocess_frame(
             raw / f"frame_{k:05d}.obj",
             clean / f"frame_{k:05d}.obj",
-            clean=config["clean"],
-            utm=config["utm"],
+            clean=settings.clean,
+            utm=settings.utm,
         )
         truth.append(face.landmarks(identity, expression.at(start + k)))
     return config, clean, np.array(truth)
@@ -152,7 +150,9 @@ def test_every_measure_finds_a_point_in_its_own_frame(smile, measure, features) 
 def test_tracks_forwards_and_backwards_from_a_middle_frame(smile, tmp_path) -> None:
     config, clean, truth = smile
     paths = cleaned_frame_paths(clean)
-    tracks = track_sequence(paths, MIDDLE, truth[MIDDLE], search_params(config["track"]))
+    tracks = track_sequence(
+        paths, MIDDLE, truth[MIDDLE], TrackSettings.from_mapping(config["track"]).search
+    )
     errors = tracking_errors(tracks.points, truth)
     summary = summarise(errors).set_index("group")
     motion = np.linalg.norm(truth - truth[MIDDLE], axis=2).mean(axis=1)  # mm per frame
@@ -206,7 +206,7 @@ def test_the_anchor_limits_drift_over_a_long_track(smile) -> None:
     paths = [cleaned_frame_paths(clean)[k] for k in order]
     errors = {}
     for anchor in (0.0, 0.5):
-        params = search_params({**config["track"], "anchor": anchor})
+        params = replace(TrackSettings.from_mapping(config["track"]).search, anchor=anchor)
         tracks = track_sequence(paths, 0, truth[0], params)
         errors[anchor] = tracking_errors(tracks.points, truth[order])
     mean = {a: e["error_pct_iod"].mean() for a, e in errors.items()}

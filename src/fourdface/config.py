@@ -1,40 +1,57 @@
-"""Configuration: presets merged over base values, validated against the JSON schema.
+"""Configuration: presets merged over base values, validated against the JSON schema, and
+read once into typed sections.
 
 The single source of every parameter is ``config/config.yaml`` (with the thesis value and
-section of each in a comment) and its schema ``workflow/schemas/config.schema.yaml``. The
-workflow and the ``fourdface`` command both go through :func:`resolve_config`, so a preset
-means the same thing everywhere and a bad key or value stops either with a message that
-names it.
+section of each in a comment) and its schema, shipped with the package as
+``fourdface/resources/config.schema.yaml`` (``workflow/schemas/config.schema.yaml`` links to
+it). The workflow and the ``fourdface`` command both go through :func:`resolve_config`, so
+a preset means the same thing everywhere and a bad key or value stops either with a
+message that names it; :meth:`Settings.from_mapping` then turns the resolved mapping into
+one frozen dataclass per section, which is what the stages and library functions take.
+
+A section's dataclass is the typed parameter object of the library that uses it where
+one exists (``dense``: :class:`~fourdface.register.dense.DenseParams`), else a small one
+here or in the stage's library module (``clean``/``utm``: :mod:`fourdface.preprocess`).
 """
 
 from __future__ import annotations
 
 import copy
 from collections.abc import Mapping
+from dataclasses import dataclass, field
 from functools import cache
+from importlib import resources
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 import jsonschema
 import yaml
 
 from fourdface.errors import ConfigError
+from fourdface.experiments.params import (
+    Exp1Params,
+    Exp2Params,
+    Exp3Params,
+    Exp4Params,
+    InteractionParams,
+)
+from fourdface.preprocess import CleanParams, UtmParams
+from fourdface.register.dense import DenseParams
+from fourdface.track.descriptor import DescriptorParams
+from fourdface.track.search import SearchParams
 
 #: The repository checkout this package was installed from (``pip install -e .``).
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_CONFIG = REPO_ROOT / "config" / "config.yaml"
-SCHEMA_PATH = REPO_ROOT / "workflow" / "schemas" / "config.schema.yaml"
+SCHEMA_RESOURCE = "config.schema.yaml"
 
 
 @cache
 def load_schema() -> dict[str, Any]:
-    """The configuration schema (JSON Schema 2020-12), read once."""
-    if not SCHEMA_PATH.is_file():
-        raise ConfigError(
-            f"{SCHEMA_PATH}: schema not found; fourdface reads its configuration from the "
-            "repository checkout it was installed from (pip install -e .)"
-        )
-    return yaml.safe_load(SCHEMA_PATH.read_text())
+    """The configuration schema (JSON Schema 2020-12, package data), read once."""
+    text = resources.files("fourdface").joinpath("resources", SCHEMA_RESOURCE).read_text()
+    return yaml.safe_load(text)
 
 
 def _relaxed(schema: Any) -> Any:
@@ -187,3 +204,159 @@ def work_dir(config: Mapping[str, Any]) -> Path:
 def is_synthetic(config: Mapping[str, Any]) -> bool:
     """Whether the configuration runs on the generated synthetic data set."""
     return config["data_root"] is None
+
+
+# --- typed sections ---------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TrackSettings:
+    """The ``track`` section: which tracker, how the annotated frame is found, and the
+    descriptor tracker's search (thesis 5.5, 7.2).
+
+    ``method``: ``descriptor`` (the thesis's tracker, :attr:`search`) or ``dense`` (the
+    dense map, the ``dense`` section); ``initialisation``: ``annotation`` (the data
+    root's, placed automatically where a sequence has none) or ``auto`` (every one).
+    """
+
+    method: str = "descriptor"
+    initialisation: str = "annotation"
+    search: SearchParams = field(default_factory=SearchParams)
+
+    @classmethod
+    def from_mapping(cls, section: Mapping[str, Any]) -> TrackSettings:
+        """From the resolved ``track`` section."""
+        return cls(
+            method=str(section["method"]),
+            initialisation=str(section["initialisation"]),
+            search=SearchParams(
+                descriptor=DescriptorParams(
+                    rings=int(section["rings"]), resolution=section["descriptor_size"]
+                ),
+                features=tuple(section["features"]),
+                measure=section["measure"],
+                coefficient=float(section["coefficient"]),
+                buffer=int(section["buffer"]),
+                anchor=float(section["anchor"]),
+            ),
+        )
+
+
+@dataclass(frozen=True)
+class RegisterSettings:
+    """The ``register`` section (thesis 5.6, 7.2): ``method`` ``tps`` (the thesis's) or
+    ``dense``; ``mask`` ``auto`` or a hand-made mask OBJ; ``mask_subject`` whose annotated
+    frame the mask is cut from; ``mask_margin_iod`` its margin (share of the IOD);
+    ``texture_size`` the registered texture maps' side (texels); ``landmarks`` ``track``
+    or (synthetic data) ``truth``."""
+
+    method: str = "dense"
+    mask: str = "auto"
+    mask_subject: str = "A"
+    mask_margin_iod: float = 0.35
+    texture_size: int = 512
+    landmarks: str = "track"
+
+    @classmethod
+    def from_mapping(cls, section: Mapping[str, Any]) -> RegisterSettings:
+        """From the resolved ``register`` section."""
+        return cls(
+            method=str(section["method"]),
+            mask=str(section["mask"]),
+            mask_subject=str(section["mask_subject"]),
+            mask_margin_iod=float(section["mask_margin_iod"]),
+            texture_size=int(section["texture_size"]),
+            landmarks=str(section["landmarks"]),
+        )
+
+
+@dataclass(frozen=True)
+class AamSettings:
+    """The ``aam`` section (6.3, 7.3): the share of the eigen-energy each PCA keeps."""
+
+    energy: float = 0.95
+
+    @classmethod
+    def from_mapping(cls, section: Mapping[str, Any]) -> AamSettings:
+        """From the resolved ``aam`` section."""
+        return cls(energy=float(section["energy"]))
+
+
+@dataclass(frozen=True)
+class Settings:
+    """A resolved configuration, one typed object per section.
+
+    Build it once (:meth:`from_mapping`, :func:`load_settings`) where the configuration
+    enters (a rule script, a CLI command, a benchmark) and pass its sections on.
+    ``synth`` is the generator's configuration as :mod:`fourdface.synth` takes it (the
+    ``synth`` section with ``seed`` and ``preset``); ``mapping`` the whole resolved
+    configuration (read-only), for sections not typed yet.
+    """
+
+    preset: str
+    data_root: Path
+    work_dir: Path
+    results_dir: Path
+    synthetic: bool
+    seed: int
+    chunk_frames: int
+    synth: Mapping[str, Any]
+    clean: CleanParams
+    utm: UtmParams
+    track: TrackSettings
+    dense: DenseParams
+    register: RegisterSettings
+    aam: AamSettings
+    interactions: InteractionParams
+    exp1: Exp1Params
+    exp2: Exp2Params
+    exp3: Exp3Params
+    exp4: Exp4Params
+    mapping: Mapping[str, Any]
+
+    @classmethod
+    def from_mapping(cls, config: Mapping[str, Any]) -> Settings:
+        """From a configuration resolved by :func:`resolve_config` / :func:`load_config`
+        (validated there; this only types it)."""
+        frozen = MappingProxyType(copy.deepcopy(dict(config)))
+        return cls(
+            preset=str(config["preset"]),
+            data_root=data_root(config),
+            work_dir=work_dir(config),
+            results_dir=Path(config["results_dir"]),
+            synthetic=is_synthetic(config),
+            seed=int(config["seed"]),
+            chunk_frames=int(config["chunk_frames"]),
+            synth=synth_config(config),
+            clean=CleanParams.from_mapping(config["clean"]),
+            utm=UtmParams.from_mapping(config["utm"]),
+            track=TrackSettings.from_mapping(config["track"]),
+            dense=DenseParams.from_config(config["dense"]),
+            register=RegisterSettings.from_mapping(config["register"]),
+            aam=AamSettings.from_mapping(config["aam"]),
+            interactions=InteractionParams.from_mapping(config["interactions"]),
+            exp1=Exp1Params.from_mapping(config["exp1"]),
+            exp2=Exp2Params.from_mapping(config["exp2"]),
+            exp3=Exp3Params.from_mapping(config["exp3"]),
+            exp4=Exp4Params.from_mapping(config["exp4"], imputation=config["exp3"]["imputation"]),
+            mapping=frozen,
+        )
+
+
+def synth_config(config: Mapping[str, Any]) -> dict[str, Any]:
+    """What the synthetic generator reads of a resolved configuration: the ``synth``
+    section, ``seed`` and ``preset`` (its plan, frames and labels depend on nothing else)."""
+    return {
+        "synth": copy.deepcopy(config["synth"]),
+        "seed": config["seed"],
+        "preset": config["preset"],
+    }
+
+
+def load_settings(
+    path: str | Path | None = None,
+    preset: str | None = None,
+    overrides: Mapping[str, Any] | None = None,
+) -> Settings:
+    """:func:`load_config`, typed: the :class:`Settings` of a configuration file."""
+    return Settings.from_mapping(load_config(path, preset, overrides))

@@ -3,33 +3,81 @@
 :func:`preprocess_frame` cleans one raw OBJ (:func:`fourdface.mesh.clean_frame`), flattens
 it and renders its UTM (:func:`fourdface.utm.make_utm`), and writes the cleaned OBJ (one
 ``vt`` per ``v``: the flattened coordinates), its MTL and the UTM PNG. A frame that fails
-is recorded, not dropped; :func:`sequence_qc` then applies the failed-frame rule of 4.7.
+is recorded, not dropped (the clean stage, :mod:`fourdface.stages.clean`, writes the chunk
+and sequence QC tables and applies the failed-frame rule of 4.7).
+
+:class:`CleanParams` and :class:`UtmParams` are the ``clean`` and ``utm`` sections of the
+configuration (:class:`fourdface.config.Settings`).
 """
 
 from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import pandas as pd
 
 from fourdface.errors import CaptureFormatError, FourDFaceError, MissingTextureError
-from fourdface.io.manifest import frame_name
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.mesh import clean_frame, count_topology
 from fourdface.mesh.clean import CleanedFrame
-from fourdface.mesh.replacement import apply_replacements
+from fourdface.mesh.geometry import boundary_edges
 from fourdface.utm import make_utm
 from fourdface.utm.flatten import parameterize
 
 log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class CleanParams:
+    """The ``clean`` section: mesh cleaning (thesis 4.2-4.4; defaults: the thesis's).
+
+    ``small_component_fraction``: components with fewer faces than this share of the
+    largest are removed (4.3.1); ``uv_perimeter_threshold_scale``: the uv perimeter
+    threshold, a multiple of the mean uv-triangle perimeter (4.4.6); ``hole_filling``:
+    ``anchor`` (4.4.5) or ``min_area``; ``reject_self_intersecting_fills``.
+    """
+
+    small_component_fraction: float = 0.05
+    uv_perimeter_threshold_scale: float = 10.0
+    hole_filling: str = "anchor"
+    reject_self_intersecting_fills: bool = True
+
+    @classmethod
+    def from_mapping(cls, section: Mapping[str, Any]) -> CleanParams:
+        """From the resolved ``clean`` section."""
+        return cls(
+            small_component_fraction=section["small_component_fraction"],
+            uv_perimeter_threshold_scale=section["uv_perimeter_threshold_scale"],
+            hole_filling=section["hole_filling"],
+            reject_self_intersecting_fills=section["reject_self_intersecting_fills"],
+        )
+
+
+@dataclass(frozen=True)
+class UtmParams:
+    """The ``utm`` section: the Unified Texture Map (4.5): ``size`` (pixels a side) and
+    the flattening ``weights`` (``uniform``, the thesis's, or ``cotangent``)."""
+
+    size: int = 1024
+    weights: str = "uniform"
+
+    @classmethod
+    def from_mapping(cls, section: Mapping[str, Any]) -> UtmParams:
+        """From the resolved ``utm`` section."""
+        return cls(size=section["size"], weights=section["weights"])
+
+
+THESIS_CLEANING = CleanParams()
+"""The thesis's cleaning (4.2-4.4)."""
+DEFAULT_UTM = UtmParams()
+"""A 1024-pixel UTM with the thesis's uniform flattening weights."""
 
 
 class PreprocessError(FourDFaceError):
@@ -54,8 +102,8 @@ def preprocess_frame(
     raw: str | Path,
     out_obj: str | Path,
     *,
-    clean: Mapping[str, Any],
-    utm: Mapping[str, Any],
+    clean: CleanParams = THESIS_CLEANING,
+    utm: UtmParams = DEFAULT_UTM,
     flatten: bool = True,
     require_utm: bool = False,
 ) -> dict[str, Any]:
@@ -73,7 +121,8 @@ def preprocess_frame(
     out_obj
         The cleaned OBJ to write; its MTL and ``<stem>.png`` (the UTM) go beside it.
     clean, utm
-        The ``clean`` and ``utm`` sections of the configuration.
+        The ``clean`` and ``utm`` sections of the configuration (default: the thesis's
+        cleaning, a 1024-pixel UTM).
     flatten
         Flatten the cleaned mesh and make its UTM. If False, the cleaned mesh is written
         with its multi-view atlas uv and the raw texture image (a closed surface can be
@@ -102,10 +151,10 @@ def preprocess_frame(
     with _naming(raw, "cleaning failed"):
         cleaned = clean_frame(
             _mark_missing_uv(mesh) if atlas is not None else mesh,
-            small_component_fraction=clean["small_component_fraction"],
-            uv_perimeter_threshold_scale=clean["uv_perimeter_threshold_scale"],
-            hole_filling=clean["hole_filling"],
-            reject_self_intersecting_fills=clean["reject_self_intersecting_fills"],
+            small_component_fraction=clean.small_component_fraction,
+            uv_perimeter_threshold_scale=clean.uv_perimeter_threshold_scale,
+            hole_filling=clean.hole_filling,
+            reject_self_intersecting_fills=clean.reject_self_intersecting_fills,
         )
     if not cleaned.qc["converged"]:
         raise PreprocessError(f"{raw}: cleaning did not converge ({cleaned.qc})")
@@ -120,7 +169,7 @@ def preprocess_frame(
             raise CaptureFormatError(raw, CLOSED_SURFACE_HINT)
         with _naming(raw, "flattening failed"):
             if atlas is None:  # an untextured scan: flatten only, no texture to transfer
-                flat = parameterize(cleaned.vertices, cleaned.faces, weights=utm["weights"])
+                flat = parameterize(cleaned.vertices, cleaned.faces, weights=utm.weights)
                 uv, image, flipped, degenerate = flat.uv, None, flat.flipped, flat.degenerate
             else:
                 corner_uv, atlas = _black_where_no_uv(cleaned.atlas_corner_uv, atlas, no_uv)
@@ -129,8 +178,8 @@ def preprocess_frame(
                     cleaned.faces,
                     corner_uv,
                     atlas,
-                    size=utm["size"],
-                    weights=utm["weights"],
+                    size=utm.size,
+                    weights=utm.weights,
                 )
                 uv, image = texture.uv, texture.image
                 flipped, degenerate = texture.flipped, texture.degenerate
@@ -164,7 +213,7 @@ def preprocess_frame(
         flipped_uv=flipped,
         degenerate_uv=degenerate,
         faces_without_uv=_faces_without_uv(mesh),
-        utm_px=utm["size"] if flatten and out.texture is not None else 0,
+        utm_px=utm.size if flatten and out.texture is not None else 0,
         iterations=cleaned.iterations,
         clean_s=round(cleaned_s, 4),
         total_s=round(time.perf_counter() - start, 4),
@@ -226,9 +275,7 @@ def _naming(raw: Path, what: str) -> Iterator[None]:
 
 def _has_boundary(faces: npt.NDArray[np.int64]) -> bool:
     """Whether some edge of the ``(f, 3)`` triangles is used by exactly one of them."""
-    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    _, counts = np.unique(edges, axis=0, return_counts=True)
-    return bool((counts == 1).any())
+    return len(boundary_edges(faces)) > 0
 
 
 def _faces_without_uv(mesh: CaptureMesh) -> int:
@@ -296,121 +343,3 @@ def _unflattened(
         texture_path=mesh.texture_path,
         face_missing_vt=no_uv,
     )
-
-
-def preprocess_chunk(
-    raw_frames: Sequence[str | Path],
-    first_frame: int,
-    out_dir: str | Path,
-    *,
-    clean: Mapping[str, Any],
-    utm: Mapping[str, Any],
-) -> pd.DataFrame:
-    """Pre-process consecutive frames; a failing frame is recorded with its reason.
-
-    Parameters
-    ----------
-    raw_frames
-        The raw OBJ files of frames ``first_frame, first_frame + 1, ...``.
-    first_frame
-        Index of the first of them in the sequence.
-    out_dir
-        Folder of the cleaned ``frame_NNNNN.obj`` / ``.png`` files and of ``qc.csv``.
-    clean, utm
-        Configuration sections.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per frame (``frame``, ``raw``, ``ok``, ``reason`` and the QC record),
-        also written to ``out_dir/qc.csv``.
-    """
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    rows = []
-    for offset, raw in enumerate(raw_frames):
-        k = first_frame + offset
-        row: dict[str, Any] = {"frame": k, "raw": Path(raw).name, "ok": True, "reason": ""}
-        try:
-            row.update(
-                preprocess_frame(raw, out_dir / f"{frame_name(k)}.obj", clean=clean, utm=utm)
-            )
-        except (FourDFaceError, ValueError) as exc:  # recorded, replaced by the 4.7 rule
-            row.update(ok=False, reason=str(exc))
-            log.warning("frame %d failed: %s", k, exc)
-        rows.append(row)
-        log.info("frame %d: %s", k, "ok" if row["ok"] else "FAILED")
-    table = pd.DataFrame(rows)
-    counts = table.columns.difference(["frame", "raw", "ok", "reason"])
-    table[counts] = table[counts].fillna(0)  # a kind of repair a frame did not need
-    table.to_csv(out_dir / "qc.csv", index=False)
-    return table
-
-
-def sequence_qc(chunk_dirs: Sequence[str | Path]) -> pd.DataFrame:
-    """The per-sequence QC table: every chunk's rows, with the failed-frame replacements.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per frame with ``chunk`` (the folder holding the frame's files) and
-        ``source_frame`` / ``source_chunk`` (whose cleaned mesh stands for it, 4.7).
-    """
-    tables = []
-    for folder in chunk_dirs:
-        table = pd.read_csv(Path(folder) / "qc.csv", keep_default_na=False)
-        table.insert(1, "chunk", Path(folder).name)
-        tables.append(table)
-    qc = apply_replacements(pd.concat(tables, ignore_index=True))
-    chunk_of = dict(zip(qc["frame"], qc["chunk"], strict=True))
-    qc["source_chunk"] = qc["source_frame"].map(chunk_of)
-    return qc
-
-
-def cleaned_frame_sources(clean_qc: str | Path) -> pd.DataFrame:
-    """Per frame, the cleaned file that stands for it (4.7 replacement): the reader of the
-    table :func:`sequence_qc` writes, for every stage after cleaning.
-
-    Parameters
-    ----------
-    clean_qc
-        The sequence's cleaning ``qc.csv`` (columns ``frame, source_frame, source_chunk``)
-        in the sequence's clean folder.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Indexed by ``frame`` (0..n-1): ``source_frame``, ``source_chunk`` (``"NNNN"``),
-        ``path`` (the cleaned OBJ).
-
-    Raises
-    ------
-    CaptureFormatError
-        If the table is absent, lacks a column, or its frames do not run 0..n-1.
-    FourDFaceError
-        If a frame has no replacement: no frame of the sequence could be cleaned.
-    """
-    clean_qc = Path(clean_qc)
-    if not clean_qc.is_file():
-        raise CaptureFormatError(clean_qc, "the cleaning QC table does not exist")
-    qc = pd.read_csv(clean_qc, dtype={"source_chunk": str})
-    missing = {"frame", "source_frame", "source_chunk"} - set(qc.columns)
-    if missing:
-        raise CaptureFormatError(clean_qc, f"lacks column(s) {sorted(missing)}")
-    qc = qc.sort_values("frame")
-    if not np.array_equal(qc["frame"].to_numpy(), np.arange(len(qc))):
-        raise CaptureFormatError(clean_qc, "frames must run 0..n-1 without gaps")
-    if qc["source_frame"].isna().any():
-        raise FourDFaceError(f"{clean_qc}: no frame of the sequence could be cleaned")
-    table = pd.DataFrame(
-        {
-            "frame": qc["frame"].astype(int).to_numpy(),
-            "source_frame": qc["source_frame"].astype(int).to_numpy(),
-            "source_chunk": [str(c).zfill(4) for c in qc["source_chunk"]],
-        }
-    ).set_index("frame")
-    table["path"] = [
-        clean_qc.parent / c / f"{frame_name(f)}.obj"
-        for f, c in zip(table["source_frame"], table["source_chunk"], strict=True)
-    ]
-    return table

@@ -2,19 +2,11 @@
 # chunk of frames; the per-sequence QC table applies the failed-frame rule of 4.7.
 
 
-rule clean_all:
-    default_target: False
-    input:
-        per_sequence(
-            WORK / "clean" / "{dataset}" / "{sequence}" / "qc.csv", MANIFEST.sequences
-        ),
-
-
 rule clean_chunk:
     input:
         frames=raw_frames,
     output:
-        directory(WORK / "clean" / "{dataset}" / "{sequence}" / "{chunk}"),
+        directory(work(layout.CLEAN_CHUNK)),
     log:
         LOGS / "clean_chunk" / "{dataset}" / "{sequence}" / "{chunk}.log",
     benchmark:
@@ -28,6 +20,7 @@ rule clean_chunk:
     params:
         sequence=sequence_of,
         data_root=DATA,
+        chunk=lambda wc: wc.chunk,
         chunk_frames=CHUNK,
         clean=CFG["clean"],
         utm=CFG["utm"],
@@ -37,12 +30,9 @@ rule clean_chunk:
 
 rule clean_qc:
     input:
-        lambda wc: expand(
-            WORK / "clean" / wc.dataset / wc.sequence / "{chunk}",
-            chunk=sequence_chunks(wc.dataset, wc.sequence),
-        ),
+        cleaned_chunks,
     output:
-        WORK / "clean" / "{dataset}" / "{sequence}" / "qc.csv",
+        work(layout.CLEAN_QC),
     log:
         LOGS / "clean_qc" / "{dataset}" / "{sequence}.log",
     benchmark:
@@ -55,3 +45,9 @@ rule clean_qc:
         runtime=5,
     script:
         "../scripts/clean_qc.py"
+
+
+rule clean_all:
+    default_target: False
+    input:
+        per_sequence(rules.clean_qc.output[0], MANIFEST.sequences),

@@ -3,22 +3,26 @@
 import os
 from pathlib import Path
 
-from fourdface.config import data_root, is_synthetic, resolve_config, work_dir
+from fourdface import layout
+from fourdface.config import Settings, resolve_config, synth_config
 from fourdface.io.manifest import chunks, read_manifest
 from fourdface.synth import plan_manifest
 
 # Validate the configuration and merge the preset (`--config preset=NAME`) over the base.
+# Rules pass sections of CFG as params (plain values, so Snakemake sees a changed
+# parameter); the scripts type them once (fourdface.config).
 CFG = resolve_config(config, source="config/config.yaml + --config")
-PRESET = CFG["preset"]
-DATA = data_root(CFG)
-WORK = work_dir(CFG)
-RESULTS = Path(CFG["results_dir"])
+SETTINGS = Settings.from_mapping(CFG)
+PRESET = SETTINGS.preset
+DATA = SETTINGS.data_root
+WORK = SETTINGS.work_dir
+RESULTS = SETTINGS.results_dir
 LOGS = Path("logs") / PRESET
 BENCH = LOGS / "benchmark"
-SYNTHETIC = is_synthetic(CFG)
+SYNTHETIC = SETTINGS.synthetic
 # The job graph comes from the manifest alone (planned from the config for synthetic data).
 MANIFEST = plan_manifest(CFG) if SYNTHETIC else read_manifest(DATA)
-CHUNK = CFG["chunk_frames"]
+CHUNK = SETTINGS.chunk_frames
 # The software of every rule: environment.yml, built by `snakemake --use-conda` (without
 # it, rules run in the environment snakemake runs in). The library itself is this
 # checkout's src/, which jobs find through PYTHONPATH unless the caller set one.
@@ -33,6 +37,29 @@ wildcard_constraints:
     subject="[A-Za-z0-9]+",
     conv=r"[A-Za-z0-9]+_\d+",
     side="C1|C2",
+    # the AAMs ({model}): all, without_{subject} or, with {scope} per_sequence/, a sequence
+    scope="(per_sequence/)?",
+    model="all|without_[A-Za-z0-9]+|[A-Za-z0-9][A-Za-z0-9_-]*",
+
+
+def data(entry, **wildcards):
+    """A data-root file of fourdface.layout, with the given wildcards filled."""
+    return entry.path(DATA, **wildcards)
+
+
+def work(entry, **wildcards):
+    """A work-tree file of fourdface.layout, with the given wildcards filled."""
+    return entry.path(WORK, **wildcards)
+
+
+def result(entry, **wildcards):
+    """A results file of fourdface.layout, with the given wildcards filled."""
+    return entry.path(RESULTS, **wildcards)
+
+
+def of(seq):
+    """The {dataset} and {sequence} wildcards of a manifest entry."""
+    return {"dataset": seq.dataset, "sequence": seq.sequence}
 
 
 def sequence_of(wildcards):
@@ -48,8 +75,8 @@ def raw_frames(wildcards):
 def given_annotation(seq):
     """The data root's annotation of a sequence, None where it has none (or it is not
     used: ``track.initialisation: auto``)."""
-    path = DATA / "annotations" / seq.dataset / f"{seq.sequence}.csv"
-    if CFG["track"]["initialisation"] == "annotation" and (SYNTHETIC or path.exists()):
+    path = data(layout.ANNOTATION, **of(seq))
+    if SETTINGS.track.initialisation == "annotation" and (SYNTHETIC or path.exists()):
         return path
     return None
 
@@ -57,7 +84,7 @@ def given_annotation(seq):
 def annotation_file(seq):
     """The one annotated frame of a sequence (28 named landmarks): the data root's, or
     the automatic initialisation's (rule initialise_landmarks)."""
-    return given_annotation(seq) or WORK / "annotations" / seq.dataset / f"{seq.sequence}.csv"
+    return given_annotation(seq) or work(layout.INIT_LANDMARKS, **of(seq))
 
 
 def annotation(wildcards):
@@ -68,17 +95,13 @@ def initialisation_inputs(wildcards):
     """The sequence's cleaned frames and, as the reference, the first annotated sequence
     of the same subject (else of any subject; else none: the template face)."""
     seq = sequence_of(wildcards)
-    clean = WORK / "clean" / seq.dataset / seq.sequence
-    inputs = {"qc": clean / "qc.csv", "chunks": cleaned_chunks(wildcards)}
+    inputs = {"qc": work(layout.CLEAN_QC, **of(seq)), "chunks": cleaned_chunks(wildcards)}
     annotated = [s for s in MANIFEST.sequences if given_annotation(s) is not None]
     annotated.sort(key=lambda s: s.subject != seq.subject)
     if annotated:
         ref = annotated[0]
-        ref_clean = WORK / "clean" / ref.dataset / ref.sequence
-        inputs["reference_qc"] = ref_clean / "qc.csv"
-        inputs["reference_chunks"] = per_chunk(
-            WORK / "clean" / "{dataset}" / "{sequence}" / "{chunk}", [ref]
-        )
+        inputs["reference_qc"] = work(layout.CLEAN_QC, **of(ref))
+        inputs["reference_chunks"] = per_chunk(work(layout.CLEAN_CHUNK), [ref])
         inputs["reference_annotation"] = given_annotation(ref)
     return inputs
 
@@ -105,10 +128,8 @@ def per_sequence(template, sequences):
 
 
 def cleaned_chunks(wildcards):
-    return expand(
-        WORK / "clean" / wildcards.dataset / wildcards.sequence / "{chunk}",
-        chunk=sequence_chunks(wildcards.dataset, wildcards.sequence),
-    )
+    """The cleaned chunk folders of the job's {dataset}/{sequence}."""
+    return per_chunk(work(layout.CLEAN_CHUNK), [sequence_of(wildcards)])
 
 
 def mask_sequence():
@@ -124,8 +145,8 @@ def mask_inputs(wildcards):
     seq = mask_sequence()
     chunk = f"{seq.annotated_frame // CHUNK:04d}"
     inputs = {
-        "clean": WORK / "clean" / seq.dataset / seq.sequence / chunk,
-        "qc": WORK / "clean" / seq.dataset / seq.sequence / "qc.csv",
+        "clean": work(layout.CLEAN_CHUNK, **of(seq), chunk=chunk),
+        "qc": work(layout.CLEAN_QC, **of(seq)),
         "annotation": annotation_file(seq),
     }
     if CFG["register"]["mask"] != "auto":
@@ -139,18 +160,16 @@ def registered_chunks(dataset, exclude_subject=None):
         for s in MANIFEST.select(dataset)
         if exclude_subject is None or s.subject != exclude_subject
     ]
-    return per_chunk(
-        WORK / "register" / "{dataset}" / "{sequence}" / "{chunk}", sequences
-    )
+    return per_chunk(work(layout.REGISTER_CHUNK), sequences)
 
 
 def dataset_annotations(dataset):
     """The annotations that say which frames are smiles: labels.csv or the ELAN files."""
     if dataset == "psych":
-        return [DATA / "psych" / "labels.csv"]
+        return [data(layout.PSYCH_LABELS)]
     conversations = sorted({s.conversation for s in MANIFEST.select("convo")})
     return [
-        DATA / "convo" / c / f"{c}_{side}.eaf"
+        data(layout.CONVERSATION_EAF, conv=c, side=side)
         for c in conversations
         for side in ("C1", "C2")
     ]
@@ -160,27 +179,38 @@ def experiment1_inputs(wildcards):
     """Smile tables, interactions and, per target subject, the b-vectors of every
     sequence in the AAM built without that subject (7.3)."""
     inputs = {
-        "psych_smiles": WORK / "model" / "psych" / "smiles.csv",
-        "convo_smiles": WORK / "model" / "convo" / "smiles.csv",
-        "interactions": WORK / "model" / "convo" / "interactions.csv",
+        "psych_smiles": smiles_table("psych"),
+        "convo_smiles": smiles_table("convo"),
+        "interactions": rules.interactions.output[0],
     }
     for dataset in ("psych", "convo"):
         subjects = sorted({s.subject for s in MANIFEST.select(dataset)})
         inputs[f"{dataset}_bvectors"] = [
-            WORK / "model" / dataset / f"bvectors_without_{subject}.csv"
-            for subject in subjects
+            aam_output("bvectors", dataset, f"without_{subject}") for subject in subjects
         ]
     return inputs
 
 
+def all_sequence_inputs(wildcards):
+    """Smile tables, interactions and the b-vectors of the AAM of all sequences of each
+    data set (experiments 2 and 4)."""
+    return {
+        "psych_smiles": smiles_table("psych"),
+        "convo_smiles": smiles_table("convo"),
+        "interactions": rules.interactions.output[0],
+        "psych_bvectors": aam_output("bvectors", "psych", "all"),
+        "convo_bvectors": aam_output("bvectors", "convo", "all"),
+    }
+
+
 def synthetic_data_root(wildcards):
     """Every file and folder of the synthetic data root."""
-    files = [DATA / "manifest.yaml", DATA / "psych" / "labels.csv"]
+    files = [data(layout.MANIFEST), data(layout.PSYCH_LABELS)]
     for seq in MANIFEST.sequences:
         files += [
             DATA / seq.path,
-            DATA / "annotations" / seq.dataset / f"{seq.sequence}.csv",
-            DATA / "truth" / seq.dataset / seq.sequence,
+            data(layout.ANNOTATION, **of(seq)),
+            data(layout.TRUTH, **of(seq)),
         ]
     return files + dataset_annotations("convo")
 
@@ -189,10 +219,10 @@ def synthetic_smile_inputs(wildcards):
     """The psych frames and ground truth of the first subject, with the labels."""
     seqs = MANIFEST.select("psych", MANIFEST.subjects[0])
     return {
-        "labels": DATA / "psych" / "labels.csv",
-        "manifest": DATA / "manifest.yaml",
+        "labels": data(layout.PSYCH_LABELS),
+        "manifest": data(layout.MANIFEST),
         "frames": [DATA / s.path for s in seqs],
-        "truth": [DATA / "truth" / "psych" / s.sequence for s in seqs],
+        "truth": [data(layout.TRUTH, **of(s)) for s in seqs],
     }
 
 
@@ -201,7 +231,7 @@ def utm_figure_inputs(wildcards):
     seq = MANIFEST.sequences[0]
     return {
         "raw": DATA / seq.path,
-        "chunk": WORK / "clean" / seq.dataset / seq.sequence / "0000",
+        "chunk": work(layout.CLEAN_CHUNK, **of(seq), chunk="0000"),
     }
 
 
@@ -211,10 +241,10 @@ def landmarks_file(dataset, sequence):
     if CFG["register"]["landmarks"] == "truth":
         if not SYNTHETIC:
             raise ValueError("register.landmarks: 'truth' needs the synthetic data set")
-        return DATA / "truth" / dataset / sequence  # a folder: its landmarks.csv
+        return data(layout.TRUTH, dataset=dataset, sequence=sequence)  # its landmarks.csv
     if CFG["register"]["method"] == "dense":
         return annotation_file(MANIFEST.get(dataset, sequence))
-    return WORK / "track" / dataset / f"{sequence}.csv"
+    return work(layout.TRACK, dataset=dataset, sequence=sequence)
 
 
 def register_landmarks(wildcards):
@@ -227,15 +257,13 @@ def registration_eval_inputs(wildcards):
     ref = mask_sequence()
     return {
         "registered": registered_chunks(wildcards.dataset),
-        "clean_qc": per_sequence(
-            WORK / "clean" / "{dataset}" / "{sequence}" / "qc.csv", sequences
-        ),
+        "clean_qc": per_sequence(work(layout.CLEAN_QC), sequences),
         "raw": [DATA / s.path for s in sequences],
-        "truth": [DATA / "truth" / s.dataset / s.sequence for s in sequences],
-        "mask": WORK / "register" / "mask.obj",
-        "reference_qc": WORK / "clean" / ref.dataset / ref.sequence / "qc.csv",
+        "truth": per_sequence(data(layout.TRUTH), sequences),
+        "mask": work(layout.MASK),
+        "reference_qc": work(layout.CLEAN_QC, **of(ref)),
         "reference_raw": DATA / ref.path,
-        "reference_truth": DATA / "truth" / ref.dataset / ref.sequence,
+        "reference_truth": data(layout.TRUTH, **of(ref)),
     }
 
 
@@ -243,53 +271,46 @@ def registration_figure_inputs(wildcards):
     """Per subject: its first psych sequence's first registered and cleaned chunk."""
     sequences = [MANIFEST.select("psych", s)[0] for s in MANIFEST.subjects]
     return {
-        "registered": per_sequence(
-            WORK / "register" / "{dataset}" / "{sequence}" / "0000", sequences
-        ),
-        "clean_qc": per_sequence(
-            WORK / "clean" / "{dataset}" / "{sequence}" / "qc.csv", sequences
-        ),
+        "registered": per_sequence(work(layout.REGISTER_CHUNK, chunk="0000"), sequences),
+        "clean_qc": per_sequence(work(layout.CLEAN_QC), sequences),
         "landmarks": [landmarks_file(s.dataset, s.sequence) for s in sequences],
-        "mask": WORK / "register" / "mask.obj",
+        "mask": work(layout.MASK),
     }
 
 
+def smiles_table(dataset):
+    """The smile table of a data set (rule smile_table)."""
+    return rules.smile_table.output[0].format(dataset=dataset)
+
+
+def aam_output(name, dataset, model, scope=""):
+    """Output ``name`` (model, bvectors) of rule aam for one {dataset}, {model}, {scope}."""
+    return getattr(rules.aam.output, name).format(dataset=dataset, scope=scope, model=model)
+
+
 def aam_inputs(wildcards):
-    """An AAM of a data set's smile frames: every registered chunk, the smile table, the mask."""
+    """An AAM of smile frames: the registered chunks (of the data set, or with {scope}
+    per_sequence/ of sequence {model}), the data set's smile table, the mask."""
+    if wildcards.scope:
+        registered = registered_sequence_chunks(wildcards.dataset, wildcards.model)
+    else:
+        registered = registered_chunks(wildcards.dataset)
     return {
-        "registered": registered_chunks(wildcards.dataset),
-        "smiles": WORK / "model" / wildcards.dataset / "smiles.csv",
-        "mask": WORK / "register" / "mask.obj",
+        "registered": registered,
+        "smiles": smiles_table(wildcards.dataset),
+        "mask": rules.registration_mask.output.mask,
     }
 
 
 def registered_sequence_chunks(dataset, sequence):
     """The registered chunk folders of one sequence."""
-    return per_chunk(
-        WORK / "register" / "{dataset}" / "{sequence}" / "{chunk}",
-        [MANIFEST.get(dataset, sequence)],
-    )
-
-
-def sequence_aam_inputs(wildcards):
-    """A per-sequence AAM: that sequence's registered chunks, the smile table, the mask."""
-    return {
-        "registered": registered_sequence_chunks(wildcards.dataset, wildcards.sequence),
-        "smiles": WORK / "model" / wildcards.dataset / "smiles.csv",
-        "mask": WORK / "register" / "mask.obj",
-    }
+    return per_chunk(work(layout.REGISTER_CHUNK), [MANIFEST.get(dataset, sequence)])
 
 
 def fig6_5_inputs(wildcards):
     """Fig. 6.5: the b-vectors of the first psych sequence, from its own AAM (as in 7.5)."""
     seq = MANIFEST.select("psych")[0]
-    return {
-        "bvectors": WORK
-        / "model"
-        / seq.dataset
-        / "per_sequence"
-        / f"bvectors_{seq.sequence}.csv"
-    }
+    return {"bvectors": aam_output("bvectors", seq.dataset, seq.sequence, "per_sequence/")}
 
 
 def registration_mask_inputs(wildcards):
@@ -305,8 +326,8 @@ def track_eval_inputs(wildcards):
     """Every track of a dataset and its ground truth (synthetic data only)."""
     sequences = MANIFEST.select(wildcards.dataset)
     return {
-        "tracks": per_sequence(WORK / "track" / "{dataset}" / "{sequence}.csv", sequences),
-        "truth": per_sequence(DATA / "truth" / "{dataset}" / "{sequence}", sequences),
+        "tracks": per_sequence(work(layout.TRACK), sequences),
+        "truth": per_sequence(data(layout.TRUTH), sequences),
     }
 
 
@@ -319,16 +340,13 @@ def tracking_figure_inputs(wildcards):
     """The first psych smile's tracks and the longest conversation capture's."""
     smile = MANIFEST.select("psych")[0]
     convo = longest_sequence("convo")
-    clean = WORK / "clean"
     return {
-        "smile_qc": clean / smile.dataset / smile.sequence / "qc.csv",
-        "smile_chunks": per_chunk(clean / "{dataset}" / "{sequence}" / "{chunk}", [smile]),
-        "smile_tracks": WORK / "track" / smile.dataset / f"{smile.sequence}.csv",
-        "convo_qc": clean / convo.dataset / convo.sequence / "qc.csv",
-        "convo_chunks": per_chunk(clean / "{dataset}" / "{sequence}" / "{chunk}", [convo]),
-        "convo_tracks": WORK / "track" / convo.dataset / f"{convo.sequence}.csv",
-        "convo_truth": DATA / "truth" / convo.dataset / convo.sequence,
-        "convo_annotation": annotation_file(convo),
+        "smile_qc": work(layout.CLEAN_QC, **of(smile)),
+        "smile_chunks": per_chunk(work(layout.CLEAN_CHUNK), [smile]),
+        "smile_tracks": work(layout.TRACK, **of(smile)),
+        "convo_tracks": work(layout.TRACK, **of(convo)),
+        "convo_truth": data(layout.TRUTH, **of(convo)),
+        "convo_flow": work(layout.TRACK_FLOW, **of(convo)),
     }
 
 

@@ -1,7 +1,7 @@
 # The synthetic 4D capture data set (thesis 3.2-3.4 simulated): only when config
 # `data_root` is null. Real captures are read from the data root as they are.
 
-SYNTH_PARAMS = {"synth": CFG["synth"], "seed": CFG["seed"], "preset": PRESET}
+SYNTH_PARAMS = synth_config(CFG)
 
 if SYNTHETIC:
 
@@ -12,8 +12,8 @@ if SYNTHETIC:
 
     rule synth_manifest:
         output:
-            manifest=DATA / "manifest.yaml",
-            labels=DATA / "psych" / "labels.csv",
+            manifest=data(layout.MANIFEST),
+            labels=data(layout.PSYCH_LABELS),
         log:
             LOGS / "synth_manifest.log",
         benchmark:
@@ -31,9 +31,9 @@ if SYNTHETIC:
 
     rule synth_psych_sequence:
         output:
-            frames=directory(DATA / "psych" / "{sequence}"),
-            annotation=DATA / "annotations" / "psych" / "{sequence}.csv",
-            truth=directory(DATA / "truth" / "psych" / "{sequence}"),
+            frames=directory(data(layout.PSYCH_FRAMES)),
+            annotation=data(layout.ANNOTATION, dataset="psych"),
+            truth=directory(data(layout.TRUTH, dataset="psych")),
         log:
             LOGS / "synth_psych_sequence" / "{sequence}.log",
         benchmark:
@@ -46,13 +46,15 @@ if SYNTHETIC:
             runtime=60,
         params:
             synth=SYNTH_PARAMS,
+            dataset="psych",
+            sequence=lambda wc: wc.sequence,
         script:
             "../scripts/synth_sequence.py"
 
     rule synth_conversation:
         output:
-            c1=DATA / "convo" / "{conv}" / "{conv}_C1.eaf",
-            c2=DATA / "convo" / "{conv}" / "{conv}_C2.eaf",
+            c1=data(layout.CONVERSATION_EAF, side="C1"),
+            c2=data(layout.CONVERSATION_EAF, side="C2"),
         log:
             LOGS / "synth_conversation" / "{conv}.log",
         benchmark:
@@ -65,14 +67,15 @@ if SYNTHETIC:
             runtime=5,
         params:
             synth=SYNTH_PARAMS,
+            conv=lambda wc: wc.conv,
         script:
             "../scripts/synth_conversation.py"
 
     rule synth_convo_side:
         output:
-            frames=directory(DATA / "convo" / "{conv}" / "{conv}_{side}"),
-            annotation=DATA / "annotations" / "convo" / "{conv}_{side}.csv",
-            truth=directory(DATA / "truth" / "convo" / "{conv}_{side}"),
+            frames=directory(data(layout.CONVO_FRAMES)),
+            annotation=data(layout.ANNOTATION, dataset="convo", sequence="{conv}_{side}"),
+            truth=directory(data(layout.TRUTH, dataset="convo", sequence="{conv}_{side}")),
         log:
             LOGS / "synth_convo_side" / "{conv}_{side}.log",
         benchmark:
@@ -85,5 +88,7 @@ if SYNTHETIC:
             runtime=240,
         params:
             synth=SYNTH_PARAMS,
+            dataset="convo",
+            sequence=lambda wc: f"{wc.conv}_{wc.side}",
         script:
             "../scripts/synth_sequence.py"

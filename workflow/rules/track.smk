@@ -5,10 +5,10 @@
 rule track_sequence:
     input:
         clean=cleaned_chunks,
-        qc=WORK / "clean" / "{dataset}" / "{sequence}" / "qc.csv",
+        qc=rules.clean_qc.output[0],
         annotation=annotation,
     output:
-        WORK / "track" / "{dataset}" / "{sequence}.csv",
+        work(layout.TRACK),
     log:
         LOGS / "track_sequence" / "{dataset}" / "{sequence}.log",
     benchmark:
@@ -33,9 +33,9 @@ if SYNTHETIC:
         input:
             unpack(track_eval_inputs),
         output:
-            errors=RESULTS / "eval" / "tracking_{dataset}.csv",
+            errors=result(layout.TRACKING_ERRORS),
             summary=report(
-                RESULTS / "eval" / "tracking_{dataset}_summary.csv",
+                result(layout.TRACKING_SUMMARY),
                 caption="../report/tracking_summary.rst",
                 category="Tracking",
             ),
@@ -83,12 +83,35 @@ if SYNTHETIC:
             "../scripts/fig5_17_tracked_smile.py"
 
 
+# The 2D baseline the thesis argues against (5.5): the landmarks followed by optical flow
+# on fixed-camera renders of the cleaned frames (drawn beside the 3D tracker in Fig. 5.17).
+rule track_flow:
+    input:
+        clean=cleaned_chunks,
+        qc=rules.clean_qc.output[0],
+        annotation=annotation,
+    output:
+        work(layout.TRACK_FLOW),
+    log:
+        LOGS / "track_flow" / "{dataset}" / "{sequence}.log",
+    benchmark:
+        BENCH / "track_flow" / "{dataset}" / "{sequence}.tsv"
+    conda:
+        CONDA_ENV
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=30,
+    script:
+        "../scripts/track_flow.py"
+
+
 rule initialise_landmarks:
     input:
         unpack(initialisation_inputs),
     output:
-        landmarks=WORK / "annotations" / "{dataset}" / "{sequence}.csv",
-        record=WORK / "annotations" / "{dataset}" / "{sequence}_init.csv",
+        landmarks=work(layout.INIT_LANDMARKS),
+        record=work(layout.INIT_RECORD),
     log:
         LOGS / "initialise_landmarks" / "{dataset}" / "{sequence}.log",
     benchmark:

@@ -3,7 +3,7 @@
 - :func:`initialise_landmarks` (:mod:`fourdface.landmarks.init`): place the 28 landmarks of
   the scheme on a frame automatically, from one annotated reference frame of any subject
   (or, while nothing is annotated, :func:`template_reference`, a synthetic face).
-- :func:`fourdface.landmarks.sequence.initialise_sequence`: the same for a workflow
+- :func:`fourdface.stages.track.initialise_sequence`: the same for a workflow
   sequence, with the QC record saying it was automatic.
 - :mod:`fourdface.landmarks.server`: the browser landmarking tool behind
   ``fourdface annotate DATA_ROOT`` (a local page on 127.0.0.1).

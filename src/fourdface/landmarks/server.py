@@ -120,9 +120,9 @@ from fourdface.io.manifest import (
     read_manifest,
 )
 from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.layout import cleaned_frame_sources
 from fourdface.mesh.geometry import face_normals
 from fourdface.mesh.surface import barycentric
-from fourdface.preprocess import cleaned_frame_sources
 from fourdface.render.gl import MeshView, OffscreenTarget, gl_context, mesh_program, rgb_texture
 
 log = logging.getLogger(__name__)

@@ -1,6 +1,7 @@
 """Generating the synthetic data set: raw frames, annotated frames and ground truth.
 
-One sequence at a time (one workflow job each), deterministically: every random draw
+One sequence at a time (one workflow job each; the whole data root:
+:func:`fourdface.stages.synth.generate_dataset`), deterministically: every random draw
 comes from :func:`fourdface.synth.plan.stream` with the sequence's name (and the frame
 index for per-frame draws), so the same seed gives byte-identical files whatever the order
 or the process the jobs run in.
@@ -26,8 +27,6 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping
-from concurrent.futures import ProcessPoolExecutor
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -36,10 +35,9 @@ import numpy.typing as npt
 import pandas as pd
 
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
-from fourdface.io.manifest import Manifest, Sequence, annotation_path, frame_name, write_manifest
+from fourdface.io.manifest import Sequence, frame_name
 from fourdface.io.obj import write_obj
 from fourdface.synth import face, texture
-from fourdface.synth.annotate import write_conversation_eafs, write_labels
 from fourdface.synth.capture import capture_frame
 from fourdface.synth.defects import DEFECT_KINDS, DefectRates
 from fourdface.synth.expression import (
@@ -49,7 +47,7 @@ from fourdface.synth.expression import (
     smile_track,
     speech_track,
 )
-from fourdface.synth.plan import convo_sequences, plan_manifest, psych_sequences, stream
+from fourdface.synth.plan import convo_sequences, psych_sequences, stream
 from fourdface.synth.scenario import SequenceScenario, conversation_scenario, psych_scenario
 
 log = logging.getLogger(__name__)
@@ -257,59 +255,3 @@ def generate_sequence(
     table = pd.DataFrame.from_records(records)
     table.to_csv(truth_dir / "frames.csv", index=False)
     return table
-
-
-def _generate_one(args: tuple[Mapping[str, Any], Path, Sequence]) -> str:
-    config, root, seq = args
-    generate_sequence(
-        config,
-        seq.dataset,
-        seq.sequence,
-        root / seq.path,
-        annotation_path(root, seq),
-        root / "truth" / seq.dataset / seq.sequence,
-    )
-    return seq.key
-
-
-def generate_dataset(config: Mapping[str, Any], root: str | Path, *, jobs: int = 1) -> Manifest:
-    """Write the whole synthetic data root of a configuration (what the workflow's synth
-    rules write, for use without Snakemake).
-
-    Parameters
-    ----------
-    config
-        A resolved configuration.
-    root
-        The data root to create.
-    jobs
-        Sequences generated in parallel (processes).
-
-    Returns
-    -------
-    Manifest
-        The manifest written to ``root/manifest.yaml``.
-    """
-    root = Path(root)
-    manifest = plan_manifest(config)
-    write_manifest(manifest, root)
-    write_labels(config, root / "psych" / "labels.csv")
-    for conv in sorted({s.conversation for s in manifest.select("convo")}):
-        write_conversation_eafs(
-            config,
-            conv,
-            root / "convo" / conv / f"{conv}_C1.eaf",
-            root / "convo" / conv / f"{conv}_C2.eaf",
-        )
-    work = [(config, root, seq) for seq in manifest.sequences]
-    if jobs == 1:
-        done = map(_generate_one, work)
-    else:
-        # spawned, not forked: a forked child would inherit this process's OpenGL context
-        pool = ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn"))
-        done = pool.map(_generate_one, work)
-    for i, key in enumerate(done, start=1):
-        log.info("sequence %d/%d done: %s", i, len(work), key)
-    if jobs != 1:
-        pool.shutdown()
-    return manifest

@@ -9,17 +9,17 @@ annotation. A frame whose cleaning failed has been replaced by the nearest clean
 The result is a named landmark table: ``frame, landmark, x, y, z`` (mm, on the frame's
 surface), ``u, v`` (the point in that frame's UTM, from barycentric coordinates, 5.2.1),
 ``score`` (the best window's SSD or PCA distance; 0 on the annotated frame) and
-``source_frame`` (the cleaned frame tracked on).
+``source_frame`` (the cleaned frame tracked on). The rule's file-to-file entry point is
+:func:`fourdface.stages.track.track_cleaned_sequence`.
 """
 
 from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -33,24 +33,11 @@ from fourdface.io.landmarks import (
     read_landmarks,
     write_landmark_track,
 )
-from fourdface.preprocess import cleaned_frame_sources
 from fourdface.register.dense import DenseParams, DenseReference, dense_frame
-from fourdface.track.descriptor import DescriptorParams, TrackFrame
+from fourdface.track.descriptor import TrackFrame
 from fourdface.track.search import LandmarkTracker, SearchParams
 
 log = logging.getLogger(__name__)
-
-
-def search_params(track: Mapping[str, Any]) -> SearchParams:
-    """:class:`SearchParams` from the ``track`` section of the configuration."""
-    return SearchParams(
-        descriptor=DescriptorParams(rings=int(track["rings"]), resolution=track["descriptor_size"]),
-        features=tuple(track["features"]),
-        measure=track["measure"],
-        coefficient=float(track["coefficient"]),
-        buffer=int(track["buffer"]),
-        anchor=float(track["anchor"]),
-    )
 
 
 def read_annotation(path: str | Path, frame: int | None = None) -> tuple[int, np.ndarray]:
@@ -82,34 +69,6 @@ def read_annotation(path: str | Path, frame: int | None = None) -> tuple[int, np
     if hit.size == 0:
         raise CaptureFormatError(path, f"has no landmarks for frame {frame}")
     return int(frame), points[hit[0]]
-
-
-def cleaned_frame_paths(clean_dir: str | Path) -> list[Path]:
-    """The cleaned OBJ to track on for every frame of a sequence, index = frame.
-
-    ``clean_dir`` is a sequence's clean-stage folder: chunk folders of
-    ``frame_NNNNN.obj`` and, when the workflow wrote it, ``qc.csv``, whose
-    ``source_chunk``/``source_frame`` name the replacement of a failed frame (4.7).
-    Without ``qc.csv``, every ``frame_NNNNN.obj`` below ``clean_dir`` is a frame and the
-    indices must run 0..n-1 without gaps.
-    """
-    clean_dir = Path(clean_dir)
-    qc_path = clean_dir / "qc.csv"
-    if qc_path.is_file():
-        paths = list(cleaned_frame_sources(qc_path)["path"])
-    else:
-        found = sorted(clean_dir.rglob("frame_*.obj"))
-        index = [int(p.stem.split("_")[-1]) for p in found]
-        if not found or sorted(index) != list(range(len(found))):
-            raise FourDFaceError(
-                f"{clean_dir}: expected cleaned frames frame_00000.obj .. without gaps "
-                f"(found {len(found)})"
-            )
-        paths = [p for _, p in sorted(zip(index, found, strict=True))]
-    absent = [p for p in paths if not p.is_file()]
-    if absent:
-        raise FourDFaceError(f"{clean_dir}: cleaned frame missing: {absent[0]}")
-    return paths
 
 
 @dataclass(frozen=True)
@@ -185,7 +144,8 @@ def track_sequence(
     Parameters
     ----------
     paths
-        The cleaned OBJ of every frame, index = frame (:func:`cleaned_frame_paths`), or
+        The cleaned OBJ of every frame, index = frame
+        (:func:`fourdface.layout.cleaned_frame_paths`), or
         the frames already read.
     annotated_frame
         Index of the annotated frame.
@@ -276,43 +236,3 @@ def track_sequence_dense(
             progress(k + 1, n)
     seconds = time.perf_counter() - start
     return Tracks(points, uv, score, source_frames(paths), annotated_frame, seconds)
-
-
-def track_cleaned_sequence(
-    clean_dir: str | Path,
-    annotation: str | Path,
-    output: str | Path,
-    track: Mapping[str, Any],
-    *,
-    frame: int | None = None,
-    dense: DenseParams | None = None,
-) -> Tracks:
-    """Track a sequence's cleaned frames from its annotation file and write the table.
-
-    ``track`` is the ``track`` section of the configuration (its ``method``:
-    ``descriptor``, the thesis's tracker, or ``dense``, :func:`track_sequence_dense` with
-    ``dense``'s parameters); ``frame`` the annotated frame when the annotation file has
-    no frame column. Progress is logged every 10 %.
-    """
-    paths = cleaned_frame_paths(clean_dir)
-    annotated, landmarks = read_annotation(annotation, frame)
-    step = max(1, len(paths) // 10)
-
-    def report(done: int, total: int) -> None:
-        if done % step == 0 or done == total:
-            log.info("%s: tracked %d/%d frames", clean_dir, done, total)
-
-    if track["method"] == "dense":
-        tracks = track_sequence_dense(paths, annotated, landmarks, dense, progress=report)
-    else:
-        tracks = track_sequence(paths, annotated, landmarks, search_params(track), progress=report)
-    tracks.write(output)
-    log.info(
-        "%s: %d frames in %.1f s (%.1f frames/s) from frame %d",
-        clean_dir,
-        tracks.n_frames,
-        tracks.seconds,
-        tracks.n_frames / max(tracks.seconds, 1e-9),
-        annotated,
-    )
-    return tracks

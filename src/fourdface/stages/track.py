@@ -1,0 +1,187 @@
+"""File-to-file entry points of ``workflow/rules/track.smk`` (thesis 5.5): a sequence's
+landmarks tracked through its cleaned frames (:data:`fourdface.layout.TRACK`), the
+automatic annotation of a sequence without one (:data:`fourdface.layout.INIT_LANDMARKS`,
+issue #10), and on synthetic data the tracking error against the ground truth.
+
+A sequence's cleaned frames are found through its cleaning QC table
+(:func:`fourdface.layout.cleaned_frame_paths`: a failed frame is tracked on its 4.7
+replacement).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from fourdface import layout
+from fourdface.config import TrackSettings
+from fourdface.io.landmarks import LANDMARK_NAMES
+from fourdface.io.obj import read_obj
+from fourdface.landmarks.init import initialise_landmarks, template_reference
+from fourdface.register.dense import DenseParams
+from fourdface.track.evaluate import evaluate_tracks, tracking_summary
+from fourdface.track.flow import track_sequence_flow
+from fourdface.track.sequence import (
+    Tracks,
+    read_annotation,
+    track_sequence,
+    track_sequence_dense,
+)
+
+log = logging.getLogger(__name__)
+
+
+def track_cleaned_sequence(
+    clean: str | Path,
+    annotation: str | Path,
+    output: str | Path,
+    track: TrackSettings,
+    *,
+    frame: int | None = None,
+    dense: DenseParams | None = None,
+) -> Tracks:
+    """Rule ``track_sequence``: track a sequence's cleaned frames from its annotation file
+    and write the landmark table.
+
+    Parameters
+    ----------
+    clean
+        The sequence's cleaning ``qc.csv`` (or a folder of cleaned frames,
+        :func:`fourdface.layout.cleaned_frame_paths`).
+    annotation
+        The annotated frame's landmark file.
+    output
+        The track table to write (:meth:`fourdface.track.sequence.Tracks.write`).
+    track
+        The ``track`` section: ``method`` ``descriptor`` (the thesis's tracker, its
+        ``search``) or ``dense`` (:func:`~fourdface.track.sequence.track_sequence_dense`
+        with ``dense``).
+    frame
+        The annotated frame, when the annotation file has no frame column.
+
+    Progress is logged every 10 %.
+    """
+    paths = layout.cleaned_frame_paths(clean)
+    annotated, landmarks = read_annotation(annotation, frame)
+    step = max(1, len(paths) // 10)
+
+    def report(done: int, total: int) -> None:
+        if done % step == 0 or done == total:
+            log.info("%s: tracked %d/%d frames", clean, done, total)
+
+    if track.method == "dense":
+        tracks = track_sequence_dense(paths, annotated, landmarks, dense, progress=report)
+    else:
+        tracks = track_sequence(paths, annotated, landmarks, track.search, progress=report)
+    tracks.write(output)
+    log.info(
+        "%s: %d frames in %.1f s (%.1f frames/s) from frame %d",
+        clean,
+        tracks.n_frames,
+        tracks.seconds,
+        tracks.n_frames / max(tracks.seconds, 1e-9),
+        annotated,
+    )
+    return tracks
+
+
+def initialise_sequence(
+    clean: str | Path,
+    frame: int,
+    output: str | Path,
+    record: str | Path,
+    *,
+    reference_clean: str | Path | None = None,
+    reference_annotation: str | Path | None = None,
+) -> np.ndarray:
+    """Rule ``initialise_landmarks``: place the landmarks of ``frame`` of a cleaned
+    sequence automatically (:func:`fourdface.landmarks.init.initialise_landmarks`).
+
+    The reference is an annotated cleaned frame of the data root or, where none is
+    annotated, the synthetic template face
+    (:func:`~fourdface.landmarks.init.template_reference`). The landmark file has the
+    layout of a person's annotation (``frame, landmark, x, y, z``) so tracking reads
+    either; the one-row QC record says it was placed automatically and how well the fit
+    went.
+
+    Parameters
+    ----------
+    clean
+        The sequence's cleaning ``qc.csv`` (or clean folder).
+    frame
+        The frame to annotate (a failed frame uses its replacement, 4.7).
+    output, record
+        The landmark file to write (one frame, with its index) and the QC record (CSV).
+    reference_clean, reference_annotation
+        An annotated sequence to take the reference from (its cleaning ``qc.csv`` and
+        its annotation); both None for the template face.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(28, 3)`` landmarks on the frame's surface, mm.
+    """
+    target = read_obj(layout.cleaned_frame_paths(clean)[frame], load_texture=False)
+    if reference_annotation is None:
+        ref_v, ref_f, ref_lm = template_reference()
+        source = "template face"
+    else:
+        ref_frame, ref_lm = read_annotation(reference_annotation)
+        ref_path = layout.cleaned_frame_paths(reference_clean)[ref_frame]
+        ref = read_obj(ref_path, load_texture=False)
+        ref_v, ref_f = ref.vertices, ref.faces
+        source = f"{reference_annotation} (frame {ref_frame})"
+    points, diagnostics = initialise_landmarks(ref_v, ref_f, ref_lm, target.vertices, target.faces)
+    table = pd.DataFrame(points, columns=["x", "y", "z"])
+    table.insert(0, "landmark", LANDMARK_NAMES)
+    table.insert(0, "frame", frame)
+    table.to_csv(output, index=False)
+    qc = {"frame": frame, **diagnostics.to_record(), "init_reference": source}
+    pd.DataFrame([qc]).to_csv(record, index=False)
+    log.info("%s: frame %d landmarks placed automatically from %s", clean, frame, source)
+    return points
+
+
+def track_eval(
+    sequences: Sequence[str],
+    tracks: Sequence[str | Path],
+    truth: Sequence[str | Path],
+    annotated: Sequence[int],
+    psych: Sequence[str],
+    fps: float,
+    errors_out: str | Path,
+    summary_out: str | Path,
+) -> pd.DataFrame:
+    """Rule ``track_eval``: tracking error against the synthetic ground truth (5.7.1).
+
+    ``sequences``, ``tracks``, ``truth`` (:data:`fourdface.layout.TRUTH` folders) and
+    ``annotated`` (annotated frames) run in step; ``psych`` names the psych smile
+    sequences of the thesis's protocols. Writes the per-frame errors and the summary
+    (:func:`fourdface.track.evaluate.tracking_summary`); returns the summary.
+    """
+    errors = evaluate_tracks(
+        dict(zip(sequences, tracks, strict=True)),
+        {n: layout.truth_landmarks(t) for n, t in zip(sequences, truth, strict=True)},
+        dict(zip(sequences, annotated, strict=True)),
+    )
+    errors.to_csv(errors_out, index=False)
+    summary = tracking_summary(errors, list(psych), fps)
+    summary.to_csv(summary_out, index=False)
+    return summary
+
+
+def track_flow(clean: str | Path, annotation: str | Path, output: str | Path) -> Tracks:
+    """Rule ``track_flow``: the 2D baseline the thesis argues against (5.5), the landmarks
+    followed by optical flow on fixed-camera renders of the cleaned frames
+    (:func:`fourdface.track.flow.track_sequence_flow`), written as a track table.
+
+    Parameters are those of :func:`track_cleaned_sequence`.
+    """
+    tracks = track_sequence_flow(layout.cleaned_frame_paths(clean), *read_annotation(annotation))
+    tracks.write(output)
+    log.info("%s: optical flow through %d frames in %.1f s", clean, tracks.n_frames, tracks.seconds)
+    return tracks
