@@ -40,9 +40,10 @@ from fourdface.io.manifest import frame_name  # noqa: E402
 from fourdface.io.obj import read_obj  # noqa: E402
 from fourdface.layout import cleaned_frame_sources  # noqa: E402
 from fourdface.register.dense import DenseFrame, DenseParams, DenseReference  # noqa: E402
-from fourdface.register.evaluate import ChartPositions, canonical_of, read_canonical  # noqa: E402
+from fourdface.register.evaluate import ChartPositions, canonical_of  # noqa: E402
 from fourdface.register.snap import SurfaceSnapper  # noqa: E402
 from fourdface.register.tps import fit_tps  # noqa: E402
+from fourdface.stages.register import read_canonical  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
 
 REGIONS = {

@@ -10,6 +10,7 @@ import pandas as pd
 
 from fourdface.config import load_config
 from fourdface.experiments.exp1 import classify_dataset
+from fourdface.experiments.params import Exp1Params
 from fourdface.experiments.smiles import read_smile_table
 from fourdface.model.bvectors import read_bvectors
 
@@ -38,7 +39,7 @@ def psych_subjects(smiles: pd.DataFrame, bvectors: dict, config: dict, cores: in
         "psych",
         smiles,
         bvectors,
-        config["exp1"],
+        Exp1Params.from_mapping(config["exp1"]),
         selection=config["exp1"]["selection"],
         n_jobs=cores,
     )

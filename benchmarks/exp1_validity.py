@@ -31,6 +31,7 @@ from pathlib import Path
 
 from fourdface.config import load_config
 from fourdface.experiments.exp1 import experiment1
+from fourdface.experiments.params import Exp1Params
 from fourdface.experiments.smiles import read_smile_table
 
 REPO = Path(__file__).resolve().parents[1]
@@ -85,7 +86,11 @@ def run_condition(
     files = {s: clone / model / f"bvectors_without_{s}.csv" for s in subjects}
     smiles = {"psych": read_smile_table(clone / model / "smiles.csv")}
     table, _ = experiment1(
-        smiles, {"psych": files}, cfg["exp1"], selection=cfg["exp1"]["selection"], n_jobs=cores
+        smiles,
+        {"psych": files},
+        Exp1Params.from_mapping(cfg["exp1"]),
+        selection=cfg["exp1"]["selection"],
+        n_jobs=cores,
     )
     wall = time.perf_counter() - start
     table.to_csv(clone / "psych_exp1.csv", index=False)

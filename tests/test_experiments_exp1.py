@@ -7,17 +7,13 @@ import pandas as pd
 import pytest
 
 from fourdface.experiments.exp1 import CLASSIFICATION_COLUMNS, CONFUSION_COLUMNS, experiment1
+from fourdface.experiments.params import Exp1Params
 from fourdface.experiments.smiles import SMILE_COLUMNS
 from fourdface.model.bvectors import write_bvectors
 
-GRID = {
-    "degrees": [3],
-    "n_pcs": [2, 3],
-    "use_mu": [True],
-    "use_frames": [False],
-    "nu": [0.3, 0.5],
-    "gamma": [0.1],
-}
+GRID = Exp1Params(
+    degrees=(3,), n_pcs=(2, 3), use_mu=(True,), use_frames=(False,), nu=(0.3, 0.5), gamma=(0.1,)
+)
 SUBJECTS = ["A", "B", "C", "D"]
 
 

@@ -7,7 +7,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fourdface.experiments.run import (
+from fourdface.experiments.params import Exp1Params, Exp2Params, Exp3Params, Exp4Params
+from fourdface.io.elan import CCDB_TIERS, frame_to_ms, write_eaf
+from fourdface.io.manifest import Manifest, Sequence, write_manifest
+from fourdface.model.bvectors import write_bvectors
+from fourdface.stages.experiments import (
     run_experiment1,
     run_experiment2,
     run_experiment3,
@@ -17,27 +21,18 @@ from fourdface.experiments.run import (
     run_study_design,
     run_table7_1,
 )
-from fourdface.io.elan import CCDB_TIERS, frame_to_ms, write_eaf
-from fourdface.io.manifest import Manifest, Sequence, write_manifest
-from fourdface.model.bvectors import write_bvectors
 
 FPS, N = 10, 200
 SUBJECTS = ["A", "B", "C", "D"]
 CONVERSATIONS = {"AB_1": ("A", "B"), "CD_1": ("C", "D")}
 # per side: its FC smile starts; the other side answers each 5-12 frames later
 FC_STARTS = {"C1": [10, 50], "C2": [110, 150]}
-GRID = {
-    "degrees": [3],
-    "n_pcs": [2],
-    "use_mu": [True],
-    "use_frames": [True, False],
-    "nu": [0.3, 0.5],
-    "gamma": [0.1],
-    "selection": "nested",
-}
-EXP3 = {"degree": 3, "n_pcs": 2, "k": 15, "imputation": "pc_by_pc"}
-EXP2 = {"degree": 14, "n_pcs": 2, "amplitudes": [30, 70, 100, 130, 170], "durations": [70]}
-EXP4 = {"psych_degree": 3, "convo_degree": 3, "n_pcs": 2, "k": 15}
+GRID = Exp1Params(
+    degrees=(3,), n_pcs=(2,), use_mu=(True,), use_frames=(True, False), nu=(0.3, 0.5), gamma=(0.1,)
+)
+EXP3 = Exp3Params(degree=3, n_pcs=2, k=15, imputation="pc_by_pc")
+EXP2 = Exp2Params(degree=14, n_pcs=2, amplitudes=(30, 70, 100, 130, 170))
+EXP4 = Exp4Params(psych_degree=3, convo_degree=3, n_pcs=2, k=15, imputation="pc_by_pc")
 
 
 def _ms(frame: int) -> int:
@@ -154,7 +149,6 @@ def test_every_stage_writes_consistent_tables(root) -> None:
         work / "psych" / "bvectors_all.csv",
         work / "convo" / "bvectors_all.csv",
         EXP4,
-        "pc_by_pc",
         res / "e4.csv",
         res / "f.csv",
         res / "f.png",

@@ -251,3 +251,32 @@ def test_smile_aam_b_vectors_of_training_and_held_out_frames(tmp_path):
         assert list(frames) == list(range(2, 10)) and b.shape == (8, model.n_params)
         expected = model.project(shapes[12 * s + 2 : 12 * s + 10], maps[12 * s + 2 : 12 * s + 10])
         assert np.allclose(b, expected, atol=scale)
+
+
+def test_smile_model_names_what_an_aam_of_rule_aam_is_built_from():
+    """``{model}``/``{scope}`` of rule aam: all, without a subject, or one sequence's own."""
+    import pandas as pd
+
+    from fourdface.stages.model import SmileModel
+
+    smiles = pd.DataFrame(
+        {
+            "dataset": ["psych", "psych", "psych", "convo"],
+            "sequence": ["A_01", "A_02", "B_01", "AB_1_C1"],
+            "subject": ["A", "A", "B", "A"],
+        }
+    )
+    every = SmileModel.from_name("psych", "all")
+    assert every.smiles(smiles)["sequence"].tolist() == ["A_01", "A_02", "B_01"]
+    assert every.trains(every.smiles(smiles)).all()
+    held = SmileModel.from_name("psych", "without_A")
+    assert held.held_out == "A" and held.trains(held.smiles(smiles)).tolist() == [
+        False,
+        False,
+        True,
+    ]
+    own = SmileModel.from_name("psych", "A_02", "per_sequence/")
+    assert own.smiles(smiles)["sequence"].tolist() == ["A_02"]
+    for model, scope in (("A_02", ""), ("without_", ""), ("all", "elsewhere/")):
+        with pytest.raises(FourDFaceError, match="AAM"):
+            SmileModel.from_name("psych", model, scope)

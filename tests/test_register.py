@@ -16,18 +16,20 @@ from fourdface.register import (
     auto_mask,
     fit_tps,
     mask_coverage,
+    register_frame,
+    snap_to_surface,
+    warp_texture,
+)
+from fourdface.register.snap import CASE_EDGE, CASE_FACE, CASE_VERTEX, vertex_face_table
+from fourdface.register.texture import psnr
+from fourdface.stages.register import (
     mask_from_obj,
     read_mask,
     read_registered_frame,
     register_chunk,
-    register_frame,
     registered_frame_paths,
-    snap_to_surface,
-    warp_texture,
     write_mask,
 )
-from fourdface.register.snap import CASE_EDGE, CASE_FACE, CASE_VERTEX, vertex_face_table
-from fourdface.register.texture import psnr
 from fourdface.utm.flatten import count_bad_triangles
 
 

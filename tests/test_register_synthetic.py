@@ -13,7 +13,8 @@ from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.mesh import count_topology
 from fourdface.preprocess import preprocess_frame
 from fourdface.register import auto_mask, register_frame
-from fourdface.register.evaluate import canonical_of, frame_errors, read_canonical
+from fourdface.register.evaluate import canonical_of, frame_errors
+from fourdface.stages.register import read_canonical
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest

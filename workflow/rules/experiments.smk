@@ -1,15 +1,15 @@
 # The experiments of thesis chapter 7 as targets; tables are tidy CSV under results/.
 # Smiles and interactions come from the annotations (3.4, 3.3.2, 6.5.2); b-vectors from
 # the AAMs of rules/model.smk (per target subject for experiment 1, all sequences for
-# experiments 3 and 4).
+# experiments 2-4).
 
 
 rule smile_table:
     input:
-        manifest=DATA / "manifest.yaml",
+        manifest=data(layout.MANIFEST),
         annotations=lambda wc: dataset_annotations(wc.dataset),
     output:
-        WORK / "model" / "{dataset}" / "smiles.csv",
+        work(layout.SMILES),
     log:
         LOGS / "smile_table" / "{dataset}.log",
     benchmark:
@@ -28,10 +28,10 @@ rule smile_table:
 
 rule interactions:
     input:
-        manifest=DATA / "manifest.yaml",
-        smiles=WORK / "model" / "convo" / "smiles.csv",
+        manifest=data(layout.MANIFEST),
+        smiles=smiles_table("convo"),
     output:
-        WORK / "model" / "convo" / "interactions.csv",
+        work(layout.INTERACTIONS),
     log:
         LOGS / "interactions.log",
     benchmark:
@@ -50,13 +50,13 @@ rule interactions:
 
 rule table7_1:
     input:
-        manifest=DATA / "manifest.yaml",
-        psych_smiles=WORK / "model" / "psych" / "smiles.csv",
-        convo_smiles=WORK / "model" / "convo" / "smiles.csv",
-        interactions=WORK / "model" / "convo" / "interactions.csv",
+        manifest=data(layout.MANIFEST),
+        psych_smiles=smiles_table("psych"),
+        convo_smiles=smiles_table("convo"),
+        interactions=rules.interactions.output[0],
     output:
         report(
-            RESULTS / "tables" / "table7_1_sequences.csv",
+            result(layout.TABLE7_1),
             caption="../report/table7_1_sequences.rst",
             category="Experiments",
         ),
@@ -79,12 +79,12 @@ rule experiment1:
         unpack(experiment1_inputs),
     output:
         classification=report(
-            RESULTS / "exp1_classification.csv",
+            result(layout.EXP1_CLASSIFICATION),
             caption="../report/exp1_classification.rst",
             category="Experiment 1",
         ),
         confusion=report(
-            RESULTS / "exp1_confusion.csv",
+            result(layout.EXP1_CONFUSION),
             caption="../report/exp1_confusion.rst",
             category="Experiment 1",
         ),
@@ -106,13 +106,13 @@ rule experiment1:
 
 rule experiment3:
     input:
-        convo_smiles=WORK / "model" / "convo" / "smiles.csv",
-        interactions=WORK / "model" / "convo" / "interactions.csv",
-        convo_bvectors=WORK / "model" / "convo" / "bvectors_all.csv",
-        exp1_confusion=RESULTS / "exp1_confusion.csv",
+        convo_smiles=smiles_table("convo"),
+        interactions=rules.interactions.output[0],
+        convo_bvectors=aam_output("bvectors", "convo", "all"),
+        exp1_confusion=rules.experiment1.output.confusion,
     output:
         report(
-            RESULTS / "exp3_predicted_classification.csv",
+            result(layout.EXP3_CLASSIFICATION),
             caption="../report/exp3_predicted_classification.rst",
             category="Experiment 3",
         ),
@@ -135,20 +135,16 @@ rule experiment3:
 
 rule experiment4:
     input:
-        psych_smiles=WORK / "model" / "psych" / "smiles.csv",
-        convo_smiles=WORK / "model" / "convo" / "smiles.csv",
-        interactions=WORK / "model" / "convo" / "interactions.csv",
-        psych_bvectors=WORK / "model" / "psych" / "bvectors_all.csv",
-        convo_bvectors=WORK / "model" / "convo" / "bvectors_all.csv",
+        unpack(all_sequence_inputs),
     output:
         similarity=report(
-            RESULTS / "exp4_predicted_similarity.csv",
+            result(layout.EXP4_SIMILARITY),
             caption="../report/exp4_predicted_similarity.rst",
             category="Experiment 4",
         ),
-        curves_csv=RESULTS / "figures" / "fig7_11_14_predicted_curves.csv",
+        curves_csv=result(layout.EXP4_CURVES_CSV),
         curves_png=report(
-            RESULTS / "figures" / "fig7_11_14_predicted_curves.png",
+            result(layout.EXP4_CURVES_PNG),
             caption="../report/fig7_11_14_predicted_curves.rst",
             category="Experiment 4",
         ),
@@ -163,23 +159,20 @@ rule experiment4:
         mem_mb=4000,
         runtime=30,
     params:
-        exp3=CFG["exp3"],
         exp4=CFG["exp4"],
+        # shared with experiment 3 (7.6: both impute PC by PC)
+        imputation=CFG["exp3"]["imputation"],
     script:
         "../scripts/experiment4.py"
 
 
 rule experiment2:
     input:
-        psych_smiles=WORK / "model" / "psych" / "smiles.csv",
-        convo_smiles=WORK / "model" / "convo" / "smiles.csv",
-        interactions=WORK / "model" / "convo" / "interactions.csv",
-        psych_bvectors=WORK / "model" / "psych" / "bvectors_all.csv",
-        convo_bvectors=WORK / "model" / "convo" / "bvectors_all.csv",
+        unpack(all_sequence_inputs),
     output:
-        measures=RESULTS / "exp2_amplitude_measures.csv",
+        measures=result(layout.EXP2_MEASURES),
         summary=report(
-            RESULTS / "exp2_amplitude_summary.csv",
+            result(layout.EXP2_SUMMARY),
             caption="../report/exp2_amplitude_summary.rst",
             category="Experiment 2",
         ),
@@ -201,12 +194,12 @@ rule experiment2:
 
 rule study_design:
     input:
-        psych_smiles=WORK / "model" / "psych" / "smiles.csv",
-        convo_smiles=WORK / "model" / "convo" / "smiles.csv",
-        interactions=WORK / "model" / "convo" / "interactions.csv",
+        psych_smiles=smiles_table("psych"),
+        convo_smiles=smiles_table("convo"),
+        interactions=rules.interactions.output[0],
     output:
         report(
-            RESULTS / "stimuli" / "study_design.csv",
+            result(layout.STUDY_DESIGN),
             caption="../report/study_design.rst",
             category="Experiments 2 and 4",
         ),

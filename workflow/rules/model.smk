@@ -1,77 +1,28 @@
-# 3D AAMs of registered smile frames (thesis 6.3) and the b-vectors of every smile frame:
-# one per target subject built from the other subjects (experiment 1), one of all
-# sequences (experiments 3-4) and one per sequence (experiment 2). Each reads the data
-# set's smile table (which frames are smiles) and the registered chunks.
+# 3D AAMs of registered smile frames (thesis 6.3) and the b-vectors of every smile frame,
+# one rule for every model ({model}): `without_{subject}`, one per target subject built
+# from the other subjects (experiment 1); `all`, of all sequences (experiments 2-4); and,
+# with {scope} `per_sequence/`, a sequence's own (experiment 2's stimuli). Each reads the
+# data set's smile table (which frames are smiles) and the registered chunks.
 
 
-rule aam_without_subject:
+rule aam:
     input:
         unpack(aam_inputs),
     output:
-        model=WORK / "model" / "{dataset}" / "aam_without_{subject}.npz",
-        bvectors=WORK / "model" / "{dataset}" / "bvectors_without_{subject}.csv",
+        model=work(layout.AAM),
+        bvectors=work(layout.BVECTORS),
     log:
-        LOGS / "aam_without_subject" / "{dataset}" / "{subject}.log",
+        LOGS / "aam" / "{dataset}" / "{scope}{model}.log",
     benchmark:
-        BENCH / "aam_without_subject" / "{dataset}" / "{subject}.tsv"
+        BENCH / "aam" / "{dataset}" / "{scope}{model}.tsv"
     conda:
         CONDA_ENV
     # one core: a build waits on reading its frames about as long as it computes
     # (benchmarks/smile_aam.py), so two builds share two cores better than one uses both
     threads: 1
     resources:
-        mem_mb=8000,
-        runtime=60,
-    params:
-        aam=CFG["aam"],
-        seed=CFG["seed"],
-    script:
-        "../scripts/aam_build.py"
-
-
-rule aam_all_sequences:
-    input:
-        unpack(aam_inputs),
-    output:
-        model=WORK / "model" / "{dataset}" / "aam_all.npz",
-        bvectors=WORK / "model" / "{dataset}" / "bvectors_all.csv",
-    log:
-        LOGS / "aam_all_sequences" / "{dataset}.log",
-    benchmark:
-        BENCH / "aam_all_sequences" / "{dataset}.tsv"
-    conda:
-        CONDA_ENV
-    threads: 1
-    resources:
-        mem_mb=8000,
-        runtime=60,
-    params:
-        aam=CFG["aam"],
-        seed=CFG["seed"],
-    script:
-        "../scripts/aam_build.py"
-
-
-rule aam_per_sequence:
-    input:
-        unpack(sequence_aam_inputs),
-    output:
-        model=WORK / "model" / "{dataset}" / "per_sequence" / "aam_{sequence}.npz",
-        bvectors=WORK
-        / "model"
-        / "{dataset}"
-        / "per_sequence"
-        / "bvectors_{sequence}.csv",
-    log:
-        LOGS / "aam_per_sequence" / "{dataset}" / "{sequence}.log",
-    benchmark:
-        BENCH / "aam_per_sequence" / "{dataset}" / "{sequence}.tsv"
-    conda:
-        CONDA_ENV
-    threads: 1
-    resources:
-        mem_mb=4000,
-        runtime=30,
+        mem_mb=lambda wc: 4000 if wc.scope else 8000,
+        runtime=lambda wc: 30 if wc.scope else 60,
     params:
         aam=CFG["aam"],
         seed=CFG["seed"],
@@ -84,21 +35,17 @@ rule aam_per_sequence:
 # capture rate with a fixed camera and light.
 rule amplitude_videos:
     input:
-        model=rules.aam_per_sequence.output.model,
-        bvectors=rules.aam_per_sequence.output.bvectors,
+        model=lambda wc: aam_output("model", wc.dataset, wc.sequence, "per_sequence/"),
+        bvectors=lambda wc: aam_output("bvectors", wc.dataset, wc.sequence, "per_sequence/"),
         registered=lambda wc: registered_sequence_chunks(wc.dataset, wc.sequence),
     output:
-        registered=RESULTS / "videos" / "{dataset}" / "{sequence}_registered.mp4",
+        registered=result(layout.REGISTERED_VIDEO),
         levels=expand(
-            str(
-                RESULTS
-                / "videos"
-                / "{{dataset}}"
-                / "{{sequence}}_amplitude{level}.mp4"
-            ),
+            result(layout.AMPLITUDE_VIDEO),
             level=CFG["exp2"]["amplitudes"],
+            allow_missing=True,
         ),
-        stills=RESULTS / "videos" / "{dataset}" / "{sequence}_peak_frames.png",
+        stills=result(layout.PEAK_FRAMES),
     log:
         LOGS / "amplitude_videos" / "{dataset}" / "{sequence}.log",
     benchmark:

@@ -4,23 +4,14 @@
 # frame by the dense within-sequence map (dense).
 
 
-rule register_all:
-    default_target: False
-    input:
-        per_chunk(
-            WORK / "register" / "{dataset}" / "{sequence}" / "{chunk}",
-            MANIFEST.sequences,
-        ),
-
-
 rule registration_mask:
     input:
         unpack(registration_mask_inputs),
     output:
-        mask=WORK / "register" / "mask.obj",
-        landmarks=WORK / "register" / "mask_landmarks.csv",
-        coverage=WORK / "register" / "mask_coverage.png",
-        source=WORK / "register" / "mask_source.npy",
+        mask=work(layout.MASK),
+        landmarks=work(layout.MASK_LANDMARKS),
+        coverage=work(layout.MASK_COVERAGE),
+        source=work(layout.MASK_SOURCE),
     log:
         LOGS / "registration_mask.log",
     benchmark:
@@ -40,12 +31,12 @@ rule registration_mask:
 rule register_chunk:
     input:
         clean=cleaned_chunks,
-        qc=WORK / "clean" / "{dataset}" / "{sequence}" / "qc.csv",
+        qc=rules.clean_qc.output[0],
         tracks=register_landmarks,
         mask=rules.registration_mask.output.mask,
         mask_landmarks=rules.registration_mask.output.landmarks,
     output:
-        directory(WORK / "register" / "{dataset}" / "{sequence}" / "{chunk}"),
+        directory(work(layout.REGISTER_CHUNK)),
     log:
         LOGS / "register_chunk" / "{dataset}" / "{sequence}" / "{chunk}.log",
     benchmark:
@@ -63,6 +54,12 @@ rule register_chunk:
         dense=CFG["dense"],
     script:
         "../scripts/register_chunk.py"
+
+
+rule register_all:
+    default_target: False
+    input:
+        per_chunk(rules.register_chunk.output[0], MANIFEST.sequences),
 
 
 rule fig5_21_registration:
@@ -95,8 +92,8 @@ if SYNTHETIC:
         input:
             unpack(registration_eval_inputs),
         output:
-            frames=RESULTS / "eval" / "registration_{dataset}.csv",
-            summary=RESULTS / "eval" / "registration_{dataset}_summary.csv",
+            frames=result(layout.REGISTRATION_ERRORS),
+            summary=result(layout.REGISTRATION_SUMMARY),
         log:
             LOGS / "registration_eval" / "{dataset}.log",
         benchmark:
@@ -110,7 +107,6 @@ if SYNTHETIC:
         params:
             sequences=lambda wc: MANIFEST.select(wc.dataset),
             data_root=DATA,
-            chunk_frames=CHUNK,
             reference=mask_sequence(),
         script:
             "../scripts/registration_eval.py"

@@ -1,21 +1,20 @@
 """Rule amplitude_videos: a sequence's registered smile and its amplitude-modified smiles
 (experiment 2's stimuli) as MP4, and the peak frame of every level (Fig. 6.12)."""
 
-from fourdface.render.video import amplitude_videos
+from fourdface.experiments.params import Exp2Params
+from fourdface.stages.model import amplitude_videos
 from fourdface.workflow import log_to_rule_log
 
 log = log_to_rule_log(snakemake)
-exp2 = snakemake.params.exp2
+i, o = snakemake.input, snakemake.output
 written = amplitude_videos(
-    snakemake.input.model,
-    snakemake.input.bvectors,
-    snakemake.input.registered,
-    snakemake.output.registered,
-    list(snakemake.output.levels),
-    snakemake.output.stills,
-    levels=exp2["amplitudes"],
-    degree=exp2["degree"],
-    n_pcs=exp2["n_pcs"],
+    i.model,
+    i.bvectors,
+    i.registered,
+    o.registered,
+    list(o.levels),
+    o.stills,
+    exp2=Exp2Params.from_mapping(snakemake.params.exp2),
     fps=snakemake.params.fps,
 )
 log.info("frames per level: %s", written)

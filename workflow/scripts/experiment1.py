@@ -1,6 +1,7 @@
 """Rule experiment1: nu-SVM leave-one-subject-out classification of smiles (7.3)."""
 
-from fourdface.experiments.run import run_experiment1
+from fourdface.experiments.params import Exp1Params
+from fourdface.stages.experiments import run_experiment1
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
@@ -10,7 +11,7 @@ run_experiment1(
     i.convo_smiles,
     i.interactions,
     {"psych": list(i.psych_bvectors), "convo": list(i.convo_bvectors)},
-    snakemake.params.exp1,
+    Exp1Params.from_mapping(snakemake.params.exp1),
     snakemake.output.classification,
     snakemake.output.confusion,
     n_jobs=snakemake.threads,

@@ -1,6 +1,7 @@
 """Rule experiment2: amplitude-modified smiles, measured against the model and original."""
 
-from fourdface.experiments.run import run_experiment2
+from fourdface.experiments.params import Exp2Params
+from fourdface.stages.experiments import run_experiment2
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
@@ -11,7 +12,7 @@ run_experiment2(
     i.interactions,
     i.psych_bvectors,
     i.convo_bvectors,
-    snakemake.params.exp2,
+    Exp2Params.from_mapping(snakemake.params.exp2),
     o.measures,
     o.summary,
 )

@@ -1,6 +1,7 @@
 """Rule experiment3: classify coupled-model predictions with an SVM trained on originals."""
 
-from fourdface.experiments.run import run_experiment3
+from fourdface.experiments.params import Exp1Params, Exp3Params
+from fourdface.stages.experiments import run_experiment3
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
@@ -10,7 +11,7 @@ run_experiment3(
     i.interactions,
     i.convo_bvectors,
     i.exp1_confusion,
-    snakemake.params.exp3,
-    snakemake.params.exp1,
+    Exp3Params.from_mapping(snakemake.params.exp3),
+    Exp1Params.from_mapping(snakemake.params.exp1),
     snakemake.output[0],
 )

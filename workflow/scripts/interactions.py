@@ -1,6 +1,6 @@
 """Rule interactions: frontchannel smile -> backchannel smile pairs within the window."""
 
-from fourdface.experiments.run import run_interactions
+from fourdface.stages.experiments import run_interactions
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)

@@ -1,6 +1,6 @@
 """Rule smile_table: one data set's smiles from psych/labels.csv or the ELAN files."""
 
-from fourdface.experiments.run import run_smile_table
+from fourdface.stages.experiments import run_smile_table
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)

@@ -1,6 +1,7 @@
 """Rule study_design: groups and shuffled trial orders of the perceptual studies (7.4)."""
 
-from fourdface.experiments.run import run_study_design
+from fourdface.experiments.params import Exp2Params
+from fourdface.stages.experiments import run_study_design
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
@@ -9,7 +10,7 @@ run_study_design(
     i.psych_smiles,
     i.convo_smiles,
     i.interactions,
-    snakemake.params.exp2,
+    Exp2Params.from_mapping(snakemake.params.exp2),
     snakemake.params.seed,
     snakemake.output[0],
 )

@@ -1,6 +1,6 @@
 """Rule table7_1: counts and lengths of the experiment sequences."""
 
-from fourdface.experiments.run import run_table7_1
+from fourdface.stages.experiments import run_table7_1
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)

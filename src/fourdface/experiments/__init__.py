@@ -6,5 +6,6 @@
 - :mod:`~fourdface.experiments.exp1` .. :mod:`~fourdface.experiments.exp4`: experiments 1-4
 - :mod:`~fourdface.experiments.study`: perceptual-study design and ratings analysis (7.4-7.8)
 - :mod:`~fourdface.experiments.tables`: Table 7.1
-- :mod:`~fourdface.experiments.run`: file-to-file entry points of the workflow's rules
+
+The file-to-file entry points of the workflow's rules are :mod:`fourdface.stages.experiments`.
 """

@@ -25,7 +25,7 @@ import numpy.typing as npt
 from sklearn.metrics import roc_auc_score
 from sklearn.svm import NuSVC
 
-SELECTIONS: tuple[str, ...] = ("nested", "per_subject")
+from fourdface.experiments.params import SELECTIONS, Exp1Params
 
 
 @dataclass(frozen=True)
@@ -57,20 +57,17 @@ class GridPoint:
         return asdict(self)
 
 
-def feature_keys(grid: Mapping[str, Sequence]) -> list[FeatureKey]:
-    """Every feature combination of a grid (config ``exp1``: degrees, n_pcs, use_mu,
-    use_frames), simplest first."""
+def feature_keys(grid: Exp1Params) -> list[FeatureKey]:
+    """Every feature combination of a grid, simplest first."""
     return [
-        FeatureKey(int(d), int(p), bool(m), bool(f))
-        for d, p, m, f in itertools.product(
-            grid["degrees"], grid["n_pcs"], grid["use_mu"], grid["use_frames"]
-        )
+        FeatureKey(d, p, m, f)
+        for d, p, m, f in itertools.product(grid.degrees, grid.n_pcs, grid.use_mu, grid.use_frames)
     ]
 
 
-def svm_params(grid: Mapping[str, Sequence]) -> list[tuple[float, float]]:
+def svm_params(grid: Exp1Params) -> list[tuple[float, float]]:
     """Every ``(nu, gamma)`` of a grid."""
-    return [(float(n), float(g)) for n, g in itertools.product(grid["nu"], grid["gamma"])]
+    return list(itertools.product(grid.nu, grid.gamma))
 
 
 def max_feasible_nu(y: npt.ArrayLike) -> float:

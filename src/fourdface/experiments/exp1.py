@@ -37,6 +37,7 @@ from fourdface.experiments.features import (
     read_bvector_table,
     smile_curves,
 )
+from fourdface.experiments.params import Exp1Params
 
 logger = logging.getLogger(__name__)
 
@@ -105,7 +106,7 @@ def classify_dataset(
     dataset: str,
     smiles: pd.DataFrame,
     bvectors_without: Mapping[str, BVectors],
-    grid: Mapping,
+    grid: Exp1Params,
     *,
     selection: str = "nested",
     featuriser: Featuriser | None = None,
@@ -122,7 +123,7 @@ def classify_dataset(
     bvectors_without
         Target subject -> b-vectors of every sequence in the AAM built without it.
     grid
-        Config ``exp1`` (degrees, n_pcs, use_mu, use_frames, nu, gamma).
+        The grid (config ``exp1``).
     selection
         ``"nested"`` (honest) or ``"per_subject"`` (the thesis's, optimistic).
     featuriser
@@ -219,7 +220,7 @@ def classify_dataset(
 def experiment1(
     smiles: Mapping[str, pd.DataFrame],
     bvector_files: Mapping[str, Mapping[str, str | Path]],
-    grid: Mapping,
+    grid: Exp1Params,
     *,
     selection: str = "nested",
     featuriser: Featuriser | None = None,

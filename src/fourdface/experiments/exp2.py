@@ -24,6 +24,8 @@ import numpy as np
 import pandas as pd
 
 from fourdface.experiments.features import BVectors, smile_curves
+from fourdface.model.curves import fit_polynomials
+from fourdface.model.manipulate import scale_amplitude
 
 AMPLITUDE_COLUMNS: tuple[str, ...] = (
     "dataset",
@@ -79,9 +81,6 @@ def amplitude_measures(
     pandas.DataFrame
         Columns :data:`AMPLITUDE_COLUMNS`, one row per smile and level.
     """
-    from fourdface.model.curves import fit_polynomials
-    from fourdface.model.manipulate import scale_amplitude
-
     sd, limit = training_scale(bvectors, n_pcs)
     rows = []
     for smile, B in zip(

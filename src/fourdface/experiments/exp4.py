@@ -20,6 +20,7 @@ import pandas as pd
 from fourdface.experiments.exp3 import CoupledModel
 from fourdface.experiments.features import BVectors, smile_curves
 from fourdface.model.coupled import predict_side
+from fourdface.model.curves import unfeature
 
 SIMILARITY_COLUMNS: tuple[str, ...] = (
     "dataset",
@@ -46,8 +47,6 @@ CURVE_COLUMNS: tuple[str, ...] = (
 
 
 def _curves(features: np.ndarray, degree: int) -> np.ndarray:
-    from fourdface.model.curves import unfeature
-
     return unfeature(features, degree, use_mu=True, use_frames=True)
 
 

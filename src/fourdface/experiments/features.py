@@ -17,6 +17,8 @@ import numpy.typing as npt
 import pandas as pd
 
 from fourdface.errors import CaptureFormatError
+from fourdface.model.bvectors import read_bvectors
+from fourdface.model.curves import polynomial_features
 
 Featuriser = Callable[..., npt.NDArray[np.float64]]
 """``f(B (n_frames, n_pcs), degree, *, use_mu, use_frames) -> (n_features,)``."""
@@ -26,9 +28,7 @@ BVectors = Mapping[tuple[str, str], tuple[npt.NDArray[np.int64], npt.NDArray[np.
 
 
 def default_featuriser() -> Featuriser:
-    """:func:`fourdface.model.curves.polynomial_features` (imported when first needed)."""
-    from fourdface.model.curves import polynomial_features
-
+    """:func:`fourdface.model.curves.polynomial_features`."""
     return polynomial_features
 
 
@@ -42,8 +42,6 @@ def read_bvector_table(path: str | Path) -> dict[tuple[str, str], tuple[np.ndarr
     dict
         ``(dataset, sequence) -> (frames (n,) int64 ascending, B (n, k) float64)``.
     """
-    from fourdface.model.bvectors import read_bvectors
-
     return read_bvectors(path)
 
 

@@ -21,7 +21,6 @@ Mask vertices without an ``st`` (none, unless cleaning filled a hole there) are 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import igl
 import numpy as np
@@ -30,22 +29,10 @@ import pandas as pd
 from scipy.interpolate import LinearNDInterpolator
 from scipy.spatial import cKDTree
 
-from fourdface.errors import CaptureFormatError
 from fourdface.io.landmarks import inter_ocular_distance
 
 FloatArray = npt.NDArray[np.float64]
 MATCH_TOLERANCE_MM = 1e-6
-
-
-def read_canonical(truth_npz: str | Path) -> FloatArray:
-    """``(n_v_lines, 2)`` canonical ``st`` of every raw vertex of a synthetic frame."""
-    path = Path(truth_npz)
-    if not path.is_file():
-        raise CaptureFormatError(path, "the ground-truth file does not exist")
-    with np.load(path) as data:
-        if "canonical" not in data:
-            raise CaptureFormatError(path, "has no 'canonical' array", element="canonical")
-        return np.asarray(data["canonical"], dtype=np.float64)
 
 
 def canonical_of(
@@ -175,144 +162,3 @@ def summarise(table: pd.DataFrame, by: list[str] | None = None) -> pd.DataFrame:
             row[f"{c}_mean"] = float(part[c].mean())
         rows.append(row)
     return pd.DataFrame(rows)
-
-
-def mask_canonical(
-    mask_source: npt.ArrayLike,
-    reference_obj: str | Path,
-    raw_obj: str | Path,
-    truth_npz: str | Path,
-) -> FloatArray:
-    """``(n_mask, 2)`` canonical ``st`` of the mask's vertices.
-
-    Parameters
-    ----------
-    mask_source
-        ``(n_mask,)`` reference-frame vertex of each mask vertex.
-    reference_obj
-        The cleaned reference frame the mask was cut from.
-    raw_obj, truth_npz
-        Its raw frame and that frame's ground truth.
-    """
-    from fourdface.io.obj import read_obj
-
-    reference = read_obj(reference_obj, load_texture=False)
-    raw = read_obj(raw_obj, load_texture=False)
-    st = canonical_of(reference.vertices, raw.vertices, read_canonical(truth_npz))
-    return st[np.asarray(mask_source, dtype=np.int64)]
-
-
-def evaluate_sequence(
-    chunk_dirs: list[str | Path],
-    mask_faces: npt.ArrayLike,
-    mask_st: npt.ArrayLike,
-    clean_qc: str | Path,
-    raw_frames: list[Path],
-    truth_dir: str | Path,
-) -> pd.DataFrame:
-    """Per-frame errors of one registered sequence (rows of :meth:`FrameErrors.summary`).
-
-    Parameters
-    ----------
-    chunk_dirs
-        The sequence's registered chunk folders.
-    mask_faces, mask_st
-        The mask's triangles and its vertices' canonical coordinates.
-    clean_qc
-        The sequence's cleaning ``qc.csv`` (which cleaned file each frame used).
-    raw_frames
-        The sequence's raw OBJ files, by frame.
-    truth_dir
-        ``truth/<dataset>/<sequence>``: ``frame_NNNNN.npz`` and ``landmarks.csv``.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per registered frame: ``frame, source_frame``, the errors, ``seconds``.
-    """
-    from fourdface.io.landmarks import read_landmark_track
-    from fourdface.io.manifest import frame_name
-    from fourdface.io.obj import read_obj
-    from fourdface.preprocess import cleaned_frame_sources
-    from fourdface.register.frames import registered_frame_paths
-
-    truth_dir = Path(truth_dir)
-    sources = cleaned_frame_sources(clean_qc)
-    true_frames, true_points, _ = read_landmark_track(truth_dir / "landmarks.csv")
-    landmarks_of = dict(zip(true_frames.tolist(), true_points, strict=True))
-    seconds = pd.concat(
-        [pd.read_csv(Path(d) / "qc.csv", keep_default_na=False) for d in chunk_dirs]
-    ).set_index("frame")["seconds"]
-    rows = []
-    for k, npz, _ in registered_frame_paths(chunk_dirs):
-        source = int(sources.loc[k, "source_frame"])
-        cleaned = read_obj(sources.loc[k, "path"], load_texture=False)
-        raw = read_obj(raw_frames[source], load_texture=False)
-        with np.load(npz) as data:
-            registered = data["vertices"].astype(np.float64)
-        errors = frame_errors(
-            registered,
-            mask_faces,
-            mask_st,
-            cleaned.vertices,
-            cleaned.faces,
-            raw.vertices,
-            read_canonical(truth_dir / f"{frame_name(source)}.npz"),
-            landmarks_of[source],
-        )
-        rows.append({"frame": k, "source_frame": source, **errors.summary(), "seconds": seconds[k]})
-    return pd.DataFrame(rows)
-
-
-def evaluate_dataset(
-    sequences: list[tuple[str, list[Path], Path, list[Path], Path]],
-    mask_obj: str | Path,
-    reference: tuple[Path, int, list[Path], Path],
-) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Per-frame errors of registered sequences and their summary per sequence and overall.
-
-    Parameters
-    ----------
-    sequences
-        Per sequence: ``(name, registered chunk folders, cleaning qc.csv, raw frame OBJs,
-        truth folder)``.
-    mask_obj
-        The mask OBJ (its ``<stem>_source.npy`` says which reference vertex each mask
-        vertex is).
-    reference
-        ``(cleaning qc.csv, annotated frame, raw frame OBJs, truth folder)`` of the
-        reference sequence the mask was cut from.
-
-    Returns
-    -------
-    frames, summary : pandas.DataFrame
-        One row per registered frame (``sequence, frame, ...``); the mean of every error
-        column per sequence and over all frames (``sequence == "all"``).
-    """
-    from fourdface.io.manifest import frame_name
-    from fourdface.preprocess import cleaned_frame_sources
-    from fourdface.register.mask import read_mask
-
-    mask_obj = Path(mask_obj)
-    mask = read_mask(mask_obj, mask_obj.with_name(f"{mask_obj.stem}_landmarks.csv"))
-    if mask.source_vertices is None:
-        raise CaptureFormatError(mask_obj, "a hand-made mask has no ground-truth correspondence")
-    ref_qc, ref_frame, ref_raw, ref_truth = reference
-    ref_source = cleaned_frame_sources(ref_qc).loc[ref_frame]
-    source = int(ref_source["source_frame"])
-    st = mask_canonical(
-        mask.source_vertices,
-        ref_source["path"],
-        ref_raw[source],
-        Path(ref_truth) / f"{frame_name(source)}.npz",
-    )
-    tables = []
-    for name, chunk_dirs, clean_qc, raw, truth in sequences:
-        table = evaluate_sequence(chunk_dirs, mask.faces, st, clean_qc, raw, truth)
-        table.insert(0, "sequence", name)
-        tables.append(table)
-    frames = pd.concat(tables, ignore_index=True)
-    per_sequence = summarise(frames, ["sequence"])
-    overall = summarise(frames)
-    overall.insert(0, "sequence", "all")
-    return frames, pd.concat([per_sequence, overall], ignore_index=True)

@@ -24,14 +24,13 @@ The mask keeps its own uv, the flattening of :func:`fourdface.utm.flatten.parame
 Its 28 landmarks are the annotated points snapped onto the mask's surface.
 
 A hand-made mask OBJ (one uv per vertex, or none: then it is flattened here) can be used
-instead (:func:`mask_from_obj`), with its own landmark file or with the reference
-annotation snapped onto it.
+instead (:func:`fourdface.stages.register.mask_from_obj`), with its own landmark file or
+with the reference annotation snapped onto it; :func:`mask_from_mesh` is its array part.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -39,20 +38,14 @@ from matplotlib.path import Path as PolygonPath
 from scipy.sparse import csgraph
 from scipy.spatial import ConvexHull
 
-from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.errors import FourDFaceError
 from fourdface.io.landmarks import (
     LANDMARK_NAMES,
     check_landmark_array,
     inter_ocular_distance,
-    read_landmark_track,
-    read_landmarks,
-    write_landmarks,
 )
-from fourdface.io.obj import CaptureMesh, read_obj, write_obj
-from fourdface.io.texture import write_texture
 from fourdface.mesh.geometry import edge_length_graph, face_components, vertex_normals
 from fourdface.mesh.surface import closest_surface_points
-from fourdface.register.texture import mask_coverage
 from fourdface.utm.flatten import parameterize
 
 FloatArray = npt.NDArray[np.float64]
@@ -220,17 +213,34 @@ def auto_mask(
     used = np.unique(kept_faces)
     new_index = np.full(len(v), -1, dtype=np.int64)
     new_index[used] = np.arange(len(used))
-    return _finish(v[used], new_index[kept_faces], lm, used)
+    return mask_from_mesh(v[used], new_index[kept_faces], lm, used)
 
 
-def _finish(
+def mask_from_mesh(
     vertices: FloatArray,
     faces: IntArray,
     landmarks: FloatArray,
-    source: IntArray | None,
+    source: IntArray | None = None,
     uv: FloatArray | None = None,
 ) -> RegistrationMask:
-    """Flatten (unless ``uv`` is given) and snap the landmarks onto the mask."""
+    """The mask of a cut mesh: flattened (unless ``uv`` is given), the landmarks snapped on.
+
+    Parameters
+    ----------
+    vertices, faces
+        ``(n, 3)`` mm and ``(m, 3)``: the cut (one manifold component, one outline).
+    landmarks
+        ``(28, 3)`` landmarks near its surface, mm.
+    source
+        ``(n,)`` index of each vertex in the reference frame, or None (a hand-made mask).
+    uv
+        ``(n, 2)`` per-vertex uv to keep, or None (flattened here).
+
+    Raises
+    ------
+    MaskError
+        The flattening has flipped or degenerate triangles.
+    """
     if uv is None:
         flat = parameterize(vertices, faces, up=face_axes(landmarks)[1])
         if flat.flipped or flat.degenerate:
@@ -241,161 +251,3 @@ def _finish(
         uv = flat.uv
     snapped, _ = closest_surface_points(landmarks, vertices, faces)
     return RegistrationMask(vertices, faces, uv, snapped.xyz(vertices, faces), source)
-
-
-def mask_from_reference(
-    reference_obj: str | Path, landmarks_path: str | Path, margin_iod: float, *, frame: int
-) -> RegistrationMask:
-    """:func:`auto_mask` of a cleaned frame file and its annotation file.
-
-    Parameters
-    ----------
-    reference_obj
-        The cleaned reference frame (OBJ).
-    landmarks_path
-        Its annotated landmarks (one-frame table or track holding ``frame``).
-    margin_iod
-        See :func:`auto_mask`.
-    frame
-        Frame index of the annotation to read.
-    """
-    mesh = read_obj(reference_obj, load_texture=False)
-    landmarks = read_landmarks(landmarks_path, frame=frame)
-    try:
-        return auto_mask(mesh.vertices, mesh.faces, landmarks, margin_iod)
-    except MaskError as exc:
-        raise MaskError(f"{reference_obj}: {exc}") from exc
-
-
-def mask_from_obj(
-    path: str | Path, landmarks_path: str | Path, *, frame: int | None = None
-) -> RegistrationMask:
-    """A hand-made registration mask (or one this module wrote).
-
-    Parameters
-    ----------
-    path
-        The mask OBJ; its per-vertex uv is kept if it has one (else it is flattened).
-    landmarks_path
-        Its 28 landmarks, or the reference frame's annotation (they are snapped onto the
-        mask either way).
-    frame
-        Frame to read from a track-style landmark file; None for a one-frame table.
-
-    Raises
-    ------
-    CaptureFormatError
-        A file is missing or malformed, or the OBJ's uv is not one per vertex.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise CaptureFormatError(path, "the registration mask OBJ does not exist")
-    mesh = read_obj(path, load_texture=False)
-    uv = None
-    if mesh.face_texcoords is not None:
-        uv = mesh.vertex_uv()
-        if uv is None or np.isnan(uv).any():
-            raise CaptureFormatError(path, "the mask needs one uv per vertex (3dMD style)")
-    landmarks = read_landmarks(landmarks_path, frame=frame)
-    return _finish(mesh.vertices, mesh.faces, landmarks, None, uv)
-
-
-def write_mask(mask: RegistrationMask, obj_path: str | Path, landmarks_path: str | Path) -> None:
-    """Write the mask OBJ (one ``vt`` per ``v``) and its landmark table.
-
-    The reference-frame vertex of each mask vertex (-1 for a hand-made mask) goes to
-    :func:`source_path` beside the OBJ (used only to evaluate against ground truth).
-    """
-    obj_path = Path(obj_path)
-    obj_path.parent.mkdir(parents=True, exist_ok=True)
-    mesh = CaptureMesh(mask.vertices, mask.faces, texcoords=mask.uv, face_texcoords=mask.faces)
-    write_obj(mesh, obj_path)
-    write_landmarks(landmarks_path, mask.landmarks)
-    source = mask.source_vertices
-    np.save(source_path(obj_path), np.full(len(mask), -1) if source is None else source)
-
-
-def read_mask(obj_path: str | Path, landmarks_path: str | Path) -> RegistrationMask:
-    """Read a mask written by :func:`write_mask` (landmarks taken as stored)."""
-    obj_path = Path(obj_path)
-    mask = mask_from_obj(obj_path, landmarks_path)
-    stored = read_landmarks(landmarks_path)
-    source = source_path(obj_path)
-    vertices = np.load(source) if source.is_file() else None
-    if vertices is not None and (len(vertices) != len(mask) or (vertices < 0).any()):
-        vertices = None
-    return replace(mask, landmarks=stored, source_vertices=vertices)
-
-
-def source_path(obj_path: str | Path) -> Path:
-    """Where :func:`write_mask` puts each mask vertex's reference vertex: ``<stem>_source.npy``."""
-    obj_path = Path(obj_path)
-    return obj_path.with_name(f"{obj_path.stem}_source.npy")
-
-
-def coverage_path(obj_path: str | Path) -> Path:
-    """The valid-texel image saved beside a mask OBJ: ``<stem>_coverage.png``."""
-    obj_path = Path(obj_path)
-    return obj_path.with_name(f"{obj_path.stem}_coverage.png")
-
-
-def make_registration_mask(
-    clean_qc: str | Path,
-    annotation: str | Path,
-    obj_path: str | Path,
-    landmarks_path: str | Path,
-    *,
-    mask: str = "auto",
-    margin_iod: float,
-    texture_size: int,
-    truth: str | Path | None = None,
-) -> RegistrationMask:
-    """Build and write the registration mask of the workflow (rule ``registration_mask``).
-
-    Parameters
-    ----------
-    clean_qc
-        The cleaning ``qc.csv`` of the reference sequence (its folder holds the chunks).
-    annotation
-        The reference sequence's annotated frame (28 landmarks, one frame).
-    obj_path, landmarks_path
-        The mask OBJ and landmark table to write; the valid-texel image
-        (:func:`coverage_path`, side ``texture_size``) and the reference vertex of each
-        mask vertex (:func:`source_path`) go beside the OBJ.
-    mask
-        ``"auto"`` or the path of a hand-made mask OBJ (its landmarks: a
-        ``<stem>_landmarks.csv`` beside it if there is one, else the annotation snapped
-        onto it).
-    margin_iod
-        Margin of the automatic mask, share of the IOD.
-    texture_size
-        Side of the registered texture maps, texels.
-    truth
-        A landmark track (or a folder holding it as ``landmarks.csv``) to take the
-        annotated frame's landmarks from instead of ``annotation``: the synthetic truth,
-        when frames are registered with their true landmarks too.
-    """
-    from fourdface.preprocess import cleaned_frame_sources
-
-    frames, _, _ = read_landmark_track(annotation)
-    if len(frames) != 1:
-        raise CaptureFormatError(annotation, f"holds {len(frames)} annotated frames, not 1")
-    if truth is not None:
-        truth = Path(truth)
-        annotation = truth / "landmarks.csv" if truth.is_dir() else truth
-    if mask == "auto":
-        source = cleaned_frame_sources(clean_qc).loc[int(frames[0]), "path"]
-        result = mask_from_reference(source, annotation, margin_iod, frame=int(frames[0]))
-    else:
-        own = Path(mask).with_name(f"{Path(mask).stem}_landmarks.csv")
-        result = (
-            mask_from_obj(mask, own)
-            if own.is_file()
-            else mask_from_obj(mask, annotation, frame=int(frames[0]))
-        )
-    write_mask(result, obj_path, landmarks_path)
-    covered = mask_coverage(result.uv, result.faces, texture_size)
-    write_texture(
-        coverage_path(obj_path), np.repeat(covered[..., None], 3, axis=2).astype(np.uint8) * 255
-    )
-    return result

@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fourdface.errors import FourDFaceError
-from fourdface.render.scene import Camera, SceneRenderer
+from fourdface.render.scene import SceneRenderer
 
 log = logging.getLogger("fourdface.render.video")
 
@@ -150,92 +150,3 @@ def count_video_frames(path: str | Path) -> int:
     """Frames of a video file (decoded by ffmpeg)."""
     frames, _ = imageio_ffmpeg.count_frames_and_secs(str(path))
     return int(frames)
-
-
-def amplitude_videos(
-    model_path: str | Path,
-    bvectors_path: str | Path,
-    registered: Iterable[str | Path],
-    registered_video: str | Path,
-    level_videos: list[str | Path],
-    stills: str | Path,
-    *,
-    levels: list[float],
-    degree: int,
-    n_pcs: int,
-    fps: float,
-    size: tuple[int, int] = (512, 512),
-) -> dict[float, int]:
-    """Experiment 2's stimuli of one sequence (6.5.1, 7.5, Fig. 6.12).
-
-    The sequence's smile frames, rendered as registered, and its smile at every amplitude
-    level: the polynomial fit of its first ``n_pcs`` b-vector curves (no normalisation)
-    scaled with the start aligned, unprojected from the sequence's own AAM; all with one
-    fixed camera and light. The stills image shows the peak frame (PC 1's largest
-    deviation from the start, the same frame at every level) of each level side by side.
-
-    Parameters
-    ----------
-    model_path, bvectors_path
-        The sequence's AAM and b-vectors (rule ``aam_per_sequence``).
-    registered
-        The sequence's registered chunk folders.
-    registered_video, level_videos, stills
-        Outputs: one MP4, one MP4 per level (same order as ``levels``), one PNG.
-    levels, degree, n_pcs
-        Amplitude levels (%), polynomial degree, PCs fitted (config ``exp2``).
-    fps
-        Capture rate.
-    size
-        ``(width, height)`` of the videos, pixels.
-
-    Returns
-    -------
-    dict
-        ``level -> frames written``.
-    """
-    from fourdface.io.texture import write_texture
-    from fourdface.model.aam import AAM
-    from fourdface.model.bvectors import read_bvectors
-    from fourdface.model.manipulate import amplitude_levels
-    from fourdface.model.procrustes import similarity_to
-    from fourdface.register import registered_frame_paths
-    from fourdface.stages.model import RegisteredFrames
-    from fourdface.utm.render import dilate
-
-    if len(level_videos) != len(levels):
-        raise FourDFaceError(f"{len(levels)} amplitude levels but {len(level_videos)} videos")
-    model = AAM.load(model_path)
-    table = read_bvectors(bvectors_path)
-    if len(table) != 1:
-        raise FourDFaceError(f"{bvectors_path}: expected one sequence, got {len(table)}")
-    (frames, B), *_ = table.values()
-    synthesised = amplitude_levels(B, degree, n_pcs, list(levels))
-    meshes = {}
-    for level, b in synthesised.items():
-        vertices, maps = model.unproject(b)
-        meshes[level] = (vertices, np.stack([dilate(m, model.valid, 3) for m in maps]))
-    wanted = set(frames.tolist())
-    source = RegisteredFrames(
-        [(npz, png) for f, npz, png in registered_frame_paths(registered) if f in wanted]
-    )
-    shapes = np.concatenate(list(source.shapes()))
-    aligned = np.stack([similarity_to(s, model.reference).apply(s) for s in shapes])
-    everything = np.concatenate([aligned, *(v for v, _ in meshes.values())])
-    camera = Camera.fit(everything, size)
-    written = {}
-    with SceneRenderer(model.faces, model.uv, camera) as renderer:
-        textures = (t for block in source.textures() for t in block)
-        write_video(registered_video, render_frames(renderer, aligned, textures), fps)
-        curve = synthesised[levels[0]][:, 0]
-        peak = int(np.argmax(np.abs(curve - curve[0])))
-        still = []
-        for level, path in zip(levels, level_videos, strict=True):
-            vertices, maps = meshes[level]
-            written[level] = write_video(
-                path, render_frames(renderer, vertices, maps), fps, n_frames=len(vertices)
-            )
-            still.append(renderer.render(vertices[peak], maps[peak]))
-    write_texture(stills, np.concatenate(still, axis=1))
-    log.info("peak frame %d (of %d) at levels %s", peak, len(B), levels)
-    return written

@@ -1,8 +1,9 @@
-"""File-to-file entry points of the experiment rules (each rule script calls one).
+"""File-to-file entry points of ``workflow/rules/experiments.smk`` (thesis ch. 7; each rule
+script calls one).
 
-Every function reads its inputs from paths, calls the library, and writes tidy CSV (and
-PNG) outputs, so the workflow's scripts stay a few lines and each stage can be run and
-tested without Snakemake.
+Every function reads its inputs from paths, calls :mod:`fourdface.experiments` (which
+takes and returns tables), and writes tidy CSV (and PNG) outputs, so the workflow's
+scripts stay one call and each stage can be run and tested without Snakemake.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import pandas as pd
 
 from fourdface.experiments.classify import svm_params
 from fourdface.experiments.exp1 import experiment1
+from fourdface.experiments.exp2 import amplitude_measures, summarise_levels
 from fourdface.experiments.exp3 import (
     build_coupled_model,
     build_one_sided_model,
@@ -23,6 +25,7 @@ from fourdface.experiments.exp3 import (
 )
 from fourdface.experiments.exp4 import curve_figure_data, plot_curves, predicted_vs_original
 from fourdface.experiments.features import read_bvector_table
+from fourdface.experiments.params import Exp1Params, Exp2Params, Exp3Params, Exp4Params
 from fourdface.experiments.smiles import (
     INTERACTION_COLUMNS,
     interaction_smiles,
@@ -31,6 +34,7 @@ from fourdface.experiments.smiles import (
     smile_table,
     write_smile_table,
 )
+from fourdface.experiments.study import stimulus_design
 from fourdface.experiments.tables import table7_1
 from fourdface.io.manifest import read_manifest
 from fourdface.model.coupled import IMPUTATIONS
@@ -111,7 +115,7 @@ def run_experiment1(
     convo_smiles: PathLike,
     pairs: PathLike,
     bvectors: Mapping[str, Sequence[PathLike]],
-    grid: Mapping,
+    grid: Exp1Params,
     classification: PathLike,
     confusion: PathLike,
     *,
@@ -128,7 +132,7 @@ def run_experiment1(
         d: {Path(p).stem.removeprefix("bvectors_without_"): p for p in paths}
         for d, paths in bvectors.items()
     }
-    table, counts = experiment1(smiles, files, grid, selection=grid["selection"], n_jobs=n_jobs)
+    table, counts = experiment1(smiles, files, grid, selection=grid.selection, n_jobs=n_jobs)
     _write(table, classification)
     _write(counts, confusion)
     return table, counts
@@ -139,8 +143,8 @@ def run_experiment3(
     pairs: PathLike,
     bvectors_all: PathLike,
     exp1_confusion: PathLike,
-    exp3: Mapping,
-    exp1: Mapping,
+    exp3: Exp3Params,
+    grid: Exp1Params,
     output: PathLike,
 ) -> pd.DataFrame:
     """Write Table 7.15 (predicted FC/BC classification) beside Table 7.16 (7.7).
@@ -153,12 +157,12 @@ def run_experiment3(
         convo,
         interaction_table,
         read_bvector_table(bvectors_all),
-        degree=exp3["degree"],
-        n_pcs=exp3["n_pcs"],
+        degree=exp3.degree,
+        n_pcs=exp3.n_pcs,
         source=str(bvectors_all),
     )
-    order = [exp3["imputation"], *(i for i in IMPUTATIONS if i != exp3["imputation"])]
-    predicted = experiment3(model, svm_params(exp1), k=exp3["k"], imputations=order)
+    order = [exp3.imputation, *(i for i in IMPUTATIONS if i != exp3.imputation)]
+    predicted = experiment3(model, svm_params(grid), k=exp3.k, imputations=order)
     original = exp1_combined_confusion(pd.read_csv(exp1_confusion))
     table = pd.concat([predicted, original], ignore_index=True)
     _write(table, output)
@@ -171,8 +175,7 @@ def run_experiment4(
     pairs: PathLike,
     psych_bvectors: PathLike,
     convo_bvectors: PathLike,
-    exp4: Mapping,
-    imputation: str,
+    exp4: Exp4Params,
     similarity: PathLike,
     curves_csv: PathLike,
     curves_png: PathLike,
@@ -189,11 +192,11 @@ def run_experiment4(
     one_sided = build_one_sided_model(
         psych,
         psych_bv,
-        degree=exp4["psych_degree"],
-        n_pcs=exp4["n_pcs"],
+        degree=exp4.psych_degree,
+        n_pcs=exp4.n_pcs,
         source=str(psych_bvectors),
     )
-    k = exp4["k"]
+    k, imputation = exp4.k, exp4.imputation
     psych_table, _ = predicted_vs_original(
         one_sided, "psych", psych, k=k, imputation=imputation, dataset="psych"
     )
@@ -203,8 +206,8 @@ def run_experiment4(
         convo,
         interaction_table,
         convo_bv,
-        degree=exp4["convo_degree"],
-        n_pcs=exp4["n_pcs"],
+        degree=exp4.convo_degree,
+        n_pcs=exp4.n_pcs,
         source=str(convo_bvectors),
     )
     tables, curves = [psych_table], []
@@ -216,7 +219,7 @@ def run_experiment4(
     _write(out, similarity)
     data = pd.concat(curves, ignore_index=True)
     _write(data, curves_csv)
-    pcs = tuple(p for p in (1, 3) if p <= exp4["n_pcs"]) or (1,)
+    pcs = tuple(p for p in (1, 3) if p <= exp4.n_pcs) or (1,)
     plot_curves(data, curves_png, pcs=pcs)
     return out
 
@@ -227,7 +230,7 @@ def run_experiment2(
     pairs: PathLike,
     psych_bvectors: PathLike,
     convo_bvectors: PathLike,
-    exp2: Mapping,
+    exp2: Exp2Params,
     measures: PathLike,
     summary: PathLike,
 ) -> pd.DataFrame:
@@ -235,17 +238,15 @@ def run_experiment2(
 
     Psych: every validated smile; convo: the backchannel of every interaction (7.5).
     """
-    from fourdface.experiments.exp2 import amplitude_measures, summarise_levels
-
     convo, interaction_table = _convo_smiles(convo_smiles, pairs)
     backchannels = convo[convo["smile"].isin(interaction_table["bc_smile"])]
     parts = [
         amplitude_measures(
             table,
             read_bvector_table(path),
-            degree=exp2["degree"],
-            n_pcs=exp2["n_pcs"],
-            amplitudes=list(exp2["amplitudes"]),
+            degree=exp2.degree,
+            n_pcs=exp2.n_pcs,
+            amplitudes=list(exp2.amplitudes),
         )
         for table, path in (
             (read_smile_table(psych_smiles), psych_bvectors),
@@ -262,7 +263,7 @@ def run_study_design(
     psych_smiles: PathLike,
     convo_smiles: PathLike,
     pairs: PathLike,
-    exp2: Mapping,
+    exp2: Exp2Params,
     seed: int,
     output: PathLike,
 ) -> pd.DataFrame:
@@ -271,8 +272,6 @@ def run_study_design(
     Psych: the validated smiles over 4 groups, balanced by subject and smile type (D/ND);
     convo: the interactions (their backchannels) over 2 groups, balanced by subject.
     """
-    from fourdface.experiments.study import stimulus_design
-
     psych = read_smile_table(psych_smiles)
     psych_units = pd.DataFrame(
         {
@@ -289,7 +288,7 @@ def run_study_design(
             "smile_type": "BC",
         }
     )
-    levels = list(exp2["amplitudes"])
+    levels = list(exp2.amplitudes)
     design = pd.concat(
         [
             stimulus_design(psych_units, dataset="psych", n_groups=4, amplitudes=levels, seed=seed),
