@@ -130,6 +130,16 @@ def vertex_sharing(faces: npt.ArrayLike, n: int) -> sparse.csr_matrix:
     return incidence @ incidence.T
 
 
+def vertex_adjacency(edges: npt.ArrayLike, n: int, *, itself: bool = False) -> sparse.csr_matrix:
+    """``(n, n)`` symmetric 0/1 CSR matrix of the vertices joined by ``edges (E, 2)``
+    (distinct pairs); with ``itself``, each vertex is also its own neighbour."""
+    e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    loops = np.arange(n) if itself else np.zeros(0, dtype=np.int64)
+    rows = np.r_[e[:, 0], e[:, 1], loops]
+    cols = np.r_[e[:, 1], e[:, 0], loops]
+    return sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+
+
 def vertex_components(edges: npt.ArrayLike, n: int) -> IntArray:
     """``(n,)`` component label of each of ``n`` vertices joined by ``edges (E, 2)``."""
     e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)

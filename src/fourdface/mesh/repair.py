@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy import sparse
 
-from fourdface.mesh.geometry import MeshTopology, doubled_areas
+from fourdface.mesh.geometry import MeshTopology, doubled_areas, vertex_adjacency
 from fourdface.mesh.holes import (
     boundary_components,
     choose_new_face_uv,
@@ -222,7 +222,7 @@ class Repairer:
 
     def _independent(self, issues: list[list[int]], topology: MeshTopology) -> list[list[int]]:
         """A subset of issues (vertex lists) whose two-ring neighbourhoods are disjoint."""
-        ring = _ring_matrix(topology.edges, self.s.n_vertices)
+        ring = vertex_adjacency(topology.edges, self.s.n_vertices, itself=True)
         claimed = np.zeros(self.s.n_vertices, dtype=bool)
         chosen = []
         for issue in issues:
@@ -397,13 +397,6 @@ class Repairer:
         self.qc["faces_flipped"] += int(flip.sum())
         s.flip(flip)
         return bool(orientable.all())
-
-
-def _ring_matrix(edges: npt.NDArray[np.int64], n: int) -> sparse.csr_matrix:
-    """``(n, n)`` CSR vertex adjacency, each vertex also its own neighbour."""
-    rows = np.r_[edges[:, 0], edges[:, 1], np.arange(n)]
-    cols = np.r_[edges[:, 1], edges[:, 0], np.arange(n)]
-    return sparse.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
 
 
 def _shift_mask(

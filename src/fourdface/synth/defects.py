@@ -56,7 +56,7 @@ import numpy.typing as npt
 from scipy import sparse
 
 from fourdface.io.obj import CaptureMesh
-from fourdface.mesh.geometry import triangle_edges
+from fourdface.mesh.geometry import triangle_edges, vertex_adjacency
 
 
 @dataclass(frozen=True)
@@ -259,8 +259,7 @@ class _Editor:
         )
         edges, side = triangle_edges(self.faces)
         self.boundary_edges = edges[np.bincount(side.ravel(), minlength=len(edges)) == 1]
-        pairs = np.concatenate([edges, edges[:, ::-1]])
-        self.ring = sparse.csr_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), (n_w, n_w))
+        self.ring = vertex_adjacency(edges, n_w)
         self.depth = self._depth_from_boundary(3)
         self.weight = region_weight(self.st)
         self.chest = _chest_weight(self.st)
