@@ -40,6 +40,7 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
+from fourdface import layout
 from fourdface.config import RegisterSettings
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.landmarks import (
@@ -49,10 +50,9 @@ from fourdface.io.landmarks import (
     write_landmarks,
 )
 from fourdface.io.manifest import Sequence as ManifestSequence
-from fourdface.io.manifest import chunk_frames_range, frame_files, frame_name
+from fourdface.io.manifest import chunk_frames_range, frame_files
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.io.texture import read_texture, write_texture
-from fourdface.layout import cleaned_frame_sources
 from fourdface.register.dense import DenseFrame, DenseParams, DenseReference, dense_frame
 from fourdface.register.evaluate import canonical_of, frame_errors, summarise
 from fourdface.register.frames import (
@@ -142,9 +142,11 @@ def write_mask(mask: RegistrationMask, obj_path: str | Path, landmarks_path: str
     np.save(source_path(obj_path), np.full(len(mask), -1) if source is None else source)
 
 
-def read_mask(obj_path: str | Path, landmarks_path: str | Path) -> RegistrationMask:
-    """Read a mask written by :func:`write_mask` (landmarks taken as stored)."""
+def read_mask(obj_path: str | Path, landmarks_path: str | Path | None = None) -> RegistrationMask:
+    """Read a mask written by :func:`write_mask` (landmarks taken as stored; default
+    :func:`mask_landmarks_path`)."""
     obj_path = Path(obj_path)
+    landmarks_path = mask_landmarks_path(obj_path) if landmarks_path is None else landmarks_path
     mask = mask_from_obj(obj_path, landmarks_path)
     stored = read_landmarks(landmarks_path)
     source = source_path(obj_path)
@@ -152,6 +154,12 @@ def read_mask(obj_path: str | Path, landmarks_path: str | Path) -> RegistrationM
     if vertices is not None and (len(vertices) != len(mask) or (vertices < 0).any()):
         vertices = None
     return replace(mask, landmarks=stored, source_vertices=vertices)
+
+
+def mask_landmarks_path(obj_path: str | Path) -> Path:
+    """The mask's landmark table beside its OBJ: ``<stem>_landmarks.csv``."""
+    obj_path = Path(obj_path)
+    return obj_path.with_name(f"{obj_path.stem}_landmarks.csv")
 
 
 def source_path(obj_path: str | Path) -> Path:
@@ -207,12 +215,12 @@ def make_registration_mask(
         raise CaptureFormatError(annotation, f"holds {len(frames)} annotated frames, not 1")
     if truth is not None:
         truth = Path(truth)
-        annotation = truth / "landmarks.csv" if truth.is_dir() else truth
+        annotation = truth / layout.TRUTH_LANDMARKS_NAME if truth.is_dir() else truth
     if mask == "auto":
-        source = cleaned_frame_sources(clean_qc).loc[int(frames[0]), "path"]
+        source = layout.cleaned_frame_sources(clean_qc).loc[int(frames[0]), "path"]
         result = mask_from_reference(source, annotation, margin_iod, frame=int(frames[0]))
     else:
-        own = Path(mask).with_name(f"{Path(mask).stem}_landmarks.csv")
+        own = mask_landmarks_path(mask)
         result = (
             mask_from_obj(mask, own)
             if own.is_file()
@@ -256,7 +264,7 @@ def write_registered_frame(chunk_dir: str | Path, frame: int, registered: Regist
     """Write ``frame_NNNNN.npz`` (+ ``.png`` when textured) into ``chunk_dir``; returns the npz."""
     chunk_dir = Path(chunk_dir)
     chunk_dir.mkdir(parents=True, exist_ok=True)
-    npz = chunk_dir / f"{frame_name(frame)}.npz"
+    npz = layout.frame_file(chunk_dir, frame, ".npz")
     arrays: dict[str, np.ndarray] = {
         "vertices": registered.vertices.astype(np.float32),
         "face": registered.snapped.surface.face.astype(np.int32),
@@ -266,7 +274,7 @@ def write_registered_frame(chunk_dir: str | Path, frame: int, registered: Regist
         arrays["uv"] = registered.uv.astype(np.float32)
     np.savez_compressed(npz, **arrays)
     if registered.texture is not None:
-        write_texture(chunk_dir / f"{frame_name(frame)}.png", registered.texture)
+        write_texture(layout.frame_file(chunk_dir, frame, ".png"), registered.texture)
     return npz
 
 
@@ -295,7 +303,7 @@ def read_registered_frame(
         A file is missing or lacks ``vertices``.
     """
     chunk_dir = Path(chunk_dir)
-    npz = chunk_dir / f"{frame_name(frame)}.npz"
+    npz = layout.frame_file(chunk_dir, frame, ".npz")
     png = npz.with_suffix(".png")
     for path in (npz, png):
         if not path.is_file():
@@ -320,12 +328,12 @@ def registered_frame_paths(chunk_dirs: Iterable[str | Path]) -> list[tuple[int, 
     """
     out = []
     for folder in map(Path, chunk_dirs):
-        qc_path = folder / "qc.csv"
+        qc_path = layout.qc_file(folder)
         if not qc_path.is_file():
             raise CaptureFormatError(qc_path, "the registered chunk has no qc.csv")
         qc = pd.read_csv(qc_path, keep_default_na=False)
         for frame in qc.loc[qc["ok"].astype(str) == "True", "frame"].astype(int):
-            npz = folder / f"{frame_name(frame)}.npz"
+            npz = layout.frame_file(folder, frame, ".npz")
             png = npz.with_suffix(".png")
             for path in (npz, png):
                 if not path.is_file():
@@ -419,10 +427,10 @@ def register_chunk(
     out_dir.mkdir(parents=True, exist_ok=True)
     if method not in ("tps", "dense"):
         raise ValueError(f"register method must be 'tps' or 'dense', got {method!r}")
-    sources = cleaned_frame_sources(clean_qc)
+    sources = layout.cleaned_frame_sources(clean_qc)
     track = Path(track)
     track_frames, track_points, _ = read_landmark_track(
-        track / "landmarks.csv" if track.is_dir() else track
+        track / layout.TRUTH_LANDMARKS_NAME if track.is_dir() else track
     )
     landmark_of = {int(k): p for k, p in zip(track_frames, track_points, strict=True)}
     register_one = partial(_register_one, mask, sources, landmark_of)
@@ -447,7 +455,7 @@ def register_chunk(
         rows.append(row)
         log.info("frame %d: %s", k, "ok" if row["ok"] else "FAILED")
     table = pd.DataFrame(rows, columns=_QC_COLUMNS)
-    table.to_csv(out_dir / "qc.csv", index=False)
+    table.to_csv(layout.qc_file(out_dir), index=False)
     return table
 
 
@@ -627,11 +635,11 @@ def evaluate_sequence(
         One row per registered frame: ``frame, source_frame``, the errors, ``seconds``.
     """
     truth_dir = Path(truth_dir)
-    sources = cleaned_frame_sources(clean_qc)
-    true_frames, true_points, _ = read_landmark_track(truth_dir / "landmarks.csv")
+    sources = layout.cleaned_frame_sources(clean_qc)
+    true_frames, true_points, _ = read_landmark_track(truth_dir / layout.TRUTH_LANDMARKS_NAME)
     landmarks_of = dict(zip(true_frames.tolist(), true_points, strict=True))
     seconds = pd.concat(
-        [pd.read_csv(Path(d) / "qc.csv", keep_default_na=False) for d in chunk_dirs]
+        [pd.read_csv(layout.qc_file(d), keep_default_na=False) for d in chunk_dirs]
     ).set_index("frame")["seconds"]
     rows = []
     for k, npz, _ in registered_frame_paths(chunk_dirs):
@@ -647,7 +655,7 @@ def evaluate_sequence(
             cleaned.vertices,
             cleaned.faces,
             raw.vertices,
-            read_canonical(truth_dir / f"{frame_name(source)}.npz"),
+            read_canonical(layout.frame_file(truth_dir, source, ".npz")),
             landmarks_of[source],
         )
         rows.append({"frame": k, "source_frame": source, **errors.summary(), "seconds": seconds[k]})
@@ -680,17 +688,17 @@ def evaluate_dataset(
         column per sequence and over all frames (``sequence == "all"``).
     """
     mask_obj = Path(mask_obj)
-    mask = read_mask(mask_obj, mask_obj.with_name(f"{mask_obj.stem}_landmarks.csv"))
+    mask = read_mask(mask_obj)
     if mask.source_vertices is None:
         raise CaptureFormatError(mask_obj, "a hand-made mask has no ground-truth correspondence")
     ref_qc, ref_frame, ref_raw, ref_truth = reference
-    ref_source = cleaned_frame_sources(ref_qc).loc[ref_frame]
+    ref_source = layout.cleaned_frame_sources(ref_qc).loc[ref_frame]
     source = int(ref_source["source_frame"])
     st = mask_canonical(
         mask.source_vertices,
         ref_source["path"],
         ref_raw[source],
-        Path(ref_truth) / f"{frame_name(source)}.npz",
+        layout.frame_file(Path(ref_truth), source, ".npz"),
     )
     tables = []
     for name, chunk_dirs, clean_qc, raw, truth in sequences:
