@@ -44,7 +44,12 @@ from fourdface.io.landmarks import (
     check_landmark_array,
     inter_ocular_distance,
 )
-from fourdface.mesh.geometry import edge_length_graph, face_components, vertex_normals
+from fourdface.mesh.geometry import (
+    edge_length_graph,
+    face_components,
+    triangle_edges,
+    vertex_normals,
+)
 from fourdface.mesh.surface import closest_surface_points
 from fourdface.utm.flatten import parameterize
 
@@ -134,12 +139,10 @@ def _largest(faces: IntArray, n: int) -> IntArray:
 
 def _edge_counts(faces: IntArray, n: int) -> tuple[IntArray, IntArray]:
     """Per face: its number of boundary edges; per vertex: its number of boundary edges."""
-    edges = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]), axis=1)
-    key = edges[:, 0] * n + edges[:, 1]
-    _, inverse, counts = np.unique(key, return_inverse=True, return_counts=True)
-    boundary = counts[inverse] == 1
-    per_face = boundary.reshape(3, -1).sum(axis=0)
-    per_vertex = np.bincount(edges[boundary].ravel(), minlength=n)
+    edges, side = triangle_edges(faces)
+    count = np.bincount(side.ravel(), minlength=len(edges))
+    per_face = (count[side] == 1).sum(axis=1)
+    per_vertex = np.bincount(edges[count == 1].ravel(), minlength=n)
     return per_face, per_vertex
 
 

@@ -43,6 +43,7 @@ import numpy.typing as npt
 from scipy import sparse
 from scipy.sparse.linalg import splu
 
+from fourdface.mesh.geometry import face_cross
 from fourdface.utm.boundary import (
     FlattenError,
     FloatArray,
@@ -247,8 +248,7 @@ def _bad_vertices(uv: FloatArray, faces: IntArray, n: int) -> npt.NDArray[np.boo
 
 def mean_normal(vertices: FloatArray, faces: IntArray) -> FloatArray:
     """``(3,)`` unit area-weighted mean normal of the oriented faces."""
-    corners = vertices[faces]
-    total = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]).sum(axis=0)
+    total = face_cross(vertices, faces).sum(axis=0)
     return total / max(np.linalg.norm(total), 1e-300)
 
 
