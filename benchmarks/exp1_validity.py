@@ -33,6 +33,7 @@ from fourdface.config import load_config
 from fourdface.experiments.exp1 import experiment1
 from fourdface.experiments.params import Exp1Params
 from fourdface.experiments.smiles import read_smile_table
+from fourdface.model.bvectors import read_bvectors
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -83,7 +84,7 @@ def run_condition(
             stdout=log,
             stderr=subprocess.STDOUT,
         )
-    files = {s: clone / model / f"bvectors_without_{s}.csv" for s in subjects}
+    files = {s: read_bvectors(clone / model / f"bvectors_without_{s}.csv") for s in subjects}
     smiles = {"psych": read_smile_table(clone / model / "smiles.csv")}
     table, _ = experiment1(
         smiles,

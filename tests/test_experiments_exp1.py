@@ -9,7 +9,7 @@ import pytest
 from fourdface.experiments.exp1 import CLASSIFICATION_COLUMNS, CONFUSION_COLUMNS, experiment1
 from fourdface.experiments.params import Exp1Params
 from fourdface.experiments.smiles import SMILE_COLUMNS
-from fourdface.model.bvectors import write_bvectors
+from fourdface.model.bvectors import read_bvectors, write_bvectors
 
 GRID = Exp1Params(
     degrees=(3,), n_pcs=(2, 3), use_mu=(True,), use_frames=(False,), nu=(0.3, 0.5), gamma=(0.1,)
@@ -51,8 +51,8 @@ def _bvectors(smiles: pd.DataFrame, difference: float, seed: int) -> dict:
 def _files(tmp_path, smiles, difference: float) -> dict:
     paths = {}
     for i, s in enumerate(SUBJECTS):
-        paths[s] = write_bvectors(
-            tmp_path / f"bvectors_without_{s}.csv", _bvectors(smiles, difference, i)
+        paths[s] = read_bvectors(
+            write_bvectors(tmp_path / f"bvectors_without_{s}.csv", _bvectors(smiles, difference, i))
         )
     return {"psych": paths}
 

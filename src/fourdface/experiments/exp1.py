@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -34,7 +33,6 @@ from fourdface.experiments.features import (
     BVectors,
     Featuriser,
     feature_matrix,
-    read_bvector_table,
     smile_curves,
 )
 from fourdface.experiments.params import Exp1Params
@@ -219,21 +217,22 @@ def classify_dataset(
 
 def experiment1(
     smiles: Mapping[str, pd.DataFrame],
-    bvector_files: Mapping[str, Mapping[str, str | Path]],
+    bvectors: Mapping[str, Mapping[str, BVectors]],
     grid: Exp1Params,
     *,
     selection: str = "nested",
     featuriser: Featuriser | None = None,
     n_jobs: int = 1,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Experiment 1 on several data sets, from b-vector files.
+    """Experiment 1 on several data sets.
 
     Parameters
     ----------
     smiles
         Data set -> the smiles to classify.
-    bvector_files
-        Data set -> target subject -> its ``bvectors_without_<subject>.csv``.
+    bvectors
+        Data set -> target subject -> the b-vectors of the AAM built without it
+        (``bvectors_without_<subject>.csv``).
     grid, selection, featuriser, n_jobs
         As :func:`classify_dataset`.
 
@@ -244,11 +243,10 @@ def experiment1(
     """
     tables, confusions = [], []
     for dataset, table in smiles.items():
-        bvectors = {s: read_bvector_table(p) for s, p in bvector_files[dataset].items()}
         t, c = classify_dataset(
             dataset,
             table,
-            bvectors,
+            bvectors[dataset],
             grid,
             selection=selection,
             featuriser=featuriser,

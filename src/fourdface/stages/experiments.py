@@ -128,11 +128,11 @@ def run_experiment1(
     """
     convo, _ = _convo_smiles(convo_smiles, pairs)
     smiles = {"psych": read_smile_table(psych_smiles), "convo": convo}
-    files = {
-        d: {Path(p).stem.removeprefix("bvectors_without_"): p for p in paths}
+    tables = {
+        d: {Path(p).stem.removeprefix("bvectors_without_"): read_bvector_table(p) for p in paths}
         for d, paths in bvectors.items()
     }
-    table, counts = experiment1(smiles, files, grid, selection=grid.selection, n_jobs=n_jobs)
+    table, counts = experiment1(smiles, tables, grid, selection=grid.selection, n_jobs=n_jobs)
     _write(table, classification)
     _write(counts, confusion)
     return table, counts
