@@ -3,11 +3,11 @@
 from pathlib import Path
 
 from fourdface.io.manifest import frame_files, frame_name
-from fourdface.utm.figure import utm_figure
+from fourdface.stages.figures_ch4 import fig4_20_unified_texture_map
 from fourdface.workflow import log_to_rule_log
 
 log = log_to_rule_log(snakemake)
 raw = frame_files(snakemake.params.data_root, snakemake.params.sequence)[0]
 cleaned = Path(snakemake.input.chunk) / f"{frame_name(0)}.obj"
-table = utm_figure(raw, cleaned, snakemake.output.png, snakemake.output.csv)
+table = fig4_20_unified_texture_map(raw, cleaned, snakemake.output.png, snakemake.output.csv)
 log.info("raw and cleaned topology:\n%s", table.to_string(index=False))

@@ -155,6 +155,11 @@ def _natural_key(path: Path) -> list[Any]:
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", path.name)]
 
 
+def obj_files(folder: str | Path) -> list[Path]:
+    """The ``*.obj`` files of a folder in natural order (``frame_2`` before ``frame_10``)."""
+    return sorted((p for p in Path(folder).glob("*.obj") if p.is_file()), key=_natural_key)
+
+
 def frame_files(root: str | Path, sequence: Sequence) -> list[Path]:
     """The per-frame OBJ files of ``sequence`` in natural order, checked against the manifest.
 
@@ -167,7 +172,7 @@ def frame_files(root: str | Path, sequence: Sequence) -> list[Path]:
     folder = Path(root) / sequence.path
     if not folder.is_dir():
         raise CaptureFormatError(folder, f"frame folder of sequence {sequence.key} not found")
-    files = sorted(folder.glob("*.obj"), key=_natural_key)
+    files = obj_files(folder)
     if len(files) != sequence.n_frames:
         raise CaptureFormatError(
             folder,
@@ -318,12 +323,8 @@ def default_conversation_pattern(subjects: Iterable[str]) -> str:
     return rf"(?P<first>{one})(?P<second>{one})_(?P<session>\d+)"
 
 
-def _obj_count(folder: Path) -> int:
-    return sum(1 for p in folder.glob("*.obj") if p.is_file())
-
-
 def _stray_objs(folder: Path, why: str) -> None:
-    objs = sorted(p for p in folder.glob("*.obj") if p.is_file())
+    objs = obj_files(folder)
     if objs:
         raise CaptureFormatError(objs[0], f"{why}; cannot place its {len(objs)} OBJ file(s)")
 
@@ -356,7 +357,7 @@ def _psych_sequences(root: Path, subject_re: re.Pattern[str]) -> list[Sequence]:
     _stray_objs(folder, "OBJ files directly in psych/ (each sequence needs its own folder)")
     out = []
     for sub in sorted((p for p in folder.iterdir() if p.is_dir()), key=_natural_key):
-        n = _obj_count(sub)
+        n = len(obj_files(sub))
         if n == 0:
             raise CaptureFormatError(sub, "a psych folder without OBJ frames")
         if not _NAME.match(sub.name):
@@ -406,7 +407,7 @@ def _convo_sides(root: Path, conversation_re: re.Pattern[str]) -> list[tuple[int
                 raise CaptureFormatError(
                     side, f"a side folder of {conv.name} is {conv.name}_C1 or {conv.name}_C2"
                 )
-            n = _obj_count(side)
+            n = len(obj_files(side))
             if n == 0:
                 raise CaptureFormatError(side, "a conversation side without OBJ frames")
             s = parsed["side"]
