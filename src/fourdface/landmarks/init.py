@@ -28,7 +28,6 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-import igl
 import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import RBFInterpolator
@@ -37,7 +36,7 @@ from scipy.spatial import cKDTree
 from fourdface.errors import FourDFaceError
 from fourdface.io.landmarks import LANDMARK_NAMES, N_LANDMARKS, check_landmark_array
 from fourdface.mesh.geometry import boundary_edges
-from fourdface.mesh.surface import SurfacePoints, closest_surface_points
+from fourdface.mesh.surface import SurfacePoints, aabb_tree, closest_surface_points
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -225,8 +224,7 @@ class TargetSurface:
     def __init__(self, vertices: FloatArray, faces: npt.NDArray[np.int64]) -> None:
         self.vertices = np.ascontiguousarray(vertices, dtype=np.float64)
         self.faces = np.ascontiguousarray(faces, dtype=np.int64)
-        self.tree = igl.AABB()
-        self.tree.init(self.vertices, self.faces)
+        self.tree = aabb_tree(self.vertices, self.faces)
 
     def closest(self, points: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int64]]:
         """Closest surface points ``(n, 3)``, distances ``(n,)`` mm and faces ``(n,)``."""

@@ -75,6 +75,17 @@ def barycentric(points: npt.ArrayLike, triangles: npt.ArrayLike) -> FloatArray:
     return np.stack([1.0 - b1 - b2, b1, b2], axis=1)
 
 
+def aabb_tree(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> igl.AABB:
+    """libigl's AABB tree of a mesh, for repeated closest-point queries on it.
+
+    ``vertices (V, 3)`` and ``faces (F, 3)`` must be the C-contiguous float64 and int64
+    arrays the queries will pass.
+    """
+    tree = igl.AABB()
+    tree.init(vertices, faces)
+    return tree
+
+
 def closest_surface_points(
     points: npt.ArrayLike,
     vertices: npt.ArrayLike,

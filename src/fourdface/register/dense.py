@@ -46,6 +46,7 @@ from fourdface.io.obj import read_obj
 from fourdface.mesh.geometry import face_normals
 from fourdface.mesh.surface import (
     SurfacePoints,
+    aabb_tree,
     barycentric,
     cleaned_frame_maps,
     closest_surface_points,
@@ -191,9 +192,7 @@ class DenseFrame:
 
     @cached_property
     def tree(self) -> igl.AABB:
-        tree = igl.AABB()
-        tree.init(self.vertices, self.faces)
-        return tree
+        return aabb_tree(self.vertices, self.faces)
 
     def closest(self, points: npt.ArrayLike) -> tuple[SurfacePoints, FloatArray]:
         """Closest surface points of ``points (n, 3)`` and their distances (mm)."""

@@ -36,7 +36,12 @@ from scipy.sparse import csgraph
 
 from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.mesh.geometry import doubled_areas, face_normals, vertex_sharing
-from fourdface.mesh.surface import cleaned_frame_maps, closest_surface_points, scan_triangles
+from fourdface.mesh.surface import (
+    aabb_tree,
+    cleaned_frame_maps,
+    closest_surface_points,
+    scan_triangles,
+)
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -124,9 +129,7 @@ class TrackFrame:
 
     @cached_property
     def _aabb(self) -> igl.AABB:
-        tree = igl.AABB()
-        tree.init(self.vertices, self.faces)
-        return tree
+        return aabb_tree(self.vertices, self.faces)
 
     @cached_property
     def face_adjacency(self) -> sparse.csr_matrix:
