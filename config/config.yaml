@@ -195,7 +195,7 @@ exp2:
   # Amplitude levels, % of the original (7.5: 30/70/100/130/170, start aligned).
   amplitudes: [30, 70, 100, 130, 170]
   # Duration levels, % of the original length (6.5.1: 30 % / 70 % shorter and longer).
-  durations: [70, 130]
+  durations: [30, 70, 130, 170]
 
 exp3:
   # One AAM of all sequences, degree 7, 3 PCs, coupled FC + offset + BC, kNN k = 15,
