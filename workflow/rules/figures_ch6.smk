@@ -6,37 +6,26 @@
 # 2 and Fig. 6.5 do); those of conversations the AAM of every convo smile frame.
 
 
-def ch6_smile():
-    """The psych sequence of the chapter 6 figures of one smile."""
-    return MANIFEST.select("psych")[0]
-
-
-def ch6_smile_model(wildcards):
-    """The smile's own AAM and b-vectors (rule aam_per_sequence)."""
-    seq = ch6_smile()
-    folder = WORK / "model" / seq.dataset / "per_sequence"
-    return {
-        "model": folder / f"aam_{seq.sequence}.npz",
-        "bvectors": folder / f"bvectors_{seq.sequence}.csv",
-    }
-
-
-def ch6_unprojection_inputs(wildcards):
-    """The smile's own AAM, b-vectors and registered chunks."""
-    seq = ch6_smile()
-    return {
-        **ch6_smile_model(wildcards),
-        "registered": registered_sequence_chunks(seq.dataset, seq.sequence),
-    }
-
-
-def ch6_smile_bvectors(wildcards):
-    return {"bvectors": ch6_smile_model(wildcards)["bvectors"]}
+# The smile of the one-smile figures: the first psych sequence with its own AAM (rule
+# aam_per_sequence), as Fig. 6.5 (fig6_5_inputs) and experiment 2 use; none without psych.
+CH6_SMILE = next(iter(MANIFEST.select("psych")), None)
+CH6_FOLDER = WORK / "model" / "psych" / "per_sequence"
+CH6_MODEL = {"model": CH6_FOLDER / f"aam_{CH6_SMILE.sequence}.npz"} if CH6_SMILE else {}
+CH6_BVECTORS = (
+    {"bvectors": CH6_FOLDER / f"bvectors_{CH6_SMILE.sequence}.csv"} if CH6_SMILE else {}
+)
+CH6_REGISTERED = (
+    {"registered": registered_sequence_chunks("psych", CH6_SMILE.sequence)}
+    if CH6_SMILE
+    else {}
+)
 
 
 rule fig6_1_unprojection:
     input:
-        unpack(ch6_unprojection_inputs),
+        **CH6_MODEL,
+        **CH6_BVECTORS,
+        **CH6_REGISTERED,
     output:
         png=report(
             RESULTS / "figures" / "fig6_1_unprojection.png",
@@ -61,7 +50,7 @@ rule fig6_1_unprojection:
 
 rule fig6_2_mode:
     input:
-        model=lambda wc: ch6_smile_model(wc)["model"],
+        **CH6_MODEL,
     output:
         png=report(
             RESULTS / "figures" / "fig6_2_mode1.png",
@@ -111,7 +100,7 @@ rule fig6_3_mean:
 
 rule fig6_4_bvectors:
     input:
-        unpack(ch6_smile_bvectors),
+        **CH6_BVECTORS,
     output:
         png=report(
             RESULTS / "figures" / "fig6_4_smile_bvectors.png",
@@ -136,7 +125,7 @@ rule fig6_4_bvectors:
 
 rule fig6_6_modified_fit:
     input:
-        unpack(ch6_smile_bvectors),
+        **CH6_BVECTORS,
     output:
         png=report(
             RESULTS / "figures" / "fig6_6_modified_fit.png",
@@ -164,7 +153,7 @@ rule fig6_6_modified_fit:
 
 rule fig6_7_bspline:
     input:
-        unpack(ch6_smile_bvectors),
+        **CH6_BVECTORS,
     output:
         png=report(
             RESULTS / "figures" / "fig6_7_bspline_fit.png",
@@ -218,7 +207,7 @@ rule fig6_8_interactions:
 
 rule fig6_10_durations:
     input:
-        unpack(ch6_smile_bvectors),
+        **CH6_BVECTORS,
     output:
         png=report(
             RESULTS / "figures" / "fig6_10_duration_levels.png",
@@ -246,7 +235,7 @@ rule fig6_10_durations:
 
 rule fig6_11_amplitudes:
     input:
-        unpack(ch6_smile_bvectors),
+        **CH6_BVECTORS,
     output:
         png=report(
             RESULTS / "figures" / "fig6_11_amplitude_levels.png",
@@ -274,7 +263,8 @@ rule fig6_11_amplitudes:
 
 rule fig6_12_peak_frames:
     input:
-        unpack(ch6_smile_model),
+        **CH6_MODEL,
+        **CH6_BVECTORS,
     output:
         png=report(
             RESULTS / "figures" / "fig6_12_peak_frames.png",
