@@ -136,7 +136,7 @@ def test_predicted_bc_curves_resemble_the_originals(model, tmp_path) -> None:
         len(data)
         == 3 * (smiles.loc[smiles["smile"] == m.pairs["bc_smile"][0]].eval("stop - start").iloc[0])
     )
-    plot_curves(data, tmp_path / "curves.png")
+    plot_curves(data).savefig(tmp_path / "curves.png", dpi=100)
     assert (tmp_path / "curves.png").stat().st_size > 1000
 
 

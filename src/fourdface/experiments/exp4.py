@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 
 from fourdface.experiments.exp3 import CoupledModel
 from fourdface.experiments.features import BVectors, smile_curves
@@ -153,18 +154,13 @@ def curve_figure_data(
     return pd.DataFrame(out, columns=list(CURVE_COLUMNS))
 
 
-def plot_curves(data: pd.DataFrame, path, pcs: tuple[int, ...] = (1, 3)) -> None:
-    """Figures 7.11-7.14 as one PNG: per smile (rows) and PC (columns), the b-vectors,
-    the original curve and the predicted curve against the frame."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+def plot_curves(data: pd.DataFrame, pcs: tuple[int, ...] = (1, 3)) -> Figure:
+    """Figures 7.11-7.14 as one figure: per smile (rows) and PC (columns), the b-vectors,
+    the original curve and the predicted curve against the frame (``data``: rows of
+    :func:`curve_figure_data`)."""
     smiles = list(dict.fromkeys(data["smile"]))
-    fig, axes = plt.subplots(
-        len(smiles), len(pcs), figsize=(5 * len(pcs), 3.2 * len(smiles)), squeeze=False
-    )
+    fig = Figure(figsize=(5 * len(pcs), 3.2 * len(smiles)))
+    axes = fig.subplots(len(smiles), len(pcs), squeeze=False)
     for r, smile in enumerate(smiles):
         for c, pc in enumerate(pcs):
             ax = axes[r, c]
@@ -178,5 +174,4 @@ def plot_curves(data: pd.DataFrame, path, pcs: tuple[int, ...] = (1, 3)) -> None
             ax.set_ylabel("b-vector value")
     axes[0, 0].legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    return fig

@@ -220,7 +220,7 @@ def run_experiment4(
     data = pd.concat(curves, ignore_index=True)
     _write(data, curves_csv)
     pcs = tuple(p for p in (1, 3) if p <= exp4.n_pcs) or (1,)
-    plot_curves(data, curves_png, pcs=pcs)
+    plot_curves(data, pcs=pcs).savefig(curves_png, dpi=100)
     return out
 
 
