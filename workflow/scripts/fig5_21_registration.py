@@ -1,13 +1,12 @@
-"""Rule fig5_21_registration: cleaned and registered frames of every subject (Figs 5.18, 5.21)."""
+"""Rule fig5_21_registration: each subject's UTM and registered texture map (Fig. 5.21)."""
 
-from fourdface.register.figures import registration_figure
+from fourdface.stages.figures_ch5 import fig5_21_registered_frames
 from fourdface.workflow import log_to_rule_log
 
 log = log_to_rule_log(snakemake)
-table = registration_figure(
+table = fig5_21_registered_frames(
     snakemake.input.registered,
     snakemake.input.clean_qc,
-    snakemake.input.landmarks,
     snakemake.input.mask,
     snakemake.output.png,
     snakemake.output.csv,
