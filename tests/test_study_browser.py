@@ -11,6 +11,7 @@ why, where npm, Chromium, chromedriver or selenium is absent.
 
 from __future__ import annotations
 
+import io
 import json
 import re
 import shutil
@@ -94,7 +95,6 @@ def browser(tmp_path_factory):
     webdriver, chromium, driver = _browser_or_skip()
     from selenium.webdriver.chrome.service import Service
 
-    downloads = tmp_path_factory.mktemp("downloads")
     options = webdriver.ChromeOptions()
     options.binary_location = chromium
     for flag in (
@@ -110,15 +110,8 @@ def browser(tmp_path_factory):
         "--window-size=1100,900",
     ):
         options.add_argument(flag)
-    options.add_experimental_option(
-        "prefs",
-        {"download.default_directory": str(downloads), "download.prompt_for_download": False},
-    )
+    options.add_experimental_option("prefs", {"download.prompt_for_download": False})
     chrome = webdriver.Chrome(service=Service(executable_path=driver), options=options)
-    chrome.execute_cdp_cmd(
-        "Browser.setDownloadBehavior", {"behavior": "allow", "downloadPath": str(downloads)}
-    )
-    chrome.downloads = downloads
     try:
         yield chrome
     finally:
@@ -164,9 +157,13 @@ def _definition(folder: Path) -> dict:
     return json.loads(text[text.index("{") : text.rindex("}") + 1])
 
 
-def simulate_participants(browser, folder: Path, groups: dict[str, int]) -> Path:
+def simulate_participants(browser, folder: Path, groups: dict[str, int], downloads: Path) -> Path:
     """Run the study at ``folder`` in jsPsych's data-only simulation for each
-    ``participant -> group``; the folder their downloaded CSVs landed in."""
+    ``participant -> group``; the folder their downloaded CSVs land in, ``downloads``."""
+    downloads.mkdir(parents=True, exist_ok=True)
+    browser.execute_cdp_cmd(
+        "Browser.setDownloadBehavior", {"behavior": "allow", "downloadPath": str(downloads)}
+    )
     with Served(folder) as served:
         for participant, group in groups.items():
             browser.get(f"{served.url}?group={group}&participant={participant}&simulate=data-only")
@@ -174,8 +171,8 @@ def simulate_participants(browser, folder: Path, groups: dict[str, int]) -> Path
                 lambda: browser.execute_script("return window.fourdfaceDone === true"), 120, "end"
             )
             name = f"fourdface_{_definition(folder)['dataset']}_group{group}_{participant}.csv"
-            _wait(lambda n=name: (browser.downloads / n).is_file(), 30, f"download {name}")
-    return browser.downloads
+            _wait(lambda n=name: (downloads / n).is_file(), 30, f"download {name}")
+    return downloads
 
 
 def check_study_files(folder: Path) -> dict:
@@ -217,8 +214,9 @@ def check_downloads(downloads: Path, design: pd.DataFrame, groups: dict[str, int
     return pd.concat(frames)
 
 
-def analyse(downloads: Path, out: Path) -> None:
-    """``fourdface ratings`` on the folder of downloads writes the tables."""
+def analyse(downloads: Path, out: Path, participants: dict[str, int]) -> None:
+    """``fourdface ratings`` on the folder of downloads writes the tables of each data set,
+    with all of its ``participants``."""
     run = subprocess.run(
         [sys.executable, "-m", "fourdface.cli", "ratings", str(downloads), "-o", str(out)],
         capture_output=True,
@@ -226,11 +224,13 @@ def analyse(downloads: Path, out: Path) -> None:
         timeout=300,
     )
     assert run.returncode == 0, run.stdout + run.stderr
-    levels = pd.read_csv(out / "table7_9_psych_expression.csv")
-    assert levels["level"].astype(str).tolist()[:5] == ["30", "70", "100", "130", "170"]
-    assert (levels["n_participants"].iloc[:5] == 2).all()
-    similarity = pd.read_csv(out / "table7_17_psych_similarity.csv")
-    assert set(similarity["group"].astype(str)) >= {"1", "3", "all"}
+    numbers = {"psych": ("7_9", "7_17"), "convo": ("7_13", "7_18")}
+    for dataset, n in participants.items():
+        levels = pd.read_csv(out / f"table{numbers[dataset][0]}_{dataset}_expression.csv")
+        assert levels["level"].astype(str).tolist()[:5] == ["30", "70", "100", "130", "170"]
+        assert (levels["n_participants"].iloc[:5] == n).all()
+        similarity = pd.read_csv(out / f"table{numbers[dataset][1]}_{dataset}_similarity.csv")
+        assert similarity.set_index("group").loc["all", "n_participants"] == n
 
 
 def test_study_runs_in_chromium(study, browser, tmp_path) -> None:
@@ -238,9 +238,63 @@ def test_study_runs_in_chromium(study, browser, tmp_path) -> None:
     definition = check_study_files(folder)
     assert definition["rotation"] == [1, 2, 3, 4]
     groups = {"sim1": 1, "sim2": 3}
-    downloads = simulate_participants(browser, folder, groups)
+    downloads = simulate_participants(browser, folder, groups, tmp_path / "downloads")
     check_downloads(downloads, design, groups)
-    analyse(downloads, tmp_path / "tables")
+    analyse(downloads, tmp_path / "tables", {"psych": 2})
+
+
+FAKE_JATOS = """
+// A stand-in for the jatos.js JATOS serves: records what the study calls.
+const blank = '{"batch": {}, "appended": [], "ended": 0}';
+window.fake = JSON.parse(localStorage.getItem("fake") || blank);
+function keep() { localStorage.setItem("fake", JSON.stringify(window.fake)); }
+window.jatos = {
+  workerId: 1000 + window.fake.ended,
+  onLoad: (callback) => setTimeout(callback, 0),
+  batchSession: {
+    get: (key) => window.fake.batch[key],
+    set: (key, value) => { window.fake.batch[key] = value; keep(); return Promise.resolve(); },
+  },
+  appendResultData: (text) => {
+    window.fake.appended.push(text);
+    keep();
+    return Promise.resolve();
+  },
+  endStudy: () => {
+    window.fake.ended += 1;
+    keep();
+    window.fakeEnded = true;
+    return Promise.resolve();
+  },
+};
+"""
+
+
+def test_study_under_jatos_rotates_groups_and_submits(study, browser, tmp_path) -> None:
+    """Under JATOS (a ``/publix/`` URL with its jatos.js): no ``?group``, so the groups
+    rotate through the batch session in the thesis's order; every trial's rows are
+    appended to the result data; the study ends through JATOS, with no download."""
+    folder, design = study
+    served_root = tmp_path / "jatos"
+    shutil.copytree(folder, served_root / "publix" / "study")
+    (served_root / "publix" / "study" / "jatos.js").write_text(FAKE_JATOS)
+    with Served(served_root) as served:
+        for _ in range(2):
+            browser.get(f"{served.url}publix/study/index.html?simulate=data-only")
+            _wait(lambda: browser.execute_script("return window.fakeEnded === true"), 120, "end")
+        fake = browser.execute_script("return window.fake")
+        browser.execute_script("localStorage.removeItem('fake')")
+    assert fake["ended"] == 2 and fake["batch"]["fourdface_next_group"] == 2
+    lines = "".join(fake["appended"]).splitlines()
+    header = ",".join(STUDY_COLUMNS)
+    assert lines.count(header) == 2  # one header per participant, then their rows
+    table = pd.read_csv(io.StringIO("\n".join(lines)))
+    table = table[table["participant"] != "participant"]
+    assert table.groupby("participant")["group"].first().astype(int).tolist() == [1, 2]
+    for group, part in table.groupby("group"):
+        rows = design[design["group"] == int(group)]
+        e2, e4 = (rows["experiment"] == 2).sum(), (rows["experiment"] == 4).sum()
+        assert len(part) == 2 * e2 + e4 // 2  # two ratings per exp-2 trial, one per exp-4
 
 
 def test_trial_page_driven_by_hand(study, browser) -> None:
@@ -309,3 +363,22 @@ def test_trial_page_driven_by_hand(study, browser) -> None:
             20,
             "the second trial",
         )
+
+
+@pytest.mark.slow
+def test_tiny_study_through_the_workflow(tiny_run, browser, tmp_path) -> None:
+    """The `tiny` preset's studies built by the workflow's rules (their stimulus videos
+    rendered), run for two participants of each, and analysed together."""
+    from tiny_run import snakemake
+
+    _npm_or_skip()
+    targets = ["results/study/psych/index.html", "results/study/convo/index.html"]
+    snakemake(tiny_run, targets, "--cores", "2")
+    design = pd.read_csv(tiny_run / "results/stimuli/study_design.csv", dtype={"level": str})
+    downloads = tmp_path / "downloads"
+    for dataset, groups in (("psych", {"p1": 1, "p2": 4}), ("convo", {"c1": 1, "c2": 2})):
+        folder = tiny_run / "results" / "study" / dataset
+        check_study_files(folder)
+        simulate_participants(browser, folder, groups, downloads)
+        check_downloads(downloads, design, groups)
+    analyse(downloads, tmp_path / "tables", {"psych": 2, "convo": 2})

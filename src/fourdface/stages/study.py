@@ -88,6 +88,11 @@ GLOBALS = {
 }
 """The plugins the experiment uses and the global name each browser bundle defines."""
 OPT_OUT = "Prefer not to say"
+STIMULUS_PANEL_PX = 256
+"""Side of each face in the composite stimuli, pixels (two side by side: the 512-pixel
+width of experiment 2's psych videos)."""
+EXAMPLE_AMPLITUDE = 250.0
+"""Amplitude of the unrealistic example, % (beyond the rated 170 %)."""
 LAYOUTS = {
     ("psych", 2): "single",
     ("psych", 4): "original_predicted",
@@ -176,7 +181,7 @@ def interaction_videos(
     degree: int,
     n_pcs: int,
     fps: float,
-    panel: int,
+    panel: int = STIMULUS_PANEL_PX,
 ) -> pd.DataFrame:
     """Experiment 2's convo stimuli (7.5): per interaction and amplitude level, the
     frontchannel (original fit) beside the modified backchannel, offset kept.
@@ -241,7 +246,7 @@ def predicted_videos(
     exp4: Mapping,
     imputation: str,
     fps: float,
-    panel: int,
+    panel: int = STIMULUS_PANEL_PX,
     interactions_csv: PathLike | None = None,
 ) -> pd.DataFrame:
     """Experiment 4's stimuli (7.8): the original beside the predicted sequence.
@@ -335,11 +340,11 @@ def example_videos(
     realistic: PathLike,
     unrealistic: PathLike,
     *,
-    amplitude: float,
     degree: int,
     n_pcs: int,
     fps: float,
-    panel: int,
+    amplitude: float = EXAMPLE_AMPLITUDE,
+    panel: int = STIMULUS_PANEL_PX,
     interactions_csv: PathLike | None = None,
 ) -> None:
     """The examples shown before the task (7.5): the data set's first smile (convo: its
@@ -378,9 +383,8 @@ def example_videos(
     if interactions_csv is None:
         raise FourDFaceError("convo's examples need the interaction table")
     pair = read_interactions(interactions_csv).iloc[0]
-    by_id = smiles.set_index("smile")
     (fc_real, _), (bc_real, bc_extreme) = (
-        both(by_id.loc[name].rename(name).to_frame().T.reset_index(names="smile").iloc[0])
+        both(smiles[smiles["smile"] == name].iloc[0])
         for name in (pair["fc_smile"], pair["bc_smile"])
     )
     offset = int(pair["offset"])

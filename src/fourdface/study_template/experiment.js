@@ -27,6 +27,7 @@
   let underJatos = false;
   let consented = false;
   let headerSent = false;
+  let appended = Promise.resolve(); // JATOS appends, in order
   const person = { participant: "", group: "", gender: "", age_range: "", nationality: "" };
 
   function loadJatos() {
@@ -150,7 +151,7 @@
         if (underJatos) {
           const text = csvLines(ratingRows(data), !headerSent);
           headerSent = true;
-          window.jatos.appendResultData(text);
+          appended = appended.then(() => window.jatos.appendResultData(text));
         }
       },
     };
@@ -248,6 +249,7 @@
     window.fourdfaceCSV = csv;
     const name = `fourdface_${STUDY.dataset}_group${person.group}_${person.participant}.csv`;
     if (underJatos) {
+      await appended;
       await window.jatos.endStudy(true, `${rows.length} ratings`);
       return;
     }
