@@ -1,33 +1,20 @@
 # Thesis figures of chapter 4 drawn from the workflow's outputs (issue #24); each
 # results/figures/figC_N_<slug>.png has its data as CSV beside it and a report caption.
-# Every rule runs workflow/scripts/fig4_figure.py, which calls the function of
-# fourdface.stages.figures_ch4 that params.figure names, on the first sequence's raw
+# Every rule runs workflow/scripts/fig4_figure.py, which calls the entry point of
+# fourdface.stages.figures_ch4 that params.figure names on the first sequence's raw
 # frames, its first chunk of cleaned frames and its cleaning QC. Fig. 4.20 has its rule in
 # figures.smk.
 
 
-def ch4_sequence():
-    return MANIFEST.sequences[0]
-
-
-def ch4_raw_inputs(wildcards):
-    """The first sequence's raw frame folder."""
-    return {"raw": DATA / ch4_sequence().path}
-
-
-def ch4_cleaned_inputs(wildcards):
-    """The first sequence's first chunk of cleaned frames and its cleaning QC."""
-    seq = ch4_sequence()
-    return {
-        "chunk": work(layout.CLEAN_CHUNK, **of(seq), chunk="0000"),
-        "qc": work(layout.CLEAN_QC, **of(seq)),
-    }
-
-
-def ch4_frame_inputs(wildcards):
-    """The first sequence's raw frames, first chunk of cleaned frames and QC."""
-    return {**ch4_raw_inputs(wildcards), **ch4_cleaned_inputs(wildcards)}
-
+CH4_SEQUENCE = MANIFEST.sequences[0]
+CH4_RAW = {"raw": DATA / CH4_SEQUENCE.path}
+CH4_CLEANED = {
+    "chunk": work(layout.CLEAN_CHUNK, **of(CH4_SEQUENCE), chunk="0000"),
+    "qc": work(layout.CLEAN_QC, **of(CH4_SEQUENCE)),
+}
+CH4_FRAME = {**CH4_RAW, **CH4_CLEANED}
+"""The inputs of the figures: the first sequence's raw frame folder, its first chunk of
+cleaned frames and its cleaning QC."""
 
 FIGURES_CH4 = [
     RESULTS / "figures" / "fig4_2_texture_seams.png",
@@ -46,7 +33,7 @@ FIGURES_CH4 = [
 
 rule fig4_2_texture_seams:
     input:
-        unpack(ch4_frame_inputs),
+        **CH4_FRAME,
     output:
         png=report(
             RESULTS / "figures" / "fig4_2_texture_seams.png",
@@ -72,7 +59,7 @@ rule fig4_2_texture_seams:
 
 rule fig4_5_atlas_layouts:
     input:
-        unpack(ch4_raw_inputs),
+        **CH4_RAW,
     output:
         png=report(
             RESULTS / "figures" / "fig4_5_atlas_layouts.png",
@@ -98,7 +85,7 @@ rule fig4_5_atlas_layouts:
 
 rule fig4_6_duplicate_vertices:
     input:
-        unpack(ch4_frame_inputs),
+        **CH4_FRAME,
     output:
         png=report(
             RESULTS / "figures" / "fig4_6_duplicate_vertices.png",
@@ -124,7 +111,7 @@ rule fig4_6_duplicate_vertices:
 
 rule fig4_7_atlas_and_utm:
     input:
-        unpack(ch4_frame_inputs),
+        **CH4_FRAME,
     output:
         png=report(
             RESULTS / "figures" / "fig4_7_atlas_and_utm.png",
@@ -150,7 +137,7 @@ rule fig4_7_atlas_and_utm:
 
 rule fig4_10_non_manifold_edge:
     input:
-        unpack(ch4_frame_inputs),
+        **CH4_FRAME,
     output:
         png=report(
             RESULTS / "figures" / "fig4_10_non_manifold_edge.png",
@@ -176,7 +163,7 @@ rule fig4_10_non_manifold_edge:
 
 rule fig4_11_non_manifold_vertex:
     input:
-        unpack(ch4_frame_inputs),
+        **CH4_FRAME,
     output:
         png=report(
             RESULTS / "figures" / "fig4_11_non_manifold_vertex.png",
@@ -202,7 +189,7 @@ rule fig4_11_non_manifold_vertex:
 
 rule fig4_14_regular_holes:
     input:
-        unpack(ch4_frame_inputs),
+        **CH4_FRAME,
     output:
         png=report(
             RESULTS / "figures" / "fig4_14_regular_holes.png",
@@ -228,7 +215,7 @@ rule fig4_14_regular_holes:
 
 rule fig4_15_holes_with_faces:
     input:
-        unpack(ch4_frame_inputs),
+        **CH4_FRAME,
     output:
         png=report(
             RESULTS / "figures" / "fig4_15_holes_with_faces.png",
@@ -254,7 +241,7 @@ rule fig4_15_holes_with_faces:
 
 rule fig4_16_pinched_holes:
     input:
-        unpack(ch4_frame_inputs),
+        **CH4_FRAME,
     output:
         png=report(
             RESULTS / "figures" / "fig4_16_pinched_holes.png",
@@ -280,7 +267,7 @@ rule fig4_16_pinched_holes:
 
 rule fig4_19_scaled_uv:
     input:
-        unpack(ch4_frame_inputs),
+        **CH4_FRAME,
     output:
         png=report(
             RESULTS / "figures" / "fig4_19_scaled_uv.png",
@@ -307,7 +294,7 @@ rule fig4_19_scaled_uv:
 
 rule fig4_25_flattening_failure:
     input:
-        unpack(ch4_cleaned_inputs),
+        **CH4_CLEANED,
     output:
         png=report(
             RESULTS / "figures" / "fig4_25_flattening_failure.png",

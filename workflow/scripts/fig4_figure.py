@@ -1,5 +1,5 @@
 """Rules fig4_* of figures_ch4.smk: the thesis figure that ``params.figure`` names, drawn
-by that function of :mod:`fourdface.stages.figures_ch4` from the rule's named inputs,
+by its entry point in :mod:`fourdface.stages.figures_ch4` from the rule's named inputs,
 params and outputs (those the function takes)."""
 
 import inspect
@@ -8,7 +8,7 @@ from fourdface.stages import figures_ch4
 from fourdface.workflow import log_to_rule_log
 
 log = log_to_rule_log(snakemake)
-draw = getattr(figures_ch4, snakemake.params.figure)
+draw = figures_ch4.entry_point(snakemake.params.figure)
 named = {
     **dict(snakemake.input.items()),
     **dict(snakemake.params.items()),

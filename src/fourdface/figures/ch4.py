@@ -26,11 +26,10 @@ from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 from matplotlib.patches import Polygon, Rectangle
 from scipy import ndimage
-from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from fourdface.io.obj import CaptureMesh
-from fourdface.mesh.geometry import MeshTopology
+from fourdface.mesh.geometry import MeshTopology, vertex_components, vertex_sharing
 from fourdface.mesh.holes import uv_perimeter
 from fourdface.mesh.structures import weld_positions
 from fourdface.mesh.topology import duplicate_faces, repeated_index
@@ -454,23 +453,18 @@ def _median_edge(positions: FloatArray, faces: IntArray) -> float:
     return float(np.median(np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2)))
 
 
-def _boundary_reach(positions: FloatArray, faces: IntArray, vertex: int) -> float:
-    """How far the boundary loops through ``vertex`` reach from it, mm (each loop cut at
-    the vertex and followed to its farthest point)."""
-    topology = MeshTopology(faces, len(positions))
-    edges = topology.edges[topology.edge_face_count == 1]
-    edges = edges[(edges != vertex).all(axis=1)]
+def _boundary_reach(
+    positions: FloatArray, faces: IntArray, boundary_edges: IntArray, vertex: int
+) -> float:
+    """How far the boundary loops through ``vertex`` reach from it, mm: the loops of
+    ``boundary_edges (b, 2)`` cut at the vertex, each followed to its farthest point."""
+    edges = boundary_edges[(boundary_edges != vertex).all(axis=1)]
     if len(edges) == 0:
         return 0.0
-    labels = np.full(len(positions), -1)
-    _, labels_of = np.unique(edges, return_inverse=True)
-    vertices = np.unique(edges)
-    index = labels_of.reshape(-1, 2)
-    graph = coo_matrix((np.ones(len(index)), (index[:, 0], index[:, 1])), (len(vertices),) * 2)
-    labels[vertices] = connected_components(graph, directed=False)[1]
+    labels = vertex_components(edges, len(positions))
     ring = np.unique(faces[(faces == vertex).any(axis=1)])
-    touching = np.unique(labels[ring[labels[ring] >= 0]])
-    on = np.isin(labels, touching)
+    ring = ring[np.isin(ring, edges)]
+    on = np.isin(labels, labels[ring]) & np.isin(np.arange(len(positions)), edges)
     return float(np.max(np.linalg.norm(positions[on] - positions[vertex], axis=1), initial=0.0))
 
 
@@ -504,6 +498,7 @@ def find_repair_cases(
     all_faces = welded.faces
     edge = _median_edge(positions, faces)
     topology = MeshTopology(faces, len(positions))
+    boundary_edges = topology.edges[topology.edge_face_count == 1]
     cases = []
 
     def region_faces(vertices: IntArray) -> IntArray:
@@ -522,22 +517,18 @@ def find_repair_cases(
         if island:
             chosen = faces[component == component[island[0][0]]]
             kind, defect = "hole_with_faces", faces_index(all_faces, chosen)
-        elif _boundary_reach(positions, faces, int(v)) > 1.6 * edge:
+        elif _boundary_reach(positions, faces, boundary_edges, int(v)) > 1.6 * edge:
             kind, defect = "pinched_hole", region_faces(np.array([v]))
         else:
             kind, defect = "non_manifold_vertex", region_faces(np.array([v]))
         cases.append(RepairCase(kind, positions[v], reach * edge, defect))
     _, added = repair_difference(welded, cleaned_faces)
     boundary = np.zeros(len(positions), dtype=bool)
-    boundary[topology.edges[topology.edge_face_count == 1].ravel()] = True
+    boundary[boundary_edges.ravel()] = True
     boundary[non_manifold] = True
     new = cleaned_faces[added]
     if len(new):
-        m = len(new)
-        shared = [(i, j) for i in range(m) for j in range(i) if set(new[i]) & set(new[j])]
-        rows = np.array([p[0] for p in shared] + list(range(m)), dtype=np.int64)
-        cols = np.array([p[1] for p in shared] + list(range(m)), dtype=np.int64)
-        patch = connected_components(coo_matrix((np.ones(len(rows)), (rows, cols)), (m, m)))[1]
+        patch = connected_components(vertex_sharing(new, len(positions)), directed=False)[1]
         for p in np.unique(patch):
             vertices = np.unique(new[patch == p])
             if boundary[vertices].any():

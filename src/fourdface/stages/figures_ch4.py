@@ -9,8 +9,9 @@ and the CSV of what it shows. Only frames cleaned from themselves are used (``ok
 
 from __future__ import annotations
 
+import functools
 import inspect
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -26,11 +27,11 @@ from fourdface.mesh import clean_frame, count_topology
 PathLike = str | Path
 
 REPAIR_FIGURES: dict[str, tuple[str, int]] = {
-    "fig4_10": ("non_manifold_edge", 1),
-    "fig4_11": ("non_manifold_vertex", 1),
-    "fig4_14": ("regular_hole", 2),
-    "fig4_15": ("hole_with_faces", 1),
-    "fig4_16": ("pinched_hole", 1),
+    "fig4_10_non_manifold_edge": ("non_manifold_edge", 1),
+    "fig4_11_non_manifold_vertex": ("non_manifold_vertex", 1),
+    "fig4_14_regular_holes": ("regular_hole", 2),
+    "fig4_15_holes_with_faces": ("hole_with_faces", 1),
+    "fig4_16_pinched_holes": ("pinched_hole", 1),
 }
 """Per repair figure: the case it shows (:func:`fourdface.figures.ch4.find_repair_cases`)
 and how many instances (Fig. 4.14 shows two holes)."""
@@ -236,36 +237,10 @@ def fig4_25_flattening_failure(
     return save_figure(fig, png, table, csv)
 
 
-def fig4_10_non_manifold_edge(
-    raw: PathLike, chunk: PathLike, qc: PathLike, png: PathLike, csv: PathLike
-) -> pd.DataFrame:
-    """Fig. 4.10 (:func:`repair_figure`)."""
-    return repair_figure("fig4_10", raw, chunk, qc, png, csv)
-
-
-def fig4_11_non_manifold_vertex(
-    raw: PathLike, chunk: PathLike, qc: PathLike, png: PathLike, csv: PathLike
-) -> pd.DataFrame:
-    """Fig. 4.11 (:func:`repair_figure`)."""
-    return repair_figure("fig4_11", raw, chunk, qc, png, csv)
-
-
-def fig4_14_regular_holes(
-    raw: PathLike, chunk: PathLike, qc: PathLike, png: PathLike, csv: PathLike
-) -> pd.DataFrame:
-    """Fig. 4.14 (:func:`repair_figure`)."""
-    return repair_figure("fig4_14", raw, chunk, qc, png, csv)
-
-
-def fig4_15_holes_with_faces(
-    raw: PathLike, chunk: PathLike, qc: PathLike, png: PathLike, csv: PathLike
-) -> pd.DataFrame:
-    """Fig. 4.15 (:func:`repair_figure`)."""
-    return repair_figure("fig4_15", raw, chunk, qc, png, csv)
-
-
-def fig4_16_pinched_holes(
-    raw: PathLike, chunk: PathLike, qc: PathLike, png: PathLike, csv: PathLike
-) -> pd.DataFrame:
-    """Fig. 4.16 (:func:`repair_figure`)."""
-    return repair_figure("fig4_16", raw, chunk, qc, png, csv)
+def entry_point(figure: str) -> Callable[..., pd.DataFrame]:
+    """The function that draws ``figure`` (a rule name such as ``fig4_2_texture_seams``):
+    the function of that name, or :func:`repair_figure` for one of
+    :data:`REPAIR_FIGURES`."""
+    if figure in REPAIR_FIGURES:
+        return functools.partial(repair_figure, figure)
+    return globals()[figure]
