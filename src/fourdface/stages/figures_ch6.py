@@ -37,7 +37,6 @@ from fourdface.model.bvectors import read_bvectors
 from fourdface.model.curves import bspline_fit, compare_fits
 from fourdface.model.manipulate import amplitude_levels
 from fourdface.model.procrustes import similarity_to
-from fourdface.stages.experiments import read_interactions
 from fourdface.stages.model import read_map, read_shape
 from fourdface.stages.register import registered_frame_paths
 
@@ -297,6 +296,8 @@ def fig6_8_interactions(
 ) -> pd.DataFrame:
     """Fig. 6.8: PC 1's b-vectors of the frontchannel and the backchannel smile of the
     first ``n`` smile interactions (:func:`~fourdface.figures.ch6.interaction_curves`)."""
+    from fourdface.stages.experiments import read_interactions  # scikit-learn: only here
+
     pairs = read_interactions(interactions)
     if pairs.empty:
         raise FourDFaceError(f"{interactions}: no smile interaction to draw")
