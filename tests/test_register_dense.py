@@ -13,11 +13,11 @@ from synthetic_config import micro_raw
 from fourdface.config import Settings, resolve_config
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.obj import read_obj
-from fourdface.register import auto_mask, register_chunk
+from fourdface.register import auto_mask
 from fourdface.register.dense import DenseParams, DenseReference, dense_frame, rigid_icp
-from fourdface.register.evaluate import ChartPositions, canonical_of, read_canonical
-from fourdface.register.frames import read_registered_frame
+from fourdface.register.evaluate import ChartPositions, canonical_of
 from fourdface.stages.clean import preprocess_chunk, sequence_qc
+from fourdface.stages.register import read_canonical, read_registered_frame, register_chunk
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest

@@ -63,7 +63,7 @@ def test_dry_run_plans_experiment1(repo, tmp_path, preset: str) -> None:
     assert counts.get("track_sequence", 0) == tracked
     # one AAM per target subject and data set, from the other subjects' frames (7.3)
     n_targets = sum(len({s.subject for s in manifest.select(d)}) for d in ("psych", "convo"))
-    assert counts["aam_without_subject"] == n_targets
+    assert counts["aam"] == n_targets
     assert counts["experiment1"] == 1
 
 

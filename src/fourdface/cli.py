@@ -222,33 +222,36 @@ def cmd_track(args: argparse.Namespace) -> int:
 
 def cmd_register(args: argparse.Namespace) -> int:
     """Register a sequence's cleaned frames to the registration mask (thesis 5.6)."""
-    from fourdface.config import load_config
-    from fourdface.layout import cleaned_frame_sources
-    from fourdface.register.dense import DenseParams
-    from fourdface.stages.register import make_registration_mask, read_mask, register_chunk
+    from fourdface import layout
+    from fourdface.config import load_settings
+    from fourdface.stages.register import (
+        make_registration_mask,
+        mask_landmarks_path,
+        read_mask,
+        register_chunk,
+    )
     from fourdface.track.sequence import read_annotation
 
-    config = load_config(args.configfile, args.preset)
-    cfg = config["register"]
-    size = args.texture_size or cfg["texture_size"]
-    method = args.method or cfg["method"]
-    mask_landmarks = args.mask.with_name(f"{args.mask.stem}_landmarks.csv")
+    settings = load_settings(args.configfile, args.preset)
+    size = args.texture_size or settings.register.texture_size
+    method = args.method or settings.register.method
+    mask_landmarks = mask_landmarks_path(args.mask)
     if not args.mask.is_file():
         if args.reference is None or args.annotation is None:
             raise FourDFaceError(
                 f"{args.mask}: no such mask; give --reference and --annotation to make it"
             )
         make_registration_mask(
-            args.reference / "qc.csv",
+            layout.qc_file(args.reference),
             args.annotation,
             args.mask,
             mask_landmarks,
-            margin_iod=cfg["mask_margin_iod"],
+            margin_iod=settings.register.mask_margin_iod,
             texture_size=size,
         )
     mask = read_mask(args.mask, mask_landmarks)
-    qc_path = args.clean_dir / "qc.csv"
-    frames = cleaned_frame_sources(qc_path).index
+    qc_path = layout.qc_file(args.clean_dir)
+    frames = layout.cleaned_frame_sources(qc_path).index
     if args.frames:
         start, _, stop = args.frames.partition(":")
         frames = range(int(start), int(stop) if stop else int(start) + 1)
@@ -264,7 +267,7 @@ def cmd_register(args: argparse.Namespace) -> int:
         texture_size=size,
         method=method,
         annotated_frame=annotated,
-        dense=DenseParams.from_config(config["dense"]),
+        dense=settings.dense,
     )
     print(
         f"{args.output}: {int(qc['ok'].sum())} of {len(qc)} frames registered to a mask of "
@@ -275,11 +278,11 @@ def cmd_register(args: argparse.Namespace) -> int:
 
 def cmd_aam(args: argparse.Namespace) -> int:
     """Build a 3D AAM of registered frames and write their b-vectors (thesis 6.3)."""
-    from fourdface.config import load_config
+    from fourdface.config import load_settings
     from fourdface.model.bvectors import write_bvectors
     from fourdface.stages.model import build_registered_aam
 
-    energy = args.energy or load_config(args.configfile, args.preset)["aam"]["energy"]
+    energy = args.energy or load_settings(args.configfile, args.preset).aam.energy
     model, table = build_registered_aam(args.chunk_dirs, args.mask, energy=energy)
     model.save(args.output)
     if args.bvectors:

@@ -79,7 +79,7 @@ set-resources:
     runtime: 20
     cpus_per_task: 1
   # Multi-threaded model and experiment jobs get their threads as CPUs.
-  aam_without_subject:
+  aam:
     cpus_per_task: 2
   experiment1:
     cpus_per_task: 2
