@@ -7,23 +7,15 @@ import pandas as pd
 import pytest
 
 from fourdface.figures import ch4
-from fourdface.io.obj import CaptureMesh
-from fourdface.stages.figures_ch4 import usable_frames
+from fourdface.io.obj import CaptureMesh, write_obj
+from fourdface.stages.figures_ch4 import CUT_PATCH, repair_figure, usable_frames
 
 N = 12
 LEFT, RIGHT = (4, 60, 2, 30), (4, 60, 34, 62)  # camera images: rows, columns of a 64 px atlas
 
 
 def _grid(n: int = N) -> tuple[np.ndarray, np.ndarray]:
-    """An ``n x n`` sheet of unit squares split in two triangles, facing +z."""
-    x, y = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float))
-    vertices = np.c_[x.ravel(), y.ravel(), 0.05 * np.sin(x.ravel())]
-    faces = []
-    for j in range(n - 1):
-        for i in range(n - 1):
-            a, b, c, d = j * n + i, j * n + i + 1, (j + 1) * n + i + 1, (j + 1) * n + i
-            faces += [[a, b, c], [a, c, d]]
-    return vertices, np.array(faces)
+    return ch4.sheet(n)
 
 
 def _at(i: int, j: int) -> int:
@@ -228,3 +220,33 @@ def test_usable_frames_skips_failed_and_replaced_frames(tmp_path) -> None:
     pd.read_csv(qc).assign(replaced=True).to_csv(qc, index=False)
     with pytest.raises(ValueError, match="cleaned from itself"):
         usable_frames(qc, chunk)
+
+
+def test_sheet_and_cut_patches() -> None:
+    positions, faces = ch4.sheet(4)
+    assert positions.shape == (16, 3) and faces.shape == (18, 3)
+    corners = positions[faces]
+    normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    assert (normal[:, 2] > 0).all()  # every face towards +z
+    for kind in ch4.CASE_TITLES:
+        v, f = ch4.cut_patch(kind)
+        welded = ch4.WeldedFrame.of(CaptureMesh(v, f))
+        kinds = {c.kind for c in ch4.find_repair_cases(welded, welded.faces)}
+        assert kind in kinds or kind == "regular_hole", kind  # holes appear once repaired
+    with pytest.raises(ValueError, match="no cut patch"):
+        ch4.cut_patch("hole")
+
+
+def test_repair_figure_cuts_a_patch_where_the_run_has_no_defect(tmp_path) -> None:
+    positions, faces = ch4.sheet()
+    raw, chunk = tmp_path / "raw", tmp_path / "0000"
+    raw.mkdir()
+    chunk.mkdir()
+    write_obj(CaptureMesh(positions, faces), raw / "frame_0.obj")
+    write_obj(CaptureMesh(positions, faces), chunk / "frame_00000.obj")
+    qc = tmp_path / "qc.csv"
+    pd.DataFrame({"frame": [0], "raw": ["frame_0.obj"], "ok": [True]}).to_csv(qc, index=False)
+    png, csv = tmp_path / "fig.png", tmp_path / "fig.csv"
+    table = repair_figure("fig4_16_pinched_holes", raw, chunk, qc, png, csv)
+    assert table["frame"].tolist() == [CUT_PATCH] and table.loc[0, "faces_added"] > 0
+    assert png.stat().st_size > 0 and pd.read_csv(csv).equals(table)

@@ -551,6 +551,49 @@ def faces_index(faces: IntArray, chosen: IntArray) -> IntArray:
     return np.array([keys[tuple(f)] for f in np.asarray(chosen).tolist()], dtype=np.int64)
 
 
+def sheet(n: int = 12) -> tuple[FloatArray, IntArray]:
+    """An ``n x n`` grid of 1 mm squares, each split in two triangles facing +z, gently
+    waved: ``(n * n, 3)`` positions (vertex ``j * n + i`` at ``x = i, y = j``) and faces."""
+    x, y = np.meshgrid(np.arange(n, dtype=float), np.arange(n, dtype=float))
+    positions = np.c_[x.ravel(), y.ravel(), 0.05 * np.sin(x.ravel())]
+    i, j = np.meshgrid(np.arange(n - 1), np.arange(n - 1))
+    a = (j * n + i).ravel()
+    b, c, d = a + 1, a + n + 1, a + n
+    faces = np.stack([np.c_[a, b, c], np.c_[a, c, d]], axis=1).reshape(-1, 3)
+    return positions, faces
+
+
+def cut_patch(kind: str, n: int = 12) -> tuple[FloatArray, IntArray]:
+    """A small :func:`sheet` with one defect of ``kind`` (see :class:`RepairCase`) at its
+    centre vertex ``c``, for a figure whose run has no instance of it.
+
+    ``non_manifold_edge`` and ``regular_hole``: a fin on the edge from ``c`` to its right
+    neighbour (its repair opens a regular hole); ``non_manifold_vertex``: of ``c``'s six
+    faces two opposite ones kept (a bowtie); ``pinched_hole``: ``c``'s left and right
+    neighbours deleted; ``hole_with_faces``: ``c`` deleted and an island of two faces
+    attached to its left neighbour.
+    """
+    positions, faces = sheet(n)
+    c = (n // 2) * n + n // 2
+    left, right = c - 1, c + 1
+    if kind in ("non_manifold_edge", "regular_hole"):
+        tip = positions[[c, right]].mean(axis=0) + np.array([0.0, 0.2, 1.5])
+        return np.vstack([positions, tip]), np.vstack([faces, [[c, right, len(positions)]]])
+    if kind == "non_manifold_vertex":
+        around = np.flatnonzero((faces == c).any(axis=1))
+        return positions, np.delete(faces, around[[1, 2, 4, 5]], axis=0)
+    if kind == "pinched_hole":
+        return positions, faces[~np.isin(faces, [left, right]).any(axis=1)]
+    if kind == "hole_with_faces":
+        k = len(positions)
+        island = positions[c] + np.array([[0.3, 0.2, 0.1], [0.5, -0.3, 0.1], [0.0, -0.4, 0.1]])
+        kept = faces[~(faces == c).any(axis=1)]
+        return np.vstack([positions, island]), np.vstack(
+            [kept, [[left, k, k + 2], [k, k + 1, k + 2]]]
+        )
+    raise ValueError(f"no cut patch for {kind!r}; kinds: {', '.join(CASE_TITLES)}")
+
+
 def _view_basis(normal: FloatArray, tilt_deg: float) -> FloatArray:
     """``(3, 3)`` rows right, up, towards the viewer: looking down ``normal`` tilted."""
     n = normal / max(np.linalg.norm(normal), 1e-12)

@@ -35,6 +35,8 @@ REPAIR_FIGURES: dict[str, tuple[str, int]] = {
 }
 """Per repair figure: the case it shows (:func:`fourdface.figures.ch4.find_repair_cases`)
 and how many instances (Fig. 4.14 shows two holes)."""
+CUT_PATCH = "a cut patch (no such defect in the run's frames)"
+"""The frame name of a repair figure drawn on :func:`fourdface.figures.ch4.cut_patch`."""
 
 
 def usable_frames(qc: PathLike, chunk: PathLike) -> list[tuple[str, Path]]:
@@ -121,12 +123,10 @@ def repair_figure(
 ) -> pd.DataFrame:
     """Figs. 4.10, 4.11, 4.14-4.16: the first instances of the figure's defect in the
     usable frames of a chunk (:data:`REPAIR_FIGURES`), before, opened and after repair;
-    instances whose repair added faces nearby (a hole filled) come first.
-
-    Raises
-    ------
-    CaptureFormatError
-        If no frame of the chunk has such a defect.
+    instances whose repair added faces nearby (a hole filled) come first. Where no frame
+    has one, a small patch with the defect cut for the purpose
+    (:func:`fourdface.figures.ch4.cut_patch`), cleaned by :func:`fourdface.mesh.clean_frame`
+    with its defaults, named :data:`CUT_PATCH` in the figure and the table.
     """
     kind, wanted = REPAIR_FIGURES[figure]
     filled: list[tuple] = []
@@ -144,7 +144,12 @@ def repair_figure(
             break
     chosen = (filled + unfilled)[:wanted]  # repairs that filled a hole first
     if not chosen:
-        raise CaptureFormatError(chunk, f"no {kind.replace('_', ' ')} in a usable frame")
+        positions, faces = ch4.cut_patch(kind)
+        patch = CaptureMesh(positions, faces)
+        welded, cleaned = ch4.WeldedFrame.of(patch), clean_frame(patch)
+        faces = ch4.cleaned_in_raw(welded, cleaned.vertices)[cleaned.faces]
+        cases = [c for c in ch4.find_repair_cases(welded, faces) if c.kind == kind]
+        chosen = [(True, welded, faces, cases[0], CUT_PATCH)]
     _, frames, cleaned_faces, cases, names = zip(*chosen, strict=True)
     fig, table = ch4.repair_cases_figure(frames, cleaned_faces, cases, names)
     return save_figure(fig, png, table, csv)
