@@ -59,7 +59,7 @@ from scipy.spatial import cKDTree  # noqa: E402
 from fourdface.config import load_config  # noqa: E402
 from fourdface.io.obj import CaptureMesh, read_obj  # noqa: E402
 from fourdface.mesh import clean_frame, count_topology  # noqa: E402
-from fourdface.synth import face, generate  # noqa: E402
+from fourdface.synth import chart, face, generate  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
 from fourdface.utm import count_bad_triangles, make_utm, texel_density  # noqa: E402
 
@@ -114,7 +114,7 @@ class Reference:
     def __init__(self, raw: CaptureMesh, canonical: np.ndarray) -> None:
         positions, first = np.unique(raw.vertices, axis=0, return_index=True)
         self.positions = positions
-        self.in_face = face.face_region(np.nan_to_num(canonical[first], nan=9.0))
+        self.in_face = chart.face_region(np.nan_to_num(canonical[first], nan=9.0))
         self.tree = cKDTree(positions)
 
     def match(self, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -40,7 +40,7 @@ from fourdface.config import load_config
 from fourdface.experiments.smiles import read_smile_table
 from fourdface.model.procrustes import generalised_procrustes
 from fourdface.stages.model import read_shape, smile_frame_paths
-from fourdface.synth import face
+from fourdface.synth import chart, face
 from fourdface.synth.generate import expression_track, sequence_scenario
 from fourdface.synth.plan import SMILE_TYPES, psych_sequences
 
@@ -49,7 +49,7 @@ def material_points(n: int, seed: int = 0) -> np.ndarray:
     """``(n, 2)`` chart points ``(s, t)`` drawn uniformly over the face region."""
     rng = np.random.default_rng(seed)
     st = rng.uniform(-1.0, 1.0, size=(40 * n, 2))
-    return st[face.face_region(st)][:n]
+    return st[chart.face_region(st)][:n]
 
 
 def exact_shapes(config: dict, st: np.ndarray) -> tuple[pd.DataFrame, np.ndarray, pd.DataFrame]:

@@ -15,7 +15,7 @@ from fourdface.preprocess import preprocess_frame
 from fourdface.register import auto_mask, register_frame
 from fourdface.register.evaluate import canonical_of, frame_errors
 from fourdface.stages.register import read_canonical
-from fourdface.synth import face
+from fourdface.synth import chart, face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest
 
@@ -72,10 +72,10 @@ def test_auto_mask_keeps_the_face_and_nothing_else(mask_and_st) -> None:
     assert np.isfinite(st).all()
     s, t = st[:, 0], st[:, 1]
     # ears, chest and neck out; the hairline too; eyes, nose, mouth and chin in
-    assert np.abs(s).max() < face.S_EAR - 0.18
-    assert t.min() > face.T_THROAT and t.max() < face.T_HAIRLINE
-    assert t.min() < face.T_CHIN and t.max() > face.T_BROW
-    truth_face = face.face_region(st)
+    assert np.abs(s).max() < chart.S_EAR - 0.18
+    assert t.min() > chart.T_THROAT and t.max() < chart.T_HAIRLINE
+    assert t.min() < chart.T_CHIN and t.max() > chart.T_BROW
+    truth_face = chart.face_region(st)
     assert truth_face.mean() > 0.9
 
 

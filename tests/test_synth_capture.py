@@ -16,7 +16,7 @@ from fourdface.io.bayer import BAYER_PATTERNS, demosaic
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.render import gl
 from fourdface.render.gl import RenderContextError
-from fourdface.synth import face, texture
+from fourdface.synth import chart, face, texture
 from fourdface.synth.capture import (
     LAYOUTS,
     RawFrame,
@@ -336,7 +336,7 @@ def test_no_triangle_spans_a_hole() -> None:
     probes = np.concatenate([st.mean(axis=1), (st + st[:, [1, 2, 0]]).reshape(-1, 2) / 2])
     assert not holes(probes).any()
     axis = np.linspace(-0.3, 0.3, 61)
-    mouth = np.stack(np.meshgrid(axis, axis + face.T_MOUTH), axis=-1).reshape(-1, 2)
+    mouth = np.stack(np.meshgrid(axis, axis + chart.T_MOUTH), axis=-1).reshape(-1, 2)
     assert holes(mouth).sum() > 20
     assert measure(raw.mesh) == expected_counts(dict.fromkeys(DEFECT_KINDS, 0))
 

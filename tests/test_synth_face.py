@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from fourdface.synth import chart, face, texture
 from fourdface.synth import expression as xp
-from fourdface.synth import face, texture
 from fourdface.synth.face import Expression
 
 SUBJECT_NAMES = ("A", "B", "C", "D")
@@ -61,8 +61,8 @@ def gap(points: np.ndarray, a: str, b: str) -> float:
 
 def slit_height(identity: face.Identity, expr: Expression, side: float = -1.0) -> float:
     """3D distance between the upper and lower lid margins at the middle of one eye."""
-    s = np.array([side * face.S_EYE])
-    _, upper, lower = face.eye_margins(s)
+    s = np.array([side * chart.S_EYE])
+    _, upper, lower = chart.eye_margins(s)
     st = np.array([[s[0], upper[0] + 1e-6], [s[0], lower[0] - 1e-6]])
     p = face.surface(identity, st, expr)
     return float(np.linalg.norm(p[0] - p[1]))
@@ -76,8 +76,8 @@ def slit_height(identity: face.Identity, expr: Expression, side: float = -1.0) -
 def test_landmark_names_follow_the_scheme() -> None:
     landmarks = pytest.importorskip("fourdface.io.landmarks")
     assert tuple(landmarks.LANDMARK_NAMES) == EXPECTED_NAMES
-    assert face.LANDMARK_ST.shape == (28, 2)
-    assert np.all(np.abs(face.LANDMARK_ST) <= 1.0)
+    assert chart.LANDMARK_ST.shape == (28, 2)
+    assert np.all(np.abs(chart.LANDMARK_ST) <= 1.0)
 
 
 def test_identities_are_deterministic_and_distinct(subjects) -> None:
@@ -159,7 +159,7 @@ def test_canonical_landmarks_are_shared(subjects) -> None:
     expr = Expression(au12=0.6, au6=0.4)
     for identity in subjects.values():
         assert np.array_equal(
-            face.landmarks(identity, expr), face.surface(identity, face.LANDMARK_ST, expr)
+            face.landmarks(identity, expr), face.surface(identity, chart.LANDMARK_ST, expr)
         )
     # the chart, not the identity, names a point: other points follow the same rule
     st = np.array([[0.3, 0.2], [-0.5, 0.7]])
@@ -213,7 +213,7 @@ def test_blink_closes_the_lids(subjects) -> None:
 
 
 def test_brow_raise_lifts_the_brows(subjects) -> None:
-    brow = np.array([[-0.3, face.T_BROW], [0.3, face.T_BROW]])
+    brow = np.array([[-0.3, chart.T_BROW], [0.3, chart.T_BROW]])
     lift = face.surface(subjects["D"], brow, Expression(au1_2=1.0)) - face.surface(
         subjects["D"], brow
     )
@@ -273,16 +273,16 @@ def test_duchenne_marker_is_subtle(subjects) -> None:
 def test_hole_mask(subjects) -> None:
     identity = subjects["B"]
     _, _, st = grid((-0.3, 0.3), (-0.12, 0.0), 0.002)
-    lens = face.mouth_region(st)
+    lens = chart.mouth_region(st)
     assert lens.sum() > 100
     assert not face.hole_mask(identity, st).any()
     for expr in (Expression(au26=1.0), Expression(au25=0.9, au26=0.35, au12=0.8)):
         holes = face.hole_mask(identity, st, expr)
         assert holes[lens].mean() > 0.9
         assert not holes[~lens].any()
-    eyes = np.array([[-face.S_EYE, face.T_EYE], [face.S_EYE, face.T_EYE + 0.02]])
-    nostrils = np.array([[-face.S_NOSTRIL, face.T_NOSTRIL], [face.S_NOSTRIL, face.T_NOSTRIL]])
-    skin = np.array([[0.0, 0.8], [0.4, 0.2], [0.0, face.T_CHIN]])
+    eyes = np.array([[-chart.S_EYE, chart.T_EYE], [chart.S_EYE, chart.T_EYE + 0.02]])
+    nostrils = np.array([[-chart.S_NOSTRIL, chart.T_NOSTRIL], [chart.S_NOSTRIL, chart.T_NOSTRIL]])
+    skin = np.array([[0.0, 0.8], [0.4, 0.2], [0.0, chart.T_CHIN]])
     for expr in (Expression(), Expression(au45=1.0)):
         assert face.hole_mask(identity, eyes, expr).all()
         assert face.hole_mask(identity, nostrils, expr).all()
@@ -312,11 +312,11 @@ def _spikes(points: np.ndarray, labels: np.ndarray, keep: np.ndarray, order: int
 def test_surface_is_smooth_away_from_the_slits(subjects) -> None:
     s, _, st = grid((-0.66, 0.66), (-0.45, 0.92), 0.0025)
     shape = s.shape
-    keep = face.face_region(st).reshape(shape)
+    keep = chart.face_region(st).reshape(shape)
     labels = np.zeros(st.shape[0], dtype=int)
-    labels[face.eyeball_region(st)] = 1
-    labels[face.mouth_region(st)] = 2
-    labels[face.nostril_region(st)] = 3
+    labels[chart.eyeball_region(st)] = 1
+    labels[chart.mouth_region(st)] = 2
+    labels[chart.nostril_region(st)] = 3
     skin = (labels == 0).reshape(shape)
     expr = Expression(
         au1_2=1.0,
@@ -355,7 +355,7 @@ def test_albedo_is_deterministic_and_in_range(subjects) -> None:
 def test_albedo_has_fine_detail_on_the_face(subjects) -> None:
     rng = np.random.default_rng(3)
     centres = rng.uniform([-0.55, -0.35], [0.55, 0.85], (400, 2))
-    centres = centres[face.face_region(centres)][:60]
+    centres = centres[chart.face_region(centres)][:60]
     patch = 3.0 / texture.MM_PER_S  # a 3 mm square, sampled every 0.15 mm
     offsets = np.stack(np.meshgrid(*[np.linspace(0.0, patch, 20)] * 2), -1).reshape(-1, 2)
     weights = np.array([0.3, 0.59, 0.11])
@@ -388,10 +388,10 @@ def test_au6_marks_the_eye_corners_only(subjects) -> None:
 def test_open_mouth_is_dark(subjects) -> None:
     identity = subjects["A"]
     _, _, st = grid((-0.1, 0.1), (-0.08, -0.064), 0.002)
-    st = st[face.mouth_region(st)]
+    st = st[chart.mouth_region(st)]
     closed = texture.albedo(identity, st).mean()
     wide = texture.albedo(identity, st, Expression(au26=1.0, au25=1.0))
-    lips = texture.albedo(identity, np.array([[0.0, face.T_MOUTH + 0.035]]))
+    lips = texture.albedo(identity, np.array([[0.0, chart.T_MOUTH + 0.035]]))
     assert wide.min() < 0.5 * lips.mean() and closed < lips.mean()
 
 
@@ -429,7 +429,11 @@ def test_smile_track_plants_au6_only() -> None:
         for k in range(200):
             rng = np.random.default_rng([seed, k])
             track = xp.smile_track(
-                240, fps, rng, duchenne=duchenne, open_mouth=False, au6_difference=difference
+                240,
+                fps,
+                rng,
+                xp.PosedSmile(duchenne=duchenne, open_mouth=False),
+                xp.SmileDynamics(au6_difference=difference),
             )
             gains.append(track.au6.max() / track.au12.max())
             if track.au6.max() > 0.0:
@@ -446,10 +450,12 @@ def test_smile_track_plants_au6_only() -> None:
     )
     assert abs(control_d.mean() - control_nd.mean()) < 0.08
     assert abs(control_d_lag.mean() - control_nd_lag.mean()) < 0.08
-    track = xp.smile_track(300, 60, np.random.default_rng(5), duchenne=False, open_mouth=True)
+    rng = np.random.default_rng(5)
+    track = xp.smile_track(300, 60, rng, xp.PosedSmile(duchenne=False, open_mouth=True))
     assert track.au25.max() > 0.8 and track.au26.max() > 0.3
     assert track.au45.max() == 0.0 and not track.rotation.any()
-    closed = xp.smile_track(300, 60, np.random.default_rng(5), duchenne=True, open_mouth=False)
+    rng = np.random.default_rng(5)
+    closed = xp.smile_track(300, 60, rng, xp.PosedSmile(duchenne=True, open_mouth=False))
     assert closed.au25.max() == 0.0 and closed.au26.max() == 0.0
     assert np.allclose(closed.au12, track.au12)
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from fourdface.synth import face, texture
+from fourdface.synth import chart, face, texture
 from fourdface.synth.capture import capture_frame
 from fourdface.utm import (
     FlattenError,
@@ -146,7 +146,7 @@ def test_face_is_upright_and_not_mirrored(frame: Frame, utm: UnifiedTextureMap) 
 
 
 @pytest.mark.parametrize(
-    "st", [(-face.S_EYE, face.T_EYE), (face.S_EYE, face.T_EYE), (0.0, face.T_MOUTH)]
+    "st", [(-chart.S_EYE, chart.T_EYE), (chart.S_EYE, chart.T_EYE), (0.0, chart.T_MOUTH)]
 )
 def test_eyes_and_mouth_stay_open(
     frame: Frame, utm: UnifiedTextureMap, st: tuple[float, float]
@@ -211,7 +211,7 @@ def test_texel_densities_cover_the_same_faces(frame: Frame, utm: UnifiedTextureM
     texels = uv_areas(utm.uv, frame.faces).sum() * SIZE**2
     assert utm.density.overall == pytest.approx(texels / area3d.sum())
     assert utm.density.faces == utm.atlas_density.faces == len(frame.faces)
-    region = face.face_region(frame.st[frame.faces].mean(axis=1))
+    region = chart.face_region(frame.st[frame.faces].mean(axis=1))
     region_utm = make_utm(
         frame.vertices, frame.faces, frame.corner_uv, frame.atlas, size=SIZE, region=region
     )

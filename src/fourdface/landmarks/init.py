@@ -37,6 +37,7 @@ from fourdface.errors import FourDFaceError
 from fourdface.io.landmarks import LANDMARK_NAMES, N_LANDMARKS, check_landmark_array
 from fourdface.mesh.geometry import boundary_edges
 from fourdface.mesh.surface import SurfacePoints, aabb_tree, closest_surface_points
+from fourdface.synth import chart, face
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -471,16 +472,14 @@ def template_reference(
     landmarks : numpy.ndarray
         ``(28, 3)`` mm, scheme order.
     """
-    from fourdface.synth import face
-
     identity = face.make_identity("template", "female", 0)
     s, t = np.meshgrid(np.linspace(-0.7, 0.7, resolution), np.linspace(-0.6, 1.0, resolution))
     st = np.column_stack([s.ravel(), t.ravel()])
     keep = (
-        face.face_region(st)
-        & ~face.eyeball_region(st)
-        & ~face.mouth_region(st)
-        & ~face.nostril_region(st)
+        chart.face_region(st)
+        & ~chart.eyeball_region(st)
+        & ~chart.mouth_region(st)
+        & ~chart.nostril_region(st)
     ).reshape(resolution, resolution)
     index = np.arange(resolution * resolution).reshape(resolution, resolution)
     a, b = index[:-1, :-1].ravel(), index[:-1, 1:].ravel()

@@ -124,6 +124,7 @@ from fourdface.layout import cleaned_frame_sources
 from fourdface.mesh.geometry import face_normals
 from fourdface.mesh.surface import barycentric
 from fourdface.render.gl import MeshView, OffscreenTarget, gl_context, mesh_program, rgb_texture
+from fourdface.synth.chart import LANDMARK_ST
 
 log = logging.getLogger(__name__)
 
@@ -655,11 +656,9 @@ def scheme_payload() -> dict[str, Any]:
     """The scheme for the page: names, groups, descriptions and diagram positions.
 
     The diagram places each landmark at its point of the synthetic generator's canonical
-    face chart (:data:`fourdface.synth.face.LANDMARK_ST`, a frontal layout of the face in
+    face chart (:data:`fourdface.synth.chart.LANDMARK_ST`, a frontal layout of the face in
     -1..1), so it shows where each point goes on a schematic frontal face.
     """
-    from fourdface.synth.face import LANDMARK_ST
-
     scheme = landmark_scheme()
     return {
         "landmarks": [

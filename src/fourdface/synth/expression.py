@@ -205,28 +205,61 @@ def smile_envelope(
     return np.clip(envelope, 0.0, 1.0)
 
 
+@dataclass(frozen=True)
+class PosedSmile:
+    """One posed smile: its type, strength and timing.
+
+    ``duchenne``: Duchenne (AU6 + AU12) or non-Duchenne (AU12); ``open_mouth``: the lips
+    part (AU25) and the jaw drops (AU26); ``intensity``: AU12 at the apex; ``onset``,
+    ``apex_start``, ``apex_end``, ``offset_end``: timing in seconds (see
+    :func:`smile_envelope`), ``None`` for 10 %, 35 %, 65 % and 90 % of the sequence.
+    """
+
+    duchenne: bool
+    open_mouth: bool
+    intensity: float = 0.8
+    onset: float | None = None
+    apex_start: float | None = None
+    apex_end: float | None = None
+    offset_end: float | None = None
+
+
+@dataclass(frozen=True)
+class SmileDynamics:
+    """How the action units of every smile follow AU12 (the generator's planted effect).
+
+    Duchenne smiles: ``AU6(t) = g * AU12(t - lag)`` with ``g ~ N(au6_gain, au6_gain_sd)``
+    per repetition (clipped at 0) and ``lag ~ N(au6_lag_s, au6_lag_sd_s)`` seconds
+    (clipped at 0): how late the cheeks follow the lip corners. Non-Duchenne smiles:
+    ``g ~ N(au6_non_duchenne, au6_non_duchenne_sd)``, ``lag = 0``. ``au6_difference``
+    ``False``: ``g`` and ``lag`` come from one of the two types, chosen at random whatever
+    the smile type (the control condition: AU6 carries no class information).
+    ``au25_open``, ``au26_open``: AU25 and AU26 at the apex of an open-mouth smile;
+    ``jitter``: apex jitter depth (see :func:`smile_envelope`).
+    """
+
+    au6_gain: float = 0.8
+    au6_gain_sd: float = 0.1
+    au6_non_duchenne: float = 0.15
+    au6_non_duchenne_sd: float = 0.05
+    au6_difference: bool = True
+    au6_lag_s: float = 0.6
+    au6_lag_sd_s: float = 0.15
+    au25_open: float = 0.9
+    au26_open: float = 0.35
+    jitter: float = 0.03
+
+
+PLANTED = SmileDynamics()
+"""The smile dynamics of the synthetic data set (with its AU6 class difference)."""
+
+
 def smile_track(
     n_frames: int,
     fps: float,
     rng: np.random.Generator,
-    *,
-    duchenne: bool,
-    open_mouth: bool,
-    intensity: float = 0.8,
-    onset: float | None = None,
-    apex_start: float | None = None,
-    apex_end: float | None = None,
-    offset_end: float | None = None,
-    au6_gain: float = 0.8,
-    au6_gain_sd: float = 0.1,
-    au6_non_duchenne: float = 0.15,
-    au6_non_duchenne_sd: float = 0.05,
-    au6_difference: bool = True,
-    au6_lag_s: float = 0.6,
-    au6_lag_sd_s: float = 0.15,
-    au25_open: float = 0.9,
-    au26_open: float = 0.35,
-    jitter: float = 0.03,
+    smile: PosedSmile,
+    dynamics: SmileDynamics = PLANTED,
 ) -> ExpressionTrack:
     """The AU12/AU6/AU25/AU26 tracks of one posed smile (other channels neutral).
 
@@ -236,53 +269,38 @@ def smile_track(
         Length and capture rate.
     rng
         Random source (AU6 gain of this repetition, apex jitter).
-    duchenne
-        Duchenne (AU6 + AU12) or non-Duchenne (AU12) smile.
-    open_mouth
-        Open-mouth smile (lips part, AU25, and the jaw drops, AU26) or closed.
-    intensity
-        AU12 at the apex.
-    onset, apex_start, apex_end, offset_end
-        Timing in seconds (see :func:`smile_envelope`); ``None`` puts them at 10 %, 35 %,
-        65 % and 90 % of the sequence.
-    au6_gain, au6_gain_sd
-        Duchenne smiles: ``AU6(t) = g * AU12(t - lag)`` with ``g ~ N(au6_gain,
-        au6_gain_sd)`` per repetition (clipped at 0).
-    au6_non_duchenne, au6_non_duchenne_sd
-        Non-Duchenne smiles: ``g ~ N(au6_non_duchenne, au6_non_duchenne_sd)``, ``lag = 0``.
-    au6_difference
-        ``False``: ``g`` and ``lag`` come from one of the two types, chosen at random
-        whatever the smile type (the control condition: AU6 carries no class information).
-    au6_lag_s, au6_lag_sd_s
-        Duchenne smiles: ``lag ~ N(au6_lag_s, au6_lag_sd_s)`` seconds (clipped at 0), how
-        late the cheeks follow the lip corners.
-    au25_open, au26_open
-        AU25 and AU26 at the apex of an open-mouth smile.
-    jitter
-        Apex jitter depth (see :func:`smile_envelope`).
+    smile
+        The smile's type, intensity and timing.
+    dynamics
+        How AU6, AU25 and AU26 follow AU12.
 
     Returns
     -------
     ExpressionTrack
     """
+    p = dynamics
     duration = max(n_frames - 1, 1) / fps
     default = (0.1 * duration, 0.35 * duration, 0.65 * duration, 0.9 * duration)
     timing = [
         d if v is None else v
-        for v, d in zip((onset, apex_start, apex_end, offset_end), default, strict=True)
+        for v, d in zip(
+            (smile.onset, smile.apex_start, smile.apex_end, smile.offset_end), default, strict=True
+        )
     ]
-    envelope = smile_envelope(n_frames, *timing, fps, rng=rng, jitter=jitter)
-    au6_like = duchenne if au6_difference else bool(rng.random() < 0.5)
-    mean, sd = (au6_gain, au6_gain_sd) if au6_like else (au6_non_duchenne, au6_non_duchenne_sd)
+    envelope = smile_envelope(n_frames, *timing, fps, rng=rng, jitter=p.jitter)
+    au6_like = smile.duchenne if p.au6_difference else bool(rng.random() < 0.5)
+    mean, sd = (
+        (p.au6_gain, p.au6_gain_sd) if au6_like else (p.au6_non_duchenne, p.au6_non_duchenne_sd)
+    )
     gain = max(0.0, float(rng.normal(mean, sd)))
-    lag = max(0.0, float(rng.normal(au6_lag_s, au6_lag_sd_s))) if au6_like else 0.0
-    au12 = np.clip(intensity * envelope, 0.0, 1.0)
+    lag = max(0.0, float(rng.normal(p.au6_lag_s, p.au6_lag_sd_s))) if au6_like else 0.0
+    au12 = np.clip(smile.intensity * envelope, 0.0, 1.0)
     time = np.arange(n_frames) / fps
     au6 = gain * np.interp(time - lag, time, au12, left=0.0)
     arrays = {"au12": au12, "au6": np.clip(au6, 0.0, 1.0)}
-    if open_mouth:
-        arrays["au25"] = np.clip(au25_open * envelope, 0.0, 1.0)
-        arrays["au26"] = np.clip(au26_open * envelope, 0.0, 1.0)
+    if smile.open_mouth:
+        arrays["au25"] = np.clip(p.au25_open * envelope, 0.0, 1.0)
+        arrays["au26"] = np.clip(p.au26_open * envelope, 0.0, 1.0)
     return ExpressionTrack.build(n_frames, **arrays)
 
 

@@ -37,11 +37,13 @@ import pandas as pd
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.manifest import Sequence, frame_name
 from fourdface.io.obj import write_obj
-from fourdface.synth import face, texture
+from fourdface.synth import chart, face, texture
 from fourdface.synth.capture import capture_frame
 from fourdface.synth.defects import DEFECT_KINDS, DefectRates
 from fourdface.synth.expression import (
     ExpressionTrack,
+    PosedSmile,
+    SmileDynamics,
     blink_track,
     head_motion_track,
     smile_track,
@@ -87,20 +89,23 @@ def expression_track(config: Mapping[str, Any], scenario: SequenceScenario) -> E
     n, fps = scenario.n_frames, scenario.fps
     rng = stream(config["seed"], scenario.dataset, scenario.sequence, "expression")
     track = ExpressionTrack.neutral(n)
+    dynamics = SmileDynamics(au6_difference=config["synth"]["au6_difference"])
     for event in scenario.smiles:
         track = track.plus(
             smile_track(
                 n,
                 fps,
                 rng,
-                duchenne=event.duchenne,
-                open_mouth=event.open_mouth,
-                intensity=event.intensity,
-                onset=event.onset_start / fps,
-                apex_start=event.apex_start / fps,
-                apex_end=event.apex_end / fps,
-                offset_end=event.offset_end / fps,
-                au6_difference=config["synth"]["au6_difference"],
+                PosedSmile(
+                    duchenne=event.duchenne,
+                    open_mouth=event.open_mouth,
+                    intensity=event.intensity,
+                    onset=event.onset_start / fps,
+                    apex_start=event.apex_start / fps,
+                    apex_end=event.apex_end / fps,
+                    offset_end=event.offset_end / fps,
+                ),
+                dynamics,
             )
         )
     speaking = np.zeros(n, dtype=bool)
@@ -136,7 +141,7 @@ def annotate(
     displacement is ``noise_pct_iod`` % of the inter-ocular distance, so the annotated
     points lie on the face as clicked points do.
     """
-    st = face.LANDMARK_ST
+    st = chart.LANDMARK_ST
     mean_mm = noise_pct_iod / 100.0 * face.inter_ocular_distance(identity)
     sigma = mean_mm / np.sqrt(np.pi / 2.0)  # mean of a 2D Gaussian's norm = sigma sqrt(pi/2)
     h = 1e-4

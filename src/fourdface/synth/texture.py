@@ -37,7 +37,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import PchipInterpolator
 
-from fourdface.synth import face
+from fourdface.synth import chart
 from fourdface.synth.face import Expression, Identity
 
 FloatArray = npt.NDArray[np.float64]
@@ -103,10 +103,10 @@ def albedo(identity: Identity, st: npt.ArrayLike, expression: Expression | None 
     x, y = s * MM_PER_S, t * MM_PER_T
     rgb = _sample(_static_texture(identity), s, t)
     _expression_marks(rgb, s, t, x, y, seed, amounts)
-    eyes = face.eyeball_region(st)
+    eyes = chart.eyeball_region(st)
     if eyes.any():
         rgb[eyes] = _eyeballs(identity, s[eyes], t[eyes], seed)
-    mouth = face.mouth_region(st)
+    mouth = chart.mouth_region(st)
     if mouth.any():
         rgb[mouth] = _mouth_lens(identity, s[mouth], t[mouth], x[mouth], amounts)
     return np.clip(rgb, 0.0, 1.0).astype(np.float32)
@@ -232,10 +232,10 @@ def _skin(
     """Skin tone with regional tints, low-frequency variation, mottling and pores, (NT, NS, 3)."""
     base = np.asarray(identity.skin_rgb)
     low = 0.05 * _fbm(x / 40.0, y / 40.0, seed + 1, 2)
-    red = 0.035 * (_pair(s, t, 0.3, 0.2, 0.12, 0.1) + _g2(s, t, 0.0, face.T_NOSE_TIP, 0.06, 0.05))
+    red = 0.035 * (_pair(s, t, 0.3, 0.2, 0.12, 0.1) + _g2(s, t, 0.0, chart.T_NOSE_TIP, 0.06, 0.05))
     red = red + 0.03 * _fbm(x / 25.0, y / 25.0, seed + 2, 2)
-    dark = 0.08 * _pair(s, t, face.S_EYE, face.T_EYE - 0.02, 0.12, 0.06)
-    neck = 0.04 * (1.0 - _smoothstep((t - face.jaw_line(s) + 0.05) / 0.1))
+    dark = 0.08 * _pair(s, t, chart.S_EYE, chart.T_EYE - 0.02, 0.12, 0.06)
+    neck = 0.04 * (1.0 - _smoothstep((t - chart.jaw_line(s) + 0.05) / 0.1))
     mottle = 0.04 * _fbm(x / 5.0, y / 5.0, seed + 3, 3)
     mottle += 0.035 * _noise(x / 1.2, y / 1.2, seed + 18)
     pores = _dots(x, y, seed + 4, cell=0.9, presence=0.5, radius=(0.1, 0.3))
@@ -280,7 +280,7 @@ def _stubble(
     a = np.abs(s)
     top = _BEARD(np.clip(a, 0.0, 0.85))
     region = 1.0 - _smoothstep((t - top) / 0.09 + 0.3)
-    region = region * _smoothstep((t - face.jaw_line(s) + 0.16) / 0.06)
+    region = region * _smoothstep((t - chart.jaw_line(s) + 0.16) / 0.06)
     region *= 1.0 - _smoothstep((a - 0.8) / 0.05)
     idx = np.flatnonzero(region > 0.0)
     if not idx.size:
@@ -303,24 +303,24 @@ def _lips(
     seed: int,
 ) -> None:
     """Vermilion colour with a sharp-ish border (0.4 mm) and vertical lip lines, in place."""
-    idx = np.flatnonzero((np.abs(s) < face.S_MOUTH_OUTER) & (np.abs(t - face.T_MOUTH) < 0.09))
+    idx = np.flatnonzero((np.abs(s) < chart.S_MOUTH_OUTER) & (np.abs(t - chart.T_MOUTH) < 0.09))
     if not idx.size:
         return
     si, ti, xi, yi = _pick(idx, s, t, x, y)
-    top = face.T_MOUTH + face.vermilion_upper(si) - ti
-    bottom = ti - face.T_MOUTH + face.vermilion_lower(si)
+    top = chart.T_MOUTH + chart.vermilion_upper(si) - ti
+    bottom = ti - chart.T_MOUTH + chart.vermilion_lower(si)
     edge = 0.4 / MM_PER_T
     inside = _smoothstep(np.minimum(top, bottom) / edge + 0.5)
     lines = 0.5 + 0.5 * np.cos(2.0 * np.pi * xi / 1.3 + 2.0 * _noise(xi, yi, seed + 9))
-    depth = np.abs(ti - face.T_MOUTH) / 0.07
+    depth = np.abs(ti - chart.T_MOUTH) / 0.07
     lip = np.asarray(identity.lip_rgb) * (0.9 + 0.15 * depth[:, None] - 0.08 * lines[:, None] ** 4)
     _blend(rgb, lip, inside, idx)
 
 
 def _nostrils(rgb: FloatArray, s: FloatArray, t: FloatArray) -> None:
     """Dark nostril openings with a soft rim, in place."""
-    a, b = face.NOSTRIL_AXES
-    rho2 = ((np.abs(s) - face.S_NOSTRIL) / a) ** 2 + ((t - face.T_NOSTRIL) / b) ** 2
+    a, b = chart.NOSTRIL_AXES
+    rho2 = ((np.abs(s) - chart.S_NOSTRIL) / a) ** 2 + ((t - chart.T_NOSTRIL) / b) ** 2
     idx = np.flatnonzero(rho2 < 1.0)
     (r,) = _pick(idx, s, t, rho2)[2:]
     _blend(rgb, _MOUTH, 0.9 * (1.0 - _smoothstep((r - 0.3) / 0.6)), idx)
@@ -338,13 +338,15 @@ def _brows_and_lashes(
     """Eyebrows as hair strokes along the brow arch, dark lash lines, in place."""
     a = np.abs(s)
     hair = np.asarray(identity.hair_rgb) * 0.55
-    idx = np.flatnonzero((a > 0.09) & (a < 0.53) & (t > face.T_EYE + 0.05) & (t < face.T_EYE + 0.2))
+    idx = np.flatnonzero(
+        (a > 0.09) & (a < 0.53) & (t > chart.T_EYE + 0.05) & (t < chart.T_EYE + 0.2)
+    )
     if idx.size:
         si, ti, xi, yi = _pick(idx, s, t, x, y)
         ai = np.abs(si)
         along = np.clip((ai - 0.11) / 0.39, 0.0, 1.0)
         arch = 0.025 + (0.008 if identity.sex == "female" else 0.0)
-        centre = face.T_EYE + 0.118 + arch * np.sin(np.pi * along) ** 0.8 - 0.012 * along
+        centre = chart.T_EYE + 0.118 + arch * np.sin(np.pi * along) ** 0.8 - 0.012 * along
         half = (0.036 if identity.sex == "male" else 0.026) * (1.0 - 0.6 * along)
         across = 1.0 - _smoothstep((np.abs(ti - centre) - 0.5 * half) / (0.5 * half + 0.004))
         across *= _smoothstep((ai - 0.1) / 0.03) * (1.0 - _smoothstep((ai - 0.46) / 0.05))
@@ -352,13 +354,13 @@ def _brows_and_lashes(
         strands = _strands(xi * np.sign(si), yi, angle, seed + 10, (2.5, 0.18), 0.35)
         _blend(rgb, hair, identity.brow_density * across * strands, idx)
     idx = np.flatnonzero(
-        (a > face.S_EYE - face.W_EYE)
-        & (a < face.S_EYE + face.W_EYE)
-        & (np.abs(t - face.T_EYE) < 0.07)
+        (a > chart.S_EYE - chart.W_EYE)
+        & (a < chart.S_EYE + chart.W_EYE)
+        & (np.abs(t - chart.T_EYE) < 0.07)
     )
     if idx.size:
         si, ti = _pick(idx, s, t)
-        u, upper, lower = face.eye_margins(si)
+        u, upper, lower = chart.eye_margins(si)
         ends = np.clip(1.0 - u * u, 0.0, None) ** 0.3
         over = (ti - upper) * MM_PER_T
         under = (lower - ti) * MM_PER_T
@@ -434,7 +436,7 @@ def _expression_marks(
     a = np.abs(s)
     dark = np.zeros_like(s)
     if amounts["au6"]:
-        corner_s, corner_t = face.S_EYE + face.W_EYE, face.T_EYE + 0.008
+        corner_s, corner_t = chart.S_EYE + chart.W_EYE, chart.T_EYE + 0.008
         idx = np.flatnonzero(
             (a > corner_s - 0.02) & (a < corner_s + 0.2) & (np.abs(t - corner_t) < 0.18)
         )
@@ -448,16 +450,16 @@ def _expression_marks(
         lines = (0.5 + 0.5 * np.cos(2.0 * np.pi * phi / 15.0 + wobble)) ** 6
         dark[idx] += 0.3 * amounts["au6"] * fan * lines
         idx = np.flatnonzero(
-            (a > face.S_EYE - face.W_EYE) & (a < corner_s) & (np.abs(t - face.T_EYE) < 0.1)
+            (a > chart.S_EYE - chart.W_EYE) & (a < corner_s) & (np.abs(t - chart.T_EYE) < 0.1)
         )
-        u, _, lower = face.eye_margins(s[idx])
+        u, _, lower = chart.eye_margins(s[idx])
         below = (lower - t[idx]) * MM_PER_T
         band = np.clip(1.0 - u * u, 0.0, None) * _smoothstep(below / 1.0)
         band *= 1.0 - _smoothstep((below - 3.0) / 2.5)
         line = np.exp(-0.5 * ((below - 2.6) / 0.4) ** 2)
         dark[idx] += amounts["au6"] * band * (0.12 + 0.25 * line)
     if amounts["au12"]:
-        (s0, t0), (s1, t1) = face.NASOLABIAL_SEGMENT
+        (s0, t0), (s1, t1) = chart.NASOLABIAL_SEGMENT
         idx = np.flatnonzero((a > s0 - 0.05) & (a < s1 + 0.05) & (t > t1 - 0.05) & (t < t0 + 0.05))
         ab = np.array([s1 - s0, t1 - t0])
         lam = np.clip(((a[idx] - s0) * ab[0] + (t[idx] - t0) * ab[1]) / (ab @ ab), 0.0, 1.0)
@@ -477,10 +479,10 @@ def _expression_marks(
 
 def _eyeballs(identity: Identity, s: FloatArray, t: FloatArray, seed: int) -> FloatArray:
     """Sclera with faint vessels, iris with radial fibres and a limbal ring, pupil, (n, 3)."""
-    dx = (np.abs(s) - face.S_EYE) * MM_PER_S
-    dy = (t - face.T_EYE - 0.003) * MM_PER_T
+    dx = (np.abs(s) - chart.S_EYE) * MM_PER_S
+    dy = (t - chart.T_EYE - 0.003) * MM_PER_T
     r = np.hypot(dx, dy)
-    u = (np.abs(s) - face.S_EYE) / face.W_EYE
+    u = (np.abs(s) - chart.S_EYE) / chart.W_EYE
     vessels = _smoothstep((_noise(dx / 1.5, dy / 1.5, seed + 16) - 0.75) / 0.25)
     sclera = _SCLERA * (1.0 - 0.12 * np.abs(u) ** 3)[:, None]
     sclera = sclera * (1.0 - 0.2 * vessels[:, None] * np.array([0.0, 1.0, 1.0]))
@@ -501,11 +503,11 @@ def _mouth_lens(
     identity: Identity, s: FloatArray, t: FloatArray, x: FloatArray, amounts: dict[str, float]
 ) -> FloatArray:
     """The mouth lens: a dark lip crease when closed, mouth and teeth when open, (n, 3)."""
-    lam = (t - face.T_MOUTH) / face.lens_half_height(s)
+    lam = (t - chart.T_MOUTH) / chart.lens_half_height(s)
     gap = 4.5 * amounts["au25"] + 25.0 * amounts["au26"] + 10.0 * amounts["jaw"]
     open_ = _smoothstep((gap - 1.0) / 4.0)
     crease = np.asarray(identity.lip_rgb) * 0.45
-    across = np.abs(s) / face.S_MOUTH_INNER
+    across = np.abs(s) / chart.S_MOUTH_INNER
     tooth = 0.5 + 0.5 * np.cos(2.0 * np.pi * (x / 8.5))
     teeth = (_smoothstep((lam - 0.3) / 0.15) + _smoothstep((-lam - 0.75) / 0.1) * 0.7) * (
         1.0 - _smoothstep((across - 0.7) / 0.15)
