@@ -21,6 +21,7 @@ import igl
 import numpy as np
 import numpy.typing as npt
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.collections import PolyCollection
 from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
@@ -46,8 +47,9 @@ VIEW_COLOURS = np.array(
     [[230, 97, 1], [94, 60, 153], [27, 158, 119], [253, 184, 99], [178, 171, 210]],
     dtype=np.uint8,
 )
-"""RGB of the atlas's camera views (left, centre, right, ...); grey: no view."""
+"""RGB of the atlas's camera images in the order of :func:`atlas_views`."""
 NO_VIEW = np.array([150, 150, 150], dtype=np.uint8)
+"""RGB of faces whose uv falls in no camera image."""
 BEFORE, REMOVED, ADDED, SURFACE = "#d7301f", "#fdbb84", "#31a354", "#c6dbef"
 """Patch colours: a defect's faces, faces a repair removed, faces it added, the rest."""
 
@@ -75,6 +77,7 @@ class WeldedFrame:
 
     @classmethod
     def of(cls, mesh: CaptureMesh) -> WeldedFrame:
+        """Weld the ``v`` lines of ``mesh`` with identical coordinates."""
         kept, source = weld_positions(mesh.vertices)
         return cls(mesh.vertices[source], kept[mesh.faces], kept)
 
@@ -173,13 +176,13 @@ def _render(
     )
 
 
-def _image(ax, image: npt.ArrayLike, title: str) -> None:
+def _image(ax: Axes, image: npt.ArrayLike, title: str) -> None:
     ax.imshow(image)
     ax.set_title(title, fontsize=9)
     ax.axis("off")
 
 
-def _boxes(ax, boxes: npt.ArrayLike) -> None:
+def _boxes(ax: Axes, boxes: npt.ArrayLike) -> None:
     for i, (r0, r1, c0, c1) in enumerate(np.asarray(boxes)):
         colour = VIEW_COLOURS[i % len(VIEW_COLOURS)] / 255.0
         ax.add_patch(
@@ -609,7 +612,7 @@ def _view_basis(normal: FloatArray, tilt_deg: float) -> FloatArray:
 
 
 def draw_patch(
-    ax,
+    ax: Axes,
     positions: FloatArray,
     faces: IntArray,
     colours: Sequence[str],
@@ -723,7 +726,9 @@ def repair_cases_figure(
     return fig, pd.DataFrame(rows)
 
 
-def _near(positions: FloatArray, faces: IntArray, centre: FloatArray, radius: float):
+def _near(
+    positions: FloatArray, faces: IntArray, centre: FloatArray, radius: float
+) -> npt.NDArray[np.bool_]:
     """``(m,) bool``: faces whose centroid lies within ``radius`` of ``centre`` (a cube)."""
     return np.all(np.abs(positions[faces].mean(axis=1) - centre) < 1.2 * radius, axis=1)
 
@@ -770,9 +775,9 @@ def scaled_uv_figure(
     margin = 0.15 * (high - low).max() + 4
     axes[1].imshow(atlas)
     axes[1].add_patch(
-        plt_polygon(b, "red", "--", f"smallest-perimeter uv ({uv_perimeter(before[0]):.3f})")
+        _outline(b, "red", "--", f"smallest-perimeter uv ({uv_perimeter(before[0]):.3f})")
     )
-    axes[1].add_patch(plt_polygon(a, "lime", "-", f"scaled ({uv_perimeter(after[0]):.3f})"))
+    axes[1].add_patch(_outline(a, "lime", "-", f"scaled ({uv_perimeter(after[0]):.3f})"))
     axes[1].set_xlim(low[0] - margin, high[0] + margin)
     axes[1].set_ylim(high[1] + margin, low[1] - margin)
     axes[1].legend(loc="lower left", fontsize=7)
@@ -793,7 +798,7 @@ def scaled_uv_figure(
     return fig, table
 
 
-def plt_polygon(points: FloatArray, colour: str, style: str, label: str):
+def _outline(points: FloatArray, colour: str, style: str, label: str) -> Polygon:
     """An unfilled matplotlib polygon of ``(3, 2)`` pixel positions."""
     return Polygon(points, closed=True, fill=False, ec=colour, lw=2, ls=style, label=label)
 
@@ -822,10 +827,12 @@ def loop_table(positions: FloatArray, faces: IntArray) -> pd.DataFrame:
     return table
 
 
-def pinned_map(positions: FloatArray, faces: IntArray, loops: Sequence[IntArray], pinned: int):
-    """``(k, 2)`` harmonic map in ``[0, 1]^2`` with loop ``pinned`` on the unit circle's
-    square-inscribed image and every other loop capped (what flattening does with the
-    loop it takes for the outline)."""
+def pinned_map(
+    positions: FloatArray, faces: IntArray, loops: Sequence[IntArray], pinned: int
+) -> FloatArray:
+    """``(k, 2)`` harmonic map (libigl, cotangent weights) in ``[0, 1]^2`` with loop
+    ``pinned`` on the circle inscribed in the square and every other loop capped: what
+    flattening does with the loop it takes for the outline."""
     others = tuple(loop for i, loop in enumerate(loops) if i != pinned)
     v, f = cap_holes(positions, faces, others)
     boundary = np.asarray(loops[pinned], dtype=np.int64)
