@@ -157,7 +157,7 @@ TRACK_FLOW = _work(
     note="the 2D optical-flow baseline's track (5.5), same columns as the track",
 )
 MASK = _work(
-    "register/mask.obj", "registration_mask", ("register_chunk", "aam_*", "registration_eval")
+    "register/mask.obj", "registration_mask", ("register_chunk", "aam", "registration_eval")
 )
 MASK_LANDMARKS = _work("register/mask_landmarks.csv", "registration_mask", ("register_chunk",))
 MASK_COVERAGE = _work("register/mask_coverage.png", "registration_mask", ())
@@ -165,14 +165,14 @@ MASK_SOURCE = _work("register/mask_source.npy", "registration_mask", ())
 REGISTER_CHUNK = _work(
     "register/{dataset}/{sequence}/{chunk}",
     "register_chunk",
-    ("aam_*", "amplitude_videos", "registration_eval", "fig5_21_registration"),
+    ("aam", "amplitude_videos", "registration_eval", "fig5_21_registration"),
     folder=True,
     note="registered frame_NNNNN.npz/.png and the chunk's qc.csv",
 )
 SMILES = _work(
     "model/{dataset}/smiles.csv",
     "smile_table",
-    ("aam_*", "interactions", "table7_1", "experiment1-4", "study_design"),
+    ("aam", "interactions", "table7_1", "experiment1-4", "study_design"),
 )
 INTERACTIONS = _work(
     "model/convo/interactions.csv", "interactions", ("table7_1", "experiment1-4", "study_design")
@@ -214,6 +214,11 @@ EXP3_CLASSIFICATION = _results("exp3_predicted_classification.csv", "experiment3
 EXP4_SIMILARITY = _results("exp4_predicted_similarity.csv", "experiment4")
 EXP4_CURVES_CSV = _results("figures/fig7_11_14_predicted_curves.csv", "experiment4")
 EXP4_CURVES_PNG = _results("figures/fig7_11_14_predicted_curves.png", "experiment4")
+FIG5_21 = _results("figures/fig5_21_registered_frames.png", "fig5_21_registration")
+FIG5_21_DATA = _results("figures/fig5_21_registered_frames.csv", "fig5_21_registration")
+FIG6_5 = _results("figures/fig6_5_polynomial_fit.png", "fig6_5_polynomial_fit")
+FIG6_5_DATA = _results("figures/fig6_5_polynomial_fit.csv", "fig6_5_polynomial_fit")
+FIG6_5_ERRORS = _results("figures/fig6_5_fit_errors.csv", "fig6_5_polynomial_fit")
 STUDY_DESIGN = _results("stimuli/study_design.csv", "study_design")
 
 #: The true landmarks' file in a :data:`TRUTH` folder (frame, landmark, x, y, z; mm).

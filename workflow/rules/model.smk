@@ -68,12 +68,12 @@ rule fig6_5_polynomial_fit:
         unpack(fig6_5_inputs),
     output:
         png=report(
-            RESULTS / "figures" / "fig6_5_polynomial_fit.png",
+            result(layout.FIG6_5),
             caption="../report/fig6_5_polynomial_fit.rst",
             category="Modelling",
         ),
-        csv=RESULTS / "figures" / "fig6_5_polynomial_fit.csv",
-        errors=RESULTS / "figures" / "fig6_5_fit_errors.csv",
+        csv=result(layout.FIG6_5_DATA),
+        errors=result(layout.FIG6_5_ERRORS),
     log:
         LOGS / "fig6_5_polynomial_fit.log",
     benchmark:

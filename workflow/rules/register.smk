@@ -67,11 +67,11 @@ rule fig5_21_registration:
         unpack(registration_figure_inputs),
     output:
         png=report(
-            RESULTS / "figures" / "fig5_21_registered_frames.png",
+            result(layout.FIG5_21),
             caption="../report/fig5_21_registered_frames.rst",
             category="Registration",
         ),
-        csv=RESULTS / "figures" / "fig5_21_registered_frames.csv",
+        csv=result(layout.FIG5_21_DATA),
     log:
         LOGS / "fig5_21_registration.log",
     benchmark:
