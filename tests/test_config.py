@@ -146,6 +146,17 @@ def test_settings_type_every_section_as_configured(preset: str) -> None:
     assert search.features == tuple(config["track"]["features"])
     assert settings.dense.flow == config["dense"]["flow"]
     assert settings.synth["synth"] == config["synth"] and settings.synth["seed"] == config["seed"]
+    assert settings.register.texture_size == config["register"]["texture_size"]
+    assert settings.register.method == config["register"]["method"]
+    assert settings.aam.energy == config["aam"]["energy"]
+    assert settings.interactions.window_s == config["interactions"]["window_s"]
+    assert settings.exp1.nu == tuple(config["exp1"]["nu"])
+    assert settings.exp1.selection == config["exp1"]["selection"]
+    assert settings.exp2.amplitudes == tuple(config["exp2"]["amplitudes"])
+    assert settings.exp3.k == config["exp3"]["k"]
+    # experiment 4 imputes as experiment 3 does (the thesis shares the parameter, 7.6)
+    assert settings.exp4.imputation == config["exp3"]["imputation"]
+    assert settings.exp4.convo_degree == config["exp4"]["convo_degree"]
     with pytest.raises(TypeError):
         settings.mapping["seed"] = 1  # read-only
 
