@@ -19,7 +19,8 @@ import pandas as pd
 
 from fourdface import layout
 from fourdface.config import TrackSettings
-from fourdface.io.landmarks import LANDMARK_NAMES
+from fourdface.errors import FourDFaceError
+from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track
 from fourdface.io.obj import read_obj
 from fourdface.landmarks.init import initialise_landmarks, template_reference
 from fourdface.register.dense import DenseParams
@@ -163,11 +164,16 @@ def track_eval(
     sequences of the thesis's protocols. Writes the per-frame errors and the summary
     (:func:`fourdface.track.evaluate.tracking_summary`); returns the summary.
     """
-    errors = evaluate_tracks(
-        dict(zip(sequences, tracks, strict=True)),
-        {n: layout.truth_landmarks(t) for n, t in zip(sequences, truth, strict=True)},
-        dict(zip(sequences, annotated, strict=True)),
-    )
+    parts = []
+    for name, track, truth_dir, frame in zip(sequences, tracks, truth, annotated, strict=True):
+        true = read_landmark_track(layout.truth_landmarks(truth_dir))[:2]
+        try:
+            parts.append(
+                evaluate_tracks({name: read_landmark_track(track)[:2]}, {name: true}, {name: frame})
+            )
+        except FourDFaceError as error:  # name the files
+            raise FourDFaceError(f"{track} against {truth_dir}: {error}") from error
+    errors = pd.concat(parts, ignore_index=True)
     errors.to_csv(errors_out, index=False)
     summary = tracking_summary(errors, list(psych), fps)
     summary.to_csv(summary_out, index=False)

@@ -16,7 +16,6 @@ tracker follows the face's motion (what the sequence's curves are made of, 6.4).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
@@ -27,7 +26,6 @@ from fourdface.io.landmarks import (
     LANDMARK_NAMES,
     inter_ocular_distance,
     landmark_groups,
-    read_landmark_track,
 )
 
 THESIS_PCT_IOD = {
@@ -137,25 +135,30 @@ def thesis_protocols(errors: Mapping[str, pd.DataFrame], psych: list[str]) -> di
 
 
 def evaluate_tracks(
-    tracks: Mapping[str, str | Path],
-    truth: Mapping[str, str | Path],
+    tracks: Mapping[str, tuple[npt.ArrayLike, npt.ArrayLike]],
+    truth: Mapping[str, tuple[npt.ArrayLike, npt.ArrayLike]],
     annotated: Mapping[str, int] | None = None,
 ) -> pd.DataFrame:
-    """Per-frame, per-landmark errors of several sequences' track files against truth.
+    """Per-frame, per-landmark errors of several sequences' tracks against the truth.
 
-    ``tracks`` and ``truth`` map sequence name to a landmark-track file (frames 0..F-1,
-    :func:`fourdface.io.landmarks.read_landmark_track`), ``annotated`` to the annotated
-    frame (for the motion error). Returns :func:`tracking_errors` with a ``sequence``
-    column first.
+    ``tracks`` and ``truth`` map sequence name to ``(frames (F,), points (F, 28, 3))``
+    (:func:`fourdface.io.landmarks.read_landmark_track`'s first two), ``annotated`` to
+    the annotated frame (for the motion error). Returns :func:`tracking_errors` with a
+    ``sequence`` column first.
+
+    Raises
+    ------
+    FourDFaceError
+        A sequence's tracked frames are not its true frames.
     """
     parts = []
-    for name, path in tracks.items():
-        frames, points, _ = read_landmark_track(path)
-        true_frames, true_points, _ = read_landmark_track(truth[name])
+    for name, (frames, points) in tracks.items():
+        frames, (true_frames, true_points) = np.asarray(frames), truth[name]
+        true_frames = np.asarray(true_frames)
         if not np.array_equal(frames, true_frames):
             raise FourDFaceError(
-                f"{path}: tracks frames {frames[0]}..{frames[-1]} ({len(frames)}) but the truth "
-                f"{truth[name]} has {true_frames[0]}..{true_frames[-1]} ({len(true_frames)})"
+                f"{name}: tracks frames {frames[0]}..{frames[-1]} ({len(frames)}) but the truth "
+                f"has {true_frames[0]}..{true_frames[-1]} ({len(true_frames)})"
             )
         errors = tracking_errors(
             points, true_points, None if annotated is None else annotated[name]
