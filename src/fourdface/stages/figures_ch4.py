@@ -28,13 +28,13 @@ PathLike = str | Path
 
 REPAIR_FIGURES: dict[str, tuple[str, int]] = {
     "fig4_10_non_manifold_edge": ("non_manifold_edge", 1),
-    "fig4_11_non_manifold_vertex": ("non_manifold_vertex", 1),
+    "fig4_11_non_manifold_vertex": ("non_manifold_vertex", 2),
     "fig4_14_regular_holes": ("regular_hole", 2),
     "fig4_15_holes_with_faces": ("hole_with_faces", 1),
     "fig4_16_pinched_holes": ("pinched_hole", 1),
 }
 """Per repair figure: the case it shows (:func:`fourdface.figures.ch4.find_repair_cases`)
-and how many instances (Fig. 4.14 shows two holes)."""
+and how many instances (Figs. 4.11 and 4.14 show two)."""
 CUT_PATCH = "a cut patch (no such defect in the run's frames)"
 """The frame name of a repair figure drawn on :func:`fourdface.figures.ch4.cut_patch`."""
 
