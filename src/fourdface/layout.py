@@ -196,6 +196,10 @@ BVECTORS = _work(
 
 TRACKING_ERRORS = _results("eval/tracking_{dataset}.csv", "track_eval")
 TRACKING_SUMMARY = _results("eval/tracking_{dataset}_summary.csv", "track_eval")
+FIG3_12 = _results("figures/fig3_12_synthetic_smiles.png", "fig3_12_synthetic_smiles")
+FIG4_20 = _results("figures/fig4_20_unified_texture_map.png", "fig4_20_unified_texture_map")
+FIG5_17 = _results("figures/fig5_17_tracked_smile.png", "fig5_17_tracked_smile")
+FIG5_17_DATA = _results("figures/fig5_17_tracked_smile.csv", "fig5_17_tracked_smile")
 REGISTRATION_ERRORS = _results("eval/registration_{dataset}.csv", "registration_eval")
 REGISTRATION_SUMMARY = _results("eval/registration_{dataset}_summary.csv", "registration_eval")
 REGISTERED_VIDEO = _results("videos/{dataset}/{sequence}_registered.mp4", "amplitude_videos")

@@ -353,24 +353,26 @@ def tracking_figure_inputs(wildcards):
 def all_targets(wildcards):
     """Every table and figure of the workflow (and, on synthetic data, the evaluations
     against the ground truth)."""
-    tables = [
-        "exp1_classification.csv",
-        "exp1_confusion.csv",
-        "tables/table7_1_sequences.csv",
-        "exp2_amplitude_summary.csv",
-        "exp3_predicted_classification.csv",
-        "exp4_predicted_similarity.csv",
-        "stimuli/study_design.csv",
-        "figures/fig4_20_unified_texture_map.png",
-        "figures/fig5_21_registered_frames.png",
-        "figures/fig6_5_polynomial_fit.png",
-        "figures/fig7_11_14_predicted_curves.png",
+    files = [
+        layout.EXP1_CLASSIFICATION,
+        layout.EXP1_CONFUSION,
+        layout.TABLE7_1,
+        layout.EXP2_SUMMARY,
+        layout.EXP3_CLASSIFICATION,
+        layout.EXP4_SIMILARITY,
+        layout.STUDY_DESIGN,
+        layout.FIG4_20,
+        layout.FIG5_21,
+        layout.FIG6_5,
+        layout.EXP4_CURVES_PNG,
     ]
     if SYNTHETIC:
-        tables += ["figures/fig3_12_synthetic_smiles.png", "figures/fig5_17_tracked_smile.png"]
+        files += [layout.FIG3_12, layout.FIG5_17]
+    targets = [result(f) for f in files]
+    if SYNTHETIC:
         for dataset in ("psych", "convo"):
-            tables += [
-                f"eval/tracking_{dataset}_summary.csv",
-                f"eval/registration_{dataset}_summary.csv",
+            targets += [
+                result(layout.TRACKING_SUMMARY, dataset=dataset),
+                result(layout.REGISTRATION_SUMMARY, dataset=dataset),
             ]
-    return [RESULTS / t for t in tables]
+    return targets

@@ -62,11 +62,11 @@ if SYNTHETIC:
             unpack(tracking_figure_inputs),
         output:
             png=report(
-                RESULTS / "figures" / "fig5_17_tracked_smile.png",
+                result(layout.FIG5_17),
                 caption="../report/fig5_17_tracked_smile.rst",
                 category="Tracking",
             ),
-            csv=RESULTS / "figures" / "fig5_17_tracked_smile.csv",
+            csv=result(layout.FIG5_17_DATA),
         log:
             LOGS / "fig5_17_tracked_smile.log",
         benchmark:
