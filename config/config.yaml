@@ -172,7 +172,8 @@ aam:
   energy: 0.95
 
 curves:
-  # Control points of the least-squares cubic B-spline fit (6.4.3: 30).
+  # Control points of the least-squares cubic B-spline fit (6.4.3: 30). Read by the
+  # figures that draw that fit (Figs. 6.5 and 6.7).
   bspline_control_points: 30
 
 exp1:
@@ -189,7 +190,9 @@ exp1:
   selection: nested
 
 exp2:
-  # One AAM per sequence, polynomial degree 14 on 3 PCs, no normalisation (7.5).
+  # One AAM per sequence, polynomial degree 14 on 3 PCs, no normalisation (7.5). The
+  # thesis shares these with the manipulation it tests (6.5.1): the amplitude videos
+  # (model.smk), the studies' stimuli (study.smk) and the figures of chapter 6 read them.
   degree: 14
   n_pcs: 3
   # Amplitude levels, % of the original (7.5: 30/70/100/130/170, start aligned).
@@ -199,7 +202,8 @@ exp2:
 
 exp3:
   # One AAM of all sequences, degree 7, 3 PCs, coupled FC + offset + BC, kNN k = 15,
-  # PC-by-PC imputation (7.6-7.7).
+  # PC-by-PC imputation (7.6-7.7). Experiment 4 and its study stimuli predict with the
+  # same imputation (7.8 reuses 7.6's coupled model), so they read `imputation` too.
   degree: 7
   n_pcs: 3
   k: 15
