@@ -12,6 +12,7 @@ from fourdface.render.gl import (
     OrthoCamera,
     PinholeCamera,
     gl_context,
+    look_rotation,
     mesh_program,
     perspective_clip,
     program,
@@ -96,3 +97,12 @@ def test_a_pinhole_camera_projects_its_axis_to_the_principal_point() -> None:
     assert (np.abs(ndc) <= 1.0).all()
     np.testing.assert_allclose(ndc[0, :2], 0.0)
     assert ndc[2, 2] < ndc[0, 2]  # nearer is smaller depth
+
+
+def test_look_rotation_rows_are_right_up_and_forward() -> None:
+    forward = np.array([0.6, 0.0, -0.8])
+    rotation = look_rotation(forward)
+    np.testing.assert_allclose(rotation @ rotation.T, np.eye(3), atol=1e-15)
+    np.testing.assert_allclose(rotation[2], forward)
+    assert rotation[1, 1] > 0.99  # up stays up
+    np.testing.assert_allclose(look_rotation([0.0, 0.0, -1.0])[0], [1.0, 0.0, 0.0])

@@ -293,12 +293,19 @@ class FrameView:
             self._fbo[1].release()
             self._fbo = None
 
-    def _scale(self, params: ViewParams) -> tuple[float, tuple[float, float]]:
-        """Model mm -> normalised device units, and the per-axis aspect factors."""
-        scale = params.zoom / (self.radius * 1.02)
+    def view(self, params: ViewParams) -> MeshView:
+        """The textured-mesh program's camera and light for ``params``: the frame's bounding
+        sphere fills the image's shorter side at zoom 1, a head light."""
         w, h = params.size
-        aspect = (min(1.0, h / w), min(1.0, w / h))
-        return scale, aspect
+        return MeshView(
+            rotation=params.rotation(),
+            centre=tuple(self.centre),
+            scale=params.zoom / (self.radius * 1.02),
+            aspect=(min(1.0, h / w), min(1.0, w / h)),
+            depth_scale=1.0 / (self.radius * 1.05),
+            ambient=self.ambient,
+            pan=(params.pan_x, params.pan_y),
+        )
 
     def _draw(self, params: ViewParams) -> Any:
         """Render ``params`` into a (cached) framebuffer with colour + face id + depth."""
@@ -307,16 +314,7 @@ class FrameView:
         self._release_fbo()
         ctx = self.ctx
         target = OffscreenTarget(params.size, ((4, "f1"), (1, "f4")))
-        scale, aspect = self._scale(params)
-        MeshView(
-            rotation=params.rotation(),
-            centre=tuple(self.centre),
-            scale=scale,
-            aspect=aspect,
-            depth_scale=1.0 / (self.radius * 1.05),
-            ambient=self.ambient,
-            pan=(params.pan_x, params.pan_y),
-        ).apply(self.program)
+        self.view(params).apply(self.program)
         target.use(clear=(0.16, 0.16, 0.18, 1.0))  # ids: 0.16 rounds to 0, no face
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.disable(moderngl.CULL_FACE)
@@ -333,15 +331,10 @@ class FrameView:
     def project(self, params: ViewParams, points: npt.ArrayLike) -> FloatArray:
         """Pixel positions ``(n, 2)`` (x right, y down, pixel centres at .5) and view depth
         ``(n,)`` in normalised device units of ``points (n, 3)`` mm, stacked ``(n, 3)``."""
-        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
-        q = (p - self.centre) @ params.rotation().T
-        scale, aspect = self._scale(params)
-        ndc_x = q[:, 0] * scale * aspect[0] + params.pan_x
-        ndc_y = q[:, 1] * scale * aspect[1] + params.pan_y
-        depth = -q[:, 2] / (self.radius * 1.05)
-        px = (ndc_x + 1.0) * 0.5 * params.width
-        py = (1.0 - ndc_y) * 0.5 * params.height
-        return np.column_stack([px, py, depth])
+        ndc = self.view(params).ndc(points)
+        px = (ndc[:, 0] + 1.0) * 0.5 * params.width
+        py = (1.0 - ndc[:, 1]) * 0.5 * params.height
+        return np.column_stack([px, py, ndc[:, 2]])
 
     def render(self, params: ViewParams, points: npt.ArrayLike | None = None) -> dict[str, Any]:
         """Render a view as a JPEG data URL, with the screen positions of ``points``.
@@ -418,14 +411,9 @@ class FrameView:
         candidates = [f for f in candidates if 0 <= f < len(self.faces)]
         if centre_id < 0 or not candidates:
             return None
-        scale, aspect = self._scale(params)
-        q_xy = np.array(
-            [
-                (2.0 * x / params.width - 1.0 - params.pan_x) / (scale * aspect[0]),
-                (1.0 - 2.0 * y / params.height - params.pan_y) / (scale * aspect[1]),
-            ]
-        )
-        rotation = params.rotation()
+        view = self.view(params)
+        q_xy = view.unscale(2.0 * x / params.width - 1.0, 1.0 - 2.0 * y / params.height)
+        rotation = view.rotation
         best: tuple[float, int, FloatArray] | None = None
         for face in candidates:
             triangle = (self.vertices[self.faces[face]] - self.centre) @ rotation.T  # view

@@ -15,8 +15,8 @@ holds:
   orthographic camera (:class:`OrthoCamera`, :meth:`MeshView.apply`), lit by a
   directional light fixed to the camera plus ambient light; a second output holds the
   index + 1 of the triangle drawn at each pixel (0: none).
-- :class:`PinholeCamera` and :func:`perspective_clip`: the perspective cameras of the
-  synthetic capture rig.
+- :class:`PinholeCamera`, :func:`look_rotation` and :func:`perspective_clip`: the
+  perspective cameras of the synthetic capture rig.
 - :class:`OffscreenTarget`: a framebuffer of colour and depth attachments, read back as
   arrays with row 0 at the top.
 
@@ -179,6 +179,25 @@ class MeshView:
         shader["light"].value = tuple(self.light)
         shader["ambient"].value = float(self.ambient)
 
+    def ndc(self, points: npt.ArrayLike) -> FloatArray:
+        """``(n, 3)`` normalised device coordinates of ``points (n, 3)`` mm (as the vertex
+        shader computes them, in float64)."""
+        p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+        q = (p - np.asarray(self.centre)) @ np.asarray(self.rotation).T
+        ndc_x = q[:, 0] * self.scale * self.aspect[0] + self.pan[0]
+        ndc_y = q[:, 1] * self.scale * self.aspect[1] + self.pan[1]
+        return np.column_stack([ndc_x, ndc_y, -q[:, 2] * self.depth_scale])
+
+    def unscale(self, ndc_x: float, ndc_y: float) -> FloatArray:
+        """``(2,)`` view-space x and y (mm, before ``rotation``'s inverse) of normalised
+        device coordinates: the inverse of :meth:`ndc` in the image plane."""
+        return np.array(
+            [
+                (ndc_x - self.pan[0]) / (self.scale * self.aspect[0]),
+                (ndc_y - self.pan[1]) / (self.scale * self.aspect[1]),
+            ]
+        )
+
 
 def yaw_rotation(yaw_deg: float) -> FloatArray:
     """``(3, 3)`` turn of the scene about the vertical axis by ``yaw_deg`` degrees
@@ -296,6 +315,15 @@ class PinholeCamera:
         x = self.principal_px[0] + self.focal_px * q[:, 0] / q[:, 2]
         y = self.principal_px[1] - self.focal_px * q[:, 1] / q[:, 2]
         return np.stack([x, y], axis=1)
+
+
+def look_rotation(forward: npt.ArrayLike, up: npt.ArrayLike = (0.0, 1.0, 0.0)) -> FloatArray:
+    """``(3, 3)`` rows right, up and ``forward`` (unit) of a camera looking along
+    ``forward`` with ``up`` (not parallel to it) in its vertical plane."""
+    forward = np.asarray(forward, dtype=np.float64)
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    return np.stack([right, np.cross(right, forward), forward])
 
 
 def perspective_clip(

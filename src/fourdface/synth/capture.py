@@ -70,6 +70,7 @@ from fourdface.render.gl import (
     OffscreenTarget,
     PinholeCamera,
     gl_context,
+    look_rotation,
     perspective_clip,
     program,
 )
@@ -590,9 +591,7 @@ def _cameras(
     for name, azimuth in zip(VIEW_NAMES[views], VIEW_AZIMUTH_DEG[views], strict=True):
         phi = np.deg2rad(azimuth)
         back = np.array([np.sin(phi), 0.0, np.cos(phi)])
-        right = np.cross(-back, [0.0, 1.0, 0.0])
-        right /= np.linalg.norm(right)
-        rotation = np.stack([right, np.cross(right, -back), -back])
+        rotation = look_rotation(-back)
         position = centre + CAMERA_DISTANCE_MM * back
         q = (xyz - position) @ rotation.T
         x, y = q[:, 0] / q[:, 2], q[:, 1] / q[:, 2]
