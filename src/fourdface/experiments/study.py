@@ -210,18 +210,7 @@ def stimulus_design(
     return pd.DataFrame(rows, columns=list(DESIGN_COLUMNS))
 
 
-TRIAL_COLUMNS: tuple[str, ...] = (
-    "dataset",
-    "group",
-    "position",
-    "stimulus",
-    "experiment",
-    "smile",
-    "subject",
-    "smile_type",
-    "level",
-    "video",
-)
+TRIAL_COLUMNS: tuple[str, ...] = (*DESIGN_COLUMNS, "video")
 
 
 def study_trials(design: pd.DataFrame) -> pd.DataFrame:

@@ -91,8 +91,9 @@ OPT_OUT = "Prefer not to say"
 STIMULUS_PANEL_PX = 256
 """Side of each face in the composite stimuli, pixels (two side by side: the 512-pixel
 width of experiment 2's psych videos)."""
-EXAMPLE_AMPLITUDE = 250.0
-"""Amplitude of the unrealistic example, % (beyond the rated 170 %)."""
+EXAMPLE_AMPLITUDE = 300.0
+"""Amplitude of the unrealistic example, % (beyond the rated levels: 7.5 found 170 %
+already rated below the scale's midpoint)."""
 LAYOUTS = {
     ("psych", 2): "single",
     ("psych", 4): "original_predicted",
