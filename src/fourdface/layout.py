@@ -227,6 +227,8 @@ STUDY_DESIGN = _results("stimuli/study_design.csv", "study_design")
 
 #: The true landmarks' file in a :data:`TRUTH` folder (frame, landmark, x, y, z; mm).
 TRUTH_LANDMARKS_NAME = "landmarks.csv"
+#: The per-frame record in a :data:`TRUTH` folder (v lines, faces, defects, expression).
+TRUTH_FRAMES_NAME = "frames.csv"
 
 #: Name of the QC table in every chunk folder (clean and register) and sequence clean folder.
 QC_NAME = "qc.csv"
@@ -321,6 +323,12 @@ def cleaned_frame_paths(clean: str | Path) -> list[Path]:
 def truth_landmarks(truth_dir: str | Path) -> Path:
     """The true landmarks of every frame in a synthetic sequence's :data:`TRUTH` folder."""
     return Path(truth_dir) / TRUTH_LANDMARKS_NAME
+
+
+def truth_frames(truth_dir: str | Path) -> Path:
+    """The per-frame record of a synthetic sequence's :data:`TRUTH` folder (beside it, each
+    frame's canonical chart coordinates: :func:`frame_file` ``(truth_dir, k, ".npz")``)."""
+    return Path(truth_dir) / TRUTH_FRAMES_NAME
 
 
 def entries() -> dict[str, Entry]:

@@ -34,8 +34,9 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
+from fourdface import layout
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
-from fourdface.io.manifest import Sequence, frame_name
+from fourdface.io.manifest import Sequence
 from fourdface.io.obj import write_obj
 from fourdface.synth import chart, face, texture
 from fourdface.synth.capture import capture_frame
@@ -204,8 +205,10 @@ def generate_frame(
         noise_mm=synth["noise_mm"],
         defect_rates=DefectRates(**synth["defects"]),
     )
-    write_obj(raw.mesh, frames_dir / f"{frame_name(k)}.obj", texture_format=synth["texture_format"])
-    np.savez_compressed(truth_dir / f"{frame_name(k)}.npz", canonical=raw.canonical)
+    write_obj(
+        raw.mesh, layout.frame_file(frames_dir, k, ".obj"), texture_format=synth["texture_format"]
+    )
+    np.savez_compressed(layout.frame_file(truth_dir, k, ".npz"), canonical=raw.canonical)
     return _frame_record(k, raw, expression)
 
 
@@ -250,7 +253,7 @@ def generate_sequence(
         truth_points[k] = face.landmarks(identity, expression)
         if (k + 1) % step == 0 or k + 1 == seq.n_frames:
             log.info("%s/%s: %d/%d frames", dataset, sequence, k + 1, seq.n_frames)
-    write_landmark_track(truth_dir / "landmarks.csv", np.arange(seq.n_frames), truth_points)
+    write_landmark_track(layout.truth_landmarks(truth_dir), np.arange(seq.n_frames), truth_points)
     rng = stream(seed, dataset, sequence, "annotator")
     annotated = annotate(
         identity, track.at(seq.annotated_frame), rng, synth["annotator_noise_pct_iod"]
@@ -258,5 +261,5 @@ def generate_sequence(
     Path(annotation_file).parent.mkdir(parents=True, exist_ok=True)
     write_landmark_track(annotation_file, [seq.annotated_frame], annotated[None])
     table = pd.DataFrame.from_records(records)
-    table.to_csv(truth_dir / "frames.csv", index=False)
+    table.to_csv(layout.truth_frames(truth_dir), index=False)
     return table
