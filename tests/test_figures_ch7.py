@@ -27,6 +27,7 @@ from fourdface.stages.figures_ch7 import (
     experiment2_ratings,
     fig7_ratings,
     simulated_ratings,
+    study_trial,
     video_peak_frame,
 )
 
@@ -113,7 +114,7 @@ def test_trial_page_and_mask_figures_draw_their_panels() -> None:
         [(frame, "original"), (frame, "predicted")], trial_questions(2), "Group 1", "Rate it."
     )
     texts = [t.get_text() for ax in page.axes for t in ax.texts]
-    assert "(4) Highly realistic" in texts and "Group 1" in texts
+    assert "(4)\nHighly realistic" in texts and "Group 1" in texts
     assert sum(len(ax.images) for ax in page.axes) == 2
     uv = np.array([[0, 0], [1, 0], [0, 1]], dtype=float)
     px = np.zeros((28, 2))
@@ -199,3 +200,23 @@ def test_ratings_figures_are_stamped_simulated(tmp_path) -> None:
     assert set(levels["question"]) == {"expression", "image"}
     fig = group_levels_figure(written["groups_image"], "image", simulated=True)
     assert SIMULATED_NOTE in [t.get_text() for t in fig.texts]
+
+
+def test_study_trial_is_the_first_of_group_1_or_the_named_stimulus(tmp_path) -> None:
+    _simulated_ratings(tmp_path)
+    design = pd.read_csv(tmp_path / "design.csv", dtype={"level": str})
+    trial = study_trial(design, "convo", 2, level="130")
+    assert (trial["dataset"], trial["group"], trial["level"]) == ("convo", 1, "130")
+    first = design[
+        (design["dataset"] == "convo") & (design["group"] == 1) & (design["level"] == "130")
+    ]["position"].min()
+    assert (
+        trial["stimulus"]
+        == design.set_index(["dataset", "group", "position"]).loc[("convo", 1, first), "stimulus"]
+    )
+    named = study_trial(design, "psych", 2, stimulus="psych_s3_e2_70")
+    assert named["smile"] == "s3" and 1 <= named["position"] <= named["n_trials"]
+    predicted = study_trial(design, "psych", 4)
+    assert predicted["stimulus"].endswith("_e4") and predicted["video"].endswith("_e4.mp4")
+    with pytest.raises(FourDFaceError, match="no trial"):
+        study_trial(design, "psych", 2, level="55")

@@ -1,10 +1,14 @@
-"""The whole workflow, end to end, on the `tiny` preset: every table of chapter 7."""
+"""The whole workflow, end to end, on the `tiny` preset: every table of chapter 7, every
+thesis figure and the report."""
 
 from __future__ import annotations
+
+import re
 
 import numpy as np
 import pandas as pd
 import pytest
+from tiny_run import TINY_TARGETS, report
 
 
 @pytest.mark.slow
@@ -58,3 +62,25 @@ def test_every_experiment_table_is_well_formed(tiny_run) -> None:
     # tiny meshes (~10 mm edges) track coarsely: measured 5.2 % IOD from the simulated
     # annotation (itself 2.5 % off), 6.8 % before the tracker's anchor (3.5 % off)
     assert overall["value"].iloc[0] < 10.0
+
+
+@pytest.mark.slow
+def test_every_figure_is_drawn_and_in_the_report(tiny_run) -> None:
+    figures = tiny_run / "results" / "figures"
+    sheet = pd.read_csv(figures / "contact_sheet.csv")
+    drawn = sorted(p.name for p in figures.glob("fig*.png"))
+    # the sheet shows every figure the workflow drew, in thesis order, each once
+    assert sorted(sheet["file"]) == drawn
+    numbers = [tuple(int(n) for n in re.findall(r"\d+", f.split("-")[0])) for f in sheet["figure"]]
+    assert numbers == sorted(numbers)
+    for chapter in (3, 4, 5, 6, 7):
+        assert any(f.startswith(f"{chapter}.") for f in sheet["figure"]), chapter
+    for name in drawn:  # the data of each figure lies beside it
+        assert (figures / name).with_suffix(".csv").is_file(), name
+    ratings = pd.read_csv(tiny_run / "results" / "stimuli" / "SIMULATED_ratings.csv")
+    assert ratings["simulated"].all() and ratings["participant"].str.startswith("SIMULATED").all()
+
+    html = report(tiny_run, TINY_TARGETS, tiny_run / "report.html")
+    missing = [name for name in [*drawn, "contact_sheet.png"] if f"filename={name};" not in html]
+    assert not missing, f"not in the report: {missing}"
+    assert "filename=exp1_classification.csv;" in html  # the tables are in it too

@@ -9,8 +9,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
-# Every table of chapter 7 (experiments 1-4, Table 7.1, the stimulus design) and the
-# tracking evaluation.
+# Every table of chapter 7 (experiments 1-4, Table 7.1, the stimulus design), the
+# tracking evaluation, and every thesis figure with the contact sheet (rule `figures`).
 TINY_TARGETS = [
     "results/eval/tracking_psych_summary.csv",
     "results/exp1_classification.csv",
@@ -20,6 +20,7 @@ TINY_TARGETS = [
     "results/exp3_predicted_classification.csv",
     "results/exp4_predicted_similarity.csv",
     "results/stimuli/study_design.csv",
+    "figures",
 ]
 RUN_TIMEOUT_S = 1500
 
@@ -29,6 +30,12 @@ def workdir(path: Path) -> Path:
     path.mkdir()
     (path / "config").symlink_to(REPO / "config", target_is_directory=True)
     return path
+
+
+def report(workdir: Path, targets: list[str], path: Path) -> str:
+    """The HTML report (``snakemake --report``) of ``targets``' outputs in ``workdir``."""
+    snakemake(workdir, targets, "--report", str(path))
+    return path.read_text()
 
 
 def snakemake(workdir: Path, targets: list[str], *args: str, preset: str = "tiny") -> str:

@@ -9,9 +9,12 @@ FIGURES_CH7 = [
     RESULTS / "figures" / "fig7_5_expression_details.png",
     RESULTS / "figures" / "fig7_6_image_per_group.png",
     RESULTS / "figures" / "fig7_7_image_details.png",
+    RESULTS / "figures" / "fig7_8_convo_modified_trial.png",
     RESULTS / "figures" / "fig7_9_convo_ratings.png",
     RESULTS / "figures" / "fig7_10_coupled_vectors.png",
     RESULTS / "figures" / "fig7_11_14_predicted_curves.png",
+    RESULTS / "figures" / "fig7_15_psych_predicted_trial.png",
+    RESULTS / "figures" / "fig7_16_convo_predicted_trial.png",
 ]
 
 
@@ -58,7 +61,7 @@ rule fig7_2_psych_modified_trial:
         / "videos"
         / "psych"
         / f"{FIG7_PSYCH_SEQUENCE}_amplitude{FIG7_SHOWN_LEVEL}.mp4",
-        design=RESULTS / "stimuli" / "study_design.csv",
+        design=rules.study_design.output[0],
     output:
         png=report(
             RESULTS / "figures" / "fig7_2_psych_modified_trial.png",
@@ -77,9 +80,108 @@ rule fig7_2_psych_modified_trial:
         mem_mb=1000,
         runtime=5,
     params:
+        videos=RESULTS / "videos",
+        dataset="psych",
+        experiment=2,
         stimulus=f"psych_{FIG7_PSYCH_SEQUENCE}_e2_{FIG7_SHOWN_LEVEL}",
+        level=None,
     script:
-        "../scripts/fig7_2_psych_modified_trial.py"
+        "../scripts/fig7_study_trial.py"
+
+
+# Thesis Fig. 7.8: a conversation stimulus (rule interaction_videos) at the shown level.
+rule fig7_8_convo_modified_trial:
+    input:
+        video=RESULTS / "videos" / "convo" / "interactions",
+        design=rules.study_design.output[0],
+    output:
+        png=report(
+            RESULTS / "figures" / "fig7_8_convo_modified_trial.png",
+            caption="../report/fig7_8_convo_modified_trial.rst",
+            category="Experiment 2",
+        ),
+        csv=RESULTS / "figures" / "fig7_8_convo_modified_trial.csv",
+    log:
+        LOGS / "fig7_8_convo_modified_trial.log",
+    benchmark:
+        BENCH / "fig7_8_convo_modified_trial.tsv"
+    conda:
+        CONDA_ENV
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        videos=RESULTS / "videos",
+        dataset="convo",
+        experiment=2,
+        stimulus=None,
+        level=str(FIG7_SHOWN_LEVEL),
+    script:
+        "../scripts/fig7_study_trial.py"
+
+
+# Thesis Figs. 7.15 and 7.16: experiment 4 stimuli (rule predicted_videos).
+rule fig7_15_psych_predicted_trial:
+    input:
+        video=RESULTS / "videos" / "psych" / "predicted",
+        design=rules.study_design.output[0],
+    output:
+        png=report(
+            RESULTS / "figures" / "fig7_15_psych_predicted_trial.png",
+            caption="../report/fig7_15_psych_predicted_trial.rst",
+            category="Experiment 4",
+        ),
+        csv=RESULTS / "figures" / "fig7_15_psych_predicted_trial.csv",
+    log:
+        LOGS / "fig7_15_psych_predicted_trial.log",
+    benchmark:
+        BENCH / "fig7_15_psych_predicted_trial.tsv"
+    conda:
+        CONDA_ENV
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        videos=RESULTS / "videos",
+        dataset="psych",
+        experiment=4,
+        stimulus=None,
+        level=None,
+    script:
+        "../scripts/fig7_study_trial.py"
+
+
+rule fig7_16_convo_predicted_trial:
+    input:
+        video=RESULTS / "videos" / "convo" / "predicted",
+        design=rules.study_design.output[0],
+    output:
+        png=report(
+            RESULTS / "figures" / "fig7_16_convo_predicted_trial.png",
+            caption="../report/fig7_16_convo_predicted_trial.rst",
+            category="Experiment 4",
+        ),
+        csv=RESULTS / "figures" / "fig7_16_convo_predicted_trial.csv",
+    log:
+        LOGS / "fig7_16_convo_predicted_trial.log",
+    benchmark:
+        BENCH / "fig7_16_convo_predicted_trial.tsv"
+    conda:
+        CONDA_ENV
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    params:
+        videos=RESULTS / "videos",
+        dataset="convo",
+        experiment=4,
+        stimulus=None,
+        level=None,
+    script:
+        "../scripts/fig7_study_trial.py"
 
 
 rule fig7_10_coupled_vectors:

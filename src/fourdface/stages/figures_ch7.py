@@ -4,7 +4,7 @@ and the CSV of the data it shows."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from pathlib import Path
 
 import imageio_ffmpeg
@@ -42,6 +42,7 @@ from fourdface.model.coupled import knn_impute
 from fourdface.render.offscreen import OrthoCamera, render_view
 from fourdface.stages.experiments import read_interactions
 from fourdface.stages.register import read_mask
+from fourdface.stages.study import stimulus_sources
 
 PathLike = str | Path
 MASK_VIEW_PX = (420, 520)
@@ -287,65 +288,94 @@ def fig7_ratings(
     return written
 
 
-def trial_heading(design: pd.DataFrame, stimulus: str) -> str:
-    """``"Psych group 2 - trial 7 of 63"``: where a stimulus is shown in the study (the
-    first group that shows it; :func:`~fourdface.experiments.study.study_trials`), or the
-    data set alone where the design lacks it."""
-    dataset = stimulus.split("_", 1)[0]
-    trials = study_trials(design)
-    rows = trials[trials["stimulus"] == stimulus]
-    if rows.empty:
-        return f"{dataset.capitalize()} group"
-    row = rows.iloc[0]
-    n = int((trials["dataset"].eq(row["dataset"]) & trials["group"].eq(row["group"])).sum())
-    return f"{dataset.capitalize()} group {row['group']} - trial {row['position']} of {n}"
+STIMULUS_CAPTIONS: dict[tuple[str, int], str] = {
+    ("psych", 2): "the smile at {level} % amplitude",
+    ("convo", 2): "frontchannel (left) beside the backchannel at {level} % amplitude (right)",
+    ("psych", 4): "original (left) beside predicted (right)",
+    ("convo", 4): "original interaction (top) above the predicted one (bottom)",
+}
+"""What each kind of stimulus video shows (:mod:`fourdface.stages.study`'s layouts)."""
+INSTRUCTIONS: dict[int, str] = {
+    2: "Watch the video, then rate the smile (convo: the smile on the right).",
+    4: "Watch the video, then rate how similar the two smiles are.",
+}
 
 
-def fig7_trial_page(
-    videos: Sequence[PathLike],
-    captions: Sequence[str],
+def study_trial(
+    design: pd.DataFrame,
+    dataset: str,
     experiment: int,
-    heading: str,
-    instruction: str,
+    *,
+    stimulus: str | None = None,
+    level: str | None = None,
+) -> pd.Series:
+    """A trial of the study (:func:`~fourdface.experiments.study.study_trials`): the one
+    showing ``stimulus``, else the first of group 1 of ``dataset`` in ``experiment`` (at
+    amplitude ``level`` for experiment 2). Its ``n_trials`` is its group's trial count.
+
+    Raises
+    ------
+    FourDFaceError
+        If the design has no such trial.
+    """
+    trials = study_trials(design)
+    trials["n_trials"] = trials.groupby(["dataset", "group"])["position"].transform("size")
+    if stimulus is not None:
+        rows = trials[trials["stimulus"] == stimulus]
+    else:
+        rows = trials[(trials["dataset"] == dataset) & (trials["experiment"] == experiment)]
+        if level is not None:
+            rows = rows[rows["level"].astype(str) == str(level)]
+    if rows.empty:
+        what = stimulus or f"{dataset} experiment {experiment} level {level}"
+        raise FourDFaceError(f"the study design has no trial of {what}")
+    return rows.sort_values(["group", "position"]).iloc[0]
+
+
+def fig7_study_trial(
+    design_csv: PathLike,
+    videos: PathLike,
+    dataset: str,
+    experiment: int,
     png: PathLike,
     csv: PathLike,
+    *,
+    stimulus: str | None = None,
+    level: str | None = None,
 ) -> pd.DataFrame:
-    """Figs. 7.2, 7.8, 7.15, 7.16: a trial page as a rater sees it, each video still at
-    the frame farthest from its first (the smile's peak; the first video's peak frame is
-    shown in all, so side-by-side videos stay in step), with the experiment's questions.
+    """Figs. 7.2, 7.8, 7.15, 7.16: a trial page as a rater sees it: the trial's video
+    (:func:`study_trial`; under ``videos``, ``results/videos``, where
+    :func:`fourdface.stages.study.stimulus_sources` says) still at the frame farthest
+    from its first (the smile's peak), above the experiment's questions.
 
     Returns
     -------
     pandas.DataFrame
-        Per video: ``video, caption, frame, width, height``.
+        One row: ``dataset, group, position, n_trials, stimulus, video, frame, width,
+        height``.
     """
-    first, _ = video_peak_frame(videos[0])
-    panels, rows = [], []
-    for path, caption in zip(videos, captions, strict=True):
-        index, image = video_frame(path, first) if rows else video_peak_frame(path)
-        panels.append((image, caption))
-        rows.append(
-            {
-                "video": Path(path).name,
-                "caption": caption,
-                "frame": index,
-                "width": image.shape[1],
-                "height": image.shape[0],
-            }
-        )
-    fig = trial_page_figure(panels, trial_questions(experiment), heading, instruction)
-    return save_figure(fig, png, pd.DataFrame(rows), csv)
-
-
-def video_frame(path: PathLike, index: int) -> tuple[int, npt.NDArray[np.uint8]]:
-    """Frame ``index`` of a video (its last where it is shorter): ``(index, image)``."""
-    reader = imageio_ffmpeg.read_frames(str(path))
-    width, height = next(reader)["size"]
-    shown, image = -1, None
-    for i, raw in enumerate(reader):
-        shown, image = i, raw
-        if i == index:
-            break
-    if image is None:
-        raise FourDFaceError(f"{path}: the video has no frames")
-    return shown, np.frombuffer(image, dtype=np.uint8).reshape(height, width, 3).copy()
+    trial = study_trial(
+        pd.read_csv(design_csv, dtype={"level": str}),
+        dataset,
+        experiment,
+        stimulus=stimulus,
+        level=level,
+    )
+    source = stimulus_sources(pd.DataFrame([trial]), videos)[trial["video"]]
+    frame, image = video_peak_frame(source)
+    caption = STIMULUS_CAPTIONS[(dataset, experiment)].format(level=trial["level"])
+    heading = (
+        f"{dataset.capitalize()} group {trial['group']} - "
+        f"trial {trial['position']} of {trial['n_trials']}"
+    )
+    fig = trial_page_figure(
+        [(image, caption)], trial_questions(experiment), heading, INSTRUCTIONS[experiment]
+    )
+    row = {
+        **{k: trial[k] for k in ("dataset", "group", "position", "n_trials", "stimulus")},
+        "video": Path(source).relative_to(videos).as_posix(),
+        "frame": frame,
+        "width": image.shape[1],
+        "height": image.shape[0],
+    }
+    return save_figure(fig, png, pd.DataFrame([row]), csv)
