@@ -98,7 +98,6 @@ from typing import Any
 from urllib.parse import parse_qs, unquote, urlsplit
 
 import cv2
-import moderngl
 import numpy as np
 import numpy.typing as npt
 
@@ -312,14 +311,10 @@ class FrameView:
         if self._fbo is not None and self._fbo[0] == params:
             return self._fbo[1]
         self._release_fbo()
-        ctx = self.ctx
         target = OffscreenTarget(params.size, ((4, "f1"), (1, "f4")))
         self.view(params).apply(self.program)
-        target.use(clear=(0.16, 0.16, 0.18, 1.0))  # ids: 0.16 rounds to 0, no face
-        ctx.enable(moderngl.DEPTH_TEST)
-        ctx.disable(moderngl.CULL_FACE)
         self.texture.use(0)
-        self.vao.render(moderngl.TRIANGLES)
+        target.draw(self.vao, clear=(0.16, 0.16, 0.18, 1.0))  # ids: 0.16 rounds to 0, no face
         self._fbo = (params, target)
         return target
 

@@ -388,6 +388,25 @@ class OffscreenTarget:
         gl_context().viewport = (0, 0, *self.size)
         self.fbo.clear(*clear, depth=1.0)
 
+    def draw(
+        self,
+        vao: moderngl.VertexArray,
+        clear: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
+        *,
+        depth_test: bool = True,
+        cull: bool = False,
+    ) -> None:
+        """Clear this target (:meth:`use`) and draw ``vao``'s triangles into it, without
+        blending, with or without the depth test and back-face culling (counter-clockwise
+        faces are the front)."""
+        ctx = gl_context()
+        self.use(clear)
+        ctx.disable(moderngl.BLEND)
+        (ctx.enable if depth_test else ctx.disable)(moderngl.DEPTH_TEST)
+        ctx.front_face = "ccw"
+        (ctx.enable if cull else ctx.disable)(moderngl.CULL_FACE)
+        vao.render(moderngl.TRIANGLES)
+
     def read(self, components: int = 3, attachment: int = 0, dtype: str = "f1") -> npt.NDArray:
         """``(height, width, components)`` the attachment's pixels, row 0 at the top."""
         width, height = self.size

@@ -10,7 +10,6 @@ are importable from here too.
 
 from __future__ import annotations
 
-import moderngl
 import numpy as np
 import numpy.typing as npt
 
@@ -100,9 +99,7 @@ def warp_triangles(
         try:
             texture.repeat_x = texture.repeat_y = False
             texture.use(0)
-            target.use()
-            ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
-            vao.render(moderngl.TRIANGLES)
+            target.draw(vao, depth_test=False)
             rgba = target.read(components=4)
         finally:
             for resource in (vao, vbo, texture):
@@ -141,10 +138,7 @@ def render_view(
         vao = ctx.vertex_array(shader, [(vbo, "3f 3f 2f", "in_position", "in_normal", "in_uv")])
         try:
             image.use(0)
-            target.use(clear=(*(c / 255.0 for c in background), 1.0))
-            ctx.enable(moderngl.DEPTH_TEST)
-            ctx.disable(moderngl.CULL_FACE)
-            vao.render(moderngl.TRIANGLES)
+            target.draw(vao, clear=(*(c / 255.0 for c in background), 1.0))
             return target.read(components=3), target.read_depth()
         finally:
             for resource in (vao, vbo, image):

@@ -178,10 +178,7 @@ class SceneRenderer:
             self._texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
         self._texture.write(image.tobytes())
         self._texture.use(0)
-        self._target.use(clear=(*(c / 255.0 for c in self.background), 1.0))
-        ctx.enable(moderngl.DEPTH_TEST)
-        ctx.disable(moderngl.CULL_FACE)
-        self._vao.render(moderngl.TRIANGLES)
+        self._target.draw(self._vao, clear=(*(c / 255.0 for c in self.background), 1.0))
         return self._target.read(components=3)
 
     def release(self) -> None:

@@ -50,7 +50,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-import moderngl
 import numpy as np
 import numpy.typing as npt
 from scipy import ndimage
@@ -699,10 +698,7 @@ def _render_view(
             index_buffer=ibo,
         )
         try:
-            target.use()
-            ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-            ctx.front_face = "ccw"
-            vao.render(moderngl.TRIANGLES)
+            target.draw(vao, cull=True)
             st_buffer, normal_buffer = (target.read(4, k, "f4") for k in (0, 1))
         finally:
             for resource in (vao, ibo, vbo):
