@@ -22,7 +22,7 @@ TINY_TARGETS = [
     "results/stimuli/study_design.csv",
     "figures",
 ]
-RUN_TIMEOUT_S = 1500
+RUN_TIMEOUT_S = 2400  # the figures target adds about half the work of the tables
 
 
 def workdir(path: Path) -> Path:
