@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -13,10 +14,11 @@ from synthetic_config import micro_raw
 from fourdface.cli import main
 from fourdface.config import Settings, resolve_config
 from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.manifest import Sequence
 from fourdface.io.obj import read_obj
-from fourdface.layout import cleaned_frame_sources
+from fourdface.layout import cleaned_frame_paths, cleaned_frame_sources
 from fourdface.mesh import count_topology
-from fourdface.stages.clean import preprocess_chunk, sequence_qc
+from fourdface.stages.clean import clean_chunk, clean_qc, preprocess_chunk, sequence_qc
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest
@@ -106,6 +108,26 @@ def test_a_failed_frame_is_recorded_and_replaced(settings, raw_frames, tmp_path)
     table.to_csv(tmp_path / "qc.csv", index=False)
     sources = cleaned_frame_sources(tmp_path / "qc.csv")
     assert sources["path"].tolist() == [tmp_path / "0000" / f"frame_0000{i}.obj" for i in (0, 0, 2)]
+
+
+def test_clean_chunk_cleans_its_frames_of_the_sequence(settings, raw_frames, tmp_path) -> None:
+    """The stage's chunk arithmetic: chunk 0001 of 2-frame chunks is frames 2 and 3, read
+    from the sequence's folder in the data root; the QC table spans both chunks."""
+    root = raw_frames[0].parent.parent
+    seq = Sequence("psych", "A_D_closed_01", "A", 4, raw_frames[0].parent.name)
+    chunks = [tmp_path / "clean" / c for c in ("0000", "0001")]
+    utm = replace(settings.utm, size=64)
+    table = clean_chunk(root, seq, "0001", 2, chunks[1], clean=settings.clean, utm=utm)
+    assert table["frame"].tolist() == [2, 3] and table["raw"].tolist() == [
+        "frame_00002.obj",
+        "frame_00003.obj",
+    ]
+    assert sorted(p.name for p in chunks[1].glob("*.obj")) == ["frame_00002.obj", "frame_00003.obj"]
+    clean_chunk(root, seq, "0000", 2, chunks[0], clean=settings.clean, utm=utm)
+    qc = clean_qc(chunks, tmp_path / "clean" / "qc.csv")
+    assert qc["chunk"].tolist() == ["0000", "0000", "0001", "0001"]
+    paths = cleaned_frame_paths(tmp_path / "clean" / "qc.csv")
+    assert paths == [chunks[k // 2] / f"frame_{k:05d}.obj" for k in range(4)]
 
 
 def test_cleaned_frame_sources_names_a_bad_qc_table(tmp_path) -> None:
