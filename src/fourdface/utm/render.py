@@ -3,8 +3,8 @@
 Each triangle is drawn at its uv position and samples the multi-view atlas at its own
 corners' atlas coordinates, so a seam between views (adjacent triangles textured from
 different atlas images) becomes continuous in the UTM: a piecewise-affine texture transfer
-on the GPU (or Mesa's llvmpipe), through the shared headless context of
-:mod:`fourdface.render.offscreen`.
+on the GPU (or Mesa's llvmpipe): :func:`fourdface.render.offscreen.warp_triangles`, on the
+library's rendering core (:mod:`fourdface.render.gl`).
 """
 
 from __future__ import annotations
