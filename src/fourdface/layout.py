@@ -23,7 +23,7 @@ columns name the cleaned file standing for each frame (4.7, :func:`cleaned_frame
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -79,16 +79,24 @@ class Entry:
         return [str(self.path(root, **dict(row))) for row in rows]
 
 
-def _data(template: str, writer: str, readers: tuple[str, ...], **kw: object) -> Entry:
-    return Entry(template, "data", writer, readers, **kw)  # type: ignore[arg-type]
+def _entry(tree: str) -> Callable[..., Entry]:
+    """The constructor of one tree's entries: ``(template, writer, readers=(), *,
+    folder=False, note="")``."""
+
+    def make(
+        template: str,
+        writer: str,
+        readers: tuple[str, ...] = (),
+        *,
+        folder: bool = False,
+        note: str = "",
+    ) -> Entry:
+        return Entry(template, tree, writer, readers, folder=folder, note=note)
+
+    return make
 
 
-def _work(template: str, writer: str, readers: tuple[str, ...], **kw: object) -> Entry:
-    return Entry(template, "work", writer, readers, **kw)  # type: ignore[arg-type]
-
-
-def _results(template: str, writer: str, readers: tuple[str, ...] = (), **kw: object) -> Entry:
-    return Entry(template, "results", writer, readers, **kw)  # type: ignore[arg-type]
+_data, _work, _results = _entry("data"), _entry("work"), _entry("results")
 
 
 # --- the data root (real captures, or the synthetic data set the synth rules write) -------
