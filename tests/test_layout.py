@@ -84,3 +84,10 @@ def test_a_folder_without_a_qc_table_is_its_frames_in_order(tmp_path: Path) -> N
     layout.frame_file(tmp_path / "0000", 3, ".obj").write_text("v 0 0 0\n")
     with pytest.raises(FourDFaceError, match="without gaps"):
         layout.cleaned_frame_paths(tmp_path)
+
+
+def test_the_layout_document_lists_every_file() -> None:
+    """docs/layout.md carries the table of :func:`layout.describe` (regenerate it there)."""
+    document = (Path(__file__).parents[1] / "docs" / "layout.md").read_text()
+    missing = [row for row in layout.describe().splitlines() if row not in document]
+    assert not missing, f"docs/layout.md lacks {missing[:3]}"
