@@ -708,8 +708,8 @@ def analyse_study(
     numbers = {
         ("psych", "expression"): ("7_9", "7_11", "fig7_5"),
         ("psych", "image"): ("7_10", "7_12", "fig7_7"),
-        ("convo", "expression"): ("7_13", "7_13_groups", "fig7_9_expression"),
-        ("convo", "image"): ("7_14", "7_14_groups", "fig7_9_image"),
+        ("convo", "expression"): ("7_13", "7_13", "table7_13"),
+        ("convo", "image"): ("7_14", "7_14", "table7_14"),
     }
     for (dataset, experiment), part in complete.groupby(["dataset", "experiment"], sort=True):
         dataset, experiment = str(dataset), int(experiment)
@@ -724,9 +724,7 @@ def analyse_study(
             continue
         for question, rated in part.groupby("question", sort=True):
             levels, groups = analyse_levels(rated, threshold)
-            table, wide, details = numbers.get(
-                (dataset, str(question)), (f"_{dataset}", f"_{dataset}_groups", f"_{dataset}")
-            )
+            table, wide, details = numbers.get((dataset, str(question)), ("", "", "table"))
             tables[f"table{table}_{dataset}_{question}"] = levels
             means = groups.pivot(index="group", columns="level", values="mean")
             means = means[sorted(means.columns, key=float)]
