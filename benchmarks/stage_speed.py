@@ -1,13 +1,15 @@
 """Per-frame time of the workflow's per-frame stages, this tree against another commit.
 
-Synthesis, cleaning (with the Unified Texture Map) and tracking are over 80 % of the main
-job's time. This measures them per frame on one sequence of a preset, for the working tree
+Synthesis, cleaning (with the Unified Texture Map), tracking and registration are most of
+the main job's time. This measures them per frame on one sequence of a preset (registered
+as the workflow's first chunk of it, to a mask cut from its own annotated frame, which is
+not timed), for the working tree
 and for ``--against REV`` (its ``src/``, configuration and schema, extracted with ``git
 archive``): one tree after the other, ``--repeats`` times in alternation, each run in its
 own process pinned to one core with BLAS/OpenMP/llvmpipe at one thread. Per stage it
 prints the CPU seconds per frame (``time.process_time``) of the fastest repeat, the ratio
 this tree / REV, and whether the two trees' outputs (raw frames, cleaned frames and UTMs,
-tracks) are equal byte for byte. Run from the repository root::
+tracks, the mask and the registered frames) are equal byte for byte. Run from the repository root::
 
     python benchmarks/stage_speed.py --against 68f6e5d [--sequence psych/A_D_closed_01]
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import filecmp
+import inspect
 import json
 import os
 import platform
@@ -29,7 +32,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Each stage's output, under a run's folder.
-OUTPUTS = {"synthesis": "raw", "cleaning": "clean", "tracking": "track.csv"}
+OUTPUTS = {
+    "synthesis": "raw",
+    "cleaning": "clean",
+    "tracking": "track.csv",
+    "registration": "register",
+}
 THREADS = {
     var: "1"
     for var in (
@@ -43,7 +51,7 @@ THREADS = {
 
 
 def worker(out: Path, preset: str, dataset: str, sequence: str) -> None:
-    """Generate, clean and track one sequence with the ``fourdface`` on ``sys.path``;
+    """Generate, clean, track and register one sequence with the ``fourdface`` on ``sys.path``;
     print the CPU and wall seconds of each stage as JSON."""
     from fourdface.config import load_config
     from fourdface.synth.generate import generate_sequence, planned_sequence
@@ -89,7 +97,64 @@ def worker(out: Path, preset: str, dataset: str, sequence: str) -> None:
             clean, annotation, out / "track.csv", track_params, frame=seq.annotated_frame
         ),
     )
+    timed("registration", _registration(config, seq, out))
     print(json.dumps({"frames": len(frames), "times": times}))
+
+
+def _registration(config: dict, seq: object, out: Path) -> Callable[[], object]:
+    """The workflow's ``register_chunk`` of chunk 0 of ``seq`` (``out/register/0000``), as
+    a call to time; the mask it reads (``out/register/mask``, rule ``registration_mask``)
+    is cut from the sequence's own annotated frame first."""
+    from fourdface.register.dense import DenseParams
+
+    try:  # the stage layer
+        from fourdface.stages.register import make_registration_mask, register_chunk
+    except ImportError:  # f5b95b2 and earlier
+        from fourdface.register import read_mask, register_chunk
+        from fourdface.register.mask import make_registration_mask
+
+    cfg, qc, annotation = config["register"], out / "clean" / "qc.csv", out / "annotation.csv"
+    mask, landmarks = (
+        out / "register" / "mask" / "mask.obj",
+        out / "register" / "mask" / "mask_landmarks.csv",
+    )
+    make_registration_mask(
+        qc,
+        annotation,
+        mask,
+        landmarks,
+        mask=cfg["mask"],
+        margin_iod=cfg["mask_margin_iod"],
+        texture_size=cfg["texture_size"],
+    )
+    chunk, dense = out / "register" / "0000", DenseParams.from_config(config["dense"])
+    if "mask_obj" in inspect.signature(register_chunk).parameters:  # as the rule's script
+        from fourdface.config import RegisterSettings
+
+        settings = RegisterSettings.from_mapping(cfg)
+        return lambda: register_chunk(
+            mask,
+            landmarks,
+            qc,
+            annotation,
+            seq,
+            "0000",
+            config["chunk_frames"],
+            chunk,
+            register=settings,
+            dense=dense,
+        )
+    return lambda: register_chunk(  # f5b95b2's rule script
+        read_mask(mask, landmarks),
+        qc,
+        annotation,
+        range(min(config["chunk_frames"], seq.n_frames)),
+        chunk,
+        texture_size=cfg["texture_size"],
+        method=cfg["method"],
+        annotated_frame=seq.annotated_frame,
+        dense=dense,
+    )
 
 
 def _sources(rev: str, into: Path) -> Path:

@@ -85,6 +85,8 @@ _COORDINATE_HELP = {
     "vt": "2 (u v), optionally followed by w",
     "vn": "3 (x y z)",
 }
+_RUN_END = {key: re.compile(f"\n(?!{key} )") for key in ("v", "vt", "vn", "f")}
+"""Where a run of lines starting with ``key `` ends (:func:`_split_records`)."""
 _SKELETON = str.maketrans("", "", "0123456789+-")
 _INTEGER = re.compile(r"[+-]?[0-9]+")
 _INT64_MAX = int(np.iinfo(np.int64).max)
@@ -552,7 +554,7 @@ def _ends_mid_line(text: str, line: int) -> bool:
 
 def _parse_obj(text: str, path: Path, load_texture: bool, materials: bool) -> CaptureMesh:
     """Build the mesh from the OBJ text (see :func:`read_obj`)."""
-    records = _split_records(*_statements(text), path)
+    records = _split_records(text, path)
     vertices = _parse_coordinates(records["v"], "v", path)
     texcoords = _parse_coordinates(records["vt"], "vt", path)
     normals = _parse_coordinates(records["vn"], "vn", path)
@@ -587,15 +589,13 @@ def _parse_obj(text: str, path: Path, load_texture: bool, materials: bool) -> Ca
     )
 
 
-def _statements(text: str) -> tuple[list[str], list[int] | None]:
-    """The statements of an OBJ text and their first lines (None: one per line).
+def _statements(text: str) -> tuple[list[str], list[int]]:
+    """The statements of an OBJ text and their first lines.
 
     A line ending in a backslash continues on the next (the backslash becomes a space);
     comment lines are not continued.
     """
     lines = text.split("\n")
-    if "\\" not in text:
-        return lines, None
     statements: list[str] = []
     numbers: list[int] = []
     pending: str | None = None
@@ -621,25 +621,53 @@ def _statements(text: str) -> tuple[list[str], list[int] | None]:
     return statements, numbers
 
 
-def _split_records(
-    statements: list[str], numbers: list[int] | None, path: Path
-) -> dict[str, _Lines]:
-    """Sort OBJ statements (with their line numbers, None: 1, 2, ...) by record kind;
-    ignored statements are dropped."""
+def _split_records(text: str, path: Path) -> dict[str, _Lines]:
+    """Sort the statements of an OBJ text by record kind, with the line each starts on;
+    ignored statements are dropped.
+
+    Without continued lines, a run of consecutive lines that all start with the same
+    ``v ``, ``vt ``, ``vn `` or ``f `` (as every record of a file :func:`write_obj` wrote)
+    is split off at once; each line's body is the one it would have alone.
+    """
     records = {key: _Lines() for key in _RECORDS}
-    for number, line in zip(numbers or range(1, len(statements) + 1), statements, strict=True):
-        key, _, body = line.partition(" ")
+    if "\\" in text:
+        statements, numbers = _statements(text)
+        for number, line in zip(numbers, statements, strict=True):
+            _add_statement(records, line, number, path)
+        return records
+    start, number, size = 0, 1, len(text)
+    while start <= size:
+        end = text.find("\n", start)
+        end = size if end < 0 else end
+        space = text.find(" ", start, end)
+        key = text[start:space] if space > start else ""
+        run_end = _RUN_END.get(key)
+        if run_end is None:
+            _add_statement(records, text[start:end], number, path)
+            start, number = end + 1, number + 1
+            continue
+        found = run_end.search(text, end)
+        stop = size if found is None else found.start()
+        bodies = text[space + 1 : stop].split(f"\n{key} ")
+        records[key].bodies.extend(bodies)
+        records[key].numbers.extend(range(number, number + len(bodies)))
+        start, number = stop + 1, number + len(bodies)
+    return records
+
+
+def _add_statement(records: dict[str, _Lines], line: str, number: int, path: Path) -> None:
+    """File one statement (line ``number``) under its record kind, or drop an ignored one."""
+    key, _, body = line.partition(" ")
+    lines = records.get(key)
+    if lines is None:
+        key, _, body = line.strip().partition(" ")
+        if not key or key.startswith("#") or key in _IGNORED:
+            return
         lines = records.get(key)
         if lines is None:
-            key, _, body = line.strip().partition(" ")
-            if not key or key.startswith("#") or key in _IGNORED:
-                continue
-            lines = records.get(key)
-            if lines is None:
-                raise CaptureFormatError(path, f"unknown OBJ statement {key!r}", line=number)
-        lines.bodies.append(body)
-        lines.numbers.append(number)
-    return records
+            raise CaptureFormatError(path, f"unknown OBJ statement {key!r}", line=number)
+    lines.bodies.append(body)
+    lines.numbers.append(number)
 
 
 def _parse_coordinates(lines: _Lines, kind: str, path: Path) -> npt.NDArray[np.float64]:
