@@ -7,7 +7,7 @@
 
 Generates synthetic raw frames of four subjects (the first psych sequence of each; frame 0
 of subject A, the middle frame of the others) at the preset's size with
-``fourdface.synth``, cleans them with ``fourdface.preprocess.preprocess_frame`` (as the
+``fourdface.synth``, cleans them with ``fourdface.stages.clean.preprocess_frame`` (as the
 workflow does) and runs :func:`fourdface.landmarks.initialise_landmarks` on each target
 (the other subjects) from two references: subject A's frame with its true landmarks, and
 the synthetic template face used when nothing is annotated
@@ -46,7 +46,8 @@ def synthetic_frame(
     Path, numpy.ndarray
         The cleaned OBJ and the frame's true landmarks ``(28, 3)`` mm.
     """
-    from fourdface.preprocess import CleanParams, UtmParams, preprocess_frame
+    from fourdface.preprocess import CleanParams, UtmParams
+    from fourdface.stages.clean import preprocess_frame
     from fourdface.synth import face
     from fourdface.synth.generate import (
         expression_track,

@@ -41,7 +41,8 @@ import pandas as pd  # noqa: E402
 from fourdface.config import TrackSettings, load_config  # noqa: E402
 from fourdface.errors import FourDFaceError  # noqa: E402
 from fourdface.io.landmarks import inter_ocular_distance  # noqa: E402
-from fourdface.preprocess import CleanParams, UtmParams, preprocess_frame  # noqa: E402
+from fourdface.preprocess import CleanParams, UtmParams  # noqa: E402
+from fourdface.stages.clean import preprocess_frame  # noqa: E402
 from fourdface.synth import face  # noqa: E402
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402

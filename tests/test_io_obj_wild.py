@@ -15,7 +15,7 @@ from fourdface.config import Settings, load_settings
 from fourdface.errors import CaptureFormatError, MissingTextureError
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.io.texture import write_texture
-from fourdface.preprocess import preprocess_frame
+from fourdface.stages.clean import preprocess_frame
 
 TRIANGLE = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
 SQUARE = TRIANGLE + "v 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\n"

@@ -19,7 +19,8 @@ from hypothesis import strategies as st
 from fourdface.config import Settings, load_settings
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
-from fourdface.preprocess import UtmParams, preprocess_frame
+from fourdface.preprocess import UtmParams
+from fourdface.stages.clean import preprocess_frame
 
 FUZZ = settings(max_examples=60, deadline=None, suppress_health_check=list(HealthCheck))
 CLEAN_FUZZ = settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))

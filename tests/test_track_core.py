@@ -15,7 +15,7 @@ from fourdface.config import Settings, TrackSettings, resolve_config
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track, write_landmarks
 from fourdface.layout import cleaned_frame_paths
-from fourdface.preprocess import preprocess_frame
+from fourdface.stages.clean import preprocess_frame
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest

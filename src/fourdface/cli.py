@@ -152,7 +152,7 @@ def cmd_clean(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from fourdface.config import load_settings
-    from fourdface.preprocess import preprocess_frame
+    from fourdface.stages.clean import preprocess_frame
 
     settings = load_settings(args.configfile, args.preset)
     utm = replace(settings.utm, size=args.utm_size) if args.utm_size else settings.utm

@@ -1,10 +1,12 @@
-"""Pre-processing of raw frames (thesis 4.6): a cleaned mesh with its Unified Texture Map.
+"""Pre-processing of a raw frame in memory (thesis 4.6): a cleaned mesh with its Unified
+Texture Map.
 
-:func:`preprocess_frame` cleans one raw OBJ (:func:`fourdface.mesh.clean_frame`), flattens
-it and renders its UTM (:func:`fourdface.utm.make_utm`), and writes the cleaned OBJ (one
-``vt`` per ``v``: the flattened coordinates), its MTL and the UTM PNG. A frame that fails
-is recorded, not dropped (the clean stage, :mod:`fourdface.stages.clean`, writes the chunk
-and sequence QC tables and applies the failed-frame rule of 4.7).
+:func:`preprocess_mesh` cleans a raw capture mesh (:func:`fourdface.mesh.clean_frame`),
+flattens it and renders its UTM (:func:`fourdface.utm.make_utm`). The clean stage
+(:mod:`fourdface.stages.clean`) reads the raw OBJ files, writes the cleaned OBJ (one ``vt``
+per ``v``: the flattened coordinates), its MTL and the UTM PNG, records a frame that fails
+instead of dropping it, and writes the chunk and sequence QC tables with the failed-frame
+rule of 4.7.
 
 :class:`CleanParams` and :class:`UtmParams` are the ``clean`` and ``utm`` sections of the
 configuration (:class:`fourdface.config.Settings`).
@@ -23,8 +25,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from fourdface.errors import CaptureFormatError, FourDFaceError, MissingTextureError
-from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.obj import CaptureMesh
 from fourdface.mesh import clean_frame, count_topology
 from fourdface.mesh.clean import CleanedFrame
 from fourdface.mesh.geometry import boundary_edges
@@ -98,56 +100,66 @@ CLOSED_SURFACE_HINT = (
 """Why a closed frame is refused, and what to do about it."""
 
 
-def preprocess_frame(
-    raw: str | Path,
-    out_obj: str | Path,
+@dataclass(frozen=True)
+class Preprocessed:
+    """A cleaned frame in memory.
+
+    ``mesh``: the cleaned mesh to write, with one ``vt`` per ``v`` (the flattened
+    coordinates) and its UTM as texture, or (not flattened) its multi-view atlas uv and
+    the raw texture; ``record``: its QC record (see :func:`preprocess_mesh`).
+    """
+
+    mesh: CaptureMesh
+    record: dict[str, Any]
+
+
+def preprocess_mesh(
+    mesh: CaptureMesh,
+    atlas: npt.NDArray[np.uint8] | None,
     *,
     clean: CleanParams = THESIS_CLEANING,
     utm: UtmParams = DEFAULT_UTM,
     flatten: bool = True,
-    require_utm: bool = False,
-) -> dict[str, Any]:
-    """Clean one raw frame and write it with its Unified Texture Map.
+    source: str | Path = "<mesh>",
+) -> Preprocessed:
+    """Clean one raw frame and make its Unified Texture Map (4.2-4.6).
 
-    A frame without a usable texture (no texture coordinates, or a missing MTL, material
-    or image) is cleaned and flattened without a UTM; where it has texture coordinates or
-    names a material, one warning naming the file says that no UTM was made. Faces
-    without texture coordinates in a textured frame are black in the UTM.
+    Faces without texture coordinates in a textured frame are black in the UTM.
 
     Parameters
     ----------
-    raw
-        The raw OBJ (with its MTL and multi-view atlas).
-    out_obj
-        The cleaned OBJ to write; its MTL and ``<stem>.png`` (the UTM) go beside it.
+    mesh
+        The raw capture mesh.
+    atlas
+        Its multi-view texture ``(H, W, 3) uint8``, or None where it has no usable
+        texture (the mesh is then cleaned and flattened without a UTM).
     clean, utm
         The ``clean`` and ``utm`` sections of the configuration (default: the thesis's
         cleaning, a 1024-pixel UTM).
     flatten
-        Flatten the cleaned mesh and make its UTM. If False, the cleaned mesh is written
-        with its multi-view atlas uv and the raw texture image (a closed surface can be
-        cleaned so).
-    require_utm
-        Refuse a frame whose texture is missing instead of cleaning it without a UTM.
+        Flatten the cleaned mesh and make its UTM. If False, the cleaned mesh keeps its
+        multi-view atlas uv and the raw texture image (a closed surface can be cleaned so).
+    source
+        What the mesh was read from, for error messages.
 
     Returns
     -------
-    dict
-        The frame's QC record: counts of what cleaning removed and filled, the cleaned
-        mesh's size, flipped and degenerate uv triangles, the UTM's side (0 without a
-        UTM), ``faces_without_uv`` (raw triangles without texture coordinates), seconds.
+    Preprocessed
+        The cleaned mesh and its QC record: counts of what cleaning removed and filled,
+        the cleaned mesh's size, flipped and degenerate uv triangles, the UTM's side (0
+        without a UTM), ``faces_without_uv`` (raw triangles without texture coordinates),
+        ``iterations`` and ``clean_s`` (seconds of cleaning).
 
     Raises
     ------
     CaptureFormatError
-        The raw frame cannot be read or flattened (a closed surface), or a required
-        texture is missing; any library error of cleaning or flattening, naming ``raw``.
+        The frame cannot be flattened (a closed surface); any library error of cleaning
+        or flattening, naming ``source``.
     PreprocessError
         Cleaning did not converge, or the flattening is not an embedding.
     """
     start = time.perf_counter()
-    raw = Path(raw)
-    mesh, atlas, why = _read_raw(raw, require_utm and flatten)
+    raw = Path(source)
     with _naming(raw, "cleaning failed"):
         cleaned = clean_frame(
             _mark_missing_uv(mesh) if atlas is not None else mesh,
@@ -195,10 +207,6 @@ def preprocess_frame(
             texture=image,
             material="utm" if image is not None else None,
         )
-    Path(out_obj).parent.mkdir(parents=True, exist_ok=True)
-    write_obj(out, out_obj, texture_format="png" if flatten and out.texture is not None else None)
-    if why is not None and flatten:
-        log.warning("%s: no UTM was made: %s; the geometry was cleaned and flattened", raw, why)
     counts = count_topology(out)
     record: dict[str, Any] = {k: v for k, v in cleaned.qc.items() if k != "converged"}
     record.update(
@@ -216,48 +224,8 @@ def preprocess_frame(
         utm_px=utm.size if flatten and out.texture is not None else 0,
         iterations=cleaned.iterations,
         clean_s=round(cleaned_s, 4),
-        total_s=round(time.perf_counter() - start, 4),
     )
-    return record
-
-
-def _read_raw(
-    raw: Path, require_texture: bool
-) -> tuple[CaptureMesh, npt.NDArray[np.uint8] | None, str | None]:
-    """The raw frame, its atlas (None without a usable texture) and why it has none.
-
-    ``why`` is None for a textured frame and for an untextured scan (no ``vt``, no
-    material): only a frame that looks textured but is not gets a reason to warn. A
-    missing MTL file, material or image leaves the geometry, read without materials.
-
-    Raises
-    ------
-    CaptureFormatError
-        The frame cannot be read, or ``require_texture`` and it has no usable texture.
-    """
-    try:
-        mesh, why = read_obj(raw), None
-    except MissingTextureError as error:
-        if require_texture:
-            raise CaptureFormatError(
-                raw, f"a UTM was asked for, but the texture is missing ({error})"
-            ) from error
-        mesh, why = read_obj(raw, materials=False), f"its texture is missing ({error})"
-    if mesh.texture is not None and mesh.face_texcoords is not None:
-        return mesh, mesh.texture, None
-    if why is None and mesh.material is not None:
-        why = (
-            "the frame has no texture coordinates (vt)"
-            if mesh.texture is not None
-            else f"its material {mesh.material!r} has no texture image"
-        )
-    elif why is None and mesh.face_texcoords is not None:
-        why = "the frame has texture coordinates but no material (no mtllib or usemtl)"
-    if require_texture:
-        raise CaptureFormatError(
-            raw, f"a UTM was asked for, but {why or 'the frame has no texture'}"
-        )
-    return mesh, None, why
+    return Preprocessed(out, record)
 
 
 @contextmanager

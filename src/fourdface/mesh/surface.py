@@ -177,7 +177,7 @@ def _corner_min(values: FloatArray) -> FloatArray:
 
 def cleaned_frame_maps(mesh: CaptureMesh) -> tuple[FloatArray, npt.NDArray[np.uint8]]:
     """The per-vertex uv ``(V, 2)`` (v up) and the UTM ``(S, S, 3) uint8`` of a cleaned
-    frame (as :func:`fourdface.preprocess.preprocess_frame` writes it).
+    frame (as :func:`fourdface.stages.clean.preprocess_frame` writes it).
 
     Raises
     ------

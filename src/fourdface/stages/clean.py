@@ -1,30 +1,35 @@
 """File-to-file entry points of ``workflow/rules/clean.smk`` (thesis 4.2-4.7): a chunk of
 raw frames cleaned with their Unified Texture Maps (:data:`fourdface.layout.CLEAN_CHUNK`),
 and a sequence's QC table with the failed-frame replacements of 4.7
-(:data:`fourdface.layout.CLEAN_QC`). One frame's cleaning is
-:func:`fourdface.preprocess.preprocess_frame`.
+(:data:`fourdface.layout.CLEAN_QC`); one raw OBJ cleaned into a cleaned OBJ with its UTM
+(:func:`preprocess_frame`, also what ``fourdface clean`` runs). The cleaning itself, in
+memory, is :func:`fourdface.preprocess.preprocess_mesh`.
 """
 
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import numpy.typing as npt
 import pandas as pd
 
 from fourdface import layout
-from fourdface.errors import FourDFaceError
+from fourdface.errors import CaptureFormatError, FourDFaceError, MissingTextureError
 from fourdface.io.manifest import Sequence as ManifestSequence
 from fourdface.io.manifest import chunk_frames_range, frame_files
+from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.mesh.replacement import apply_replacements
 from fourdface.preprocess import (
     DEFAULT_UTM,
     THESIS_CLEANING,
     CleanParams,
     UtmParams,
-    preprocess_frame,
+    preprocess_mesh,
 )
 
 log = logging.getLogger(__name__)
@@ -53,6 +58,98 @@ def clean_qc(chunk_dirs: Sequence[str | Path], output: str | Path) -> pd.DataFra
     qc.to_csv(output, index=False)
     log.info("%d frames, %d failed and replaced", len(qc), int(qc["replaced"].sum()))
     return qc
+
+
+def preprocess_frame(
+    raw: str | Path,
+    out_obj: str | Path,
+    *,
+    clean: CleanParams = THESIS_CLEANING,
+    utm: UtmParams = DEFAULT_UTM,
+    flatten: bool = True,
+    require_utm: bool = False,
+) -> dict[str, Any]:
+    """Clean one raw frame and write it with its Unified Texture Map
+    (:func:`fourdface.preprocess.preprocess_mesh`).
+
+    A frame without a usable texture (no texture coordinates, or a missing MTL, material
+    or image) is cleaned and flattened without a UTM; where it has texture coordinates or
+    names a material, one warning naming the file says that no UTM was made.
+
+    Parameters
+    ----------
+    raw
+        The raw OBJ (with its MTL and multi-view atlas).
+    out_obj
+        The cleaned OBJ to write; its MTL and ``<stem>.png`` (the UTM) go beside it.
+    clean, utm, flatten
+        As :func:`~fourdface.preprocess.preprocess_mesh`.
+    require_utm
+        Refuse a frame whose texture is missing instead of cleaning it without a UTM.
+
+    Returns
+    -------
+    dict
+        The frame's QC record (:func:`~fourdface.preprocess.preprocess_mesh`'s) with
+        ``total_s``, the seconds of reading, cleaning and writing.
+
+    Raises
+    ------
+    CaptureFormatError
+        The raw frame cannot be read or flattened (a closed surface), or a required
+        texture is missing; any library error of cleaning or flattening, naming ``raw``.
+    PreprocessError
+        Cleaning did not converge, or the flattening is not an embedding.
+    """
+    start = time.perf_counter()
+    raw = Path(raw)
+    mesh, atlas, why = _read_raw(raw, require_utm and flatten)
+    frame = preprocess_mesh(mesh, atlas, clean=clean, utm=utm, flatten=flatten, source=raw)
+    out = frame.mesh
+    Path(out_obj).parent.mkdir(parents=True, exist_ok=True)
+    write_obj(out, out_obj, texture_format="png" if flatten and out.texture is not None else None)
+    if why is not None and flatten:
+        log.warning("%s: no UTM was made: %s; the geometry was cleaned and flattened", raw, why)
+    return {**frame.record, "total_s": round(time.perf_counter() - start, 4)}
+
+
+def _read_raw(
+    raw: Path, require_texture: bool
+) -> tuple[CaptureMesh, npt.NDArray[np.uint8] | None, str | None]:
+    """The raw frame, its atlas (None without a usable texture) and why it has none.
+
+    ``why`` is None for a textured frame and for an untextured scan (no ``vt``, no
+    material): only a frame that looks textured but is not gets a reason to warn. A
+    missing MTL file, material or image leaves the geometry, read without materials.
+
+    Raises
+    ------
+    CaptureFormatError
+        The frame cannot be read, or ``require_texture`` and it has no usable texture.
+    """
+    try:
+        mesh, why = read_obj(raw), None
+    except MissingTextureError as error:
+        if require_texture:
+            raise CaptureFormatError(
+                raw, f"a UTM was asked for, but the texture is missing ({error})"
+            ) from error
+        mesh, why = read_obj(raw, materials=False), f"its texture is missing ({error})"
+    if mesh.texture is not None and mesh.face_texcoords is not None:
+        return mesh, mesh.texture, None
+    if why is None and mesh.material is not None:
+        why = (
+            "the frame has no texture coordinates (vt)"
+            if mesh.texture is not None
+            else f"its material {mesh.material!r} has no texture image"
+        )
+    elif why is None and mesh.face_texcoords is not None:
+        why = "the frame has texture coordinates but no material (no mtllib or usemtl)"
+    if require_texture:
+        raise CaptureFormatError(
+            raw, f"a UTM was asked for, but {why or 'the frame has no texture'}"
+        )
+    return mesh, None, why
 
 
 def preprocess_chunk(

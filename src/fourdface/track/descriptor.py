@@ -113,7 +113,7 @@ class TrackFrame:
 
     @classmethod
     def read(cls, path: str | Path) -> TrackFrame:
-        """Read a cleaned OBJ written by :func:`fourdface.preprocess.preprocess_frame`."""
+        """Read a cleaned OBJ written by :func:`fourdface.stages.clean.preprocess_frame`."""
         return cls.from_mesh(read_obj(path))
 
     def surface_point(self, face: int, bary: npt.ArrayLike) -> SurfacePoint:
