@@ -742,9 +742,10 @@ def _parse_faces(lines: _Lines, path: Path) -> _Polygons:
     """
     text = "\n".join(lines.bodies)
     if "/ " in text or "/\n" in text or "/#" in text or text.endswith("/"):
-        lines = _Lines(_EMPTY_TRAILING.sub("", text).split("\n"), lines.numbers)
+        text = _EMPTY_TRAILING.sub("", text)
+        lines = _Lines(text.split("\n"), lines.numbers)
     bodies = lines.bodies
-    blocks, slow = _parse_face_blocks(bodies, list(range(len(bodies))))
+    blocks, slow = _parse_face_blocks(bodies, list(range(len(bodies))), text)
     if slow:
         # ``slow`` is grouped by skeleton, not in file order; blocks need ascending rows.
         slow.sort()
@@ -758,11 +759,14 @@ def _parse_faces(lines: _Lines, path: Path) -> _Polygons:
     return _merge_face_blocks(blocks, lines.numbers)
 
 
-def _parse_face_blocks(bodies: list[str], rows: list[int]) -> tuple[list[_FaceBlock], list[int]]:
+def _parse_face_blocks(
+    bodies: list[str], rows: list[int], text: str | None = None
+) -> tuple[list[_FaceBlock], list[int]]:
     """Vectorised parse of the records ``bodies[rows]``, one block per clean skeleton.
 
     ``rows`` must be ascending: each block keeps them in the given order as its
-    :attr:`_FaceBlock.rows`, and its corners in that order.
+    :attr:`_FaceBlock.rows`, and its corners in that order. ``text`` is
+    ``"\\n".join(bodies[rows])`` where the caller has it.
 
     Returns
     -------
@@ -771,12 +775,22 @@ def _parse_face_blocks(bodies: list[str], rows: list[int]) -> tuple[list[_FaceBl
     slow
         The rows left for another try: small groups and groups that did not parse.
     """
-    skeletons = "\n".join([bodies[row] for row in rows]).translate(_SKELETON).split("\n")
+    if text is None:
+        text = "\n".join([bodies[row] for row in rows])
+    skeletons = text.translate(_SKELETON)
+    first = skeletons.partition("\n")[0]
+    if skeletons == "\n".join([first] * len(rows)):  # one skeleton, as in most files
+        groups = {first: list(range(len(rows)))}
+    else:
+        groups = _group_rows(skeletons.split("\n"))
+        text = None
     blocks: list[_FaceBlock] = []
     slow: list[int] = []
-    for skeleton, positions in _group_rows(skeletons).items():
-        group = [rows[position] for position in positions]
-        block = _parse_face_block(bodies, group, skeleton) if len(group) >= _MIN_BLOCK else None
+    for skeleton, positions in groups.items():
+        group = rows if text is not None else [rows[position] for position in positions]
+        block = (
+            _parse_face_block(bodies, group, skeleton, text) if len(group) >= _MIN_BLOCK else None
+        )
         if block is None:
             slow += group
         else:
@@ -794,8 +808,12 @@ def _group_rows(keys: list[str]) -> dict[str, list[int]]:
     return groups
 
 
-def _parse_face_block(bodies: list[str], rows: list[int], skeleton: str) -> _FaceBlock | None:
+def _parse_face_block(
+    bodies: list[str], rows: list[int], skeleton: str, text: str | None = None
+) -> _FaceBlock | None:
     """Parse ``f`` records sharing ``skeleton`` at once, or None if they need the slow path.
+
+    ``text`` is ``"\\n".join(bodies[rows])`` where the caller has it.
 
     A clean skeleton is N >= 3 equal corner skeletons ``""``, ``"/"`` or ``"//"`` separated
     by single spaces; NumPy's parser then checks that every line has exactly N corners of
@@ -806,7 +824,8 @@ def _parse_face_block(bodies: list[str], rows: list[int], skeleton: str) -> _Fac
     n = len(corner_skeletons)
     if n < 3 or corner not in ("", "/", "//") or corner_skeletons.count(corner) != n:
         return None
-    text = "\n".join([bodies[row] for row in rows])
+    if text is None:
+        text = "\n".join([bodies[row] for row in rows])
     layout = _block_layout(corner, text, len(rows) * n)
     if layout is None:
         return None
