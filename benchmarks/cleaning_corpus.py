@@ -34,8 +34,8 @@ has a flipped or degenerate uv triangle. Run from the repository root::
     python benchmarks/cleaning_corpus.py [--seeds 5] [--hosts meshmonk meshmonk4 synthetic]
 
 It prints one line per case and Markdown tables per host and kind and per host and
-placement. ``--hashes FILE`` writes a hash of every cleaned mesh (to compare two versions
-of the code byte for byte); ``--no-utm`` times cleaning only.
+placement. ``--hashes FILE`` writes a hash of every cleaned mesh and of its UTM (uv and
+image), to compare two versions of the code byte for byte; ``--no-utm`` times cleaning only.
 """
 
 from __future__ import annotations
@@ -318,17 +318,31 @@ def cases(
 
 def mesh_hash(cleaned: Any) -> str:
     """A hash of every array of a cleaned frame."""
-    digest = hashlib.sha256()
-    for array in (
+    return _array_hash(
         cleaned.vertices,
         cleaned.faces,
         cleaned.source_vertex,
         cleaned.atlas_corner_uv,
         cleaned.corner_source_vertex,
         cleaned.new_face,
-    ):
+    )
+
+
+def _array_hash(*arrays: np.ndarray) -> str:
+    """A hash of the arrays' bytes (16 hex digits)."""
+    digest = hashlib.sha256()
+    for array in arrays:
         digest.update(np.ascontiguousarray(array).tobytes())
     return digest.hexdigest()[:16]
+
+
+def write_hashes(path: Path, rows: list[dict[str, Any]]) -> None:
+    """Write case (or thesis frame) -> cleaned-mesh hash and UTM (uv + image) hash."""
+    hashes = {}
+    for r in rows:
+        key = r.get("name") or f"{r['host']}/{r['kind']}/{r['placement']}/{r['seed']}"
+        hashes[key] = {"mesh": r["hash"], "utm": r.get("utm_hash", "")}
+    path.write_text(json.dumps(hashes, indent=1, sort_keys=True))
 
 
 _CONFIG: dict[str, Any] = {}
@@ -375,6 +389,7 @@ def run_case(case: Case, *, utm: str = "render") -> dict[str, Any]:
                 weights=config["utm"]["weights"],
             )
             flipped = texture.flipped + texture.degenerate
+            row["utm_hash"] = _array_hash(texture.uv, texture.image)
         elif utm == "flatten":
             flat = parameterize(cleaned.vertices, cleaned.faces, weights=config["utm"]["weights"])
             flipped = flat.flipped + flat.degenerate
@@ -567,7 +582,7 @@ def main() -> None:
     parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
     parser.add_argument("--no-utm", action="store_true", help="time cleaning only")
     parser.add_argument("--no-pymeshlab", action="store_true")
-    parser.add_argument("--hashes", type=Path, help="write case -> cleaned-mesh hash JSON")
+    parser.add_argument("--hashes", type=Path, help="write case -> cleaned-mesh and UTM hash JSON")
     parser.add_argument("--rows", type=Path, help="write every row as JSON")
     parser.add_argument(
         "--thesis-frames",
@@ -591,6 +606,8 @@ def main() -> None:
             f"clean + UTM median {np.median(total):.3f} s, max {np.max(total):.3f} s; "
             f"clean median {np.median(clean):.3f} s, max {np.max(clean):.3f} s"
         )
+        if args.hashes:
+            write_hashes(args.hashes, rows)
         if args.rows:
             args.rows.write_text(json.dumps(rows, indent=1, default=str))
         return
@@ -627,8 +644,7 @@ def main() -> None:
     print()
     print(table(rows, ("host", "placement")))
     if args.hashes:
-        hashes = {f"{r['host']}/{r['kind']}/{r['placement']}/{r['seed']}": r["hash"] for r in rows}
-        args.hashes.write_text(json.dumps(hashes, indent=1, sort_keys=True))
+        write_hashes(args.hashes, rows)
     if args.rows:
         args.rows.write_text(json.dumps(rows, indent=1, default=str))
 

@@ -155,11 +155,11 @@ def clean_frame(
     )
     repairer.qc["duplicate_vertices_welded"] = len(mesh.vertices) - structures.n_vertices
     repairer.remove_degenerate_and_duplicate_faces()
-    repairer.protect_original_boundaries()
-    iterations, converged = _repair_until_clean(repairer, max_iterations)
+    topology = MeshTopology(structures.faces, structures.n_vertices)
+    repairer.protect_original_boundaries(topology)
+    iterations, converged, topology = _repair_until_clean(repairer, max_iterations, topology)
     if len(structures.faces) == 0:
         raise CleaningError(mesh.source, _nothing_left(mesh, repairer.qc))
-    topology = MeshTopology(structures.faces, structures.n_vertices)
     if repairer.keep_largest_component(topology):
         topology = MeshTopology(structures.faces, structures.n_vertices)
     orientable = repairer.orient_consistently(topology)
@@ -185,8 +185,13 @@ def clean_frame(
     )
 
 
-def _repair_until_clean(repairer: Repairer, max_iterations: int) -> tuple[int, bool]:
+def _repair_until_clean(
+    repairer: Repairer, max_iterations: int, topology: MeshTopology
+) -> tuple[int, bool, MeshTopology]:
     """Iterate the repairs of 4.6 iii-iv until no issue remains.
+
+    ``topology`` is that of the structures' current faces; each topology is built once
+    per state of the faces (the first by the caller, the last returned to it).
 
     Returns
     -------
@@ -194,10 +199,13 @@ def _repair_until_clean(repairer: Repairer, max_iterations: int) -> tuple[int, b
         Iterations run.
     converged
         Whether the last iteration found nothing to repair.
+    topology
+        The topology of the faces as they are on return.
     """
     s = repairer.s
     for iteration in range(1, max_iterations + 1):
-        topology = MeshTopology(s.faces, s.n_vertices)
+        if iteration > 1:  # the previous iteration repaired something
+            topology = MeshTopology(s.faces, s.n_vertices)
         if repairer.remove_small_components_and_isolated_vertices(topology):
             topology = MeshTopology(s.faces, s.n_vertices)
         if (topology.edge_face_count > 2).any():
@@ -207,8 +215,8 @@ def _repair_until_clean(repairer: Repairer, max_iterations: int) -> tuple[int, b
         if (fans > 1).any():
             repairer.repair_non_manifold_vertices(topology, fans)
         else:
-            return iteration, True
-    return max_iterations, False
+            return iteration, True, topology
+    return max_iterations, False, MeshTopology(s.faces, s.n_vertices)
 
 
 def _nothing_left(mesh: CaptureMesh, qc: dict[str, Any]) -> str:

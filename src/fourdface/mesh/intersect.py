@@ -55,23 +55,39 @@ def _edges_pierce(
     """``(p,) bool``: an edge of ``edges_of[i]`` crosses the interior of ``triangle[i]``."""
     a, b, c = triangle[:, 0], triangle[:, 1], triangle[:, 2]
     e1, e2 = b - a, c - a
+    e1_length = np.linalg.norm(e1, axis=1)
     hit = np.zeros(len(triangle), dtype=bool)
     for k in range(3):
         origin = edges_of[:, k]
         direction = edges_of[:, (k + 1) % 3] - origin
-        p = np.cross(direction, e2)
+        p = _cross3(direction, e2)
         det = np.einsum("ij,ij->i", e1, p)
-        scale = np.linalg.norm(e1, axis=1) * np.linalg.norm(p, axis=1)
+        scale = e1_length * np.linalg.norm(p, axis=1)
         ok = np.abs(det) > EPSILON * np.maximum(scale, 1e-300)
         inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
         s = origin - a
         u = np.einsum("ij,ij->i", s, p) * inv
-        q = np.cross(s, e1)
+        q = _cross3(s, e1)
         v = np.einsum("ij,ij->i", direction, q) * inv
         t = np.einsum("ij,ij->i", e2, q) * inv
         lo, hi = EPSILON, 1.0 - EPSILON
         hit |= ok & (u > lo) & (v > lo) & (u + v < hi) & (t > lo) & (t < hi)
     return hit
+
+
+def _cross3(
+    first: npt.NDArray[np.float64], second: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """``(p, 3)`` row-wise cross products of ``(p, 3)`` vectors: the products and
+    differences of :func:`numpy.cross`, in its order (the same bits), without its
+    axis handling, which dominates on the few rows of one test."""
+    x0, x1, x2 = first[:, 0], first[:, 1], first[:, 2]
+    y0, y1, y2 = second[:, 0], second[:, 1], second[:, 2]
+    out = np.empty(first.shape)
+    out[:, 0] = x1 * y2 - x2 * y1
+    out[:, 1] = x2 * y0 - x0 * y2
+    out[:, 2] = x0 * y1 - x1 * y0
+    return out
 
 
 class FaceIndex:

@@ -157,10 +157,13 @@ class Repairer:
 
     # --- protected boundaries -------------------------------------------------------------
 
-    def protect_original_boundaries(self) -> None:
-        """Record the regular boundary components before repairs, and the longest one."""
+    def protect_original_boundaries(self, topology: MeshTopology) -> None:
+        """Record the regular boundary components before repairs, and the longest one.
+
+        ``topology`` is the current mesh's.
+        """
         s = self.s
-        half_edges = MeshTopology(s.faces, s.n_vertices).boundary_half_edges()
+        half_edges = topology.boundary_half_edges()
         if len(half_edges) == 0:
             return
         component = boundary_components(half_edges, s.n_vertices)

@@ -133,26 +133,31 @@ class KeptDuplicateStructures:
             ``(k,) int64`` new index of every old kept vertex, -1 where deleted.
         """
         drop_vertex = _as_mask(vertices, self.n_vertices)
-        drop_face = _as_mask(faces, len(self.faces)) | drop_vertex[self.faces].any(axis=1)
-        keep_face = ~drop_face
-        self.faces = self.faces[keep_face]
-        self.corner_line = self.corner_line[keep_face]
-        self.corner_uv = self.corner_uv[keep_face]
-        self.new_face = self.new_face[keep_face]
-        if not drop_vertex.any():
+        drop_face = _as_mask(faces, len(self.faces))
+        any_vertex = bool(drop_vertex.any())
+        if any_vertex:
+            drop_face |= drop_vertex[self.faces].any(axis=1)
+        if drop_face.any():  # nothing to copy when nothing goes
+            keep_face = np.flatnonzero(~drop_face)  # take by index: faster than a mask
+            self.faces = self.faces.take(keep_face, axis=0)
+            self.corner_line = self.corner_line.take(keep_face, axis=0)
+            self.corner_uv = self.corner_uv.take(keep_face, axis=0)
+            self.new_face = self.new_face.take(keep_face)
+        if not any_vertex:
             return np.arange(self.n_vertices)
         keep_vertex = ~drop_vertex
         remap = np.where(keep_vertex, np.cumsum(keep_vertex) - 1, -1)
-        self.vertices = self.vertices[keep_vertex]
-        self.source_vertex = self.source_vertex[keep_vertex]
+        kept = np.flatnonzero(keep_vertex)
+        self.vertices = self.vertices.take(kept, axis=0)
+        self.source_vertex = self.source_vertex.take(kept)
         self.faces = remap[self.faces]
-        kept_duplicate = keep_vertex[self.duplicate_vertex]
-        self.duplicate_vertex = remap[self.duplicate_vertex[kept_duplicate]]
-        self.duplicate_line = self.duplicate_line[kept_duplicate]
-        kept_option = keep_vertex[self.uv_owner]
-        self.uv_owner = remap[self.uv_owner[kept_option]]
-        self.uv_options = self.uv_options[kept_option]
-        self.uv_line = self.uv_line[kept_option]
+        kept_duplicate = np.flatnonzero(keep_vertex[self.duplicate_vertex])
+        self.duplicate_vertex = remap[self.duplicate_vertex.take(kept_duplicate)]
+        self.duplicate_line = self.duplicate_line.take(kept_duplicate)
+        kept_option = np.flatnonzero(keep_vertex[self.uv_owner])
+        self.uv_owner = remap[self.uv_owner.take(kept_option)]
+        self.uv_options = self.uv_options.take(kept_option, axis=0)
+        self.uv_line = self.uv_line.take(kept_option)
         return remap
 
     def add_faces(

@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fourdface.utm.boundary import FlattenError, Loops, split_loops
-from fourdface.utm.density import TexelDensity, texel_density
+from fourdface.utm.density import TexelDensity, face_areas, texel_density
 from fourdface.utm.flatten import Flattening, Weights, count_bad_triangles, flatten, parameterize
 from fourdface.utm.render import render_utm
 
@@ -100,12 +100,15 @@ def make_utm(
     corner_uv = np.asarray(atlas_corner_uv, dtype=np.float64)
     flat = parameterize(vertices, f, weights=weights)
     image = render_utm(flat.uv, f, corner_uv, atlas_image, size)
+    areas = face_areas(vertices, f)
     return UnifiedTextureMap(
         uv=flat.uv,
         image=image,
         flattening=flat,
         flipped=flat.flipped,
         degenerate=flat.degenerate,
-        density=texel_density(vertices, f, flat.uv[f], (size, size), region),
-        atlas_density=texel_density(vertices, f, corner_uv, atlas_image.shape[:2], region),
+        density=texel_density(vertices, f, flat.uv[f], (size, size), region, areas=areas),
+        atlas_density=texel_density(
+            vertices, f, corner_uv, atlas_image.shape[:2], region, areas=areas
+        ),
     )

@@ -35,6 +35,8 @@ def texel_density(
     corner_uv: npt.ArrayLike,
     image_shape: tuple[int, int],
     region: npt.ArrayLike | None = None,
+    *,
+    areas: npt.ArrayLike | None = None,
 ) -> TexelDensity:
     """Texels per mm^2 a texture map gives the faces of ``region``.
 
@@ -50,21 +52,32 @@ def texel_density(
         ``(H, W)`` of the texture image, texels.
     region
         ``(f,) bool`` faces to measure (the face region); all faces when None.
+    areas
+        ``(f,)`` surface area of every face, mm^2, when already known (two maps of one
+        mesh measure the same areas); computed from ``vertices`` when None.
 
     Returns
     -------
     TexelDensity
     """
-    v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)
     uv = np.asarray(corner_uv, dtype=np.float64)
-    keep = np.ones(len(f), dtype=bool) if region is None else np.asarray(region, dtype=bool)
-    area3d = 0.5 * doubled_areas(v, f[keep])
-    a, b = uv[keep, 1] - uv[keep, 0], uv[keep, 2] - uv[keep, 0]
+    if areas is None:
+        areas = face_areas(vertices, f)
+    area3d = np.asarray(areas, dtype=np.float64)
+    if region is not None:
+        keep = np.asarray(region, dtype=bool)
+        uv, area3d = uv[keep], area3d[keep]
+    a, b = uv[:, 1] - uv[:, 0], uv[:, 2] - uv[:, 0]
     texels = 0.5 * np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) * image_shape[0] * image_shape[1]
     measured = area3d > 0
     return TexelDensity(
         overall=float(texels.sum() / area3d.sum()),
         mean=float(np.mean(texels[measured] / area3d[measured])),
-        faces=int(keep.sum()),
+        faces=len(area3d),
     )
+
+
+def face_areas(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> npt.NDArray[np.float64]:
+    """``(f,)`` surface area of every face, mm^2."""
+    return 0.5 * doubled_areas(vertices, faces)

@@ -436,8 +436,9 @@ def _solve(
     free = np.ones(n, dtype=bool)
     free[fixed] = False
     laplacian = sparse.diags(np.asarray(w.sum(axis=1)).ravel()) - w
-    inner = laplacian[free][:, free].tocsc()
-    rhs = -(laplacian[free][:, fixed] @ fixed_uv)
+    rows = laplacian[free]
+    inner = rows[:, free].tocsc()
+    rhs = -(rows[:, fixed] @ fixed_uv)
     lu = splu(inner, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
     uv = np.empty((n, 2))
     uv[fixed] = fixed_uv
