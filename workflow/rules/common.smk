@@ -134,7 +134,7 @@ def cleaned_chunks(wildcards):
 
 def mask_sequence():
     """The sequence whose annotated frame becomes the automatic registration mask (7.2)."""
-    subject = CFG["register"]["mask_subject"]
+    subject = SETTINGS.register.mask_subject
     candidates = MANIFEST.select("psych", subject) or MANIFEST.select(subject=subject)
     if not candidates:
         raise ValueError(f"register.mask_subject: no sequence of subject {subject!r}")
@@ -149,8 +149,8 @@ def mask_inputs(wildcards):
         "qc": work(layout.CLEAN_QC, **of(seq)),
         "annotation": annotation_file(seq),
     }
-    if CFG["register"]["mask"] != "auto":
-        inputs["hand_made"] = CFG["register"]["mask"]
+    if SETTINGS.register.mask != "auto":
+        inputs["hand_made"] = SETTINGS.register.mask
     return inputs
 
 
@@ -238,11 +238,11 @@ def utm_figure_inputs(wildcards):
 def landmarks_file(dataset, sequence):
     """The landmarks a sequence is registered with: its track (`register.method: dense`:
     its annotated frame's alone), or the synthetic truth."""
-    if CFG["register"]["landmarks"] == "truth":
+    if SETTINGS.register.landmarks == "truth":
         if not SYNTHETIC:
             raise ValueError("register.landmarks: 'truth' needs the synthetic data set")
         return data(layout.TRUTH, dataset=dataset, sequence=sequence)  # its landmarks.csv
-    if CFG["register"]["method"] == "dense":
+    if SETTINGS.register.method == "dense":
         return annotation_file(MANIFEST.get(dataset, sequence))
     return work(layout.TRACK, dataset=dataset, sequence=sequence)
 
@@ -316,7 +316,7 @@ def fig6_5_inputs(wildcards):
 def registration_mask_inputs(wildcards):
     """:func:`mask_inputs`, plus the reference's true landmarks when registering with them."""
     inputs = mask_inputs(wildcards)
-    if CFG["register"]["landmarks"] == "truth":
+    if SETTINGS.register.landmarks == "truth":
         seq = mask_sequence()
         inputs["truth"] = landmarks_file(seq.dataset, seq.sequence)
     return inputs
