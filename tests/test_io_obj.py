@@ -781,3 +781,50 @@ def test_broken_face_index_is_reported_at_its_line(
     path = write(tmp_path_factory.mktemp("index"), "i.obj", "vn 0 0 1\n" + "\n".join(lines) + "\n")
     with pytest.raises(CaptureFormatError, match=error_pattern(path, line + 2, "")):
         read_obj(path)
+
+
+RUN_LINES = [
+    "v 0 0 0",
+    "v 1 0 0",
+    "v  0 1 0",
+    " v 1 1 0",
+    "vt 0 0",
+    "vt 1 0.5",
+    "vn 0 0 1",
+    "f 1 2 3",
+    "f 1/1 2/2 3/1",
+    "f 1//1 2//1 4//1",
+    "f 2 3 4 1",
+    "# a comment",
+    "",
+    "g part",
+    "  ",
+    "v 0 0",
+    "f 1 2 x",
+    "vx 1",
+]
+
+
+@HYPOTHESIS
+@given(st.lists(st.sampled_from(RUN_LINES), min_size=1, max_size=40), st.booleans())
+def test_runs_of_records_read_as_line_by_line(
+    tmp_path_factory: pytest.TempPathFactory, lines: list[str], newline: bool
+) -> None:
+    """The reader's runs of ``v``/``vt``/``vn``/``f`` lines give the mesh, or the error and
+    line, of the line-by-line path (which a continued comment line above them forces)."""
+    text = "\n".join(["v 0 0 0", "v 1 0 0", "v 0 1 0", "v 1 1 0", *lines]) + "\n" * newline
+    folder = tmp_path_factory.mktemp("runs")
+    results = []
+    for name, content, first in (("runs.obj", text, 1), ("lines.obj", "# a \\\n" + text, 2)):
+        path = write(folder, name, content)
+        try:
+            results.append(read_obj(path))
+        except CaptureFormatError as error:
+            line = None if error.line is None else error.line - first
+            results.append((error.problem, line))
+    runs, by_line = results
+    if isinstance(by_line, CaptureMesh):
+        assert isinstance(runs, CaptureMesh)
+        assert_same_mesh(runs, by_line)
+    else:
+        assert runs == by_line
