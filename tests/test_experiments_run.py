@@ -11,16 +11,7 @@ from fourdface.experiments.params import Exp1Params, Exp2Params, Exp3Params, Exp
 from fourdface.io.elan import CCDB_TIERS, frame_to_ms, write_eaf
 from fourdface.io.manifest import Manifest, Sequence, write_manifest
 from fourdface.model.bvectors import write_bvectors
-from fourdface.stages.experiments import (
-    run_experiment1,
-    run_experiment2,
-    run_experiment3,
-    run_experiment4,
-    run_interactions,
-    run_smile_table,
-    run_study_design,
-    run_table7_1,
-)
+from fourdface.stages import experiments as stage
 
 FPS, N = 10, 200
 SUBJECTS = ["A", "B", "C", "D"]
@@ -103,20 +94,20 @@ def root(tmp_path_factory):
 
 def test_every_stage_writes_consistent_tables(root) -> None:
     work, res, manifest = root / "work", root / "results", root / "manifest.yaml"
-    psych = run_smile_table("psych", manifest, [root / "psych" / "labels.csv"], work / "p.csv")
-    convo = run_smile_table(
+    psych = stage.smile_table("psych", manifest, [root / "psych" / "labels.csv"], work / "p.csv")
+    convo = stage.smile_table(
         "convo", manifest, sorted((root / "convo").glob("*/*.eaf")), work / "c.csv"
     )
     assert len(psych) == 12 and len(convo) == 16
-    pairs = run_interactions(manifest, work / "c.csv", work / "i.csv", window_s=2.0)
+    pairs = stage.interactions(manifest, work / "c.csv", work / "i.csv", window_s=2.0)
     assert len(pairs) == 8 and pairs["offset"].between(5, 11).all()
 
-    t71 = run_table7_1(manifest, work / "p.csv", work / "c.csv", work / "i.csv", res / "t.csv")
+    t71 = stage.table7_1(manifest, work / "p.csv", work / "c.csv", work / "i.csv", res / "t.csv")
     assert t71["n_sequences"].tolist() == [8, 8, 12]
     assert t71.loc[0, "mean_s"] == pytest.approx(3.0)
 
     bv = {d: sorted((work / d).glob("bvectors_without_*.csv")) for d in ("psych", "convo")}
-    table, confusion = run_experiment1(
+    table, confusion = stage.experiment1(
         work / "p.csv", work / "c.csv", work / "i.csv", bv, GRID, res / "e1.csv", res / "c1.csv"
     )
     per_subject = table[table["subject"] != "mean"]
@@ -127,7 +118,7 @@ def test_every_stage_writes_consistent_tables(root) -> None:
     assert table.loc[table["subject"] == "mean", "auc"].min() > 0.8  # planted differences
     assert pd.read_csv(res / "e1.csv").shape == table.shape
 
-    exp3 = run_experiment3(
+    exp3 = stage.experiment3(
         work / "c.csv",
         work / "i.csv",
         work / "convo" / "bvectors_all.csv",
@@ -142,7 +133,7 @@ def test_every_stage_writes_consistent_tables(root) -> None:
         assert rows.groupby("actual")["count"].sum().tolist() == [8, 8]  # BC, FC: 8/8
         assert rows["accuracy"].between(0, 1).all()
 
-    sim = run_experiment4(
+    sim = stage.experiment4(
         work / "p.csv",
         work / "c.csv",
         work / "i.csv",
@@ -157,7 +148,7 @@ def test_every_stage_writes_consistent_tables(root) -> None:
     assert sim["curve_correlation"].dropna().between(-1, 1).all()
     assert (res / "f.png").stat().st_size > 1000
 
-    measures = run_experiment2(
+    measures = stage.experiment2(
         work / "p.csv",
         work / "c.csv",
         work / "i.csv",
@@ -179,7 +170,7 @@ def test_every_stage_writes_consistent_tables(root) -> None:
     assert (measures["degree"] == np.minimum(14, measures["n_frames"] - 1)).all()
     assert measures["degree"].min() < 14
 
-    design = run_study_design(
+    design = stage.study_design(
         work / "p.csv", work / "c.csv", work / "i.csv", EXP2, 0, res / "d.csv"
     )
     assert design.groupby("dataset")["group"].nunique().to_dict() == {"convo": 2, "psych": 4}

@@ -26,7 +26,7 @@ from fourdface.stages.register import (
     mask_from_obj,
     read_mask,
     read_registered_frame,
-    register_chunk,
+    register_frames,
     registered_frame_paths,
     write_mask,
 )
@@ -295,7 +295,7 @@ def test_register_chunk_writes_frames_and_records_failures(grid_mask, tmp_path) 
     points = np.stack([landmarks + np.array([k, 0, 0]) for k in range(3)])
     write_landmark_track(track, [0, 1, 2], points)
     out = tmp_path / "register" / "0000"
-    table = register_chunk(mask, qc, track, range(4), out, texture_size=64)
+    table = register_frames(mask, qc, track, range(4), out, texture_size=64)
     assert table["ok"].tolist() == [True, True, True, False]
     assert "no tracked landmarks" in table.loc[3, "error"]
     assert table.loc[2, "replaced"] and table.loc[2, "source_frame"] in (1, 3)
@@ -316,7 +316,7 @@ def test_register_chunk_writes_frames_and_records_failures(grid_mask, tmp_path) 
 def test_register_chunk_names_a_missing_qc_table(grid_mask, tmp_path) -> None:
     *_, mask = grid_mask
     with pytest.raises(CaptureFormatError, match=r"qc\.csv"):
-        register_chunk(
+        register_frames(
             mask, tmp_path / "qc.csv", tmp_path / "t.csv", [0], tmp_path / "o", texture_size=32
         )
 

@@ -17,7 +17,7 @@ from fourdface.register import auto_mask
 from fourdface.register.dense import DenseParams, DenseReference, dense_frame, rigid_icp
 from fourdface.register.evaluate import ChartPositions, canonical_of
 from fourdface.stages.clean import preprocess_chunk, sequence_qc
-from fourdface.stages.register import read_canonical, read_registered_frame, register_chunk
+from fourdface.stages.register import read_canonical, read_registered_frame, register_frames
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest
@@ -143,7 +143,7 @@ def test_register_chunk_dense_against_tps(smile, tmp_path: Path) -> None:
     write_landmark_track(track, range(n), smile["landmarks"])
     tables = {}
     for method in ("tps", "dense"):
-        tables[method] = register_chunk(
+        tables[method] = register_frames(
             mask,
             smile["qc"],
             track,

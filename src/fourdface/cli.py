@@ -228,7 +228,7 @@ def cmd_register(args: argparse.Namespace) -> int:
         make_registration_mask,
         mask_landmarks_path,
         read_mask,
-        register_chunk,
+        register_frames,
     )
     from fourdface.track.sequence import read_annotation
 
@@ -258,7 +258,7 @@ def cmd_register(args: argparse.Namespace) -> int:
     annotated = args.annotated_frame
     if method == "dense" and annotated is None:
         annotated, _ = read_annotation(args.landmarks)
-    qc = register_chunk(
+    qc = register_frames(
         mask,
         qc_path,
         args.landmarks,

@@ -21,6 +21,7 @@ rule smile_table:
         mem_mb=1000,
         runtime=5,
     params:
+        dataset=lambda wc: wc.dataset,
         interactions=CFG["interactions"],
     script:
         "../scripts/smile_table.py"

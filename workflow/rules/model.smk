@@ -24,10 +24,13 @@ rule aam:
         mem_mb=lambda wc: 4000 if wc.scope else 8000,
         runtime=lambda wc: 30 if wc.scope else 60,
     params:
+        dataset=lambda wc: wc.dataset,
+        model=lambda wc: wc.model,
+        scope=lambda wc: wc.scope,
         aam=CFG["aam"],
         seed=CFG["seed"],
     script:
-        "../scripts/aam_build.py"
+        "../scripts/aam.py"
 
 
 # Experiment 2's stimuli of one sequence (6.5.1, 7.5): its registered frames and its

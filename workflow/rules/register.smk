@@ -49,6 +49,7 @@ rule register_chunk:
         runtime=30,
     params:
         sequence=sequence_of,
+        chunk=lambda wc: wc.chunk,
         chunk_frames=CHUNK,
         register=CFG["register"],
         dense=CFG["dense"],

@@ -1,12 +1,12 @@
 """Rule experiment1: nu-SVM leave-one-subject-out classification of smiles (7.3)."""
 
 from fourdface.experiments.params import Exp1Params
-from fourdface.stages.experiments import run_experiment1
+from fourdface.stages.experiments import experiment1
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
 i = snakemake.input
-run_experiment1(
+experiment1(
     i.psych_smiles,
     i.convo_smiles,
     i.interactions,

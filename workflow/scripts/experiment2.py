@@ -1,12 +1,12 @@
 """Rule experiment2: amplitude-modified smiles, measured against the model and original."""
 
 from fourdface.experiments.params import Exp2Params
-from fourdface.stages.experiments import run_experiment2
+from fourdface.stages.experiments import experiment2
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
 i, o = snakemake.input, snakemake.output
-run_experiment2(
+experiment2(
     i.psych_smiles,
     i.convo_smiles,
     i.interactions,

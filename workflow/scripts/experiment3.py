@@ -1,12 +1,12 @@
 """Rule experiment3: classify coupled-model predictions with an SVM trained on originals."""
 
 from fourdface.experiments.params import Exp1Params, Exp3Params
-from fourdface.stages.experiments import run_experiment3
+from fourdface.stages.experiments import experiment3
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
 i = snakemake.input
-run_experiment3(
+experiment3(
     i.convo_smiles,
     i.interactions,
     i.convo_bvectors,

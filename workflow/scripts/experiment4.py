@@ -1,12 +1,12 @@
 """Rule experiment4: predicted vs original sequences, curve measures and Figs 7.11-7.14."""
 
 from fourdface.experiments.params import Exp4Params
-from fourdface.stages.experiments import run_experiment4
+from fourdface.stages.experiments import experiment4
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
 i, o, p = snakemake.input, snakemake.output, snakemake.params
-run_experiment4(
+experiment4(
     i.psych_smiles,
     i.convo_smiles,
     i.interactions,

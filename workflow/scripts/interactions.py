@@ -1,12 +1,13 @@
 """Rule interactions: frontchannel smile -> backchannel smile pairs within the window."""
 
-from fourdface.stages.experiments import run_interactions
+from fourdface.experiments.params import InteractionParams
+from fourdface.stages.experiments import interactions
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
-run_interactions(
+interactions(
     snakemake.input.manifest,
     snakemake.input.smiles,
     snakemake.output[0],
-    window_s=snakemake.params.interactions["window_s"],
+    window_s=InteractionParams.from_mapping(snakemake.params.interactions).window_s,
 )

@@ -2,18 +2,18 @@
 
 from fourdface.config import RegisterSettings
 from fourdface.register.dense import DenseParams
-from fourdface.stages.register import register_sequence_chunk
+from fourdface.stages.register import register_chunk
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
 i, p = snakemake.input, snakemake.params
-register_sequence_chunk(
+register_chunk(
     i.mask,
     i.mask_landmarks,
     i.qc,
     i.tracks,
     p.sequence,
-    snakemake.wildcards.chunk,
+    p.chunk,
     p.chunk_frames,
     snakemake.output[0],
     register=RegisterSettings.from_mapping(p.register),

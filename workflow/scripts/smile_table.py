@@ -1,13 +1,14 @@
 """Rule smile_table: one data set's smiles from psych/labels.csv or the ELAN files."""
 
-from fourdface.stages.experiments import run_smile_table
+from fourdface.experiments.params import InteractionParams
+from fourdface.stages.experiments import smile_table
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
-run_smile_table(
-    snakemake.wildcards.dataset,
+smile_table(
+    snakemake.params.dataset,
     snakemake.input.manifest,
     list(snakemake.input.annotations),
     snakemake.output[0],
-    validated_only=snakemake.params.interactions["validated_only"],
+    validated_only=InteractionParams.from_mapping(snakemake.params.interactions).validated_only,
 )

@@ -1,12 +1,12 @@
 """Rule study_design: groups and shuffled trial orders of the perceptual studies (7.4)."""
 
 from fourdface.experiments.params import Exp2Params
-from fourdface.stages.experiments import run_study_design
+from fourdface.stages.experiments import study_design
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
 i = snakemake.input
-run_study_design(
+study_design(
     i.psych_smiles,
     i.convo_smiles,
     i.interactions,

@@ -1,8 +1,8 @@
 """Rule table7_1: counts and lengths of the experiment sequences."""
 
-from fourdface.stages.experiments import run_table7_1
+from fourdface.stages.experiments import table7_1
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
 i = snakemake.input
-run_table7_1(i.manifest, i.psych_smiles, i.convo_smiles, i.interactions, snakemake.output[0])
+table7_1(i.manifest, i.psych_smiles, i.convo_smiles, i.interactions, snakemake.output[0])

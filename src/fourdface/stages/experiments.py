@@ -15,27 +15,27 @@ from pathlib import Path
 import pandas as pd
 
 from fourdface.experiments.classify import svm_params
-from fourdface.experiments.exp1 import experiment1
+from fourdface.experiments.exp1 import experiment1 as classify_smiles
 from fourdface.experiments.exp2 import amplitude_measures, summarise_levels
 from fourdface.experiments.exp3 import (
     build_coupled_model,
     build_one_sided_model,
     exp1_combined_confusion,
-    experiment3,
 )
+from fourdface.experiments.exp3 import experiment3 as classify_predictions
 from fourdface.experiments.exp4 import curve_figure_data, plot_curves, predicted_vs_original
 from fourdface.experiments.features import read_bvector_table
 from fourdface.experiments.params import Exp1Params, Exp2Params, Exp3Params, Exp4Params
 from fourdface.experiments.smiles import (
     INTERACTION_COLUMNS,
     interaction_smiles,
-    interactions,
     read_smile_table,
-    smile_table,
     write_smile_table,
 )
+from fourdface.experiments.smiles import interactions as find_interactions
+from fourdface.experiments.smiles import smile_table as build_smile_table
 from fourdface.experiments.study import stimulus_design
-from fourdface.experiments.tables import table7_1
+from fourdface.experiments.tables import table7_1 as sequence_details
 from fourdface.io.manifest import read_manifest
 from fourdface.model.coupled import IMPUTATIONS
 
@@ -52,12 +52,12 @@ def _write(table: pd.DataFrame, path: PathLike) -> Path:
 
 
 def read_interactions(path: PathLike) -> pd.DataFrame:
-    """Read an interaction table written by :func:`run_interactions`."""
+    """Read an interaction table written by :func:`interactions`."""
     table = pd.read_csv(path, dtype={c: str for c in INTERACTION_COLUMNS if c != "offset"})
     return table.loc[:, list(INTERACTION_COLUMNS)]
 
 
-def run_smile_table(
+def smile_table(
     dataset: str,
     manifest: PathLike,
     annotations: Sequence[PathLike],
@@ -72,19 +72,19 @@ def run_smile_table(
     m = read_manifest(manifest)
     if dataset == "psych":
         (labels,) = annotations
-        table = smile_table(m, labels=labels, validated_only=validated_only)
+        table = build_smile_table(m, labels=labels, validated_only=validated_only)
     else:
-        table = smile_table(m, eaf_paths=annotations)
+        table = build_smile_table(m, eaf_paths=annotations)
     write_smile_table(output, table)
     logger.info("%s: %d smiles", dataset, len(table))
     return table
 
 
-def run_interactions(
+def interactions(
     manifest: PathLike, smiles: PathLike, output: PathLike, *, window_s: float
 ) -> pd.DataFrame:
     """Write the FC -> BC interactions of the convo smile table (6.5.2)."""
-    pairs = interactions(read_smile_table(smiles), read_manifest(manifest), window_s=window_s)
+    pairs = find_interactions(read_smile_table(smiles), read_manifest(manifest), window_s=window_s)
     _write(pairs, output)
     logger.info("%d interactions within %.2f s", len(pairs), window_s)
     return pairs
@@ -96,7 +96,7 @@ def _convo_smiles(smiles: PathLike, pairs: PathLike) -> tuple[pd.DataFrame, pd.D
     return interaction_smiles(table, interaction_table), interaction_table
 
 
-def run_table7_1(
+def table7_1(
     manifest: PathLike,
     psych_smiles: PathLike,
     convo_smiles: PathLike,
@@ -105,12 +105,12 @@ def run_table7_1(
 ) -> pd.DataFrame:
     """Write Table 7.1 (sequence details)."""
     convo, _ = _convo_smiles(convo_smiles, pairs)
-    table = table7_1(read_smile_table(psych_smiles), convo, read_manifest(manifest).fps)
+    table = sequence_details(read_smile_table(psych_smiles), convo, read_manifest(manifest).fps)
     _write(table, output)
     return table
 
 
-def run_experiment1(
+def experiment1(
     psych_smiles: PathLike,
     convo_smiles: PathLike,
     pairs: PathLike,
@@ -127,18 +127,20 @@ def run_experiment1(
     is read from the file name). ``n_jobs``: test subjects classified in parallel.
     """
     convo, _ = _convo_smiles(convo_smiles, pairs)
-    smiles = {"psych": read_smile_table(psych_smiles), "convo": convo}
-    tables = {
+    by_dataset = {"psych": read_smile_table(psych_smiles), "convo": convo}
+    bvector_tables = {
         d: {Path(p).stem.removeprefix("bvectors_without_"): read_bvector_table(p) for p in paths}
         for d, paths in bvectors.items()
     }
-    table, counts = experiment1(smiles, tables, grid, selection=grid.selection, n_jobs=n_jobs)
+    table, counts = classify_smiles(
+        by_dataset, bvector_tables, grid, selection=grid.selection, n_jobs=n_jobs
+    )
     _write(table, classification)
     _write(counts, confusion)
     return table, counts
 
 
-def run_experiment3(
+def experiment3(
     convo_smiles: PathLike,
     pairs: PathLike,
     bvectors_all: PathLike,
@@ -162,14 +164,14 @@ def run_experiment3(
         source=str(bvectors_all),
     )
     order = [exp3.imputation, *(i for i in IMPUTATIONS if i != exp3.imputation)]
-    predicted = experiment3(model, svm_params(grid), k=exp3.k, imputations=order)
+    predicted = classify_predictions(model, svm_params(grid), k=exp3.k, imputations=order)
     original = exp1_combined_confusion(pd.read_csv(exp1_confusion))
     table = pd.concat([predicted, original], ignore_index=True)
     _write(table, output)
     return table
 
 
-def run_experiment4(
+def experiment4(
     psych_smiles: PathLike,
     convo_smiles: PathLike,
     pairs: PathLike,
@@ -224,7 +226,7 @@ def run_experiment4(
     return out
 
 
-def run_experiment2(
+def experiment2(
     psych_smiles: PathLike,
     convo_smiles: PathLike,
     pairs: PathLike,
@@ -259,7 +261,7 @@ def run_experiment2(
     return out
 
 
-def run_study_design(
+def study_design(
     psych_smiles: PathLike,
     convo_smiles: PathLike,
     pairs: PathLike,

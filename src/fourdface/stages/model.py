@@ -265,7 +265,7 @@ class SmileModel:
         return smiles["subject"] != self.held_out
 
 
-def smile_aam(
+def aam(
     registered: Sequence[str | Path],
     smiles_csv: str | Path,
     mask_obj: str | Path,
@@ -273,7 +273,7 @@ def smile_aam(
     model_out: str | Path,
     bvectors_out: str | Path,
     *,
-    aam: AamSettings,
+    settings: AamSettings,
     seed: int = 0,
 ) -> AAM:
     """Rule ``aam``: the AAM ``which`` of the smile frames (:func:`build_smile_aam`) and the
@@ -284,7 +284,7 @@ def smile_aam(
         which.smiles(read_smile_table(smiles_csv)),
         mask_obj,
         train=which.trains,
-        energy=aam.energy,
+        energy=settings.energy,
         seed=seed,
     )
     model.save(model_out)

@@ -344,7 +344,7 @@ def registered_frame_paths(chunk_dirs: Iterable[str | Path]) -> list[tuple[int, 
     return sorted(out, key=lambda row: row[0])
 
 
-def register_sequence_chunk(
+def register_chunk(
     mask_obj: str | Path,
     mask_landmarks: str | Path,
     clean_qc: str | Path,
@@ -358,8 +358,8 @@ def register_sequence_chunk(
     dense: DenseParams,
 ) -> pd.DataFrame:
     """Rule ``register_chunk``: chunk ``chunk`` (of ``chunk_frames`` frames) of ``sequence``
-    registered to the mask of :func:`make_registration_mask`; see :func:`register_chunk`."""
-    qc = register_chunk(
+    registered to the mask of :func:`make_registration_mask`; see :func:`register_frames`."""
+    qc = register_frames(
         read_mask(mask_obj, mask_landmarks),
         clean_qc,
         track,
@@ -374,7 +374,7 @@ def register_sequence_chunk(
     return qc
 
 
-def register_chunk(
+def register_frames(
     mask: RegistrationMask,
     clean_qc: str | Path,
     track: str | Path,
