@@ -198,6 +198,13 @@ class DenseFrame:
         """Closest surface points of ``points (n, 3)`` and their distances (mm)."""
         return closest_surface_points(points, self.vertices, self.faces, self.tree)
 
+    def distance(self, points: npt.ArrayLike) -> FloatArray:
+        """``(n,)`` distances of ``points (n, 3)`` to the surface, mm: :meth:`closest`'s,
+        without the barycentric coordinates of the closest points."""
+        p = np.ascontiguousarray(np.atleast_2d(points), dtype=np.float64)
+        squared, _, _ = self.tree.squared_distance(self.vertices, self.faces, p)
+        return np.sqrt(np.asarray(squared, dtype=np.float64))
+
 
 def dense_frame(path: str | Path) -> DenseFrame:
     """Read a cleaned frame (one uv per vertex, its UTM) for the dense map.
@@ -432,7 +439,7 @@ class DenseReference:
         angles = np.radians(JAW_ANGLES)
         turns = np.stack([_rotation(a * axis) for a in angles])
         moved = np.einsum("aij,nj->ani", turns, base) + hinge_moved
-        _, distance = target.closest(moved.reshape(-1, 3))
+        distance = target.distance(moved.reshape(-1, 3))
         score = np.median(distance.reshape(len(angles), -1), axis=1)
         best = int(np.argmin(score))
         angle = angles[best]
