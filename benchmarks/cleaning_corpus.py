@@ -490,8 +490,11 @@ def thesis_frames(seed: int, n: int, indices: list[int] | None = None) -> Iterat
             yield f"{seed}/{seq.sequence}/{k}", mesh
 
 
-def run_thesis_frames(seeds: list[int], n: int) -> list[dict[str, Any]]:
-    """Clean + UTM of ``n`` thesis frames per seed; failures recorded and replaced (4.7)."""
+def run_thesis_frames(seeds: list[int], n: int, *, pymeshlab: bool = True) -> list[dict[str, Any]]:
+    """Clean + UTM of ``n`` thesis frames per seed; failures recorded and replaced (4.7).
+
+    With ``pymeshlab``, PyMeshLab's repair-only chain is timed on each frame too.
+    """
     import pandas as pd
 
     from fourdface.mesh.replacement import apply_replacements
@@ -503,9 +506,11 @@ def run_thesis_frames(seeds: list[int], n: int) -> list[dict[str, Any]]:
             case = Case("thesis-frame", "generator", "generator", seed, mesh, {})
             row = run_case(case, utm="render")
             row.update(frame=i, name=name, ok=not row["failed"])
+            row["pymeshlab_s"] = run_pymeshlab(mesh) if pymeshlab else None
             table.append(row)
             print(
                 f"{name}: clean {row.get('clean_s', 0):.3f} s, total {row['total_s']:.3f} s"
+                + (f" (PyMeshLab {row['pymeshlab_s']:.3f} s)" if row["pymeshlab_s"] else "")
                 + (" FAILED " + row["error"] if row["failed"] else ""),
                 flush=True,
             )
@@ -596,15 +601,25 @@ def main() -> None:
     load_before = os.getloadavg()
     rows: list[dict[str, Any]] = []
     if args.thesis_frames:
-        rows = run_thesis_frames(args.frame_seeds, args.thesis_frames)
+        rows = run_thesis_frames(
+            args.frame_seeds, args.thesis_frames, pymeshlab=not args.no_pymeshlab
+        )
         total = [r["total_s"] for r in rows]
         clean = [r["clean_s"] for r in rows if "clean_s" in r]
+        peer = [r["pymeshlab_s"] for r in rows if r["pymeshlab_s"] is not None]
+        slower = sum(r.get("clean_s", 0) > r["pymeshlab_s"] for r in rows if r["pymeshlab_s"])
         print(
             f"\n{datetime.date.today()}, {platform.node()}, load average "
             f"{load_before[0]:.2f} before / {os.getloadavg()[0]:.2f} after: {len(rows)} thesis "
             f"frames, seeds {args.frame_seeds}, {sum(r['failed'] for r in rows)} failed; "
             f"clean + UTM median {np.median(total):.3f} s, max {np.max(total):.3f} s; "
             f"clean median {np.median(clean):.3f} s, max {np.max(clean):.3f} s"
+            + (
+                f"; PyMeshLab median {np.median(peer):.3f} s, max {np.max(peer):.3f} s, "
+                f"fourdface clean slower on {slower} of {len(peer)}"
+                if peer
+                else ""
+            )
         )
         if args.hashes:
             write_hashes(args.hashes, rows)
