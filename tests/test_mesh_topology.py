@@ -189,3 +189,28 @@ def test_a_mesh_without_uv_or_utm_is_no_cleaned_frame(tmp_path) -> None:
     mesh.face_texcoords = None
     with pytest.raises(CaptureFormatError, match=r"frame_00000\.obj.*one uv per vertex"):
         cleaned_frame_maps(mesh)
+
+
+@pytest.mark.parametrize("offset", [0, 70_000])
+def test_topology_edges_sides_and_fans_whatever_the_vertex_count(offset: int) -> None:
+    """The edge table is the same with few vertices (two 16-bit radix sorts) and many
+    (one sort of 64-bit keys): sorted unique edges, each side's edge, faces per edge, and
+    each edge's faces chained by pairs; fans count a bowtie and a fin's vertices."""
+    _, faces = grid(5)
+    bowtie = np.array([[24, 25, 26], [24, 27, 28]])  # at the grid's corner 24 only
+    fin = np.array([[0, 1, 29]])  # a third face on edge 0-1
+    f = np.concatenate([faces, bowtie, fin]) + offset
+    n = 30 + offset
+    topology = MeshTopology(f, n)
+    sides = np.sort(np.stack([f, f[:, [1, 2, 0]]], axis=2).reshape(-1, 2), axis=1)
+    edges, inverse, counts = np.unique(sides, axis=0, return_inverse=True, return_counts=True)
+    np.testing.assert_array_equal(topology.edges, edges)
+    np.testing.assert_array_equal(topology.edge_of_side.ravel(), inverse.ravel())
+    np.testing.assert_array_equal(topology.edge_face_count, counts)
+    a, b = topology.pair_sides
+    side_edge = topology.edge_of_side.ravel()
+    np.testing.assert_array_equal(side_edge[a], side_edge[b])
+    assert len(a) == np.sum(counts - 1)
+    fans = topology.fan_count()
+    assert fans.shape == (n,) and fans[offset + 24] == 3  # the grid's and two triangles
+    assert np.all(np.delete(fans, [offset + 24])[offset:] <= 1)
