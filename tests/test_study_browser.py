@@ -1,6 +1,6 @@
 """The perceptual study as a jsPsych experiment (issue #25), in headless Chromium.
 
-A study folder is built (``fourdface.stages.study.build_study``, jsPsych from the npm
+A study folder is built (``fourdface.stages.study.study_folder``, jsPsych from the npm
 registry) from a small design and videos the test writes itself, served over HTTP, and
 run end to end by jsPsych's simulation mode for two participants in two groups; their
 downloaded CSVs go through ``fourdface ratings``. The page is also driven by hand up to a
@@ -26,7 +26,7 @@ import pytest
 
 from fourdface.experiments.study import STUDY_COLUMNS, stimulus_design, study_trials
 from fourdface.render.video import write_video
-from fourdface.stages.study import build_study, stimulus_sources
+from fourdface.stages.study import stimulus_sources, study_folder
 
 SCREENSHOT = Path("/tmp/study_trial.png")
 LEVELS = [30, 70, 100, 130, 170]
@@ -78,7 +78,7 @@ def study(tmp_path_factory) -> tuple[Path, pd.DataFrame]:
         shutil.copy2(clips[i % 2], path)
     examples = {"realistic": clips[0], "unrealistic": clips[1]}
     out = root / "psych"
-    build_study(
+    study_folder(
         root / "study_design.csv",
         "psych",
         root / "videos",

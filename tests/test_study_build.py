@@ -12,10 +12,10 @@ import pytest
 from fourdface.errors import FourDFaceError
 from fourdface.experiments.study import stimulus_design, study_trials
 from fourdface.stages.study import (
-    build_study,
     install_libraries,
     pinned_packages,
     stimulus_sources,
+    study_folder,
 )
 
 LEVELS = [30, 70, 100, 130, 170]
@@ -47,7 +47,7 @@ def videos(tmp_path):
 
 def test_convo_study_without_npm_uses_the_pinned_cdn_versions(videos) -> None:
     root, examples = videos
-    trials = build_study(
+    trials = study_folder(
         root / "design.csv", "convo", root / "videos", examples, root / "out", npm_cache=None
     )
     html = (root / "out" / "index.html").read_text()
@@ -72,7 +72,7 @@ def test_missing_video_is_named(videos) -> None:
     gone = next((root / "videos" / "convo" / "interactions").glob("*.mp4"))
     gone.unlink()
     with pytest.raises(FourDFaceError, match=gone.name):
-        build_study(
+        study_folder(
             root / "design.csv", "convo", root / "videos", examples, root / "o", npm_cache=None
         )
 

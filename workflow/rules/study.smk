@@ -91,6 +91,7 @@ rule predicted_videos:
         mem_mb=4000,
         runtime=60,
     params:
+        dataset=lambda wc: wc.dataset,
         exp4=CFG["exp4"],
         imputation=CFG["exp3"]["imputation"],
         fps=MANIFEST.fps,
@@ -117,6 +118,7 @@ rule study_examples:
         mem_mb=4000,
         runtime=30,
     params:
+        dataset=lambda wc: wc.dataset,
         sequences=lambda wc: STUDY_SEQUENCES[wc.dataset],
         exp2=CFG["exp2"],
         fps=MANIFEST.fps,
@@ -125,7 +127,7 @@ rule study_examples:
 
 
 # The study folder: open index.html through a web server (docs/study.md).
-rule study:
+rule study_folder:
     input:
         unpack(lambda wc: STUDY_VIDEOS[wc.dataset]),
     output:
@@ -136,9 +138,9 @@ rule study:
             category="Perceptual studies",
         ),
     log:
-        LOGS / "study" / "{dataset}.log",
+        LOGS / "study_folder" / "{dataset}.log",
     benchmark:
-        BENCH / "study" / "{dataset}.tsv"
+        BENCH / "study_folder" / "{dataset}.tsv"
     conda:
         CONDA_ENV
     threads: 1
@@ -146,7 +148,8 @@ rule study:
         mem_mb=1000,
         runtime=10,
     params:
+        dataset=lambda wc: wc.dataset,
         videos=RESULTS / "videos",
         npm_cache=WORK / "study" / "npm",
     script:
-        "../scripts/study_build.py"
+        "../scripts/study_folder.py"

@@ -2,14 +2,14 @@
 
 from pathlib import Path
 
-from fourdface.stages.study import example_videos
+from fourdface.stages.study import study_examples
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
 i, p = snakemake.input, snakemake.params
 registered = {s: [c for c in i.registered if Path(c).parent.name == s] for s in p.sequences}
-example_videos(
-    snakemake.wildcards.dataset,
+study_examples(
+    snakemake.params.dataset,
     i.smiles,
     dict(zip(p.sequences, i.models, strict=True)),
     dict(zip(p.sequences, i.bvectors, strict=True)),

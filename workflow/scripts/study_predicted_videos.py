@@ -6,7 +6,7 @@ from fourdface.workflow import log_to_rule_log
 log = log_to_rule_log(snakemake)
 i, p = snakemake.input, snakemake.params
 written = predicted_videos(
-    snakemake.wildcards.dataset,
+    snakemake.params.dataset,
     i.smiles,
     i.model,
     i.bvectors,

@@ -332,7 +332,7 @@ def predicted_videos(
     return pd.DataFrame(rows)
 
 
-def example_videos(
+def study_examples(
     dataset: str,
     smiles_csv: PathLike,
     models: Mapping[str, PathLike],
@@ -671,7 +671,7 @@ def study_definition(
     }
 
 
-def build_study(
+def study_folder(
     design_csv: PathLike,
     dataset: str,
     videos: PathLike,
