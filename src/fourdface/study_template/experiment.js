@@ -1,6 +1,6 @@
 /* The perceptual studies of experiments 2 and 4 (thesis 7.4-7.8) in jsPsych 8.
  *
- * study.js (written by `fourdface study` / the workflow's `study` rule) defines
+ * study.js (written by the workflow's `study_folder` rule, fourdface.stages.study) defines
  * window.FOURDFACE_STUDY: the data set, its groups' trials in the design's shuffled order,
  * the rating questions and scales, the demographic choices and the example videos.
  *
