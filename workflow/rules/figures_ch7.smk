@@ -18,22 +18,16 @@ FIGURES_CH7 = [
 ]
 
 
-# What the figures show, fixed by the manifest and the configuration at parse time.
-FIG7_MASK_SEQUENCE = mask_sequence()
-FIG7_PSYCH_SEQUENCE = MANIFEST.select("psych")[0].sequence
 # The amplitude level the screenshots of experiment 2 show: 130 % (else the largest).
 FIG7_SHOWN_LEVEL = 130 if 130 in CFG["exp2"]["amplitudes"] else max(CFG["exp2"]["amplitudes"])
-FIG7_MASK_CLEAN = WORK / "clean" / FIG7_MASK_SEQUENCE.dataset / FIG7_MASK_SEQUENCE.sequence
 
 
 rule fig7_1_registration_mask:
     input:
+        unpack(mask_inputs),
         mask=rules.registration_mask.output.mask,
         mask_landmarks=rules.registration_mask.output.landmarks,
         mask_source=rules.registration_mask.output.source,
-        qc=FIG7_MASK_CLEAN / "qc.csv",
-        chunk=FIG7_MASK_CLEAN / f"{FIG7_MASK_SEQUENCE.annotated_frame // CHUNK:04d}",
-        annotation=annotation_file(FIG7_MASK_SEQUENCE),
     output:
         png=report(
             RESULTS / "figures" / "fig7_1_registration_mask.png",
@@ -57,10 +51,10 @@ rule fig7_1_registration_mask:
 
 rule fig7_2_psych_modified_trial:
     input:
-        video=RESULTS
+        video=lambda wc: RESULTS
         / "videos"
         / "psych"
-        / f"{FIG7_PSYCH_SEQUENCE}_amplitude{FIG7_SHOWN_LEVEL}.mp4",
+        / f"{MANIFEST.select('psych')[0].sequence}_amplitude{FIG7_SHOWN_LEVEL}.mp4",
         design=rules.study_design.output[0],
     output:
         png=report(
@@ -83,7 +77,7 @@ rule fig7_2_psych_modified_trial:
         videos=RESULTS / "videos",
         dataset="psych",
         experiment=2,
-        stimulus=f"psych_{FIG7_PSYCH_SEQUENCE}_e2_{FIG7_SHOWN_LEVEL}",
+        stimulus=lambda wc: f"psych_{MANIFEST.select('psych')[0].sequence}_e2_{FIG7_SHOWN_LEVEL}",
         level=None,
     script:
         "../scripts/fig7_study_trial.py"
