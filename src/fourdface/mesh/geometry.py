@@ -152,8 +152,23 @@ def face_components(faces: npt.ArrayLike, n: int) -> IntArray:
     return MeshTopology(np.asarray(faces, dtype=np.int64), n).face_components()
 
 
+RADIX_VERTICES = 1 << 16
+"""Meshes of at most this many vertices sort their sides by two 16-bit radix passes."""
+
+
+def _pair_order(low: IntArray, high: IntArray, n: int) -> IntArray:
+    """``(s,)`` stable order of vertex pairs ``(low, high)`` (``n`` vertices) by
+    ``(low, high)``: two stable radix sorts of 16-bit keys (``high``, then ``low``) where
+    the indices fit, else one stable sort of ``low * n + high``."""
+    if n <= RADIX_VERTICES:
+        by_high = np.argsort(high.astype(np.uint16), kind="stable")
+        return by_high[np.argsort(low[by_high].astype(np.uint16), kind="stable")]
+    return np.argsort(low * np.int64(n) + high, kind="stable")
+
+
 class MeshTopology:
-    """Edges and adjacency of triangles with three distinct vertices, built with one sort.
+    """Edges and adjacency of triangles with three distinct vertices, built with one
+    (stable) ordering of the sides.
 
     Parameters
     ----------
@@ -171,26 +186,25 @@ class MeshTopology:
     edge_face_count
         ``(E,)`` number of faces on each edge.
     pair_sides
-        Two ``(P,)`` arrays of sides ``3 f + k``: consecutive faces on one edge, so that
-        every edge's faces are chained.
+        Two ``(P,)`` arrays of sides ``3 f + k``: consecutive faces on one edge (in side
+        order), so that every edge's faces are chained.
     """
 
     def __init__(self, faces: npt.NDArray[np.int64], n: int) -> None:
         self.faces = faces
         self.n = n
-        following = np.roll(faces, -1, axis=1)
-        sides = np.stack([np.minimum(faces, following), np.maximum(faces, following)], axis=2)
-        sides = sides.reshape(-1, 2)
-        keys = sides[:, 0] * np.int64(max(n, 1)) + sides[:, 1]
-        order = np.argsort(keys)
-        sorted_keys = keys[order]
-        first = np.ones(len(keys), dtype=bool)
-        first[1:] = sorted_keys[1:] != sorted_keys[:-1]
-        side = np.empty(len(keys), dtype=np.int64)
+        following = faces[:, [1, 2, 0]]
+        low = np.minimum(faces, following).ravel()
+        high = np.maximum(faces, following).ravel()
+        order = _pair_order(low, high, n)
+        low, high = low[order], high[order]
+        first = np.ones(len(order), dtype=bool)
+        first[1:] = (low[1:] != low[:-1]) | (high[1:] != high[:-1])
+        side = np.empty(len(order), dtype=np.int64)
         side[order] = np.cumsum(first) - 1
-        self.edges = sides[order[first]]
+        self.edges = np.stack([low[first], high[first]], axis=1)
         self.edge_of_side = side.reshape(-1, 3)
-        self.edge_face_count = np.bincount(side, minlength=len(self.edges))
+        self.edge_face_count = np.diff(np.append(np.flatnonzero(first), len(order)))
         pair = np.flatnonzero(~first[1:])
         self.pair_sides = (order[pair], order[pair + 1])
 
@@ -221,9 +235,10 @@ class MeshTopology:
         c2b = 3 * f2 + np.where(same, (k2 + 1) % 3, k2)
         rows, cols = np.r_[c1a, c1b], np.r_[c2a, c2b]
         graph = sparse.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
-        label = connected_components(graph, directed=False)[1]
-        fans = np.unique(faces.ravel() * np.int64(3 * m) + label)
-        return np.bincount(fans // (3 * m), minlength=self.n)
+        count, label = connected_components(graph, directed=False)
+        vertex_of_fan = np.empty(count, dtype=np.int64)
+        vertex_of_fan[label] = faces.ravel()  # a fan's corners are at one vertex
+        return np.bincount(vertex_of_fan, minlength=self.n)
 
     def boundary_half_edges(self) -> IntArray:
         """``(b, 2)`` boundary sides (a, b), oriented as in their one face."""
