@@ -29,6 +29,7 @@ import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 #: Each stage's output, under a run's folder.
@@ -101,14 +102,15 @@ def worker(out: Path, preset: str, dataset: str, sequence: str) -> None:
     print(json.dumps({"frames": len(frames), "times": times}))
 
 
-def _registration(config: dict, seq: object, out: Path) -> Callable[[], object]:
-    """The workflow's ``register_chunk`` of chunk 0 of ``seq`` (``out/register/0000``), as
-    a call to time; the mask it reads (``out/register/mask``, rule ``registration_mask``)
-    is cut from the sequence's own annotated frame first."""
+def _registration(config: dict, seq: Any, out: Path) -> Callable[[], object]:
+    """The workflow's ``register_chunk`` of chunk 0 of ``seq`` (the manifest's
+    ``Sequence``) into ``out/register/0000``, as a call to time; the mask it reads
+    (``out/register/mask``, rule ``registration_mask``) is cut from the sequence's own
+    annotated frame first."""
     from fourdface.register.dense import DenseParams
 
     try:  # the stage layer
-        from fourdface.stages.register import make_registration_mask, register_chunk
+        from fourdface.stages.register import make_registration_mask, read_mask, register_chunk
     except ImportError:  # f5b95b2 and earlier
         from fourdface.register import read_mask, register_chunk
         from fourdface.register.mask import make_registration_mask
