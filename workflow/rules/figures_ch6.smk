@@ -9,10 +9,15 @@
 # The smile of the one-smile figures: the first psych sequence with its own AAM (rule
 # aam_per_sequence), as Fig. 6.5 (fig6_5_inputs) and experiment 2 use; none without psych.
 CH6_SMILE = next(iter(MANIFEST.select("psych")), None)
-CH6_FOLDER = WORK / "model" / "psych" / "per_sequence"
-CH6_MODEL = {"model": CH6_FOLDER / f"aam_{CH6_SMILE.sequence}.npz"} if CH6_SMILE else {}
+CH6_MODEL = (
+    {"model": aam_output("model", "psych", CH6_SMILE.sequence, "per_sequence/")}
+    if CH6_SMILE
+    else {}
+)
 CH6_BVECTORS = (
-    {"bvectors": CH6_FOLDER / f"bvectors_{CH6_SMILE.sequence}.csv"} if CH6_SMILE else {}
+    {"bvectors": aam_output("bvectors", "psych", CH6_SMILE.sequence, "per_sequence/")}
+    if CH6_SMILE
+    else {}
 )
 CH6_REGISTERED = (
     {"registered": registered_sequence_chunks("psych", CH6_SMILE.sequence)}
@@ -75,7 +80,7 @@ rule fig6_2_mode:
 
 rule fig6_3_mean:
     input:
-        model=WORK / "model" / "convo" / "aam_all.npz",
+        model=aam_output("model", "convo", "all"),
     output:
         png=report(
             RESULTS / "figures" / "fig6_3_aam_mean.png",
@@ -180,9 +185,9 @@ rule fig6_7_bspline:
 
 rule fig6_8_interactions:
     input:
-        interactions=WORK / "model" / "convo" / "interactions.csv",
-        smiles=WORK / "model" / "convo" / "smiles.csv",
-        bvectors=WORK / "model" / "convo" / "bvectors_all.csv",
+        interactions=rules.interactions.output[0],
+        smiles=smiles_table("convo"),
+        bvectors=aam_output("bvectors", "convo", "all"),
     output:
         png=report(
             RESULTS / "figures" / "fig6_8_interaction_bvectors.png",

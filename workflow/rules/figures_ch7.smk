@@ -180,9 +180,9 @@ rule fig7_16_convo_predicted_trial:
 
 rule fig7_10_coupled_vectors:
     input:
-        convo_smiles=WORK / "model" / "convo" / "smiles.csv",
-        interactions=WORK / "model" / "convo" / "interactions.csv",
-        convo_bvectors=WORK / "model" / "convo" / "bvectors_all.csv",
+        convo_smiles=smiles_table("convo"),
+        interactions=rules.interactions.output[0],
+        convo_bvectors=aam_output("bvectors", "convo", "all"),
     output:
         png=report(
             RESULTS / "figures" / "fig7_10_coupled_vectors.png",
