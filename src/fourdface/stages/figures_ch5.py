@@ -102,7 +102,8 @@ def rule_inputs(
         Rule name -> ``{"input": {name: path or paths}, "params": {name: value}}``; each
         rule's ``params.figure`` names its function in this module.
     """
-    subjects = list(manifest.subjects)
+    # the subjects with a capture (a preset may list subjects without one)
+    subjects = [s for s in manifest.subjects if manifest.select(subject=s)]
     others = [s for s in subjects if s != mask_subject]
     other = others[0] if others else mask_subject
 
