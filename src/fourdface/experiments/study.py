@@ -52,7 +52,7 @@ demographics (Tables 7.7, 7.8; empty where the participant opted out)."""
 QUESTIONS: dict[str, str] = {
     "expression": "How realistic is the facial expression?",
     "image": "How realistic is the image quality of the video?",
-    "similarity": "How similar is the predicted expression (right) to the original (left)?",
+    "similarity": "How similar is the predicted expression to the original (both are labelled)?",
 }
 """The rating questions: experiment 2's two (7.5), experiment 4's one (7.8)."""
 
