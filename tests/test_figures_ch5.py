@@ -17,7 +17,6 @@ from fourdface.figures.ch5 import (
     face_camera,
     landmark_colours,
     local_search_figure,
-    mesh_edges,
     panel_grid,
     ring_colours,
     snapping_cases_figure,
@@ -65,10 +64,8 @@ def test_concave_delaunay_leaves_a_concavity_open():
     assert _covers(uv, tri, np.array([0.15, 0.8]))  # and its arms
 
 
-def test_mesh_edges_and_segments():
+def test_edge_segments_once_per_edge():
     faces = np.array([[0, 1, 2], [2, 1, 3]])
-    edges = mesh_edges(faces)
-    assert edges.tolist() == [[0, 1], [0, 2], [1, 2], [1, 3], [2, 3]]
     xy = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
     segments = edge_segments(xy, faces)
     assert segments.shape == (5, 2, 2)

@@ -24,6 +24,7 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 from scipy.spatial import Delaunay
 
 from fourdface.io.landmarks import landmark_groups
+from fourdface.mesh.geometry import triangle_edges
 from fourdface.render.offscreen import OrthoCamera
 
 FloatArray = npt.NDArray[np.float64]
@@ -53,16 +54,9 @@ def face_camera(points: npt.ArrayLike, size: tuple[int, int], margin: float = 0.
     return OrthoCamera.framing(np.stack([low - pad, high + pad]), size)
 
 
-def mesh_edges(faces: npt.ArrayLike) -> IntArray:
-    """``(e, 2)`` unique undirected edges of ``faces (m, 3)``, each as (low, high)."""
-    f = np.asarray(faces, dtype=np.int64)
-    edges = np.sort(f[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    return np.unique(edges, axis=0)
-
-
 def edge_segments(xy: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
     """``(e, 2, 2)`` the edges of ``faces`` as segments between points ``xy (n, 2)``."""
-    return np.asarray(xy, dtype=np.float64)[mesh_edges(faces)]
+    return np.asarray(xy, dtype=np.float64)[triangle_edges(faces)[0]]
 
 
 def concave_delaunay(uv: npt.ArrayLike, max_edge_factor: float = 3.0) -> IntArray:
