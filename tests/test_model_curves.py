@@ -93,6 +93,9 @@ def test_short_sequences_are_a_clear_error():
         polynomial_features(np.zeros((5, 3)), 14)
     with pytest.raises(ShortSequenceError, match="30-control-point"):
         bspline_fit(np.zeros((20, 1)), 30)
+    # a phase of one frame leaves the piecewise fit undetermined: an error, not NaN
+    with pytest.raises(ShortSequenceError, match="a phase has too few frames"):
+        piecewise_fit(np.sin(np.linspace(0.0, 3.0, 40))[:, None], (1, 20, 25, 38))
 
 
 def test_bspline_fit_is_closer_than_the_polynomial_at_the_ends():

@@ -432,10 +432,13 @@ def piecewise_fit(
             f"a {m}-frame sequence cannot determine a {n_coef}-coefficient piecewise fit"
         )
     try:
-        return [make_lsq_spline(x, arr[:, j], knots, k=degree) for j in range(arr.shape[1])]
+        fits = [make_lsq_spline(x, arr[:, j], knots, k=degree) for j in range(arr.shape[1])]
     except (ValueError, np.linalg.LinAlgError) as exc:
         # too few frames inside one phase (Schoenberg-Whitney conditions fail)
         raise ShortSequenceError(f"piecewise fit: a phase has too few frames ({exc})") from exc
+    if not all(np.isfinite(fit.c).all() for fit in fits):  # scipy may not check them itself
+        raise ShortSequenceError("piecewise fit: a phase has too few frames (non-finite fit)")
+    return fits
 
 
 # --------------------------------------------------------------- fit quality
