@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from browser import headless_chrome
 from synthetic_config import micro_raw
 
 from fourdface.cli import build_parser
@@ -168,15 +169,6 @@ def test_cli_parses_annotate() -> None:
 
 
 # ---------------------------------------------------------------- the page in Chromium
-def _browser_or_skip():
-    chromium = shutil.which("chromium")
-    driver = shutil.which("chromedriver")
-    if chromium is None or driver is None:
-        pytest.skip("Debian chromium + chromium-driver not installed (.ci/provision_browser.sh)")
-    webdriver = pytest.importorskip("selenium.webdriver", reason="selenium not installed")
-    return webdriver, chromium, driver
-
-
 @dataclass(frozen=True)
 class Server:
     """A running ``fourdface annotate``: the URL it printed, its origin and its token."""
@@ -208,29 +200,8 @@ def server(data_root):
 
 @pytest.fixture
 def browser(tmp_path):
-    webdriver, chromium, driver = _browser_or_skip()
-    from selenium.webdriver.chrome.service import Service
-
-    options = webdriver.ChromeOptions()
-    options.binary_location = chromium
-    for flag in (
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--disable-quic",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        f"--user-data-dir={tmp_path / 'profile'}",
-        "--window-size=1500,900",
-    ):
-        options.add_argument(flag)
-    chrome = webdriver.Chrome(service=Service(executable_path=driver), options=options)
-    try:
+    with headless_chrome(tmp_path / "profile", "1500,900", flags=["--disable-quic"]) as chrome:
         yield chrome
-    finally:
-        chrome.quit()
 
 
 def _call(server: Server, path: str, body: bytes | None = None) -> tuple[int, dict]:

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from browser import headless_chrome
 
 from fourdface.experiments.study import STUDY_COLUMNS, stimulus_design, study_trials
 from fourdface.render.video import write_video
@@ -30,14 +31,6 @@ from fourdface.stages.study import stimulus_sources, study_folder
 
 SCREENSHOT = Path("/tmp/study_trial.png")
 LEVELS = [30, 70, 100, 130, 170]
-
-
-def _browser_or_skip():
-    chromium, driver = shutil.which("chromium"), shutil.which("chromedriver")
-    if chromium is None or driver is None:
-        pytest.skip("Debian chromium + chromium-driver not installed (.ci/provision_browser.sh)")
-    webdriver = pytest.importorskip("selenium.webdriver", reason="selenium not installed")
-    return webdriver, chromium, driver
 
 
 def _npm_or_skip() -> str:
@@ -92,30 +85,13 @@ def study(tmp_path_factory) -> tuple[Path, pd.DataFrame]:
 
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
-    webdriver, chromium, driver = _browser_or_skip()
-    from selenium.webdriver.chrome.service import Service
-
-    options = webdriver.ChromeOptions()
-    options.binary_location = chromium
-    for flag in (
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
-        "--autoplay-policy=no-user-gesture-required",
-        f"--user-data-dir={tmp_path_factory.mktemp('profile')}",
-        "--window-size=1100,900",
-    ):
-        options.add_argument(flag)
-    options.add_experimental_option("prefs", {"download.prompt_for_download": False})
-    chrome = webdriver.Chrome(service=Service(executable_path=driver), options=options)
-    try:
+    with headless_chrome(
+        tmp_path_factory.mktemp("profile"),
+        "1100,900",
+        flags=["--autoplay-policy=no-user-gesture-required"],
+        prefs={"download.prompt_for_download": False},
+    ) as chrome:
         yield chrome
-    finally:
-        chrome.quit()
 
 
 class Served:
