@@ -37,6 +37,7 @@ from fourdface.figures.ch7 import (
 from fourdface.io.landmarks import LANDMARK_NAMES, inter_ocular_distance, read_landmark_track
 from fourdface.io.obj import read_obj
 from fourdface.layout import cleaned_frame_sources
+from fourdface.mesh.geometry import doubled_areas
 from fourdface.mesh.surface import closest_surface_points
 from fourdface.model.coupled import knn_impute
 from fourdface.render.offscreen import OrthoCamera, render_view
@@ -96,8 +97,7 @@ def fig7_1_registration_mask(
         views.append((image, camera.project(mask.landmarks), title))
     landmark_uv = _surface_uv(mask.vertices, mask.faces, mask.uv, mask.landmarks)
     fig = registration_mask_figure(views, mask.uv, mask.faces, landmark_uv)
-    tri = mask.vertices[mask.faces]
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    area = 0.5 * doubled_areas(mask.vertices, mask.faces)
     extent = mask.vertices.max(axis=0) - mask.vertices.min(axis=0)
     table = pd.DataFrame(
         [
