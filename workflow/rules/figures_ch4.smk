@@ -1,6 +1,6 @@
 # Thesis figures of chapter 4 drawn from the workflow's outputs (issue #24); each
 # results/figures/figC_N_<slug>.png has its data as CSV beside it and a report caption.
-# Every rule runs workflow/scripts/fig4_figure.py, which calls the entry point of
+# Every rule runs workflow/scripts/thesis_figure.py, which calls the entry point of
 # fourdface.stages.figures_ch4 that params.figure names on the first sequence's raw
 # frames, its first chunk of cleaned frames and its cleaning QC. Fig. 4.20 has its rule in
 # figures.smk.
@@ -54,7 +54,7 @@ rule fig4_2_texture_seams:
     params:
         figure="fig4_2_texture_seams",
     script:
-        "../scripts/fig4_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig4_5_atlas_layouts:
@@ -80,7 +80,7 @@ rule fig4_5_atlas_layouts:
     params:
         figure="fig4_5_atlas_layouts",
     script:
-        "../scripts/fig4_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig4_6_duplicate_vertices:
@@ -106,7 +106,7 @@ rule fig4_6_duplicate_vertices:
     params:
         figure="fig4_6_duplicate_vertices",
     script:
-        "../scripts/fig4_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig4_7_atlas_and_utm:
@@ -132,7 +132,7 @@ rule fig4_7_atlas_and_utm:
     params:
         figure="fig4_7_atlas_and_utm",
     script:
-        "../scripts/fig4_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig4_10_non_manifold_edge:
@@ -158,7 +158,7 @@ rule fig4_10_non_manifold_edge:
     params:
         figure="fig4_10_non_manifold_edge",
     script:
-        "../scripts/fig4_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig4_11_non_manifold_vertex:
@@ -184,7 +184,7 @@ rule fig4_11_non_manifold_vertex:
     params:
         figure="fig4_11_non_manifold_vertex",
     script:
-        "../scripts/fig4_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig4_14_regular_holes:
@@ -210,7 +210,7 @@ rule fig4_14_regular_holes:
     params:
         figure="fig4_14_regular_holes",
     script:
-        "../scripts/fig4_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig4_15_holes_with_faces:
@@ -236,7 +236,7 @@ rule fig4_15_holes_with_faces:
     params:
         figure="fig4_15_holes_with_faces",
     script:
-        "../scripts/fig4_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig4_16_pinched_holes:
@@ -262,7 +262,7 @@ rule fig4_16_pinched_holes:
     params:
         figure="fig4_16_pinched_holes",
     script:
-        "../scripts/fig4_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig4_19_scaled_uv:
@@ -289,7 +289,7 @@ rule fig4_19_scaled_uv:
         figure="fig4_19_scaled_uv",
         clean=CFG["clean"],
     script:
-        "../scripts/fig4_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig4_25_flattening_failure:
@@ -315,4 +315,4 @@ rule fig4_25_flattening_failure:
     params:
         figure="fig4_25_flattening_failure",
     script:
-        "../scripts/fig4_figure.py"
+        "../scripts/thesis_figure.py"

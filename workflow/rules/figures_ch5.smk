@@ -1,7 +1,7 @@
 # Thesis figures of chapter 5 drawn from the workflow's outputs (issue #24); each
 # results/figures/figC_N_<slug>.png has its data as CSV beside it and a report caption.
 # What each rule reads is planned from the manifest by fourdface.stages.figures_ch5.
-# rule_inputs; every rule runs workflow/scripts/fig5_figure.py, which calls the function of
+# rule_inputs; every rule runs workflow/scripts/thesis_figure.py, which calls the function of
 # that module params.figure names. Figs. 5.17 (track.smk) and 5.21 (register.smk) have
 # their own rules.
 
@@ -35,7 +35,7 @@ rule fig5_3_tracked_frames:
     params:
         **CH5["fig5_3_tracked_frames"]["params"],
     script:
-        "../scripts/fig5_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig5_7_triangulated_uv:
@@ -61,7 +61,7 @@ rule fig5_7_triangulated_uv:
     params:
         **CH5["fig5_7_triangulated_uv"]["params"],
     script:
-        "../scripts/fig5_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig5_8_tracked_mesh:
@@ -87,7 +87,7 @@ rule fig5_8_tracked_mesh:
     params:
         **CH5["fig5_8_tracked_mesh"]["params"],
     script:
-        "../scripts/fig5_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig5_14_n_ring_neighbourhood:
@@ -114,7 +114,7 @@ rule fig5_14_n_ring_neighbourhood:
         **CH5["fig5_14_n_ring_neighbourhood"]["params"],
         track=CFG["track"],
     script:
-        "../scripts/fig5_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig5_15_descriptor:
@@ -141,7 +141,7 @@ rule fig5_15_descriptor:
         **CH5["fig5_15_descriptor"]["params"],
         track=CFG["track"],
     script:
-        "../scripts/fig5_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig5_16_local_search:
@@ -168,7 +168,7 @@ rule fig5_16_local_search:
         **CH5["fig5_16_local_search"]["params"],
         track=CFG["track"],
     script:
-        "../scripts/fig5_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig5_18_annotated_registered:
@@ -194,7 +194,7 @@ rule fig5_18_annotated_registered:
     params:
         **CH5["fig5_18_annotated_registered"]["params"],
     script:
-        "../scripts/fig5_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig5_19_textured_wireframe:
@@ -220,7 +220,7 @@ rule fig5_19_textured_wireframe:
     params:
         **CH5["fig5_19_textured_wireframe"]["params"],
     script:
-        "../scripts/fig5_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig5_20_snapping_cases:
@@ -246,7 +246,7 @@ rule fig5_20_snapping_cases:
     params:
         **CH5["fig5_20_snapping_cases"]["params"],
     script:
-        "../scripts/fig5_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig5_22_reference_subject:
@@ -272,7 +272,7 @@ rule fig5_22_reference_subject:
     params:
         **CH5["fig5_22_reference_subject"]["params"],
     script:
-        "../scripts/fig5_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig5_23_other_subject:
@@ -298,7 +298,7 @@ rule fig5_23_other_subject:
     params:
         **CH5["fig5_23_other_subject"]["params"],
     script:
-        "../scripts/fig5_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 # Every chapter 5 figure (the `figures` target, rules/figures.smk); Fig. 5.17 needs the

@@ -1,6 +1,6 @@
 # Thesis figures of chapter 6 drawn from the workflow's outputs (issue #24); each
 # results/figures/figC_N_<slug>.png has its data as CSV beside it and a report caption.
-# Every rule runs workflow/scripts/fig6_figure.py, which calls the entry point of
+# Every rule runs workflow/scripts/thesis_figure.py, which calls the entry point of
 # fourdface.stages.figures_ch6 named as the rule with the rule's named inputs, outputs and
 # params. Figures of one smile use the first psych sequence and its own AAM (as experiment
 # 2 and Fig. 6.5 do); those of conversations the AAM of every convo smile frame.
@@ -50,7 +50,7 @@ rule fig6_1_unprojection:
         mem_mb=2000,
         runtime=5,
     script:
-        "../scripts/fig6_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig6_2_mode:
@@ -75,7 +75,7 @@ rule fig6_2_mode:
         mem_mb=2000,
         runtime=5,
     script:
-        "../scripts/fig6_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig6_3_mean:
@@ -100,7 +100,7 @@ rule fig6_3_mean:
         mem_mb=2000,
         runtime=5,
     script:
-        "../scripts/fig6_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig6_4_bvectors:
@@ -125,7 +125,7 @@ rule fig6_4_bvectors:
         mem_mb=1000,
         runtime=5,
     script:
-        "../scripts/fig6_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig6_6_modified_fit:
@@ -153,7 +153,7 @@ rule fig6_6_modified_fit:
         degree=CFG["exp2"]["degree"],
         levels=[30, 170],
     script:
-        "../scripts/fig6_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig6_7_bspline:
@@ -180,7 +180,7 @@ rule fig6_7_bspline:
     params:
         control_points=CFG["curves"]["bspline_control_points"],
     script:
-        "../scripts/fig6_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig6_8_interactions:
@@ -207,7 +207,7 @@ rule fig6_8_interactions:
         mem_mb=1000,
         runtime=5,
     script:
-        "../scripts/fig6_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig6_10_durations:
@@ -235,7 +235,7 @@ rule fig6_10_durations:
         degree=CFG["exp2"]["degree"],
         levels=CFG["exp2"]["durations"],
     script:
-        "../scripts/fig6_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig6_11_amplitudes:
@@ -263,7 +263,7 @@ rule fig6_11_amplitudes:
         degree=CFG["exp2"]["degree"],
         levels=CFG["exp2"]["amplitudes"],
     script:
-        "../scripts/fig6_figure.py"
+        "../scripts/thesis_figure.py"
 
 
 rule fig6_12_peak_frames:
@@ -293,7 +293,7 @@ rule fig6_12_peak_frames:
         n_pcs=CFG["exp2"]["n_pcs"],
         levels=CFG["exp2"]["amplitudes"],
     script:
-        "../scripts/fig6_figure.py"
+        "../scripts/thesis_figure.py"
 # Every chapter 6 figure, 6.5 included (rule fig6_5_polynomial_fit, model.smk).
 FIGURES_CH6 = [
     RESULTS / "figures" / "fig6_1_unprojection.png",

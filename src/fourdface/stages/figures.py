@@ -3,8 +3,12 @@ Fig. 3.12 (the synthetic data set) and the contact sheet of every figure."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import importlib
+import inspect
+import re
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -125,3 +129,17 @@ def contact_sheet(
         )
     fig = contact_sheet_figure(thumbs, labels, columns=columns)
     return save_figure(fig, png, pd.DataFrame(rows), csv)
+
+
+def draw_figure(figure: str, named: Mapping[str, Any]) -> pd.DataFrame:
+    """Draw the thesis figure ``figure`` (``figC_N_<slug>``) by its entry point in
+    ``fourdface.stages.figures_chC``: that module's ``entry_point(figure)`` where it has
+    one, else its function of that name, called with those of ``named`` (a rule's named
+    inputs, params and outputs) that the function takes. Returns the figure's data."""
+    chapter = re.match(r"fig(\d+)_", figure)
+    if chapter is None:
+        raise ValueError(f"{figure!r} is not a thesis figure's name (figC_N_<slug>)")
+    module = importlib.import_module(f"fourdface.stages.figures_ch{chapter.group(1)}")
+    draw = module.entry_point(figure) if hasattr(module, "entry_point") else getattr(module, figure)
+    wanted = inspect.signature(draw).parameters
+    return draw(**{k: v for k, v in named.items() if k in wanted})
