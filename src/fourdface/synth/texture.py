@@ -175,8 +175,9 @@ def _sample(texture: F32Array, s: FloatArray, t: FloatArray) -> FloatArray:
     ft = (gt - j).astype(np.float32)[:, None]
     flat = texture.reshape(-1, 3)
     k = j * ns + i
-    c00, c10 = flat[k], flat[k + 1]
-    c01, c11 = flat[k + ns], flat[k + ns + 1]
+    # take along axis 0 gathers the same texels as flat[k], several times faster
+    c00, c10 = flat.take(k, axis=0), flat.take(k + 1, axis=0)
+    c01, c11 = flat.take(k + ns, axis=0), flat.take(k + ns + 1, axis=0)
     bottom = c00 + (c10 - c00) * fs
     top = c01 + (c11 - c01) * fs
     return (bottom + (top - bottom) * ft).astype(np.float64)
