@@ -235,6 +235,33 @@ def _interleave(n_old: int, n_new: int, rng: np.random.Generator) -> npt.NDArray
     return np.argsort(keys, kind="stable")
 
 
+def _weld(
+    vertices: npt.NDArray[np.float64],
+) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+    """The distinct rows of ``vertices (n, 3)`` in lexicographic order, as
+    ``np.unique(vertices, axis=0, return_index=True, return_inverse=True)`` numbers them.
+
+    Returns
+    -------
+    first
+        ``(n_w,)``: the first row of each distinct position, in lexicographic order.
+    inverse
+        ``(n,)``: the distinct position of each row.
+
+    A stable :func:`numpy.lexsort` on the columns orders the rows as ``np.unique`` does
+    (a stable sort of the rows compared column by column, for rows without NaN), several
+    times faster than its sort of structured rows.
+    """
+    order = np.lexsort(vertices.T[::-1])
+    ordered = vertices[order]
+    starts = np.empty(len(order), dtype=bool)
+    starts[:1] = True
+    starts[1:] = np.any(ordered[1:] != ordered[:-1], axis=1)
+    inverse = np.empty(len(order), dtype=np.intp)
+    inverse[order] = np.cumsum(starts) - 1
+    return order[starts], inverse
+
+
 class _Editor:
     """Pending defects of one mesh, placed in its welded topology.
 
@@ -246,10 +273,7 @@ class _Editor:
 
     def __init__(self, mesh: CaptureMesh, canonical: npt.NDArray[np.float64]) -> None:
         self.mesh, self.canonical = mesh, canonical
-        _, first, self.weld = np.unique(
-            mesh.vertices, axis=0, return_index=True, return_inverse=True
-        )
-        self.weld = self.weld.ravel()
+        first, self.weld = _weld(mesh.vertices)
         self.position, self.st = mesh.vertices[first], canonical[first]
         self.faces = self.weld[mesh.faces]
         n_w, m = len(first), len(mesh.faces)
