@@ -259,6 +259,41 @@ def test_corner_layouts_round_trip(
     assert_same_mesh(round_trip(mesh, tmp_path / "out"), mesh)
 
 
+@pytest.mark.parametrize(
+    ("texcoords", "normals", "token"),
+    [
+        (False, False, "{0}"),
+        (True, False, "{0}/{0}"),
+        (False, True, "{0}//{0}"),
+        (True, True, "{0}/{0}/{0}"),
+    ],
+)
+def test_faces_sharing_one_index_per_corner_are_written_like_others(
+    tmp_path: Path, texcoords: bool, normals: bool, token: str
+) -> None:
+    """3dMD style (``vt`` and ``vn`` indices equal the ``v`` indices) takes the writer's
+    per-index path; its ``f`` lines are those of the general one: a quad's fan, a triangle
+    that continues no fan, an unused vertex."""
+    faces = np.array([[0, 1, 2], [0, 2, 3], [5, 1, 3], [3, 1, 5]])
+    rows = np.arange(6, dtype=np.float64)
+    mesh = CaptureMesh(
+        vertices=np.column_stack([rows, rows**2, -rows]),
+        faces=faces,
+        texcoords=np.column_stack([rows / 8, rows / 9]) if texcoords else np.zeros((0, 2)),
+        face_texcoords=faces.copy() if texcoords else None,
+        normals=np.tile([0.0, 0.0, 1.0], (6, 1)) if normals else np.zeros((0, 3)),
+        face_normals=faces.copy() if normals else None,
+        face_polygon=[0, 0, 1, 1],
+    )
+    written = write_obj(mesh, tmp_path / "out.obj").read_text()
+    lines = [line for line in written.splitlines() if line[:2] == "f "]
+    corners = [[1, 2, 3, 4], [6, 2, 4], [4, 2, 6]]
+    assert lines == ["f " + " ".join(token.format(i) for i in line) for line in corners]
+    again = read_obj(tmp_path / "out.obj")
+    assert_same(again.faces, mesh.faces)
+    np.testing.assert_array_equal(again.face_polygon, [0, 0, 1, 2])
+
+
 def test_negative_indices_count_back_from_the_line(tmp_path: Path) -> None:
     relative = """\
 v 0 0 0

@@ -1375,12 +1375,48 @@ def _faces_text(mesh: CaptureMesh) -> str:
     present = ~np.stack([absent[face] for absent in missing], axis=1)
     written = np.zeros((len(corners), 3), dtype=bool)
     written[:, np.flatnonzero(has)] = present
+    if all(np.array_equal(array, mesh.faces) for array in columns[1:]) and np.all(
+        written == written[:1]
+    ):
+        return _one_index_faces_text(corners[:, 0], written[0], first, last)
     patterns = []
     for layout in ((False, False), (False, True), (True, False), (True, True)):
         token = re.sub("v[tn]?", "%d", _LAYOUT_NAMES[layout])
         patterns += [token + " ", token + "\n", "f " + token + " ", "f " + token + "\n"]
     codes = (8 * written[:, 1] + 4 * written[:, 2] + 2 * first + last).tolist()
     return "".join([patterns[code] for code in codes]) % tuple(corners[present].tolist())
+
+
+def _one_index_faces_text(
+    index: npt.NDArray[np.int64],
+    written: npt.NDArray[np.bool_],
+    first: npt.NDArray[np.bool_],
+    last: npt.NDArray[np.bool_],
+) -> str:
+    """The ``f`` lines of :func:`_faces_text` when every written corner repeats one index
+    in one layout (3dMD style: ``f a/a/a b/b/b c/c/c``).
+
+    Each index's corner token is formatted once, then the lines are joined from the tokens:
+    the same text as formatting every corner, in a fraction of the time.
+
+    Parameters
+    ----------
+    index
+        ``(k,)`` 1-based index of each written corner, in file order.
+    written
+        ``(3,)`` bool: the layout, whether ``v``, ``vt``, ``vn`` are written.
+    first, last
+        ``(k,)`` bool: the corner starts (ends) its ``f`` line.
+    """
+    layout = _LAYOUT_NAMES[(bool(written[1]), bool(written[2]))]
+    token = re.sub("v[tn]?", "%d", layout)
+    count = int(written.sum())
+    values = np.repeat(np.arange(int(index.max()) + 1), count)
+    tokens = ((token + "\n") * (len(values) // count) % tuple(values.tolist())).split("\n")
+    patterns = ("%s ", "%s\n", "f %s ", "f %s\n")
+    codes = (2 * first + last).tolist()
+    words = np.asarray(tokens, dtype=object)[index]
+    return "".join([patterns[code] for code in codes]) % tuple(words.tolist())
 
 
 def _fan_starts(
