@@ -48,7 +48,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import numpy.typing as npt
@@ -528,12 +528,12 @@ def _well_shaped(
     the eyelids' borders); a triangle is thin when its radius-ratio quality in 3D or in
     the chart is below :data:`MIN_QUALITY`.
     """
-    corners = xyz[faces]
+    corners, chart_corners, corner_scale = xyz[faces], st[faces], scale[faces]
     length = np.linalg.norm(corners[:, [1, 2, 0]] - corners, axis=2)
-    chart = np.linalg.norm(st[faces][:, [1, 2, 0]] - st[faces], axis=2)
-    expected = chart * 0.5 * (scale[faces] + scale[faces][:, [1, 2, 0]])
+    chart = np.linalg.norm(chart_corners[:, [1, 2, 0]] - chart_corners, axis=2)
+    expected = chart * 0.5 * (corner_scale + corner_scale[:, [1, 2, 0]])
     area_3d = 0.5 * doubled_areas(xyz, faces)
-    a, b, c = st[faces[:, 0]], st[faces[:, 1]], st[faces[:, 2]]
+    a, b, c = chart_corners[:, 0], chart_corners[:, 1], chart_corners[:, 2]
     area_chart = 0.5 * np.abs(_cross2(b - a, c - a))
     fat = (_quality(area_3d, length) >= MIN_QUALITY[0]) & (
         _quality(area_chart, chart) >= MIN_QUALITY[1]
@@ -641,6 +641,7 @@ def _shoot(
     visible
         ``(m, V) bool``: each camera sees each triangle, at more than :data:`GRAZING_COS`.
     """
+    facing = _Facing.of(xyz, normals, faces)
     seen = []
     for camera in cameras:
         pixels, depth = camera.project(xyz), camera.camera_coordinates(xyz)[:, 2]
@@ -649,7 +650,7 @@ def _shoot(
         atlas[y0 : y0 + h, x0 : x0 + w] = _photograph(
             st_buffer, normal_buffer, camera, albedo_fn, shade_fn, rng
         )
-        seen.append(_visibility(camera, xyz, normals, faces, pixels, depth, st_buffer))
+        seen.append(_visibility(camera, facing, faces, pixels, depth, st_buffer))
     cosine = np.stack([c for c, _ in seen], axis=1)
     return cosine, np.stack([v for _, v in seen], axis=1) & (cosine > GRAZING_COS)
 
@@ -722,23 +723,63 @@ def _photograph(
         ``(h, w, 3) uint8`` RGB, row 0 at the top.
     """
     h, w = st_buffer.shape[:2]
-    covered = np.flatnonzero(st_buffer[..., 3].ravel() > 0.0)
-    st = st_buffer.reshape(-1, 4)[covered, :2].astype(np.float64)
-    normals = normal_buffer.reshape(-1, 4)[covered, :3].astype(np.float64)
+    texels = st_buffer.reshape(-1, 4)
+    covered = np.flatnonzero(texels[:, 3] > 0.0)
+    # take along axis 0 gathers the covered pixels' rows faster than fancy indexing
+    st = texels.take(covered, axis=0)[:, :2].astype(np.float64)
+    normals = normal_buffer.reshape(-1, 4).take(covered, axis=0)[:, :3].astype(np.float64)
     albedo = np.asarray(albedo_fn(st), dtype=np.float64)
     shade = np.asarray(shade_fn(normals, camera.light_dir), dtype=np.float64)
     image = np.full((h * w, 3), BACKDROP, dtype=np.float32)
-    image[covered] = albedo * shade[:, None] * camera.gain
+    lit = albedo * shade[:, None]
+    lit *= camera.gain
+    image[covered] = lit
+    # the same float32 operations as image += k * (noise - 0.5) and
+    # clip(image * 255 + 0.5), in place
     noise = rng.random(image.shape, dtype=np.float32)
-    image += np.float32(np.sqrt(12.0) * PIXEL_NOISE) * (noise - np.float32(0.5))
-    image = np.clip(image * np.float32(255.0) + np.float32(0.5), 0.0, 255.0, out=image)
+    noise -= np.float32(0.5)
+    noise *= np.float32(np.sqrt(12.0) * PIXEL_NOISE)
+    image += noise
+    image *= np.float32(255.0)
+    image += np.float32(0.5)
+    np.clip(image, 0.0, 255.0, out=image)
     return image.astype(np.uint8).reshape(h, w, 3)
+
+
+class _Facing(NamedTuple):
+    """What :func:`_visibility` needs of the triangles whatever the camera, ``(m, 3)``
+    or ``(m,)``: computed once per frame, not once per camera."""
+
+    centroid: npt.NDArray[np.float64]
+    """Corner mean, mm."""
+    normal: npt.NDArray[np.float64]
+    """Sum of the noise-free surface normals at the corners."""
+    normal_length: npt.NDArray[np.float64]
+    """Length of ``normal``."""
+    measured: npt.NDArray[np.float64]
+    """Normal of the measured (noisy) triangle, :func:`~fourdface.mesh.geometry.face_cross`."""
+
+    @classmethod
+    def of(
+        cls,
+        xyz: npt.NDArray[np.float64],
+        normals: npt.NDArray[np.float64],
+        faces: npt.NDArray[np.int64],
+    ) -> _Facing:
+        """The triangles ``faces (m, 3)`` of vertices ``xyz (n, 3)`` (mm) with unit
+        normals ``normals (n, 3)`` of the noise-free surface there."""
+        normal = normals[faces].sum(axis=1)
+        return cls(
+            centroid=xyz[faces].mean(axis=1),
+            normal=normal,
+            normal_length=np.linalg.norm(normal, axis=1),
+            measured=face_cross(xyz, faces),
+        )
 
 
 def _visibility(
     camera: ViewCamera,
-    xyz: npt.NDArray[np.float64],
-    normals: npt.NDArray[np.float64],
+    facing: _Facing,
     faces: npt.NDArray[np.int64],
     pixels: npt.NDArray[np.float64],
     depth: npt.NDArray[np.float64],
@@ -757,8 +798,8 @@ def _visibility(
     ----------
     camera
         The camera.
-    xyz, normals
-        ``(n, 3)`` vertices (mm) and unit normals of the noise-free surface there.
+    facing
+        The triangles' camera-independent geometry.
     faces
         ``(m, 3)`` triangles, as rendered into ``st_buffer``.
     pixels, depth
@@ -775,14 +816,11 @@ def _visibility(
     visible
         ``(m,) bool``.
     """
-    corners = xyz[faces]
-    toward = camera.position - corners.mean(axis=1)
-    normal = normals[faces].sum(axis=1)
-    cosine = np.sum(normal * toward, axis=1) / np.maximum(
-        np.linalg.norm(normal, axis=1) * np.linalg.norm(toward, axis=1), 1e-300
+    toward = camera.position - facing.centroid
+    cosine = np.sum(facing.normal * toward, axis=1) / np.maximum(
+        facing.normal_length * np.linalg.norm(toward, axis=1), 1e-300
     )
-    measured = face_cross(xyz, faces)
-    front = (np.sum(measured * toward, axis=1) > 0.0) & (cosine > 0.0)
+    front = (np.sum(facing.measured * toward, axis=1) > 0.0) & (cosine > 0.0)
     pixel, depth = pixels[faces], depth[faces]
     h, w = st_buffer.shape[:2]
     column = np.clip(pixel[:, :, 0].mean(axis=1).astype(np.int64), 0, w - 1)
