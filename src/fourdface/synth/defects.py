@@ -353,7 +353,7 @@ class _Editor:
         if self.claimed[affected].any():
             return False
         self.claimed[affected] = True
-        self.claimed[self.ring[affected].indices] = True
+        self.claimed[_stored_columns(self.ring, affected)] = True
         return True
 
     def free_face(self, rng: np.random.Generator) -> int | None:
@@ -404,7 +404,7 @@ class _Editor:
         if a is None:
             return False
         ring_a = self.neighbours(a)
-        second = np.setdiff1d(self.ring[ring_a].indices, np.r_[ring_a, a])
+        second = np.setdiff1d(_stored_columns(self.ring, ring_a), np.r_[ring_a, a])
         candidates = [
             b
             for b in second
@@ -520,7 +520,7 @@ class _Editor:
             vertices = np.unique(self.faces[region])
             if np.linalg.norm(self.position[vertices] - self.position[v], axis=1).max() >= radius:
                 break
-            grown = np.unique(self.star[vertices].indices)
+            grown = np.unique(_stored_columns(self.star, vertices))
             if not _is_disk(self.faces[grown]):
                 break
             region = grown
@@ -583,6 +583,17 @@ class _Editor:
             texture=mesh.texture,
         )
         return edited, st[lines]
+
+
+def _stored_columns(matrix: sparse.csr_matrix, rows: npt.ArrayLike) -> npt.NDArray[np.int32]:
+    """The column indices stored in ``rows`` of a CSR matrix, row after row: what
+    ``matrix[rows].indices`` holds, without building that sub-matrix (scipy's row
+    indexing costs far more than the few rows copied here)."""
+    indptr, indices = matrix.indptr, matrix.indices
+    return np.concatenate(
+        [indices[indptr[r] : indptr[r + 1]] for r in np.asarray(rows).ravel().tolist()]
+        + [indices[:0]]
+    )
 
 
 def _is_disk(faces: npt.NDArray[np.int64]) -> bool:
