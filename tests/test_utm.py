@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from scipy import ndimage
+from scipy import ndimage, sparse
+from scipy.sparse.linalg import spsolve
 
 from fourdface.synth import chart, face, texture
 from fourdface.synth.capture import capture_frame
@@ -18,8 +20,12 @@ from fourdface.utm import (
     render_utm,
     split_loops,
 )
-from fourdface.utm.flatten import EAR_MARGIN
+from fourdface.utm.boundary import cap_holes
+from fourdface.utm.flatten import EAR_MARGIN, laplacian_weights
 from fourdface.utm.render import dilate
+
+flatten_module = importlib.import_module("fourdface.utm.flatten")
+"""The module (``fourdface.utm.flatten`` names the function)."""
 
 SIZE = 512
 """UTM side in the tests, texels."""
@@ -228,6 +234,37 @@ def test_cotangent_weights(frame: Frame, utm: UnifiedTextureMap) -> None:
         assert not np.allclose(conformal.uv, utm.uv)
     with pytest.raises(ValueError, match="weights"):
         parameterize(frame.vertices, frame.faces, weights="mean-value")  # type: ignore[arg-type]
+
+
+def test_cholesky_solve_equals_the_direct_solve(
+    frame: Frame, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The map's linear solve (libigl's Cholesky, SuperLU where it breaks down) equals a
+    direct solve of the free block to rounding (measured on thesis frames: 6e-14 uv, no UTM
+    texel changed)."""
+    loops = split_loops(frame.vertices, frame.faces)
+    capped_v, capped_f = cap_holes(frame.vertices, frame.faces, loops.holes)
+    fixed = loops.outer
+    fixed_uv = np.random.default_rng(0).uniform(size=(len(fixed), 2))
+    for weights in ("uniform", "cotangent"):
+        w = laplacian_weights(capped_v, capped_f, weights)
+        laplacian = (sparse.diags(np.asarray(w.sum(axis=1)).ravel()) - w).tocsr()
+        free = np.setdiff1d(np.arange(len(capped_v)), fixed)
+        expected = np.zeros((len(capped_v), 2))
+        expected[fixed] = fixed_uv
+        expected[free] = spsolve(
+            laplacian[free][:, free].tocsc(), -(laplacian[free][:, fixed] @ fixed_uv)
+        )
+        uv = flatten_module._solve(capped_v, capped_f, fixed, fixed_uv, weights)
+        assert np.abs(uv - expected).max() < 1e-10
+        with monkeypatch.context() as patch:  # the SuperLU path
+            patch.setattr(flatten_module.igl, "min_quad_with_fixed", _broken_cholesky)
+            fallback = flatten_module._solve(capped_v, capped_f, fixed, fixed_uv, weights)
+        assert np.abs(fallback - expected).max() < 1e-10
+
+
+def _broken_cholesky(*args: object) -> np.ndarray:
+    raise RuntimeError("min_quad_with_fixed: Optimization failed.")
 
 
 # --- hand-made meshes -------------------------------------------------------------------------

@@ -38,6 +38,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+import igl
 import numpy as np
 import numpy.typing as npt
 from scipy import sparse
@@ -427,19 +428,33 @@ def _solve(
 ) -> FloatArray:
     """``(k, 2)`` harmonic extension of ``fixed_uv``.
 
-    The free block of the Laplacian is symmetric, so SuperLU runs in symmetric mode with
-    a minimum-degree ordering of ``A + A^T`` (several times faster than its default
-    column ordering on mesh Laplacians).
+    The free block of the Laplacian is symmetric positive definite (the mesh is connected
+    and its outline fixed), so it is solved by libigl's ``min_quad_with_fixed`` (Eigen's
+    sparse Cholesky factorisation; about 2.5 times faster than SuperLU's LU on a thesis
+    frame, equal to rounding). Where that factorisation fails (cotangent weights of
+    near-degenerate triangles can make the block numerically indefinite), SuperLU solves
+    it, in symmetric mode with a minimum-degree ordering of ``A + A^T``.
     """
     w = laplacian_weights(vertices, faces, weights)
     n = len(vertices)
+    laplacian = (sparse.diags(np.asarray(w.sum(axis=1)).ravel()) - w).tocsc()
+    try:
+        return igl.min_quad_with_fixed(
+            laplacian,
+            np.zeros((n, 2)),
+            np.asarray(fixed, dtype=np.int64),
+            np.ascontiguousarray(fixed_uv, dtype=np.float64),
+            sparse.csc_matrix((0, n)),
+            np.zeros((0, 2)),
+            True,
+        )
+    except RuntimeError:  # "Optimization failed": the Cholesky factorisation broke down
+        pass
     free = np.ones(n, dtype=bool)
     free[fixed] = False
-    laplacian = sparse.diags(np.asarray(w.sum(axis=1)).ravel()) - w
-    rows = laplacian[free]
-    inner = rows[:, free].tocsc()
+    rows = laplacian.tocsr()[free]
     rhs = -(rows[:, fixed] @ fixed_uv)
-    lu = splu(inner, permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
+    lu = splu(rows[:, free].tocsc(), permc_spec="MMD_AT_PLUS_A", options={"SymmetricMode": True})
     uv = np.empty((n, 2))
     uv[fixed] = fixed_uv
     uv[free] = lu.solve(np.asarray(rhs))
