@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from mesh_cases import capture, grid
 
+from fourdface.mesh.geometry import MeshTopology
 from fourdface.mesh.structures import KeptDuplicateStructures, weld_positions
 
 
@@ -61,6 +62,33 @@ def test_remove_updates_and_shifts_every_structure() -> None:
     assert np.array_equal(s.vertices[s.duplicate_vertex], mesh.vertices[s.duplicate_line])
     assert np.array_equal(s.vertices[s.uv_owner], mesh.vertices[s.uv_line])
     assert np.all(np.diff(s.uv_owner) >= 0)
+
+
+def assert_same_topology(a: MeshTopology, b: MeshTopology) -> None:
+    assert a.n == b.n and np.array_equal(a.faces, b.faces)
+    for name in ("edges", "edge_of_side", "edge_face_count"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    for x, y in zip(a.pair_sides, b.pair_sides, strict=True):
+        assert np.array_equal(x, y)
+
+
+def test_topology_follows_removals_and_new_faces() -> None:
+    """The carried topology is, array for array, a new build of the faces as they are,
+    through removals of faces and of vertices, pending ones composed, appended faces
+    (repeating old edges and adding a non-manifold one) and a flip."""
+    mesh, *_ = seam_mesh()
+    s = KeptDuplicateStructures.from_capture(mesh)
+    rng = np.random.default_rng(3)
+    assert_same_topology(s.topology(), MeshTopology(s.faces, s.n_vertices))
+    for step in range(6):
+        s.remove(faces=rng.random(len(s.faces)) < 0.1)
+        if step % 2:  # two deletions before the next look
+            s.remove(vertices=rng.random(s.n_vertices) < 0.05)
+        new = s.faces[rng.integers(0, len(s.faces), 3)][:, ::-1]
+        s.add_faces(new, np.zeros((3, 3, 2)), np.zeros((3, 3), dtype=np.int64))
+        assert_same_topology(s.topology(), MeshTopology(s.faces, s.n_vertices))
+    s.flip(rng.random(len(s.faces)) < 0.5)
+    assert_same_topology(s.topology(), MeshTopology(s.faces, s.n_vertices))
 
 
 def test_to_capture_round_trips_corner_uv() -> None:

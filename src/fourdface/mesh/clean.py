@@ -21,7 +21,6 @@ from fourdface.io.obj import CaptureMesh
 from fourdface.mesh.holes import HOLE_FILLING, uv_perimeter_threshold
 from fourdface.mesh.repair import Repairer
 from fourdface.mesh.structures import KeptDuplicateStructures
-from fourdface.mesh.topology import MeshTopology
 
 MAX_ITERATIONS = 200
 """Repair iterations before cleaning gives up (``qc["converged"]`` is then False)."""
@@ -155,14 +154,12 @@ def clean_frame(
     )
     repairer.qc["duplicate_vertices_welded"] = len(mesh.vertices) - structures.n_vertices
     repairer.remove_degenerate_and_duplicate_faces()
-    topology = MeshTopology(structures.faces, structures.n_vertices)
-    repairer.protect_original_boundaries(topology)
-    iterations, converged, topology = _repair_until_clean(repairer, max_iterations, topology)
+    repairer.protect_original_boundaries(structures.topology())
+    iterations, converged = _repair_until_clean(repairer, max_iterations)
     if len(structures.faces) == 0:
         raise CleaningError(mesh.source, _nothing_left(mesh, repairer.qc))
-    if repairer.keep_largest_component(topology):
-        topology = MeshTopology(structures.faces, structures.n_vertices)
-    orientable = repairer.orient_consistently(topology)
+    repairer.keep_largest_component(structures.topology())
+    orientable = repairer.orient_consistently(structures.topology())
     qc = dict(repairer.qc)
     qc.update(
         converged=converged,
@@ -185,13 +182,8 @@ def clean_frame(
     )
 
 
-def _repair_until_clean(
-    repairer: Repairer, max_iterations: int, topology: MeshTopology
-) -> tuple[int, bool, MeshTopology]:
+def _repair_until_clean(repairer: Repairer, max_iterations: int) -> tuple[int, bool]:
     """Iterate the repairs of 4.6 iii-iv until no issue remains.
-
-    ``topology`` is that of the structures' current faces; each topology is built once
-    per state of the faces (the first by the caller, the last returned to it).
 
     Returns
     -------
@@ -199,15 +191,11 @@ def _repair_until_clean(
         Iterations run.
     converged
         Whether the last iteration found nothing to repair.
-    topology
-        The topology of the faces as they are on return.
     """
     s = repairer.s
     for iteration in range(1, max_iterations + 1):
-        if iteration > 1:  # the previous iteration repaired something
-            topology = MeshTopology(s.faces, s.n_vertices)
-        if repairer.remove_small_components_and_isolated_vertices(topology):
-            topology = MeshTopology(s.faces, s.n_vertices)
+        repairer.remove_small_components_and_isolated_vertices(s.topology())
+        topology = s.topology()
         if (topology.edge_face_count > 2).any():
             repairer.repair_non_manifold_edges(topology)
             continue
@@ -215,8 +203,8 @@ def _repair_until_clean(
         if (fans > 1).any():
             repairer.repair_non_manifold_vertices(topology, fans)
         else:
-            return iteration, True, topology
-    return max_iterations, False, MeshTopology(s.faces, s.n_vertices)
+            return iteration, True
+    return max_iterations, False
 
 
 def _nothing_left(mesh: CaptureMesh, qc: dict[str, Any]) -> str:

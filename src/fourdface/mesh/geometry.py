@@ -156,6 +156,12 @@ RADIX_VERTICES = 1 << 16
 """Meshes of at most this many vertices sort their sides by two 16-bit radix passes."""
 
 
+def _side_pairs(faces: npt.NDArray[np.int64]) -> tuple[IntArray, IntArray]:
+    """``(3f,)`` smaller and larger vertex of every side ``3 f + k``."""
+    following = faces[:, [1, 2, 0]]
+    return np.minimum(faces, following).ravel(), np.maximum(faces, following).ravel()
+
+
 def _pair_order(low: IntArray, high: IntArray, n: int) -> IntArray:
     """``(s,)`` stable order of vertex pairs ``(low, high)`` (``n`` vertices) by
     ``(low, high)``: two stable radix sorts of 16-bit keys (``high``, then ``low``) where
@@ -169,6 +175,10 @@ def _pair_order(low: IntArray, high: IntArray, n: int) -> IntArray:
 class MeshTopology:
     """Edges and adjacency of triangles with three distinct vertices, built with one
     (stable) ordering of the sides.
+
+    A topology can follow its mesh through deletions (:meth:`without`) and appended faces
+    (:meth:`with_faces`) without sorting the sides again: either gives the arrays a new
+    build of the changed faces gives, element for element.
 
     Parameters
     ----------
@@ -191,13 +201,18 @@ class MeshTopology:
     """
 
     def __init__(self, faces: npt.NDArray[np.int64], n: int) -> None:
+        low, high = _side_pairs(faces)
+        order = _pair_order(low, high, n)
+        self._index(faces, n, order, low[order], high[order])
+
+    def _index(
+        self, faces: npt.NDArray[np.int64], n: int, order: IntArray, low: IntArray, high: IntArray
+    ) -> None:
+        """Set the attributes from the sides' stable ``order (3f,)`` by (low, high) and
+        the sorted pairs ``low, high (3f,)``."""
         self.faces = faces
         self.n = n
-        following = faces[:, [1, 2, 0]]
-        low = np.minimum(faces, following).ravel()
-        high = np.maximum(faces, following).ravel()
-        order = _pair_order(low, high, n)
-        low, high = low[order], high[order]
+        self._order, self._low, self._high = order, low, high
         first = np.ones(len(order), dtype=bool)
         first[1:] = (low[1:] != low[:-1]) | (high[1:] != high[:-1])
         side = np.empty(len(order), dtype=np.int64)
@@ -207,6 +222,60 @@ class MeshTopology:
         self.edge_face_count = np.diff(np.append(np.flatnonzero(first), len(order)))
         pair = np.flatnonzero(~first[1:])
         self.pair_sides = (order[pair], order[pair + 1])
+
+    def without(
+        self,
+        faces: npt.NDArray[np.int64],
+        n: int,
+        keep_face: npt.NDArray[np.bool_],
+        remap: IntArray | None = None,
+    ) -> MeshTopology:
+        """The topology after a deletion, without sorting again.
+
+        Parameters
+        ----------
+        faces
+            ``(f', 3)`` the faces left: this topology's faces where ``keep_face``, in
+            order, through ``remap``.
+        n
+            Number of vertices left.
+        keep_face
+            ``(f,) bool`` faces kept.
+        remap
+            ``(n,)`` new index of every vertex (-1: deleted; increasing over the kept
+            ones, so that the sides' order is kept), or None when no vertex went.
+        """
+        keep_side = np.repeat(keep_face, 3)
+        new_side = np.cumsum(keep_side) - 1
+        kept = keep_side[self._order]
+        low, high = self._low[kept], self._high[kept]
+        if remap is not None:
+            low, high = remap[low], remap[high]
+        topology = MeshTopology.__new__(MeshTopology)
+        topology._index(faces, n, new_side[self._order[kept]], low, high)
+        return topology
+
+    def with_faces(self, faces: npt.NDArray[np.int64]) -> MeshTopology:
+        """The topology after faces are appended, without sorting the old sides again.
+
+        ``faces (f + q, 3)``: this topology's faces followed by ``q`` new ones.
+        """
+        m = len(self.faces)
+        low, high = _side_pairs(faces[m:])
+        order = _pair_order(low, high, self.n)
+        low, high = low[order], high[order]
+        n = np.int64(self.n)
+        # after the old sides of the same pair: the new sides have larger indices
+        at = np.searchsorted(self._low * n + self._high, low * n + high, side="right")
+        topology = MeshTopology.__new__(MeshTopology)
+        topology._index(
+            faces,
+            self.n,
+            np.insert(self._order, at, 3 * m + order),
+            np.insert(self._low, at, low),
+            np.insert(self._high, at, high),
+        )
+        return topology
 
     def face_components(self) -> IntArray:
         """``(f,)`` component label of each face, faces joined through shared edges."""

@@ -268,7 +268,7 @@ class Repairer:
         """
         s = self.s
         for _ in range(MAX_FILL_ROUNDS):
-            topology = MeshTopology(s.faces, s.n_vertices)
+            topology = s.topology()
             half_edges, component = self._created_holes(topology, touched)
             if len(half_edges) == 0:
                 return

@@ -27,12 +27,13 @@ every structure that holds kept-vertex indices.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
 
 from fourdface.io.obj import CaptureMesh
+from fourdface.mesh.geometry import MeshTopology
 
 
 @dataclass(eq=False)
@@ -71,6 +72,13 @@ class KeptDuplicateStructures:
     uv_owner: npt.NDArray[np.int64]
     uv_options: npt.NDArray[np.float64]
     uv_line: npt.NDArray[np.int64]
+    _topology: MeshTopology | None = field(default=None, init=False, repr=False)
+    """The topology built last (None: not built, or out of date after :meth:`flip`)."""
+    _deleted: tuple[npt.NDArray[np.bool_], npt.NDArray[np.int64] | None] | None = field(
+        default=None, init=False, repr=False
+    )
+    """Deletions since ``_topology``: its faces kept, and the remap of its vertices
+    (None: none deleted); None when there were none."""
 
     @classmethod
     def from_capture(cls, mesh: CaptureMesh) -> KeptDuplicateStructures:
@@ -113,6 +121,37 @@ class KeptDuplicateStructures:
         """Number of kept vertices."""
         return len(self.vertices)
 
+    def topology(self) -> MeshTopology:
+        """The :class:`~fourdface.mesh.geometry.MeshTopology` of the kept faces as they are.
+
+        Built on the first call, then carried through :meth:`remove` (the deletions since
+        the last call at once) and :meth:`add_faces` (see :meth:`MeshTopology.without` and
+        :meth:`MeshTopology.with_faces`: the same arrays as a new build), and rebuilt after
+        :meth:`flip`.
+        """
+        if self._topology is None:
+            self._topology = MeshTopology(self.faces, self.n_vertices)
+        elif self._deleted is not None:
+            keep_face, remap = self._deleted
+            self._topology = self._topology.without(self.faces, self.n_vertices, keep_face, remap)
+        self._deleted = None
+        return self._topology
+
+    def _record_deletion(
+        self, keep_face: npt.NDArray[np.bool_], remap: npt.NDArray[np.int64] | None
+    ) -> None:
+        """Compose a deletion (faces kept, vertex remap or None) with the pending ones."""
+        if self._topology is None:
+            return
+        if self._deleted is not None:
+            kept, earlier = self._deleted
+            composed = kept.copy()
+            composed[np.flatnonzero(kept)] = keep_face
+            keep_face = composed
+            if earlier is not None:
+                remap = earlier if remap is None else np.where(earlier >= 0, remap[earlier], -1)
+        self._deleted = (keep_face, remap)
+
     def remove(
         self,
         vertices: npt.ArrayLike | None = None,
@@ -144,6 +183,8 @@ class KeptDuplicateStructures:
             self.corner_uv = self.corner_uv.take(keep_face, axis=0)
             self.new_face = self.new_face.take(keep_face)
         if not any_vertex:
+            if drop_face.any():
+                self._record_deletion(~drop_face, None)
             return np.arange(self.n_vertices)
         keep_vertex = ~drop_vertex
         remap = np.where(keep_vertex, np.cumsum(keep_vertex) - 1, -1)
@@ -158,6 +199,7 @@ class KeptDuplicateStructures:
         self.uv_owner = remap[self.uv_owner.take(kept_option)]
         self.uv_options = self.uv_options.take(kept_option, axis=0)
         self.uv_line = self.uv_line.take(kept_option)
+        self._record_deletion(~drop_face, remap)
         return remap
 
     def add_faces(
@@ -178,17 +220,21 @@ class KeptDuplicateStructures:
             ``(q, 3)`` input ``v`` line each corner's uv came from.
         """
         faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+        old = None if self._topology is None else self.topology()
         self.faces = np.concatenate([self.faces, faces])
         self.corner_uv = np.concatenate([self.corner_uv, np.reshape(corner_uv, (-1, 3, 2))])
         self.corner_line = np.concatenate(
             [self.corner_line, np.asarray(corner_line, dtype=np.int64).reshape(-1, 3)]
         )
         self.new_face = np.concatenate([self.new_face, np.ones(len(faces), dtype=bool)])
+        if old is not None:
+            self._topology = old.with_faces(self.faces)
 
     def flip(self, faces: npt.NDArray[np.bool_]) -> None:
         """Reverse the orientation of the masked faces ``(f,) bool`` (corner data too)."""
         for array in (self.faces, self.corner_line, self.corner_uv):
             array[faces] = array[faces][:, ::-1]
+        self._topology = None
 
     def uv_options_of(self, vertex: int) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:
         """``(c, 2)`` atlas uv options of one kept vertex and their ``(c,)`` ``v`` lines."""
