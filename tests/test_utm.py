@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 import pytest
 from scipy import ndimage, sparse
@@ -190,6 +191,26 @@ def test_dilate_fills_rings_with_the_mean_of_covered_neighbours() -> None:
     # ring 2 averages ring 1's texels: (3, 0) sees (2, 1), (3, 1), (4, 1), all (10, 20, 30)
     assert (out[3, 0] == [10, 20, 30]).all()
     assert (out[0] == 0).all() and (out[:, 6] == 0).all()  # beyond two rings: black
+
+
+def test_dilate_equals_the_whole_image_box_filter() -> None:
+    """The ring-by-ring dilation gives, texel for texel, the whole-image box-filter one."""
+    rng = np.random.default_rng(2)
+    border = cv2.BORDER_CONSTANT
+    for _ in range(20):
+        height, width = rng.integers(3, 120, 2)
+        covered = rng.random((height, width)) < rng.uniform(0.02, 0.95)
+        rgb = rng.integers(0, 256, (height, width, 3), dtype=np.uint8)
+        expected = rgb * covered[..., None]
+        colour, mask = expected.astype(np.float32), covered.astype(np.float32)
+        for rings in range(1, 4):
+            total = cv2.boxFilter(colour, -1, (3, 3), normalize=False, borderType=border)
+            count = cv2.boxFilter(mask, -1, (3, 3), normalize=False, borderType=border)
+            grow = np.nonzero((mask == 0) & (count > 0))
+            colour[grow] = total[grow] * (np.float32(1.0) / count[grow])[:, None]
+            mask[grow] = 1.0
+            expected[grow] = np.rint(colour[grow])
+            assert np.array_equal(dilate(rgb, covered, rings), expected)
 
 
 def test_mesh_edge_does_not_bleed_black(frame: Frame, utm: UnifiedTextureMap) -> None:

@@ -64,28 +64,58 @@ def dilate(
 ) -> npt.NDArray[np.uint8]:
     """Fill ``rings`` rings of uncovered texels with the mean of their covered 3x3 neighbours.
 
+    Ring ``k`` is the uncovered texels next to a texel covered or filled before it
+    (:func:`cv2.dilate` of the mask); its filled neighbours are all covered (``k = 1``) or
+    all of ring ``k - 1`` (otherwise: a texel next to an earlier one would have been in
+    ``k - 1``), so only the rings' texels are visited. Each sums its neighbours' colours in
+    float64, rounded to float32: what an unnormalised ``cv2.boxFilter`` of the float32
+    image gives (it sums float32 input in float64, and these sums are exact), at the cost
+    of the rings instead of the whole image.
+
     Parameters
     ----------
     rgb
-        ``(S, S, 3) uint8`` image.
+        ``(H, W, C) uint8`` image.
     covered
-        ``(S, S) bool``: texels that hold a colour.
+        ``(H, W) bool``: texels that hold a colour.
     rings
         Number of one-texel growth steps.
 
     Returns
     -------
     numpy.ndarray
-        ``(S, S, 3) uint8``; covered texels unchanged.
+        ``(H, W, C) uint8``; covered texels unchanged, uncovered ones beyond the rings 0.
     """
-    out = rgb * covered[..., None]
-    colour = out.astype(np.float32)
-    mask = covered.astype(np.float32)
+    height, width = covered.shape
+    mask = covered.astype(np.uint8)
+    image = np.ascontiguousarray(rgb, dtype=np.uint8)
+    out = cv2.bitwise_and(image, image, mask=mask)  # uncovered texels black
+    flat = out.reshape(height * width, -1)
+    last_ring = last_colour = None
     for _ in range(rings):
-        total = cv2.boxFilter(colour, -1, (3, 3), normalize=False, borderType=cv2.BORDER_CONSTANT)
-        count = cv2.boxFilter(mask, -1, (3, 3), normalize=False, borderType=cv2.BORDER_CONSTANT)
-        grow = np.nonzero((mask == 0) & (count > 0))
-        colour[grow] = total[grow] * (np.float32(1.0) / count[grow])[:, None]
-        mask[grow] = 1.0
-        out[grow] = np.rint(colour[grow])
+        ring = np.flatnonzero(cv2.dilate(mask, _BOX) > mask)  # row-major: sorted
+        rows, cols = np.divmod(ring, width)
+        total = np.zeros((len(ring), flat.shape[1]))
+        count = np.zeros(len(ring), dtype=np.float32)
+        for dy, dx in _NEIGHBOURS:
+            r, c = rows + dy, cols + dx
+            inside = np.flatnonzero((r >= 0) & (r < height) & (c >= 0) & (c < width))
+            near = r[inside] * width + c[inside]
+            if last_ring is None:  # ring 1: the covered neighbours (others are black)
+                total[inside] += flat[near]
+                count[inside] += mask.ravel()[near]
+            else:
+                at = np.minimum(np.searchsorted(last_ring, near), len(last_ring) - 1)
+                hit = last_ring[at] == near
+                total[inside[hit]] += last_colour[at[hit]]
+                count[inside[hit]] += 1.0
+        colour = total.astype(np.float32) * (np.float32(1.0) / count)[:, None]
+        flat[ring] = np.rint(colour)
+        mask.ravel()[ring] = 1
+        last_ring, last_colour = ring, colour
     return out
+
+
+_BOX = np.ones((3, 3), dtype=np.uint8)
+_NEIGHBOURS = [(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx]
+"""The 8 neighbours of a texel (the texel itself is unfilled: it adds nothing)."""
