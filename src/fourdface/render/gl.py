@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from functools import cache
 from typing import Any
 
+import cv2
 import moderngl
 import numpy as np
 import numpy.typing as npt
@@ -76,9 +77,15 @@ def program(vertex_shader: str, fragment_shader: str) -> moderngl.Program:
 
 
 def rgb_texture(image: npt.ArrayLike) -> moderngl.Texture:
-    """An RGB texture of ``image (H, W, >=3) uint8`` (row 0 at the top), bilinear."""
-    flipped = np.ascontiguousarray(np.asarray(image, dtype=np.uint8)[::-1, :, :3])
-    texture = gl_context().texture((flipped.shape[1], flipped.shape[0]), 3, flipped.tobytes())
+    """An RGB texture of ``image (H, W, >=3) uint8`` (row 0 at the top), bilinear.
+
+    Uploaded as opaque RGBA: Mesa's llvmpipe stores RGB textures with four channels and
+    converts an RGB upload at about twice the cost (13 against 6.5 ms for a 2048^2 atlas);
+    what the shaders sample (``.rgb``) is the same.
+    """
+    rgb = np.ascontiguousarray(np.asarray(image, dtype=np.uint8)[:, :, :3])
+    rgba = cv2.cvtColor(cv2.flip(rgb, 0), cv2.COLOR_RGB2RGBA)
+    texture = gl_context().texture((rgba.shape[1], rgba.shape[0]), 4, rgba)
     texture.filter = (moderngl.LINEAR, moderngl.LINEAR)
     return texture
 

@@ -80,19 +80,14 @@ def warp_triangles(
     covered : numpy.ndarray
         ``(size, size) bool``: texels inside some triangle.
     """
-    attributes = np.ascontiguousarray(
-        np.hstack(
-            [
-                np.asarray(positions, dtype=np.float64).reshape(-1, 2),
-                np.asarray(texcoords, dtype=np.float64).reshape(-1, 2),
-            ]
-        ),
-        dtype="f4",
-    )
+    corners = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+    attributes = np.empty((len(corners), 4), dtype="f4")
+    attributes[:, :2] = corners
+    attributes[:, 2:] = np.asarray(texcoords, dtype=np.float64).reshape(-1, 2)
     ctx = gl_context()
     with OffscreenTarget((size, size), depth=None) as target:
         texture = rgb_texture(image)
-        vbo = ctx.buffer(attributes.tobytes())
+        vbo = ctx.buffer(attributes)
         vao = ctx.vertex_array(
             program(_WARP_VERTEX, _WARP_FRAGMENT), [(vbo, "2f 2f", "in_position", "in_uv")]
         )
@@ -104,8 +99,8 @@ def warp_triangles(
         finally:
             for resource in (vao, vbo, texture):
                 resource.release()
-    covered = rgba[..., 3] > 0
-    return np.where(covered[..., None], rgba[..., :3], 0).astype(np.uint8), covered
+    # cleared to (0, 0, 0, 0) and drawn opaque: uncovered texels are black already
+    return np.ascontiguousarray(rgba[..., :3]), rgba[..., 3] > 0
 
 
 def render_view(
