@@ -215,11 +215,12 @@ class MeshTopology:
         self._order, self._low, self._high = order, low, high
         first = np.ones(len(order), dtype=bool)
         first[1:] = (low[1:] != low[:-1]) | (high[1:] != high[:-1])
+        start = np.flatnonzero(first)  # indices, not the mask: several times faster to take
+        self.edges = np.stack([low[start], high[start]], axis=1)
+        self.edge_face_count = np.diff(np.append(start, len(order)))
         side = np.empty(len(order), dtype=np.int64)
-        side[order] = np.cumsum(first) - 1
-        self.edges = np.stack([low[first], high[first]], axis=1)
+        side[order] = np.repeat(np.arange(len(start)), self.edge_face_count)
         self.edge_of_side = side.reshape(-1, 3)
-        self.edge_face_count = np.diff(np.append(np.flatnonzero(first), len(order)))
         pair = np.flatnonzero(~first[1:])
         self.pair_sides = (order[pair], order[pair + 1])
 
@@ -247,7 +248,7 @@ class MeshTopology:
         """
         keep_side = np.repeat(keep_face, 3)
         new_side = np.cumsum(keep_side) - 1
-        kept = keep_side[self._order]
+        kept = np.flatnonzero(keep_side[self._order])
         low, high = self._low[kept], self._high[kept]
         if remap is not None:
             low, high = remap[low], remap[high]
