@@ -34,8 +34,10 @@ has a flipped or degenerate uv triangle. Run from the repository root::
     python benchmarks/cleaning_corpus.py [--seeds 5] [--hosts meshmonk meshmonk4 synthetic]
 
 It prints one line per case and Markdown tables per host and kind and per host and
-placement. ``--hashes FILE`` writes a hash of every cleaned mesh and of its UTM (uv and
-image), to compare two versions of the code byte for byte; ``--no-utm`` times cleaning only.
+placement. ``--hashes FILE`` writes a hash of every cleaned mesh, of its UTM (uv and
+image) and of the UTM image alone, to compare two versions of the code byte for byte;
+``--utm-dir DIR`` saves every map's uv and image (``.npz``), to measure how far two
+versions' maps differ; ``--no-utm`` times cleaning only.
 """
 
 from __future__ import annotations
@@ -337,12 +339,25 @@ def _array_hash(*arrays: np.ndarray) -> str:
 
 
 def write_hashes(path: Path, rows: list[dict[str, Any]]) -> None:
-    """Write case (or thesis frame) -> cleaned-mesh hash and UTM (uv + image) hash."""
+    """Write case (or thesis frame) -> cleaned-mesh, UTM (uv + image) and image hashes."""
     hashes = {}
     for r in rows:
-        key = r.get("name") or f"{r['host']}/{r['kind']}/{r['placement']}/{r['seed']}"
-        hashes[key] = {"mesh": r["hash"], "utm": r.get("utm_hash", "")}
+        hashes[case_key(r)] = {
+            "mesh": r["hash"],
+            "utm": r.get("utm_hash", ""),
+            "image": r.get("image_hash", ""),
+        }
     path.write_text(json.dumps(hashes, indent=1, sort_keys=True))
+
+
+def case_key(row: dict[str, Any]) -> str:
+    """A case's name: the thesis frame's, or host/kind/placement/seed."""
+    return row.get("name") or f"{row['host']}/{row['kind']}/{row['placement']}/{row['seed']}"
+
+
+def utm_file(directory: Path | None, key: str) -> Path | None:
+    """Where ``--utm-dir`` keeps the map of case ``key`` (None: not kept)."""
+    return None if directory is None else directory / (key.replace("/", "_") + ".npz")
 
 
 _CONFIG: dict[str, Any] = {}
@@ -357,8 +372,9 @@ def thesis_config() -> dict[str, Any]:
     return _CONFIG
 
 
-def run_case(case: Case, *, utm: str = "render") -> dict[str, Any]:
-    """Clean (and flatten: ``utm`` ``"render"``, ``"flatten"`` or ``"none"``) one case."""
+def run_case(case: Case, *, utm: str = "render", utm_file: Path | None = None) -> dict[str, Any]:
+    """Clean (and flatten: ``utm`` ``"render"``, ``"flatten"`` or ``"none"``) one case;
+    with ``utm_file``, the rendered map's uv and image are saved there (``.npz``)."""
     from fourdface.utm import make_utm
     from fourdface.utm.flatten import parameterize
 
@@ -390,6 +406,9 @@ def run_case(case: Case, *, utm: str = "render") -> dict[str, Any]:
             )
             flipped = texture.flipped + texture.degenerate
             row["utm_hash"] = _array_hash(texture.uv, texture.image)
+            row["image_hash"] = _array_hash(texture.image)
+            if utm_file is not None:
+                np.savez_compressed(utm_file, uv=texture.uv, image=texture.image)
         elif utm == "flatten":
             flat = parameterize(cleaned.vertices, cleaned.faces, weights=config["utm"]["weights"])
             flipped = flat.flipped + flat.degenerate
@@ -490,10 +509,13 @@ def thesis_frames(seed: int, n: int, indices: list[int] | None = None) -> Iterat
             yield f"{seed}/{seq.sequence}/{k}", mesh
 
 
-def run_thesis_frames(seeds: list[int], n: int, *, pymeshlab: bool = True) -> list[dict[str, Any]]:
+def run_thesis_frames(
+    seeds: list[int], n: int, *, pymeshlab: bool = True, utm_dir: Path | None = None
+) -> list[dict[str, Any]]:
     """Clean + UTM of ``n`` thesis frames per seed; failures recorded and replaced (4.7).
 
-    With ``pymeshlab``, PyMeshLab's repair-only chain is timed on each frame too.
+    With ``pymeshlab``, PyMeshLab's repair-only chain is timed on each frame too; with
+    ``utm_dir``, every map is saved there.
     """
     import pandas as pd
 
@@ -504,7 +526,7 @@ def run_thesis_frames(seeds: list[int], n: int, *, pymeshlab: bool = True) -> li
         table = []
         for i, (name, mesh) in enumerate(thesis_frames(seed, n)):
             case = Case("thesis-frame", "generator", "generator", seed, mesh, {})
-            row = run_case(case, utm="render")
+            row = run_case(case, utm="render", utm_file=utm_file(utm_dir, name))
             row.update(frame=i, name=name, ok=not row["failed"])
             row["pymeshlab_s"] = run_pymeshlab(mesh) if pymeshlab else None
             table.append(row)
@@ -589,6 +611,7 @@ def main() -> None:
     parser.add_argument("--no-pymeshlab", action="store_true")
     parser.add_argument("--hashes", type=Path, help="write case -> cleaned-mesh and UTM hash JSON")
     parser.add_argument("--rows", type=Path, help="write every row as JSON")
+    parser.add_argument("--utm-dir", type=Path, help="save every map's uv and image here")
     parser.add_argument(
         "--thesis-frames",
         type=int,
@@ -597,12 +620,17 @@ def main() -> None:
     )
     parser.add_argument("--frame-seeds", type=int, nargs="+", default=[0, 1, 2])
     args = parser.parse_args()
+    if args.utm_dir:
+        args.utm_dir.mkdir(parents=True, exist_ok=True)
     thesis_config()
     load_before = os.getloadavg()
     rows: list[dict[str, Any]] = []
     if args.thesis_frames:
         rows = run_thesis_frames(
-            args.frame_seeds, args.thesis_frames, pymeshlab=not args.no_pymeshlab
+            args.frame_seeds,
+            args.thesis_frames,
+            pymeshlab=not args.no_pymeshlab,
+            utm_dir=args.utm_dir,
         )
         total = [r["total_s"] for r in rows]
         clean = [r["clean_s"] for r in rows if "clean_s" in r]
@@ -636,7 +664,12 @@ def main() -> None:
         for i, host in enumerate(hosts):
             host_seeds = seeds if name != "synthetic" else [i]
             for case in cases([host], host_seeds, args.kinds):
-                row = run_case(case, utm="none" if args.no_utm else "render")
+                key = f"{case.host}/{case.kind}/{case.placement}/{case.seed}"
+                row = run_case(
+                    case,
+                    utm="none" if args.no_utm else "render",
+                    utm_file=utm_file(args.utm_dir, key),
+                )
                 row["pymeshlab_s"] = None if args.no_pymeshlab else run_pymeshlab(case.mesh)
                 rows.append(row)
                 print(
