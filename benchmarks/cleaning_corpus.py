@@ -407,12 +407,12 @@ def run_case(case: Case, *, utm: str = "render", utm_file: Path | None = None) -
             flipped = texture.flipped + texture.degenerate
             row["utm_hash"] = _array_hash(texture.uv, texture.image)
             row["image_hash"] = _array_hash(texture.image)
-            if utm_file is not None:
-                np.savez_compressed(utm_file, uv=texture.uv, image=texture.image)
         elif utm == "flatten":
             flat = parameterize(cleaned.vertices, cleaned.faces, weights=config["utm"]["weights"])
             flipped = flat.flipped + flat.degenerate
         row["total_s"] = time.process_time() - start
+        if utm == "render" and utm_file is not None:  # not timed
+            np.savez_compressed(utm_file, uv=texture.uv, image=texture.image)
         counts = count_topology(CaptureMesh(cleaned.vertices, cleaned.faces))
         row.update(
             kept=len(cleaned.vertices) / distinct,
