@@ -14,6 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fourdface.errors import FourDFaceError
+from fourdface.mesh.geometry import MeshTopology
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -64,10 +65,13 @@ def boundary_loops(faces: npt.ArrayLike, n_vertices: int) -> list[IntArray]:
     f = np.asarray(faces, dtype=np.int64)
     tail = f.ravel()
     head = f[:, [1, 2, 0]].ravel()
-    key = np.sort(tail * n_vertices + head)
-    twin = head * n_vertices + tail
-    found = np.minimum(np.searchsorted(key, twin), len(key) - 1)
-    on_boundary = key[found] != twin  # no half-edge runs the other way
+    # a half-edge is on the boundary when no half-edge of its edge runs the other way
+    edge = MeshTopology(f, n_vertices).edge_of_side.ravel()
+    forward = tail < head
+    ahead = np.bincount(edge, weights=forward, minlength=edge.max(initial=-1) + 1)
+    back = np.bincount(edge, minlength=len(ahead)) - ahead
+    on_boundary = np.where(forward, back[edge], ahead[edge]) == 0
+    on_boundary &= tail != head  # a repeated corner's side is its own twin
     start, end = tail[on_boundary], head[on_boundary]
     if len(np.unique(start)) != len(start):
         raise FlattenError("a boundary vertex has several boundary fans (not vertex-manifold)")
