@@ -177,8 +177,8 @@ class MeshTopology:
     (stable) ordering of the sides.
 
     A topology can follow its mesh through deletions (:meth:`without`) and appended faces
-    (:meth:`with_faces`) without sorting the sides again: either gives the arrays a new
-    build of the changed faces gives, element for element.
+    (:meth:`with_faces`) without sorting the sides again: both give, element for element,
+    the arrays a new build of the changed faces would.
 
     Parameters
     ----------

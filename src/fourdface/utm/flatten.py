@@ -430,10 +430,11 @@ def _solve(
 
     The free block of the Laplacian is symmetric positive definite (the mesh is connected
     and its outline fixed), so it is solved by libigl's ``min_quad_with_fixed`` (Eigen's
-    sparse Cholesky factorisation; about 2.5 times faster than SuperLU's LU on a thesis
-    frame, equal to rounding). Where that factorisation fails (cotangent weights of
-    near-degenerate triangles can make the block numerically indefinite), SuperLU solves
-    it, in symmetric mode with a minimum-degree ordering of ``A + A^T``.
+    sparse Cholesky factorisation: 2 to 3 times faster than SuperLU's LU on a thesis
+    frame, the same uv to 1e-13). Should that factorisation fail (a block that is not
+    numerically positive definite, as cotangent weights of near-degenerate triangles could
+    make it), SuperLU solves it, in symmetric mode with a minimum-degree ordering of
+    ``A + A^T``.
     """
     w = laplacian_weights(vertices, faces, weights)
     n = len(vertices)
