@@ -234,7 +234,7 @@ class KeptDuplicateStructures:
         """Reverse the orientation of the masked faces ``(f,) bool`` (corner data too)."""
         for array in (self.faces, self.corner_line, self.corner_uv):
             array[faces] = array[faces][:, ::-1]
-        self._topology = None
+        self._topology, self._deleted = None, None
 
     def uv_options_of(self, vertex: int) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:
         """``(c, 2)`` atlas uv options of one kept vertex and their ``(c,)`` ``v`` lines."""
