@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 import pytest
-from scipy import ndimage
+from scipy import ndimage, sparse
+from scipy.sparse.linalg import spsolve
 
 from fourdface.synth import chart, face, texture
 from fourdface.synth.capture import capture_frame
@@ -18,8 +21,12 @@ from fourdface.utm import (
     render_utm,
     split_loops,
 )
-from fourdface.utm.flatten import EAR_MARGIN
+from fourdface.utm.boundary import cap_holes
+from fourdface.utm.flatten import EAR_MARGIN, laplacian_weights
 from fourdface.utm.render import dilate
+
+flatten_module = importlib.import_module("fourdface.utm.flatten")
+"""The module (``fourdface.utm.flatten`` names the function)."""
 
 SIZE = 512
 """UTM side in the tests, texels."""
@@ -186,6 +193,26 @@ def test_dilate_fills_rings_with_the_mean_of_covered_neighbours() -> None:
     assert (out[0] == 0).all() and (out[:, 6] == 0).all()  # beyond two rings: black
 
 
+def test_dilate_equals_the_whole_image_box_filter() -> None:
+    """The ring-by-ring dilation gives, texel for texel, the whole-image box-filter one."""
+    rng = np.random.default_rng(2)
+    border = cv2.BORDER_CONSTANT
+    for _ in range(20):
+        height, width = rng.integers(3, 120, 2)
+        covered = rng.random((height, width)) < rng.uniform(0.02, 0.95)
+        rgb = rng.integers(0, 256, (height, width, 3), dtype=np.uint8)
+        expected = rgb * covered[..., None]
+        colour, mask = expected.astype(np.float32), covered.astype(np.float32)
+        for rings in range(1, 4):
+            total = cv2.boxFilter(colour, -1, (3, 3), normalize=False, borderType=border)
+            count = cv2.boxFilter(mask, -1, (3, 3), normalize=False, borderType=border)
+            grow = np.nonzero((mask == 0) & (count > 0))
+            colour[grow] = total[grow] * (np.float32(1.0) / count[grow])[:, None]
+            mask[grow] = 1.0
+            expected[grow] = np.rint(colour[grow])
+            assert np.array_equal(dilate(rgb, covered, rings), expected)
+
+
 def test_mesh_edge_does_not_bleed_black(frame: Frame, utm: UnifiedTextureMap) -> None:
     """Bilinear samples at outline vertices, on the drawn area's edge, keep the atlas's
     colour thanks to the dilation (without it, some turn dark)."""
@@ -228,6 +255,37 @@ def test_cotangent_weights(frame: Frame, utm: UnifiedTextureMap) -> None:
         assert not np.allclose(conformal.uv, utm.uv)
     with pytest.raises(ValueError, match="weights"):
         parameterize(frame.vertices, frame.faces, weights="mean-value")  # type: ignore[arg-type]
+
+
+def test_cholesky_solve_equals_the_direct_solve(
+    frame: Frame, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The map's linear solve (libigl's Cholesky, SuperLU where it breaks down) equals a
+    direct solve of the free block to rounding (measured on thesis frames: 6e-14 uv, no UTM
+    texel changed)."""
+    loops = split_loops(frame.vertices, frame.faces)
+    capped_v, capped_f = cap_holes(frame.vertices, frame.faces, loops.holes)
+    fixed = loops.outer
+    fixed_uv = np.random.default_rng(0).uniform(size=(len(fixed), 2))
+    for weights in ("uniform", "cotangent"):
+        w = laplacian_weights(capped_v, capped_f, weights)
+        laplacian = (sparse.diags(np.asarray(w.sum(axis=1)).ravel()) - w).tocsr()
+        free = np.setdiff1d(np.arange(len(capped_v)), fixed)
+        expected = np.zeros((len(capped_v), 2))
+        expected[fixed] = fixed_uv
+        expected[free] = spsolve(
+            laplacian[free][:, free].tocsc(), -(laplacian[free][:, fixed] @ fixed_uv)
+        )
+        uv = flatten_module._solve(capped_v, capped_f, fixed, fixed_uv, weights)
+        assert np.abs(uv - expected).max() < 1e-10
+        with monkeypatch.context() as patch:  # the SuperLU path
+            patch.setattr(flatten_module.igl, "min_quad_with_fixed", _broken_cholesky)
+            fallback = flatten_module._solve(capped_v, capped_f, fixed, fixed_uv, weights)
+        assert np.abs(fallback - expected).max() < 1e-10
+
+
+def _broken_cholesky(*args: object) -> np.ndarray:
+    raise RuntimeError("min_quad_with_fixed: Optimization failed.")
 
 
 # --- hand-made meshes -------------------------------------------------------------------------
