@@ -16,7 +16,11 @@ The true position of each vertex in frame t is that of its canonical chart coord
 face region (eyes, lower lids, nose, mouth, cheeks, rest), and CPU s per frame. Run::
 
     python benchmarks/dense_correspondence.py data/synthetic/default work/default \\
-        --preset default --sequences A_D_closed_01 D_ND_open_01 --every 3
+        --preset default --sequences A_D_closed_01 D_ND_open_01 --every 3 \\
+        [--set refinement_iterations=10 icp_points=300]
+
+The map's parameters are the preset's ``dense`` section, with ``--set`` overrides of
+:class:`~fourdface.register.dense.DenseParams` fields.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "LP_N
 
 import argparse  # noqa: E402
 import time  # noqa: E402
+from dataclasses import fields, replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -60,6 +65,18 @@ def dense_frame(path: Path) -> DenseFrame:
     return DenseFrame(mesh.vertices, mesh.faces, mesh.vertex_uv(), mesh.texture)
 
 
+def dense_params(section: dict, overrides: list[str]) -> DenseParams:
+    """The preset's :class:`DenseParams` with ``FIELD=VALUE`` overrides (typed as the field's
+    default)."""
+    params = DenseParams.from_config(section)
+    for item in overrides:
+        name, _, value = item.partition("=")
+        if name not in {f.name for f in fields(DenseParams)}:
+            raise SystemExit(f"--set {item}: DenseParams has no field {name!r}")
+        params = replace(params, **{name: type(getattr(params, name))(value)})
+    return params
+
+
 def region_of(points: np.ndarray, landmarks: np.ndarray) -> np.ndarray:
     """The region name of each point: that of its nearest landmark's group."""
     group = np.array(["rest"] * len(LANDMARK_NAMES), dtype=object)
@@ -80,16 +97,22 @@ def main() -> None:
     parser.add_argument("--sequences", nargs="*")
     parser.add_argument("--every", type=int, default=3)
     parser.add_argument("--radius", type=float, default=25.0)
-    parser.add_argument("--flow", default="medium")
-    parser.add_argument("--stride", type=int, default=4)
+    parser.add_argument(
+        "--set",
+        nargs="*",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="DenseParams fields over the preset's `dense` section, e.g. flow=none",
+    )
     parser.add_argument(
         "--tracks", type=Path, help="also TPS from these tracks (a folder of <sequence>.csv)"
     )
     args = parser.parse_args()
 
-    manifest = plan_manifest(load_config(preset=args.preset))
+    config = load_config(preset=args.preset)
+    manifest = plan_manifest(config)
     names = args.sequences or [s.sequence for s in manifest.select(args.dataset)][:3]
-    params = DenseParams(stride=args.stride, flow=args.flow)
+    params = dense_params(config["dense"], args.set)
     rows = []
     for name in names:
         seq = manifest.get(args.dataset, name)
@@ -114,9 +137,7 @@ def main() -> None:
         start = time.process_time()
         reference = DenseReference(ref_frame, true_points[a], params)
         setup = time.process_time() - start
-        prior_ref = DenseReference(
-            ref_frame, true_points[a], DenseParams(stride=args.stride, flow="none")
-        )
+        prior_ref = DenseReference(ref_frame, true_points[a], replace(params, flow="none"))
         uv_a = ref_frame.uv[chosen]
         for t in range(0, seq.n_frames, args.every):
             if t == a:
