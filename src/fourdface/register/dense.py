@@ -104,8 +104,9 @@ class DenseParams:
     region_iod
         The face region: surface within this share of the inter-ocular distance of a
         landmark (it must cover the registration mask, whose margin is 0.35 IOD).
-    icp_iterations
-        Most rigid ICP iterations; they stop once a step moves the region by < 1 µm.
+    icp_iterations, icp_tolerance
+        Most rigid ICP iterations; they stop once a step moves no point of the region by
+        ``icp_tolerance`` mm or more.
     icp_points
         Most vertices of the face region used by ICP (evenly subsampled).
     flow
@@ -115,11 +116,14 @@ class DenseParams:
         Smoothness weight and iterations of DIS's variational refinement (OpenCV's
         defaults, 20 and 5, follow texture edges too closely here: measured in
         ``benchmarks/dense_correspondence.py``).
+
+    The defaults are the ``dense`` section of ``config/config.yaml``.
     """
 
     stride: int = 4
     region_iod: float = 0.6
     icp_iterations: int = 20
+    icp_tolerance: float = 1e-3
     icp_points: int = 600
     flow: str = "medium"
     refinement_alpha: float = 80.0
@@ -198,12 +202,21 @@ class DenseFrame:
         """Closest surface points of ``points (n, 3)`` and their distances (mm)."""
         return closest_surface_points(points, self.vertices, self.faces, self.tree)
 
-    def distance(self, points: npt.ArrayLike) -> FloatArray:
-        """``(n,)`` distances of ``points (n, 3)`` to the surface, mm: :meth:`closest`'s,
-        without the barycentric coordinates of the closest points."""
+    def nearest(self, points: npt.ArrayLike) -> tuple[IntArray, FloatArray, FloatArray]:
+        """:meth:`closest` without the barycentric coordinates: for ``points (n, 3)`` the
+        ``(n,)`` face, ``(n, 3)`` position (mm) and ``(n,)`` distance (mm) of the closest
+        surface point."""
         p = np.ascontiguousarray(np.atleast_2d(points), dtype=np.float64)
-        squared, _, _ = self.tree.squared_distance(self.vertices, self.faces, p)
-        return np.sqrt(np.asarray(squared, dtype=np.float64))
+        squared, face, xyz = self.tree.squared_distance(self.vertices, self.faces, p)
+        return (
+            np.asarray(face, dtype=np.int64),
+            np.asarray(xyz, dtype=np.float64),
+            np.sqrt(np.asarray(squared, dtype=np.float64)),
+        )
+
+    def distance(self, points: npt.ArrayLike) -> FloatArray:
+        """``(n,)`` distances of ``points (n, 3)`` to the surface, mm (:meth:`nearest`'s)."""
+        return self.nearest(points)[2]
 
 
 def dense_frame(path: str | Path) -> DenseFrame:
@@ -292,6 +305,7 @@ def rigid_icp(
     target: DenseFrame,
     iterations: int,
     start: tuple[FloatArray, FloatArray] | None = None,
+    tolerance: float = 1e-3,
 ) -> tuple[FloatArray, FloatArray, float]:
     """Rigid motion ``(R, T)`` carrying ``source (n, 3)`` onto ``target``'s surface.
 
@@ -301,7 +315,8 @@ def rigid_icp(
     the squared distances along the faces' normals (Chen and Medioni's error, which
     converges in a few iterations where point-to-point ICP needs tens).
 
-    ``start`` is the motion to start from (default: the identity).
+    ``start`` is the motion to start from (default: the identity). The iterations stop
+    once a step moves no point by more than ``tolerance`` mm (along any axis).
 
     Returns
     -------
@@ -312,18 +327,19 @@ def rigid_icp(
     median = np.inf
     for _ in range(iterations):
         moved = source @ rotation.T + translation
-        points, distance = target.closest(moved)
+        face, closest, distance = target.nearest(moved)
         median = float(np.median(distance))
         keep = distance <= max(2.5 * median, 1e-6)
         x = moved[keep]
-        n = target.face_normals[points.face[keep]]
-        r = np.einsum("ij,ij->i", x - points.xyz(target.vertices, target.faces)[keep], n)
+        n = target.face_normals[face[keep]]
+        r = np.einsum("ij,ij->i", x - closest[keep], n)
         jacobian = np.hstack([np.cross(x, n), n])  # d r / d (omega, t)
         step, *_ = np.linalg.lstsq(jacobian, -r, rcond=None)
         omega, shift = step[:3], step[3:]
         turn = _rotation(omega)
         rotation, translation = turn @ rotation, translation @ turn.T + shift
-        if np.abs(np.cross(omega, source @ rotation.T)).max(initial=0) + np.abs(shift).max() < 1e-3:
+        moved_by = np.abs(np.cross(omega, source @ rotation.T)).max(initial=0) + np.abs(shift).max()
+        if moved_by < tolerance:
             break
     return rotation, translation, median
 
@@ -422,6 +438,8 @@ class DenseReference:
         self.texel_face = fill_nearest(texel_face, self.valid)
         """``(S, S)`` the face under each texel (a hole's texel: the nearest face's)."""
         self.image = _filled_u8(frame.gray, self.valid)
+        self._pixel = uv_to_pixel(frame.uv, s)
+        self._dis = params.optical_flow() if params.flow != "none" else None
 
     def _jaw_motion(
         self, target: DenseFrame, rotation: FloatArray, translation: FloatArray
@@ -474,7 +492,7 @@ class DenseReference:
         col = np.clip(np.rint(p[:, 0]).astype(np.int64), 0, s - 1)
         row = np.clip(np.rint(p[:, 1]).astype(np.int64), 0, s - 1)
         face = self.texel_face[row, col]
-        corners = uv_to_pixel(self.frame.uv, s)[self.frame.faces[face]]  # (n, 3, 2)
+        corners = self._pixel[self.frame.faces[face]]  # (n, 3, 2)
         lifted = np.concatenate([corners, np.zeros((*corners.shape[:2], 1))], axis=2)
         bary = np.clip(barycentric(np.c_[p, np.zeros(len(p))], lifted), 0.0, 1.0)
         return SurfacePoints(face, bary / bary.sum(axis=1, keepdims=True))
@@ -486,7 +504,9 @@ class DenseReference:
                 f"the frame's UTM has side {target.size}, the annotated frame's {self.frame.size}"
             )
         params = self.params
-        *head, residual = rigid_icp(self.icp_head, target, params.icp_iterations)
+        *head, residual = rigid_icp(
+            self.icp_head, target, params.icp_iterations, tolerance=params.icp_tolerance
+        )
         jaw = tuple(head)
         if len(self.icp_jaw) >= MIN_JAW_POINTS:
             jaw = self._jaw_motion(target, *head)
@@ -529,7 +549,7 @@ class DenseReference:
         # annotated one, so the flow there is zero, not the streaks of a fill
         reference = self.image[pixels]
         image = np.where(use, np.clip(np.rint(pulled), 0, 255), reference).astype(np.uint8)
-        flow[pixels] = self.params.optical_flow().calc(np.ascontiguousarray(reference), image, None)
+        flow[pixels] = self._dis.calc(np.ascontiguousarray(reference), image, None)
         return flow
 
 
