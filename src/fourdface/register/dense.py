@@ -78,6 +78,8 @@ JAW_ICP_WEIGHT = 0.8
 """Vertices whose jaw weight exceeds this align the jaw's rigid motion."""
 JAW_ANGLES = np.arange(-6.0, 30.5, 1.0)
 """Jaw opening angles searched, degrees (positive opens the mouth)."""
+JAW_COARSE = 3
+"""Every this many of :data:`JAW_ANGLES` are scored first (``DenseReference._jaw_motion``)."""
 HINGE_BACK_IOD, HINGE_UP_IOD = 0.9, 0.35
 """The jaw's hinge behind and above the mouth's centre, in IODs: the condyles lie about
 8-10 cm behind the incisors and 3-4 cm above the bite, against an IOD of 9-10 cm."""
@@ -449,16 +451,27 @@ class DenseReference:
         The opening angle is the one of :data:`JAW_ANGLES` (refined by a parabola through
         the best and its neighbours) whose motion brings the jaw's vertices closest to
         the target's surface (median distance). One degree of freedom, not six: a free
-        rigid fit of the small, round chin slides off along it.
+        rigid fit of the small, round chin slides off along it. The angles are scored
+        coarse to fine: every :data:`JAW_COARSE`-th, then those within ``JAW_COARSE - 1``
+        of the best of them (the same angle as scoring all where the score has one
+        minimum).
         """
         hinge_moved = self.hinge @ rotation.T + translation
         axis = rotation @ self.hinge_axis
         base = self.icp_jaw @ rotation.T + translation - hinge_moved
         angles = np.radians(JAW_ANGLES)
-        turns = np.stack([_rotation(a * axis) for a in angles])
-        moved = np.einsum("aij,nj->ani", turns, base) + hinge_moved
-        distance = target.distance(moved.reshape(-1, 3))
-        score = np.median(distance.reshape(len(angles), -1), axis=1)
+        score = np.full(len(angles), np.inf)
+
+        def scored(which: IntArray) -> None:
+            turns = np.stack([_rotation(a * axis) for a in angles[which]])
+            moved = np.einsum("aij,nj->ani", turns, base) + hinge_moved
+            distance = target.distance(moved.reshape(-1, 3)).reshape(len(which), -1)
+            score[which] = np.median(distance, axis=1)
+
+        scored(np.arange(0, len(angles), JAW_COARSE))
+        coarse = int(np.argmin(score))
+        near = np.arange(max(coarse - JAW_COARSE + 1, 0), min(coarse + JAW_COARSE, len(angles)))
+        scored(near[~np.isfinite(score[near])])
         best = int(np.argmin(score))
         angle = angles[best]
         if 0 < best < len(angles) - 1:
