@@ -156,16 +156,18 @@ dense:
   # Dense within-sequence correspondence (beyond the thesis; fourdface.register.dense): the
   # annotated frame's face rigidly aligned to frame t (ICP), its UTM texels carried to t's
   # closest surface points, then a residual DIS optical flow between the annotated UTM and
-  # t's UTM pulled back through that prior. Grid step of the prior, UTM texels.
-  stride: 4
+  # t's UTM pulled back through that prior. Grid step of the prior, UTM texels (5: as
+  # accurate as 4 with 2/3 of the closest-point queries, benchmarks/README.md).
+  stride: 5
   # The face region aligned and mapped: within this share of the IOD of a landmark (must
   # cover the registration mask: register.mask_margin_iod).
   region_iod: 0.6
   # DIS preset ("ultrafast", "fast", "medium") or "none" (the geometric prior alone).
   flow: medium
-  # DIS variational refinement: smoothness weight and iterations (OpenCV: 20 and 5).
+  # DIS variational refinement: smoothness weight and iterations (OpenCV: 20 and 5; 15
+  # iterations: 0.005 mm less accurate than 20, a quarter of the refinement's time less).
   refinement_alpha: 80.0
-  refinement_iterations: 20
+  refinement_iterations: 15
 
 aam:
   # Share of the eigen-energy kept by each PCA (6.3, 7.3: 95 %).

@@ -108,7 +108,8 @@ class DenseParams:
         landmark (it must cover the registration mask, whose margin is 0.35 IOD).
     icp_iterations, icp_tolerance
         Most rigid ICP iterations; they stop once a step moves no point of the region by
-        ``icp_tolerance`` mm or more.
+        ``icp_tolerance`` mm or more (50 µm: as accurate as 1 µm, about 7 iterations
+        instead of 12, ``benchmarks/README.md``).
     icp_points
         Most vertices of the face region used by ICP (evenly subsampled).
     flow
@@ -122,14 +123,14 @@ class DenseParams:
     The defaults are the ``dense`` section of ``config/config.yaml``.
     """
 
-    stride: int = 4
+    stride: int = 5
     region_iod: float = 0.6
     icp_iterations: int = 20
-    icp_tolerance: float = 1e-3
+    icp_tolerance: float = 0.05
     icp_points: int = 600
     flow: str = "medium"
     refinement_alpha: float = 80.0
-    refinement_iterations: int = 20
+    refinement_iterations: int = 15
 
     @classmethod
     def from_config(cls, section: Mapping[str, Any]) -> DenseParams:
