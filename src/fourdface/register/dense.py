@@ -120,7 +120,7 @@ class DenseParams:
         defaults, 20 and 5, follow texture edges too closely here: measured in
         ``benchmarks/dense_correspondence.py``).
 
-    The defaults are the ``dense`` section of ``config/config.yaml``.
+    The defaults of the fields :meth:`from_config` reads are those of ``config/config.yaml``.
     """
 
     stride: int = 5
