@@ -164,6 +164,9 @@ dense:
   region_iod: 0.6
   # DIS preset ("ultrafast", "fast", "medium") or "none" (the geometric prior alone).
   flow: medium
+  # DIS patch stride, texels (the presets': 3 for "medium", 4 for "fast"; 4 with "medium":
+  # 18 % fewer DIS instructions, as accurate).
+  patch_stride: 4
   # DIS variational refinement: smoothness weight and iterations (OpenCV: 20 and 5; 15
   # iterations: 0.005 mm less accurate than 20, a quarter of the refinement's time less).
   refinement_alpha: 80.0

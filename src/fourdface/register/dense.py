@@ -115,6 +115,9 @@ class DenseParams:
     flow
         ``"none"`` (the prior alone) or a DIS preset: ``"ultrafast"``, ``"fast"``,
         ``"medium"``.
+    patch_stride
+        DIS's patch stride, texels (the presets' 3: ``medium``; 4: 18 % fewer DIS
+        instructions, as accurate, ``benchmarks/README.md``).
     refinement_alpha, refinement_iterations
         Smoothness weight and iterations of DIS's variational refinement (OpenCV's
         defaults, 20 and 5, follow texture edges too closely here: measured in
@@ -129,6 +132,7 @@ class DenseParams:
     icp_tolerance: float = 0.05
     icp_points: int = 600
     flow: str = "medium"
+    patch_stride: int = 4
     refinement_alpha: float = 80.0
     refinement_iterations: int = 15
 
@@ -139,6 +143,7 @@ class DenseParams:
             stride=int(section["stride"]),
             region_iod=float(section["region_iod"]),
             flow=str(section["flow"]),
+            patch_stride=int(section["patch_stride"]),
             refinement_alpha=float(section["refinement_alpha"]),
             refinement_iterations=int(section["refinement_iterations"]),
         )
@@ -146,6 +151,7 @@ class DenseParams:
     def optical_flow(self) -> cv2.DISOpticalFlow:
         """The configured DIS optical flow."""
         dis = cv2.DISOpticalFlow_create(FLOW_PRESETS[self.flow])
+        dis.setPatchStride(self.patch_stride)
         dis.setVariationalRefinementAlpha(self.refinement_alpha)
         dis.setVariationalRefinementIterations(self.refinement_iterations)
         return dis
@@ -155,6 +161,8 @@ class DenseParams:
             raise ValueError(f"flow: 'none' or one of {sorted(FLOW_PRESETS)}, not {self.flow!r}")
         if self.stride < 1:
             raise ValueError(f"stride must be >= 1, got {self.stride}")
+        if self.patch_stride < 1:
+            raise ValueError(f"patch_stride must be >= 1, got {self.patch_stride}")
 
 
 @dataclass

@@ -171,11 +171,12 @@ properties:
   dense:
     type: object
     additionalProperties: false
-    required: [stride, region_iod, flow, refinement_alpha, refinement_iterations]
+    required: [stride, region_iod, flow, patch_stride, refinement_alpha, refinement_iterations]
     properties:
       stride: {$ref: "#/$defs/positive_int"}
       region_iod: {type: number, exclusiveMinimum: 0}
       flow: {enum: [none, ultrafast, fast, medium]}
+      patch_stride: {$ref: "#/$defs/positive_int"}
       refinement_alpha: {type: number, minimum: 0}
       refinement_iterations: {type: integer, minimum: 0}
   aam:
