@@ -78,6 +78,8 @@ JAW_ICP_WEIGHT = 0.8
 """Vertices whose jaw weight exceeds this align the jaw's rigid motion."""
 JAW_ANGLES = np.arange(-6.0, 30.5, 1.0)
 """Jaw opening angles searched, degrees (positive opens the mouth)."""
+JAW_COARSE = 3
+"""Every this many of :data:`JAW_ANGLES` are scored first (``DenseReference._jaw_motion``)."""
 HINGE_BACK_IOD, HINGE_UP_IOD = 0.9, 0.35
 """The jaw's hinge behind and above the mouth's centre, in IODs: the condyles lie about
 8-10 cm behind the incisors and 3-4 cm above the bite, against an IOD of 9-10 cm."""
@@ -104,26 +106,35 @@ class DenseParams:
     region_iod
         The face region: surface within this share of the inter-ocular distance of a
         landmark (it must cover the registration mask, whose margin is 0.35 IOD).
-    icp_iterations
-        Most rigid ICP iterations; they stop once a step moves the region by < 1 µm.
+    icp_iterations, icp_tolerance
+        Most rigid ICP iterations; they stop once a step moves no point of the region by
+        ``icp_tolerance`` mm or more (50 µm: as accurate as 1 µm, about 7 iterations
+        instead of 12, ``benchmarks/README.md``).
     icp_points
         Most vertices of the face region used by ICP (evenly subsampled).
     flow
         ``"none"`` (the prior alone) or a DIS preset: ``"ultrafast"``, ``"fast"``,
         ``"medium"``.
+    patch_stride
+        DIS's patch stride, texels (the presets' 3: ``medium``; 4: 18 % fewer DIS
+        instructions, as accurate, ``benchmarks/README.md``).
     refinement_alpha, refinement_iterations
         Smoothness weight and iterations of DIS's variational refinement (OpenCV's
         defaults, 20 and 5, follow texture edges too closely here: measured in
         ``benchmarks/dense_correspondence.py``).
+
+    The defaults of the fields :meth:`from_config` reads are those of ``config/config.yaml``.
     """
 
-    stride: int = 4
+    stride: int = 5
     region_iod: float = 0.6
     icp_iterations: int = 20
+    icp_tolerance: float = 0.05
     icp_points: int = 600
     flow: str = "medium"
+    patch_stride: int = 4
     refinement_alpha: float = 80.0
-    refinement_iterations: int = 20
+    refinement_iterations: int = 15
 
     @classmethod
     def from_config(cls, section: Mapping[str, Any]) -> DenseParams:
@@ -132,6 +143,7 @@ class DenseParams:
             stride=int(section["stride"]),
             region_iod=float(section["region_iod"]),
             flow=str(section["flow"]),
+            patch_stride=int(section["patch_stride"]),
             refinement_alpha=float(section["refinement_alpha"]),
             refinement_iterations=int(section["refinement_iterations"]),
         )
@@ -139,6 +151,7 @@ class DenseParams:
     def optical_flow(self) -> cv2.DISOpticalFlow:
         """The configured DIS optical flow."""
         dis = cv2.DISOpticalFlow_create(FLOW_PRESETS[self.flow])
+        dis.setPatchStride(self.patch_stride)
         dis.setVariationalRefinementAlpha(self.refinement_alpha)
         dis.setVariationalRefinementIterations(self.refinement_iterations)
         return dis
@@ -148,6 +161,8 @@ class DenseParams:
             raise ValueError(f"flow: 'none' or one of {sorted(FLOW_PRESETS)}, not {self.flow!r}")
         if self.stride < 1:
             raise ValueError(f"stride must be >= 1, got {self.stride}")
+        if self.patch_stride < 1:
+            raise ValueError(f"patch_stride must be >= 1, got {self.patch_stride}")
 
 
 @dataclass
@@ -198,12 +213,21 @@ class DenseFrame:
         """Closest surface points of ``points (n, 3)`` and their distances (mm)."""
         return closest_surface_points(points, self.vertices, self.faces, self.tree)
 
-    def distance(self, points: npt.ArrayLike) -> FloatArray:
-        """``(n,)`` distances of ``points (n, 3)`` to the surface, mm: :meth:`closest`'s,
-        without the barycentric coordinates of the closest points."""
+    def nearest(self, points: npt.ArrayLike) -> tuple[IntArray, FloatArray, FloatArray]:
+        """:meth:`closest` without the barycentric coordinates: for ``points (n, 3)`` the
+        ``(n,)`` face, ``(n, 3)`` position (mm) and ``(n,)`` distance (mm) of the closest
+        surface point."""
         p = np.ascontiguousarray(np.atleast_2d(points), dtype=np.float64)
-        squared, _, _ = self.tree.squared_distance(self.vertices, self.faces, p)
-        return np.sqrt(np.asarray(squared, dtype=np.float64))
+        squared, face, xyz = self.tree.squared_distance(self.vertices, self.faces, p)
+        return (
+            np.asarray(face, dtype=np.int64),
+            np.asarray(xyz, dtype=np.float64),
+            np.sqrt(np.asarray(squared, dtype=np.float64)),
+        )
+
+    def distance(self, points: npt.ArrayLike) -> FloatArray:
+        """``(n,)`` distances of ``points (n, 3)`` to the surface, mm (:meth:`nearest`'s)."""
+        return self.nearest(points)[2]
 
 
 def dense_frame(path: str | Path) -> DenseFrame:
@@ -292,6 +316,7 @@ def rigid_icp(
     target: DenseFrame,
     iterations: int,
     start: tuple[FloatArray, FloatArray] | None = None,
+    tolerance: float = 1e-3,
 ) -> tuple[FloatArray, FloatArray, float]:
     """Rigid motion ``(R, T)`` carrying ``source (n, 3)`` onto ``target``'s surface.
 
@@ -301,7 +326,8 @@ def rigid_icp(
     the squared distances along the faces' normals (Chen and Medioni's error, which
     converges in a few iterations where point-to-point ICP needs tens).
 
-    ``start`` is the motion to start from (default: the identity).
+    ``start`` is the motion to start from (default: the identity). The iterations stop
+    once a step moves no point by more than ``tolerance`` mm (along any axis).
 
     Returns
     -------
@@ -312,18 +338,19 @@ def rigid_icp(
     median = np.inf
     for _ in range(iterations):
         moved = source @ rotation.T + translation
-        points, distance = target.closest(moved)
+        face, closest, distance = target.nearest(moved)
         median = float(np.median(distance))
         keep = distance <= max(2.5 * median, 1e-6)
         x = moved[keep]
-        n = target.face_normals[points.face[keep]]
-        r = np.einsum("ij,ij->i", x - points.xyz(target.vertices, target.faces)[keep], n)
+        n = target.face_normals[face[keep]]
+        r = np.einsum("ij,ij->i", x - closest[keep], n)
         jacobian = np.hstack([np.cross(x, n), n])  # d r / d (omega, t)
         step, *_ = np.linalg.lstsq(jacobian, -r, rcond=None)
         omega, shift = step[:3], step[3:]
         turn = _rotation(omega)
         rotation, translation = turn @ rotation, translation @ turn.T + shift
-        if np.abs(np.cross(omega, source @ rotation.T)).max(initial=0) + np.abs(shift).max() < 1e-3:
+        moved_by = np.abs(np.cross(omega, source @ rotation.T)).max(initial=0) + np.abs(shift).max()
+        if moved_by < tolerance:
             break
     return rotation, translation, median
 
@@ -422,6 +449,8 @@ class DenseReference:
         self.texel_face = fill_nearest(texel_face, self.valid)
         """``(S, S)`` the face under each texel (a hole's texel: the nearest face's)."""
         self.image = _filled_u8(frame.gray, self.valid)
+        self._pixel = uv_to_pixel(frame.uv, s)
+        self._dis = params.optical_flow() if params.flow != "none" else None
 
     def _jaw_motion(
         self, target: DenseFrame, rotation: FloatArray, translation: FloatArray
@@ -431,16 +460,27 @@ class DenseReference:
         The opening angle is the one of :data:`JAW_ANGLES` (refined by a parabola through
         the best and its neighbours) whose motion brings the jaw's vertices closest to
         the target's surface (median distance). One degree of freedom, not six: a free
-        rigid fit of the small, round chin slides off along it.
+        rigid fit of the small, round chin slides off along it. The angles are scored
+        coarse to fine: every :data:`JAW_COARSE`-th, then those within ``JAW_COARSE - 1``
+        of the best of them (the same angle as scoring all where the score has one
+        minimum).
         """
         hinge_moved = self.hinge @ rotation.T + translation
         axis = rotation @ self.hinge_axis
         base = self.icp_jaw @ rotation.T + translation - hinge_moved
         angles = np.radians(JAW_ANGLES)
-        turns = np.stack([_rotation(a * axis) for a in angles])
-        moved = np.einsum("aij,nj->ani", turns, base) + hinge_moved
-        distance = target.distance(moved.reshape(-1, 3))
-        score = np.median(distance.reshape(len(angles), -1), axis=1)
+        score = np.full(len(angles), np.inf)
+
+        def scored(which: IntArray) -> None:
+            turns = np.stack([_rotation(a * axis) for a in angles[which]])
+            moved = np.einsum("aij,nj->ani", turns, base) + hinge_moved
+            distance = target.distance(moved.reshape(-1, 3)).reshape(len(which), -1)
+            score[which] = np.median(distance, axis=1)
+
+        scored(np.arange(0, len(angles), JAW_COARSE))
+        coarse = int(np.argmin(score))
+        near = np.arange(max(coarse - JAW_COARSE + 1, 0), min(coarse + JAW_COARSE, len(angles)))
+        scored(near[~np.isfinite(score[near])])
         best = int(np.argmin(score))
         angle = angles[best]
         if 0 < best < len(angles) - 1:
@@ -474,7 +514,7 @@ class DenseReference:
         col = np.clip(np.rint(p[:, 0]).astype(np.int64), 0, s - 1)
         row = np.clip(np.rint(p[:, 1]).astype(np.int64), 0, s - 1)
         face = self.texel_face[row, col]
-        corners = uv_to_pixel(self.frame.uv, s)[self.frame.faces[face]]  # (n, 3, 2)
+        corners = self._pixel[self.frame.faces[face]]  # (n, 3, 2)
         lifted = np.concatenate([corners, np.zeros((*corners.shape[:2], 1))], axis=2)
         bary = np.clip(barycentric(np.c_[p, np.zeros(len(p))], lifted), 0.0, 1.0)
         return SurfacePoints(face, bary / bary.sum(axis=1, keepdims=True))
@@ -486,7 +526,9 @@ class DenseReference:
                 f"the frame's UTM has side {target.size}, the annotated frame's {self.frame.size}"
             )
         params = self.params
-        *head, residual = rigid_icp(self.icp_head, target, params.icp_iterations)
+        *head, residual = rigid_icp(
+            self.icp_head, target, params.icp_iterations, tolerance=params.icp_tolerance
+        )
         jaw = tuple(head)
         if len(self.icp_jaw) >= MIN_JAW_POINTS:
             jaw = self._jaw_motion(target, *head)
@@ -529,7 +571,7 @@ class DenseReference:
         # annotated one, so the flow there is zero, not the streaks of a fill
         reference = self.image[pixels]
         image = np.where(use, np.clip(np.rint(pulled), 0, 255), reference).astype(np.uint8)
-        flow[pixels] = self.params.optical_flow().calc(np.ascontiguousarray(reference), image, None)
+        flow[pixels] = self._dis.calc(np.ascontiguousarray(reference), image, None)
         return flow
 
 
