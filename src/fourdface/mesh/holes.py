@@ -34,7 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fourdface.mesh.geometry import vertex_components
-from fourdface.mesh.intersect import FaceIndex, new_faces_intersect
+from fourdface.mesh.intersect import FaceIndex, fills_intersect
 from fourdface.mesh.structures import KeptDuplicateStructures
 from fourdface.mesh.topology import ZERO_AREA_RTOL
 
@@ -155,20 +155,24 @@ def fill_hole(
     forbidden = _existing_diagonals(loop, edge_keys, len(positions))
     order = (method, *(m for m in HOLE_FILLING if m != method))
     for name in order:
-        candidates = (
-            _anchor_fills(loop, positions, forbidden)
-            if name == "anchor"
-            else [min_area_fill(loop, positions, forbidden)]
-        )
-        for new_faces in candidates:
-            if new_faces is None:
+        if name == "anchor":
+            candidates = _anchor_fills(loop, positions, forbidden)
+        else:
+            fill = min_area_fill(loop, positions, forbidden)
+            candidates = [] if fill is None else [fill]
+        if not reject_self_intersecting:
+            if candidates:
+                return candidates[0], name
+            continue
+        # the first candidate alone (it usually passes), then all the others in one test
+        for group in (candidates[:1], candidates[1:]):
+            if not group:
                 continue
-            if reject_self_intersecting:
-                if index is None:
-                    index = FaceIndex(positions, faces)
-                if new_faces_intersect(positions, faces, new_faces, index):
-                    continue
-            return new_faces, name
+            if index is None:
+                index = FaceIndex(positions, faces)
+            crosses = fills_intersect(positions, faces, np.stack(group), index)
+            if not crosses.all():
+                return group[int(np.argmin(crosses))], name
     return None, "none"
 
 

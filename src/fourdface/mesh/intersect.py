@@ -8,6 +8,8 @@ test costs time in the fill's neighbourhood, not in the size of the mesh.
 
 from __future__ import annotations
 
+from itertools import chain
+
 import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
@@ -20,11 +22,10 @@ largest this many times its smallest (the first class: up to this many times the
 face's): a query reaches as far as the largest face of each class, so one long face
 widens the queries of its own class only."""
 SCAN_TESTS = 16
-"""Tests per repair round that may scan the vertex array before the trees are built."""
+"""Fills tested per repair round that may scan the vertex array before the trees are
+built."""
 SCAN_PAIRS = 200_000
 """A scanning test whose new faces times nearby faces exceed this builds the trees."""
-CHUNK_FACES = 16
-"""New faces tested together; the test stops at the first chunk that crosses the mesh."""
 _SLACK = 1e-9
 """Relative widening of tree queries against rounding; candidates are filtered exactly."""
 
@@ -91,12 +92,12 @@ def _cross3(
 
 
 class FaceIndex:
-    """The faces of a mesh, indexed by position for :func:`new_faces_intersect`.
+    """The faces of a mesh, indexed by position for :func:`fills_intersect`.
 
     Each face's axis-aligned bounding box is stored, and the boxes' centres go in k-d
     trees (maximum norm), one per class of box size (:data:`SIZE_CLASS_RATIO`). Make one
-    per repair round. The trees are built at the first test that needs them: the first
-    :data:`SCAN_TESTS` tests of a round whose enlarged box holds few faces scan the
+    per repair round. The trees are built at the first test that needs them: the tests of
+    the first :data:`SCAN_TESTS` fills of a round whose enlarged boxes hold few faces scan the
     vertex array instead (a millisecond on a thesis frame, less than building the
     trees), so rounds with a few small holes cost what they did; every later test, and
     every test near many faces, costs time in the fill's neighbourhood only.
@@ -108,7 +109,7 @@ class FaceIndex:
     faces
         ``(f, 3)`` the mesh's faces.
     scan_tests
-        Tests that may scan the vertex array before the trees are built.
+        Fills tested that may scan the vertex array before the trees are built.
 
     Attributes
     ----------
@@ -117,7 +118,7 @@ class FaceIndex:
         queries returned, or those of the scan: the work of the tests, which depends on
         the fills' neighbourhoods only.
     tests
-        Number of tests run with this index.
+        Number of fills tested with this index.
     """
 
     def __init__(
@@ -185,10 +186,12 @@ class FaceIndex:
         for members, reach, tree in self.classes if q else ():
             radius = (half + reach) * (1.0 + _SLACK) + slack
             hits = tree.query_ball_point(centre, radius, p=np.inf)
-            counts = np.fromiter((len(h) for h in hits), dtype=np.int64, count=q)
-            if counts.sum():
+            counts = np.fromiter(map(len, hits), dtype=np.int64, count=q)
+            total = int(counts.sum())
+            if total:
                 queries.append(np.repeat(np.arange(q), counts))
-                found.append(members[np.concatenate([h for h in hits if h]).astype(np.int64)])
+                flat = np.fromiter(chain.from_iterable(hits), dtype=np.int64, count=total)
+                found.append(members[flat])
         query, face = np.concatenate(queries), np.concatenate(found)
         self.candidates += len(face)
         overlap = np.all((low[query] <= self.high[face]) & (self.low[face] <= high[query]), axis=1)
@@ -201,12 +204,8 @@ def new_faces_intersect(
     new_faces: npt.NDArray[np.int64],
     index: FaceIndex | None = None,
 ) -> bool:
-    """Whether new faces cross the mesh near them or each other.
-
-    Only faces with a vertex in the new faces' bounding box, enlarged on every side by
-    their longest side, are tested (a face reaching into the box from farther away would
-    need a longer side), only pairs whose bounding boxes overlap can cross, and pairs
-    sharing a vertex are skipped (they meet there by construction).
+    """Whether new faces cross the mesh near them or each other (:func:`fills_intersect`
+    of one fill).
 
     Parameters
     ----------
@@ -220,24 +219,70 @@ def new_faces_intersect(
         A :class:`FaceIndex` of ``positions`` and ``faces`` (built here when None; pass
         one to test several fills of one round).
     """
+    return bool(fills_intersect(positions, faces, new_faces[None], index)[0])
+
+
+def fills_intersect(
+    positions: npt.NDArray[np.float64],
+    faces: npt.NDArray[np.int64],
+    fills: npt.NDArray[np.int64],
+    index: FaceIndex | None = None,
+) -> npt.NDArray[np.bool_]:
+    """Whether each of several fills crosses the mesh near it or itself, in one test.
+
+    For each fill, only faces with a vertex in the fill's bounding box, enlarged on every
+    side by the fill's longest side, are tested (a face reaching into the box from
+    farther away would need a longer side), only pairs whose bounding boxes overlap can
+    cross, and pairs sharing a vertex are skipped (they meet there by construction). The
+    fills are tested independently (each against the mesh, not against the others), all
+    in the same vectorised calls: the candidate fills of one hole cost one test.
+
+    Parameters
+    ----------
+    positions
+        ``(k, 3)`` vertex positions.
+    faces
+        ``(f, 3)`` the mesh's faces.
+    fills
+        ``(c, q, 3)`` the faces of ``c`` fills of ``q`` faces each.
+    index
+        A :class:`FaceIndex` of ``positions`` and ``faces`` (built here when None; pass
+        one to test several fills of one round).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(c,) bool``: fill ``i`` crosses the mesh or itself.
+    """
     if index is None:
         index = FaceIndex(positions, faces)
-    index.tests += 1
+    c, q = fills.shape[:2]
+    index.tests += c
+    new_faces = fills.reshape(-1, 3)
+    owner = np.repeat(np.arange(c), q)
     corners = positions[new_faces]
-    pad = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).max()
-    lo, hi = corners.min(axis=(0, 1)) - pad, corners.max(axis=(0, 1)) + pad
+    side = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).reshape(c, -1)
+    pad = side.max(axis=1)[:, None]
     low, high = corners.min(axis=1), corners.max(axis=1)
-    # the fill against the mesh: faces with a vertex in the enlarged box, boxes overlapping
+    lo = low.reshape(c, q, 3).min(axis=1) - pad
+    hi = high.reshape(c, q, 3).max(axis=1) + pad
+    hit = np.zeros(c, dtype=bool)
+    # each fill against itself
+    box_low, box_high = low.reshape(c, q, 3), high.reshape(c, q, 3)
+    overlap = np.all(
+        (box_low[:, :, None] <= box_high[:, None]) & (box_low[:, None] <= box_high[:, :, None]),
+        axis=3,
+    )
+    f, a, b = np.nonzero(overlap)
+    a, b = f * q + a, f * q + b
+    hit[owner[a[_cross(positions, new_faces, a, new_faces[b])]]] = True
+    # each fill against the mesh: faces with a vertex in its enlarged box, boxes overlapping
     scanned = None
     if index.classes is None and index.tests <= index.scan_tests:
-        inside = np.all((positions >= lo) & (positions <= hi), axis=1)
+        inside = np.all((positions >= lo.min(axis=0)) & (positions <= hi.max(axis=0)), axis=1)
         scanned = np.flatnonzero(inside[faces].any(axis=1))
         if len(scanned) * len(new_faces) > SCAN_PAIRS:
             scanned = None  # many faces near: the trees pay for themselves
-    # the fill against itself
-    a, b = np.nonzero(np.all((low[:, None] <= high[None]) & (low[None] <= high[:, None]), axis=2))
-    if _cross(positions, new_faces, a, new_faces[b]):
-        return True
     if scanned is not None:
         index.candidates += len(scanned) * len(new_faces)
         near_low, near_high = corners_box(positions, faces[scanned])
@@ -245,16 +290,15 @@ def new_faces_intersect(
             (low[:, None] <= near_high[None]) & (near_low[None] <= high[:, None]), axis=2
         )
         i, j = np.nonzero(overlap)
-        return _cross(positions, new_faces, i, faces[scanned[j]])
-    # a chunk of new faces at a time: a large fill that crosses the mesh stops early
-    for first in range(0, len(new_faces), CHUNK_FACES):
-        chunk = slice(first, first + CHUNK_FACES)
-        i, j = index.near(low[chunk], high[chunk])
-        inside = np.all((positions[faces[j]] >= lo) & (positions[faces[j]] <= hi), axis=2)
-        keep = inside.any(axis=1)
-        if _cross(positions, new_faces, first + i[keep], faces[j[keep]]):
-            return True
-    return False
+        j = scanned[j]
+    else:
+        i, j = index.near(low, high)
+    near = positions[faces[j]]
+    box = owner[i]
+    keep = np.all((near >= lo[box][:, None]) & (near <= hi[box][:, None]), axis=2).any(axis=1)
+    i, j = i[keep], j[keep]
+    hit[owner[i[_cross(positions, new_faces, i, faces[j])]]] = True
+    return hit
 
 
 def _cross(
@@ -262,12 +306,15 @@ def _cross(
     new_faces: npt.NDArray[np.int64],
     i: npt.NDArray[np.int64],
     others: npt.NDArray[np.int64],
-) -> bool:
-    """Whether new face ``i[p]`` crosses face ``others[p]`` for some pair not sharing a
-    vertex."""
-    shares = (new_faces[i][:, :, None] == others[:, None, :]).any(axis=(1, 2))
-    i, others = i[~shares], others[~shares]
-    return bool(triangle_pairs_intersect(positions[new_faces[i]], positions[others]).any())
+) -> npt.NDArray[np.bool_]:
+    """``(p,) bool``: new face ``i[p]`` crosses face ``others[p]`` (``(p, 3)``) and
+    shares no vertex with it."""
+    crosses = ~(new_faces[i][:, :, None] == others[:, None, :]).any(axis=(1, 2))
+    tested = np.flatnonzero(crosses)
+    crosses[tested] = triangle_pairs_intersect(
+        positions[new_faces[i[tested]]], positions[others[tested]]
+    )
+    return crosses
 
 
 def corners_box(
