@@ -264,16 +264,14 @@ def _anchor_fills(
     centroid = positions[loop].mean(axis=0)
     order = np.argsort(np.linalg.norm(positions[loop] - centroid, axis=1), kind="stable")
     k = len(loop)
-    fills = []
-    for anchor in order.tolist():
-        others = (anchor + np.arange(2, k - 1)) % k
-        if forbidden[anchor, others].any():
-            continue
-        new_faces = anchor_vertex_fill(loop, anchor)
-        if not _has_zero_area(positions, new_faces):
-            fills.append(new_faces)
-            if len(fills) == MAX_ANCHOR_TRIES:
-                break
+    others = (order[:, None] + np.arange(2, k - 1)) % k
+    order = order[~forbidden[order[:, None], others].any(axis=1)]
+    fills: list[npt.NDArray[np.int64]] = []
+    for first in range(0, len(order), MAX_ANCHOR_TRIES):  # usually the first chunk has all
+        fans = np.stack([anchor_vertex_fill(loop, a) for a in order[first:][:MAX_ANCHOR_TRIES]])
+        fills += list(fans[~_zero_area(positions, fans)])
+        if len(fills) >= MAX_ANCHOR_TRIES:
+            return fills[:MAX_ANCHOR_TRIES]
     return fills
 
 
@@ -302,12 +300,17 @@ def _triangle_areas(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     return np.where(doubled <= ZERO_AREA_RTOL * longest, np.inf, 0.5 * doubled)
 
 
-def _has_zero_area(positions: npt.NDArray[np.float64], faces: npt.NDArray[np.int64]) -> bool:
-    """Whether any face ``(q, 3)`` has zero area (:data:`ZERO_AREA_RTOL`)."""
-    c = positions[faces]
-    doubled = np.linalg.norm(np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]), axis=1)
-    longest = np.max(np.sum((c - np.roll(c, 1, axis=1)) ** 2, axis=2), axis=1)
-    return bool(np.any(doubled <= ZERO_AREA_RTOL * longest))
+def _zero_area(
+    positions: npt.NDArray[np.float64], fills: npt.NDArray[np.int64]
+) -> npt.NDArray[np.bool_]:
+    """``(c,) bool``: fill ``i`` of ``fills (c, q, 3)`` has a zero-area face
+    (:data:`ZERO_AREA_RTOL`)."""
+    c = positions[fills]
+    doubled = np.linalg.norm(
+        np.cross(c[..., 1, :] - c[..., 0, :], c[..., 2, :] - c[..., 0, :]), axis=-1
+    )
+    longest = np.max(np.sum((c - np.roll(c, 1, axis=-2)) ** 2, axis=-1), axis=-1)
+    return np.any(doubled <= ZERO_AREA_RTOL * longest, axis=-1)
 
 
 # --- 4.4.6: the uv of new faces ---------------------------------------------------------
