@@ -34,7 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fourdface.mesh.geometry import vertex_components
-from fourdface.mesh.intersect import FaceIndex, new_faces_intersect
+from fourdface.mesh.intersect import FaceIndex, fills_intersect
 from fourdface.mesh.structures import KeptDuplicateStructures
 from fourdface.mesh.topology import ZERO_AREA_RTOL
 
@@ -155,20 +155,24 @@ def fill_hole(
     forbidden = _existing_diagonals(loop, edge_keys, len(positions))
     order = (method, *(m for m in HOLE_FILLING if m != method))
     for name in order:
-        candidates = (
-            _anchor_fills(loop, positions, forbidden)
-            if name == "anchor"
-            else [min_area_fill(loop, positions, forbidden)]
-        )
-        for new_faces in candidates:
-            if new_faces is None:
+        if name == "anchor":
+            candidates = _anchor_fills(loop, positions, forbidden)
+        else:
+            fill = min_area_fill(loop, positions, forbidden)
+            candidates = [] if fill is None else [fill]
+        if not reject_self_intersecting:
+            if candidates:
+                return candidates[0], name
+            continue
+        # the first candidate alone (it usually passes), then all the others in one test
+        for group in (candidates[:1], candidates[1:]):
+            if not group:
                 continue
-            if reject_self_intersecting:
-                if index is None:
-                    index = FaceIndex(positions, faces)
-                if new_faces_intersect(positions, faces, new_faces, index):
-                    continue
-            return new_faces, name
+            if index is None:
+                index = FaceIndex(positions, faces)
+            crosses = fills_intersect(positions, faces, np.stack(group), index)
+            if not crosses.all():
+                return group[int(np.argmin(crosses))], name
     return None, "none"
 
 
@@ -260,16 +264,14 @@ def _anchor_fills(
     centroid = positions[loop].mean(axis=0)
     order = np.argsort(np.linalg.norm(positions[loop] - centroid, axis=1), kind="stable")
     k = len(loop)
-    fills = []
-    for anchor in order.tolist():
-        others = (anchor + np.arange(2, k - 1)) % k
-        if forbidden[anchor, others].any():
-            continue
-        new_faces = anchor_vertex_fill(loop, anchor)
-        if not _has_zero_area(positions, new_faces):
-            fills.append(new_faces)
-            if len(fills) == MAX_ANCHOR_TRIES:
-                break
+    others = (order[:, None] + np.arange(2, k - 1)) % k
+    order = order[~forbidden[order[:, None], others].any(axis=1)]
+    fills: list[npt.NDArray[np.int64]] = []
+    for first in range(0, len(order), MAX_ANCHOR_TRIES):  # usually the first chunk has all
+        fans = np.stack([anchor_vertex_fill(loop, a) for a in order[first:][:MAX_ANCHOR_TRIES]])
+        fills += list(fans[~_zero_area(positions, fans)])
+        if len(fills) >= MAX_ANCHOR_TRIES:
+            return fills[:MAX_ANCHOR_TRIES]
     return fills
 
 
@@ -298,12 +300,17 @@ def _triangle_areas(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
     return np.where(doubled <= ZERO_AREA_RTOL * longest, np.inf, 0.5 * doubled)
 
 
-def _has_zero_area(positions: npt.NDArray[np.float64], faces: npt.NDArray[np.int64]) -> bool:
-    """Whether any face ``(q, 3)`` has zero area (:data:`ZERO_AREA_RTOL`)."""
-    c = positions[faces]
-    doubled = np.linalg.norm(np.cross(c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]), axis=1)
-    longest = np.max(np.sum((c - np.roll(c, 1, axis=1)) ** 2, axis=2), axis=1)
-    return bool(np.any(doubled <= ZERO_AREA_RTOL * longest))
+def _zero_area(
+    positions: npt.NDArray[np.float64], fills: npt.NDArray[np.int64]
+) -> npt.NDArray[np.bool_]:
+    """``(c,) bool``: fill ``i`` of ``fills (c, q, 3)`` has a zero-area face
+    (:data:`ZERO_AREA_RTOL`)."""
+    c = positions[fills]
+    doubled = np.linalg.norm(
+        np.cross(c[..., 1, :] - c[..., 0, :], c[..., 2, :] - c[..., 0, :]), axis=-1
+    )
+    longest = np.max(np.sum((c - np.roll(c, 1, axis=-2)) ** 2, axis=-1), axis=-1)
+    return np.any(doubled <= ZERO_AREA_RTOL * longest, axis=-1)
 
 
 # --- 4.4.6: the uv of new faces ---------------------------------------------------------
