@@ -15,7 +15,7 @@ from fourdface.mesh.holes import (
     trace_loop,
     uv_perimeter,
 )
-from fourdface.mesh.intersect import new_faces_intersect, triangle_pairs_intersect
+from fourdface.mesh.intersect import fills_intersect, triangle_pairs_intersect
 from fourdface.mesh.structures import KeptDuplicateStructures
 
 
@@ -51,8 +51,8 @@ def test_crossing_triangles_are_found_and_touching_ones_are_not() -> None:
     assert triangle_pairs_intersect(a, crossing).tolist() == [True]
     assert triangle_pairs_intersect(a, above).tolist() == [False]
     positions = np.concatenate([a[0], crossing[0]])
-    assert new_faces_intersect(positions, np.array([[0, 1, 2]]), np.array([[3, 4, 5]]))
-    assert not new_faces_intersect(positions, np.array([[0, 1, 2]]), np.array([[2, 1, 5]]))
+    fills = np.array([[[3, 4, 5]], [[2, 1, 5]]])
+    assert fills_intersect(positions, np.array([[0, 1, 2]]), fills).tolist() == [True, False]
 
 
 def test_trace_loop_follows_the_faces_sides() -> None:

@@ -17,7 +17,7 @@ from fourdface.io.obj import CaptureMesh
 from fourdface.mesh import clean_frame, count_topology
 from fourdface.mesh.clean import CleaningError
 from fourdface.mesh.holes import boundary_components, dangling_vertices, fill_hole, trace_loop
-from fourdface.mesh.intersect import FaceIndex, new_faces_intersect, triangle_pairs_intersect
+from fourdface.mesh.intersect import FaceIndex, fills_intersect, triangle_pairs_intersect
 from fourdface.mesh.topology import MeshTopology
 
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
@@ -211,10 +211,16 @@ def test_the_indexed_test_gives_exactly_the_brute_force_answer() -> None:
         if rng.random() < 0.3:  # a few long faces, outside the tree
             positions[[0, 3, 6]] += [20.0, 0, 0]
         expected = brute_force_intersect(positions, faces, new_faces)
+        # two more fills, each of the mesh's faces pivoted about one of its corners, tested
+        # in one call with the first (each against the mesh, not against the others)
+        fills = np.stack([new_faces, faces[[1, 5, 9, 13]], faces[[2, 6, 10, 14]][:, ::-1]])
+        expected_each = [brute_force_intersect(positions, faces, fill) for fill in fills]
         for scan_tests in (0, 1):  # the trees, and the scan of the first tests of a round
             index = FaceIndex(positions, faces, scan_tests=scan_tests)
-            assert new_faces_intersect(positions, faces, new_faces, index) == expected
+            assert bool(fills_intersect(positions, faces, new_faces[None], index)[0]) == expected
             assert index.classes is None or not scan_tests  # the scan builds no trees
+            index = FaceIndex(positions, faces, scan_tests=3 * scan_tests)
+            assert fills_intersect(positions, faces, fills, index).tolist() == expected_each
         answers.append(expected)
     assert 0 < sum(answers) < len(answers)
 

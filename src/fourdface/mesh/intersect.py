@@ -198,30 +198,6 @@ class FaceIndex:
         return query[overlap], face[overlap]
 
 
-def new_faces_intersect(
-    positions: npt.NDArray[np.float64],
-    faces: npt.NDArray[np.int64],
-    new_faces: npt.NDArray[np.int64],
-    index: FaceIndex | None = None,
-) -> bool:
-    """Whether new faces cross the mesh near them or each other (:func:`fills_intersect`
-    of one fill).
-
-    Parameters
-    ----------
-    positions
-        ``(k, 3)`` vertex positions.
-    faces
-        ``(f, 3)`` the mesh's faces.
-    new_faces
-        ``(q, 3)`` the faces of a fill.
-    index
-        A :class:`FaceIndex` of ``positions`` and ``faces`` (built here when None; pass
-        one to test several fills of one round).
-    """
-    return bool(fills_intersect(positions, faces, new_faces[None], index)[0])
-
-
 def fills_intersect(
     positions: npt.NDArray[np.float64],
     faces: npt.NDArray[np.int64],
