@@ -151,6 +151,10 @@ register:
   # Landmarks each frame is registered with: "track" (the tracker's output, 5.5) or, for
   # synthetic data only, "truth" (the true landmarks: registration measured on its own).
   landmarks: track
+  # Frames registered: "smiles" (those of the smile table, the only ones the models and
+  # experiments read, as the thesis registered Table 7.1's smiles; a sequence the table
+  # does not list is registered whole) or "all". Cleaning still sees every frame.
+  frames: smiles
 
 dense:
   # Dense within-sequence correspondence (beyond the thesis; fourdface.register.dense): the
@@ -260,9 +264,10 @@ presets:
       gamma: [0.01, 0.1]
   # What a new user runs: the thesis's sequence counts at reduced mesh resolution and
   # frame rate (10 fps: the shortest FC smile still has 8 frames), end to end in well
-  # under an hour on a laptop. One cleaning job per psych sequence (chunks of 100).
+  # under an hour on a laptop. One cleaning and one registration job per psych sequence
+  # and per conversation side (chunks of 300: each job's start costs 2-5 CPU s).
   default:
-    chunk_frames: 100
+    chunk_frames: 300
     synth:
       fps: 10
       vertices: 3000

@@ -313,6 +313,47 @@ def test_register_chunk_writes_frames_and_records_failures(grid_mask, tmp_path) 
         read_registered_frame(out, 3)
 
 
+def test_register_chunk_registers_only_the_smiles_frames(grid_mask, tmp_path) -> None:
+    from fourdface.config import RegisterSettings
+    from fourdface.experiments.smiles import write_smile_table
+    from fourdface.io.manifest import Sequence
+    from fourdface.register.dense import DenseParams
+    from fourdface.stages.register import register_chunk
+
+    vertices, faces, landmarks, mask = grid_mask
+    uv = np.column_stack([(vertices[:, 0] + 100) / 200, (vertices[:, 1] + 100) / 200])
+    qc = _frame_files(tmp_path, vertices, faces, uv, _uv_texture(), range(6))
+    write_mask(mask, tmp_path / "mask.obj", tmp_path / "mask_landmarks.csv")
+    track = tmp_path / "track.csv"
+    write_landmark_track(track, range(6), np.stack([landmarks] * 6))
+    seq = Sequence("convo", "c_01_C1", "A", 6, "convo/c_01_C1")
+    row = dict(subject="A", duchenne="", role="FC", validated=True)
+    smiles = pd.DataFrame(
+        [
+            {"dataset": "convo", "sequence": "c_01_C1", "smile": 1, "start": 1, "stop": 3, **row},
+            {"dataset": "convo", "sequence": "c_01_C1", "smile": 2, "start": 2, "stop": 4, **row},
+            {"dataset": "convo", "sequence": "c_01_C2", "smile": 1, "start": 0, "stop": 2, **row},
+        ]
+    )
+    table = write_smile_table(tmp_path / "smiles.csv", smiles)
+    args = (tmp_path / "mask.obj", tmp_path / "mask_landmarks.csv", qc, track)
+    settings = dict(register=RegisterSettings(method="tps", texture_size=32), dense=DenseParams())
+
+    def registered(chunk: str, out: str, sequence: Sequence = seq) -> list[int]:
+        register_chunk(*args, sequence, chunk, 3, tmp_path / out, smiles=table, **settings)
+        return [k for k, _, _ in registered_frame_paths([tmp_path / out])]
+
+    # overlapping smiles [1, 3) and [2, 4), in chunks of 3 frames: 1, 2 | 3
+    assert registered("0000", "a") == [1, 2]
+    assert registered("0001", "b") == [3]
+    # a chunk outside every smile: an empty QC table, no frame
+    side_2 = Sequence("convo", "c_01_C2", "A", 6, "convo/c_01_C2")
+    assert registered("0001", "d", side_2) == []
+    # a sequence the table does not list is registered whole
+    other = Sequence("convo", "c_02_C1", "A", 6, "convo/c_02_C1")
+    assert registered("0001", "c", other) == [3, 4, 5]
+
+
 def test_register_chunk_names_a_missing_qc_table(grid_mask, tmp_path) -> None:
     *_, mask = grid_mask
     with pytest.raises(CaptureFormatError, match=r"qc\.csv"):

@@ -78,7 +78,7 @@ def test_real_data_root_is_planned_from_its_manifest(repo, tmp_path) -> None:
     root.mkdir()
     (root / "manifest.yaml").write_text(
         "format: fourdface-manifest/1\nfps: 60\nsubjects: [A, B]\nsequences:\n"
-        "  - {dataset: psych, sequence: A_01, subject: A, n_frames: 130, path: psych/A_01}\n"
+        "  - {dataset: psych, sequence: A_01, subject: A, n_frames: 330, path: psych/A_01}\n"
         "  - {dataset: psych, sequence: B_01, subject: B, n_frames: 70, path: psych/B_01}\n"
     )
     target = "work/default/clean/psych/A_01/qc.csv"
@@ -88,5 +88,5 @@ def test_real_data_root_is_planned_from_its_manifest(repo, tmp_path) -> None:
     (root / "psych" / "A_01").mkdir(parents=True)
     result = dry_run(repo, tmp_path, target, data_root=str(root))
     assert result.returncode == 0, result.stdout + result.stderr
-    # 130 frames in chunks of the default preset's 100 frames
+    # 330 frames in chunks of the default preset's 300 frames
     assert job_counts(result.stdout) == {"clean_chunk": 2, "clean_qc": 1, "total": 3}

@@ -248,7 +248,8 @@ class RegisterSettings:
     ``dense``; ``mask`` ``auto`` or a hand-made mask OBJ; ``mask_subject`` whose annotated
     frame the mask is cut from; ``mask_margin_iod`` its margin (share of the IOD);
     ``texture_size`` the registered texture maps' side (texels); ``landmarks`` ``track``
-    or (synthetic data) ``truth``."""
+    or (synthetic data) ``truth``; ``frames`` ``smiles`` (only the smile table's frames)
+    or ``all``."""
 
     method: str = "dense"
     mask: str = "auto"
@@ -256,6 +257,7 @@ class RegisterSettings:
     mask_margin_iod: float = 0.35
     texture_size: int = 512
     landmarks: str = "track"
+    frames: str = "smiles"
 
     @classmethod
     def from_mapping(cls, section: Mapping[str, Any]) -> RegisterSettings:
@@ -267,6 +269,7 @@ class RegisterSettings:
             mask_margin_iod=float(section["mask_margin_iod"]),
             texture_size=int(section["texture_size"]),
             landmarks=str(section["landmarks"]),
+            frames=str(section["frames"]),
         )
 
 

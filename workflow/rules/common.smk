@@ -251,6 +251,13 @@ def register_landmarks(wildcards):
     return landmarks_file(wildcards.dataset, wildcards.sequence)
 
 
+def registered_smiles(wildcards):
+    """The smile table whose frames are registered (`register.frames: smiles`), else none."""
+    if SETTINGS.register.frames == "smiles":
+        return smiles_table(wildcards.dataset)
+    return []
+
+
 def registration_eval_inputs(wildcards):
     """Registered chunks, cleaning QC, raw frames and truth of every sequence of a dataset."""
     sequences = MANIFEST.select(wildcards.dataset)

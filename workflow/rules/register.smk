@@ -35,6 +35,7 @@ rule register_chunk:
         tracks=register_landmarks,
         mask=rules.registration_mask.output.mask,
         mask_landmarks=rules.registration_mask.output.landmarks,
+        smiles=registered_smiles,
     output:
         directory(work(layout.REGISTER_CHUNK)),
     log:

@@ -18,4 +18,5 @@ register_chunk(
     snakemake.output[0],
     register=RegisterSettings.from_mapping(p.register),
     dense=DenseParams.from_config(p.dense),
+    smiles=i.get("smiles") or None,
 )

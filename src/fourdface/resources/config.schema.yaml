@@ -153,7 +153,7 @@ properties:
   register:
     type: object
     additionalProperties: false
-    required: [method, mask, mask_subject, mask_margin_iod, texture_size, landmarks]
+    required: [method, mask, mask_subject, mask_margin_iod, texture_size, landmarks, frames]
     properties:
       method:
         enum: [tps, dense]
@@ -168,6 +168,9 @@ properties:
       landmarks:
         enum: [track, truth]
         description: Tracked landmarks, or the synthetic truth (synthetic data only).
+      frames:
+        enum: [smiles, all]
+        description: Register only the smile table's frames (what the models read), or all.
   dense:
     type: object
     additionalProperties: false

@@ -43,6 +43,7 @@ import pandas as pd
 from fourdface import layout
 from fourdface.config import RegisterSettings
 from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.experiments.smiles import read_smile_table
 from fourdface.io.landmarks import (
     check_landmark_array,
     read_landmark_track,
@@ -356,14 +357,33 @@ def register_chunk(
     *,
     register: RegisterSettings,
     dense: DenseParams,
+    smiles: str | Path | None = None,
 ) -> pd.DataFrame:
     """Rule ``register_chunk``: chunk ``chunk`` (of ``chunk_frames`` frames) of ``sequence``
-    registered to the mask of :func:`make_registration_mask`; see :func:`register_frames`."""
+    registered to the mask of :func:`make_registration_mask`; see :func:`register_frames`.
+
+    With ``smiles`` (a smile table, ``register.frames: smiles``) only the chunk's frames
+    inside one of the sequence's smiles are registered: the frames the models read. A
+    sequence the table does not list (an unvalidated psych capture) is registered whole,
+    as the figures may draw it.
+    """
+    frames = chunk_frames_range(chunk, chunk_frames, sequence.n_frames)
+    if smiles is not None:
+        table = read_smile_table(smiles)
+        rows = table[
+            (table["dataset"] == sequence.dataset) & (table["sequence"] == sequence.sequence)
+        ]
+        if len(rows):  # a sequence the table does not list is registered whole
+            wanted = {
+                k for a, b in zip(rows["start"], rows["stop"], strict=True) for k in range(a, b)
+            }
+            frames = [k for k in frames if k in wanted]
+            log.info("%d of the chunk's frames lie in the sequence's smiles", len(frames))
     qc = register_frames(
         read_mask(mask_obj, mask_landmarks),
         clean_qc,
         track,
-        chunk_frames_range(chunk, chunk_frames, sequence.n_frames),
+        frames,
         out_dir,
         texture_size=register.texture_size,
         method=register.method,
@@ -434,7 +454,8 @@ def register_frames(
     )
     landmark_of = {int(k): p for k, p in zip(track_frames, track_points, strict=True)}
     register_one = partial(_register_one, mask, sources, landmark_of)
-    if method == "dense":
+    frames = list(frames)
+    if method == "dense" and frames:
         if annotated_frame is None:
             raise ValueError("method 'dense' needs the sequence's annotated frame")
         annotated = _annotated(
