@@ -155,6 +155,11 @@ register:
   # experiments read, as the thesis registered Table 7.1's smiles; a sequence the table
   # does not list is registered whole) or "all". Cleaning still sees every frame.
   frames: smiles
+  # Landmarks each annotated frame is registered with (register.method: dense): "subject"
+  # (beyond the thesis: every annotation of the subject carried by the dense map onto its
+  # first sequence's annotated frame, averaged, and carried back; one annotation's error,
+  # 3.52 / sqrt(2) % IOD in 5.7.1, is the whole sequence's registration offset) or "own".
+  annotation: subject
 
 dense:
   # Dense within-sequence correspondence (beyond the thesis; fourdface.register.dense): the

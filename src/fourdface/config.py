@@ -249,7 +249,8 @@ class RegisterSettings:
     frame the mask is cut from; ``mask_margin_iod`` its margin (share of the IOD);
     ``texture_size`` the registered texture maps' side (texels); ``landmarks`` ``track``
     or (synthetic data) ``truth``; ``frames`` ``smiles`` (only the smile table's frames)
-    or ``all``."""
+    or ``all``; ``annotation`` ``subject`` (each annotated frame's landmarks averaged over
+    its subject's captures through the dense maps) or ``own``."""
 
     method: str = "dense"
     mask: str = "auto"
@@ -258,6 +259,7 @@ class RegisterSettings:
     texture_size: int = 512
     landmarks: str = "track"
     frames: str = "smiles"
+    annotation: str = "subject"
 
     @classmethod
     def from_mapping(cls, section: Mapping[str, Any]) -> RegisterSettings:
@@ -270,6 +272,7 @@ class RegisterSettings:
             texture_size=int(section["texture_size"]),
             landmarks=str(section["landmarks"]),
             frames=str(section["frames"]),
+            annotation=str(section["annotation"]),
         )
 
 

@@ -164,6 +164,15 @@ TRACK_FLOW = _work(
     ("fig5_17_tracked_smile",),
     note="the 2D optical-flow baseline's track (5.5), same columns as the track",
 )
+SUBJECT_ANNOTATIONS = _work(
+    "register/annotations/{subject}",
+    "subject_annotations",
+    ("registration_mask", "register_chunk"),
+    folder=True,
+    note="{dataset}/{sequence}.csv: each capture's annotated frame's landmarks, the mean of "
+    "its subject's annotations carried through the dense maps; qc.csv: per capture, whether "
+    "it took part and how far its landmarks moved",
+)
 MASK = _work(
     "register/mask.obj", "registration_mask", ("register_chunk", "aam", "registration_eval")
 )
@@ -240,6 +249,11 @@ TRUTH_FRAMES_NAME = "frames.csv"
 
 #: Name of the QC table in every chunk folder (clean and register) and sequence clean folder.
 QC_NAME = "qc.csv"
+
+
+def subject_annotation(folder: str | Path, dataset: str, sequence: str) -> Path:
+    """A capture's landmarks in a :data:`SUBJECT_ANNOTATIONS` folder."""
+    return Path(folder) / dataset / f"{sequence}.csv"
 
 
 def qc_file(folder: str | Path) -> Path:

@@ -251,6 +251,44 @@ def register_landmarks(wildcards):
     return landmarks_file(wildcards.dataset, wildcards.sequence)
 
 
+def uses_subject_annotations():
+    """Whether annotated frames are registered with their subject's averaged annotation."""
+    return (
+        SETTINGS.register.method == "dense"
+        and SETTINGS.register.landmarks == "track"
+        and SETTINGS.register.annotation == "subject"
+    )
+
+
+def subject_sequences(subject):
+    """A subject's annotated sequences, the one its annotations are averaged on first: the
+    first psych sequence (the registration mask's, for the mask subject)."""
+    sequences = MANIFEST.select(subject=subject)
+    first = (MANIFEST.select("psych", subject) or sequences)[0]
+    return [first] + [s for s in sequences if s != first]
+
+
+def subject_annotation_inputs(wildcards):
+    """Per sequence of the subject: its cleaning QC table, the chunk of its annotated frame
+    and its annotation."""
+    sequences = subject_sequences(wildcards.subject)
+    return {
+        "qc": [work(layout.CLEAN_QC, **of(s)) for s in sequences],
+        "chunks": [
+            work(layout.CLEAN_CHUNK, **of(s), chunk=f"{s.annotated_frame // CHUNK:04d}")
+            for s in sequences
+        ],
+        "annotations": [annotation_file(s) for s in sequences],
+    }
+
+
+def subject_annotations_of(wildcards):
+    """The averaged annotations of the job's subject (`register.annotation: subject`)."""
+    if not uses_subject_annotations():
+        return []
+    return work(layout.SUBJECT_ANNOTATIONS, subject=sequence_of(wildcards).subject)
+
+
 def registered_smiles(wildcards):
     """The smile table whose frames are registered (`register.frames: smiles`), else none."""
     if SETTINGS.register.frames == "smiles":
@@ -323,6 +361,10 @@ def fig6_5_inputs(wildcards):
 def registration_mask_inputs(wildcards):
     """:func:`mask_inputs`, plus the reference's true landmarks when registering with them."""
     inputs = mask_inputs(wildcards)
+    if uses_subject_annotations():
+        inputs["subject_annotations"] = work(
+            layout.SUBJECT_ANNOTATIONS, subject=mask_sequence().subject
+        )
     if SETTINGS.register.landmarks == "truth":
         seq = mask_sequence()
         inputs["truth"] = landmarks_file(seq.dataset, seq.sequence)

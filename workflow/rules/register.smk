@@ -4,6 +4,28 @@
 # frame by the dense within-sequence map (dense).
 
 
+rule subject_annotations:
+    input:
+        unpack(subject_annotation_inputs),
+    output:
+        directory(work(layout.SUBJECT_ANNOTATIONS)),
+    log:
+        LOGS / "subject_annotations" / "{subject}.log",
+    benchmark:
+        BENCH / "subject_annotations" / "{subject}.tsv"
+    conda:
+        CONDA_ENV
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        sequences=lambda wc: subject_sequences(wc.subject),
+        dense=CFG["dense"],
+    script:
+        "../scripts/subject_annotations.py"
+
+
 rule registration_mask:
     input:
         unpack(registration_mask_inputs),
@@ -24,6 +46,7 @@ rule registration_mask:
         runtime=10,
     params:
         register=CFG["register"],
+        sequence=mask_sequence(),
     script:
         "../scripts/registration_mask.py"
 
@@ -36,6 +59,7 @@ rule register_chunk:
         mask=rules.registration_mask.output.mask,
         mask_landmarks=rules.registration_mask.output.landmarks,
         smiles=registered_smiles,
+        subject_annotations=subject_annotations_of,
     output:
         directory(work(layout.REGISTER_CHUNK)),
     log:

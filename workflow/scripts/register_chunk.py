@@ -19,4 +19,5 @@ register_chunk(
     register=RegisterSettings.from_mapping(p.register),
     dense=DenseParams.from_config(p.dense),
     smiles=i.get("smiles") or None,
+    subject_annotations=i.get("subject_annotations") or None,
 )

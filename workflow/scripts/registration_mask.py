@@ -13,4 +13,6 @@ registration_mask(
     o.landmarks,
     RegisterSettings.from_mapping(snakemake.params.register),
     truth=i.get("truth"),
+    subject_annotations=i.get("subject_annotations"),
+    sequence=snakemake.params.sequence,
 )

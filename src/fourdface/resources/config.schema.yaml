@@ -153,7 +153,8 @@ properties:
   register:
     type: object
     additionalProperties: false
-    required: [method, mask, mask_subject, mask_margin_iod, texture_size, landmarks, frames]
+    required:
+      [method, mask, mask_subject, mask_margin_iod, texture_size, landmarks, frames, annotation]
     properties:
       method:
         enum: [tps, dense]
@@ -171,6 +172,9 @@ properties:
       frames:
         enum: [smiles, all]
         description: Register only the smile table's frames (what the models read), or all.
+      annotation:
+        enum: [subject, own]
+        description: Landmarks of each annotated frame averaged over its subject's captures, or its own.
   dense:
     type: object
     additionalProperties: false

@@ -46,14 +46,17 @@ from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.experiments.smiles import read_smile_table
 from fourdface.io.landmarks import (
     check_landmark_array,
+    inter_ocular_distance,
     read_landmark_track,
     read_landmarks,
+    write_landmark_track,
     write_landmarks,
 )
 from fourdface.io.manifest import Sequence as ManifestSequence
 from fourdface.io.manifest import chunk_frames_range, frame_files
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.io.texture import read_texture, write_texture
+from fourdface.register.consensus import subject_consensus
 from fourdface.register.dense import DenseFrame, DenseParams, DenseReference, dense_frame
 from fourdface.register.evaluate import canonical_of, frame_errors, summarise
 from fourdface.register.frames import (
@@ -243,9 +246,19 @@ def registration_mask(
     register: RegisterSettings,
     *,
     truth: str | Path | None = None,
+    subject_annotations: str | Path | None = None,
+    sequence: ManifestSequence | None = None,
 ) -> RegistrationMask:
     """Rule ``registration_mask``: :func:`make_registration_mask` with the ``register``
-    section's mask, margin and texture size."""
+    section's mask, margin and texture size; with ``subject_annotations`` (the folder of
+    :func:`subject_annotations`, ``register.annotation: subject``) the reference
+    ``sequence``'s landmarks come from there instead of ``annotation``."""
+    if subject_annotations is not None:
+        if sequence is None:
+            raise ValueError("subject_annotations needs the reference sequence")
+        annotation = layout.subject_annotation(
+            subject_annotations, sequence.dataset, sequence.sequence
+        )
     mask = make_registration_mask(
         clean_qc,
         annotation,
@@ -258,6 +271,78 @@ def registration_mask(
     )
     log.info("registration mask: %d vertices, %d faces", len(mask.vertices), len(mask.faces))
     return mask
+
+
+def subject_annotations(
+    clean_qcs: Sequence[str | Path],
+    annotations: Sequence[str | Path],
+    sequences: Sequence[ManifestSequence],
+    out_dir: str | Path,
+    *,
+    dense: DenseParams | None = None,
+) -> pd.DataFrame:
+    """Rule ``subject_annotations``: a subject's annotations averaged through the dense
+    maps between its captures (:func:`fourdface.register.consensus.subject_consensus`),
+    on the first sequence's annotated frame.
+
+    Parameters
+    ----------
+    clean_qcs, annotations
+        Per sequence: its cleaning ``qc.csv`` and its annotation (one annotated frame).
+    sequences
+        The subject's sequences, the reference first.
+    out_dir
+        The folder to write: ``{dataset}/{sequence}.csv`` (the landmarks of each
+        sequence's annotated frame) and ``qc.csv``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``dataset, sequence, frame, used, icp_residual_mm, moved_pct_iod`` per sequence:
+        whether it took part, the larger ICP residual of its maps and how far its
+        landmarks moved from its own annotation (mean, % IOD).
+    """
+    if not len(clean_qcs) == len(annotations) == len(sequences) > 0:
+        raise ValueError("one cleaning QC table and annotation per sequence expected")
+    frames, own = [], []
+    for qc, annotation, seq in zip(clean_qcs, annotations, sequences, strict=True):
+        k, points, _ = read_landmark_track(annotation)
+        if len(k) != 1 or int(k[0]) != seq.annotated_frame:
+            raise CaptureFormatError(
+                annotation, f"must hold the one annotated frame {seq.annotated_frame}"
+            )
+        own.append(check_landmark_array(points[0], f"{annotation}"))
+        sources = layout.cleaned_frame_sources(qc)
+        if seq.annotated_frame not in sources.index:
+            raise CaptureFormatError(qc, f"has no frame {seq.annotated_frame}")
+        frames.append(dense_frame(sources.loc[seq.annotated_frame, "path"]))
+    found = subject_consensus(frames, own, dense)
+    out_dir = Path(out_dir)
+    rows = []
+    for i, seq in enumerate(sequences):
+        path = layout.subject_annotation(out_dir, seq.dataset, seq.sequence)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_landmark_track(path, [seq.annotated_frame], found.landmarks[i][None])
+        moved = np.linalg.norm(found.landmarks[i] - own[i], axis=1).mean()
+        rows.append(
+            {
+                "dataset": seq.dataset,
+                "sequence": seq.sequence,
+                "frame": seq.annotated_frame,
+                "used": bool(found.used[i]),
+                "icp_residual_mm": round(float(found.residual[i]), 4),
+                "moved_pct_iod": round(100 * moved / inter_ocular_distance(own[i]), 3),
+            }
+        )
+    table = pd.DataFrame(rows)
+    table.to_csv(layout.qc_file(out_dir), index=False)
+    log.info(
+        "%d of %d annotations averaged; landmarks moved %.2f %% IOD on average",
+        int(found.used.sum()),
+        len(sequences),
+        table["moved_pct_iod"].mean(),
+    )
+    return table
 
 
 # ------------------------------------------------------- registered chunks
@@ -358,6 +443,7 @@ def register_chunk(
     register: RegisterSettings,
     dense: DenseParams,
     smiles: str | Path | None = None,
+    subject_annotations: str | Path | None = None,
 ) -> pd.DataFrame:
     """Rule ``register_chunk``: chunk ``chunk`` (of ``chunk_frames`` frames) of ``sequence``
     registered to the mask of :func:`make_registration_mask`; see :func:`register_frames`.
@@ -365,8 +451,11 @@ def register_chunk(
     With ``smiles`` (a smile table, ``register.frames: smiles``) only the chunk's frames
     inside one of the sequence's smiles are registered: the frames the models read. A
     sequence the table does not list (an unvalidated psych capture) is registered whole,
-    as the figures may draw it.
+    as the figures may draw it. With ``subject_annotations`` (:func:`subject_annotations`'
+    folder) the sequence's annotated frame takes its landmarks from there, not ``track``.
     """
+    if subject_annotations is not None:
+        track = layout.subject_annotation(subject_annotations, sequence.dataset, sequence.sequence)
     frames = chunk_frames_range(chunk, chunk_frames, sequence.n_frames)
     if smiles is not None:
         table = read_smile_table(smiles)

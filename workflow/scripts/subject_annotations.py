@@ -1,0 +1,15 @@
+"""Rule subject_annotations: a subject's annotations averaged through the dense maps."""
+
+from fourdface.register.dense import DenseParams
+from fourdface.stages.register import subject_annotations
+from fourdface.workflow import log_to_rule_log
+
+log_to_rule_log(snakemake)
+i, p = snakemake.input, snakemake.params
+subject_annotations(
+    i.qc,
+    i.annotations,
+    p.sequences,
+    snakemake.output[0],
+    dense=DenseParams.from_config(p.dense),
+)
