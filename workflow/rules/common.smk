@@ -27,7 +27,9 @@ CHUNK = SETTINGS.chunk_frames
 # it, rules run in the environment snakemake runs in). The library itself is this
 # checkout's src/, which jobs find through PYTHONPATH unless the caller set one.
 CONDA_ENV = "../../environment.yml"
-os.environ.setdefault("PYTHONPATH", str(Path(workflow.basedir).parent / "src"))
+# (this file is workflow/rules/common.smk, whichever Snakefile included it)
+SRC = Path(str(workflow.current_basedir)).parents[1] / "src"
+os.environ.setdefault("PYTHONPATH", str(SRC))
 
 
 wildcard_constraints:
