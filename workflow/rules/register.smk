@@ -1,7 +1,8 @@
 # The registration mask and dense inter-subject registration (thesis 5.6): the mask warped
 # by a thin-plate spline to each frame's tracked landmarks and snapped onto the surface
 # (register.method: tps), or to the annotated frame's only and carried from there to every
-# frame by the dense within-sequence map (dense).
+# frame by the dense within-sequence map (dense); the annotated frames' landmarks are then
+# the mean of their subject's annotations (rule subject_annotations, register.annotation).
 
 
 rule subject_annotations:
