@@ -27,3 +27,17 @@ def micro_raw() -> dict:
     raw = yaml.safe_load(DEFAULT_CONFIG.read_text())
     raw["presets"]["micro"] = copy.deepcopy(MICRO)
     return raw
+
+
+def default_size_micro(psych_a: list[int]) -> dict:
+    """The resolved micro configuration at the `default` preset's mesh, atlas and UTM
+    sizes and frame rate, with subject A's validated psych smiles ``psych_a`` (D-closed,
+    D-open, ND-closed, ND-open)."""
+    from fourdface.config import resolve_config
+
+    raw = micro_raw()
+    micro = raw["presets"]["micro"]
+    micro["synth"].update(vertices=3000, fps=10, atlas_size=768, texture_format="jpg")
+    micro["synth"]["psych_validated"]["A"] = list(psych_a)
+    micro["utm"] = {"size": 512}
+    return resolve_config(raw, "micro")

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from synthetic_config import micro_raw
+from synthetic_config import default_size_micro
 
 from fourdface import layout
-from fourdface.config import Settings, resolve_config
+from fourdface.config import Settings
 from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track, write_landmark_track
 from fourdface.register.consensus import subject_consensus, trimmed_mean
 from fourdface.register.dense import dense_frame
@@ -24,12 +24,7 @@ pytestmark = pytest.mark.slow  # five annotated frames of subject A, cleaned: ~1
 def captures(tmp_path_factory) -> dict:
     """The annotated frame of five psych captures of subject A (each in its own head pose),
     cleaned, with a simulated annotation (2.49 % IOD off) and the true landmarks."""
-    raw_config = micro_raw()
-    micro = raw_config["presets"]["micro"]
-    micro["synth"].update(vertices=3000, fps=10, atlas_size=768, texture_format="jpg")
-    micro["synth"]["psych_validated"]["A"] = [2, 1, 2, 0]
-    micro["utm"] = {"size": 512}
-    config = resolve_config(raw_config, "micro")
+    config = default_size_micro([2, 1, 2, 0])
     settings = Settings.from_mapping(config)
     sequences = plan_manifest(config).select("psych", "A")
     identity = face.identity_for("A", config["seed"])

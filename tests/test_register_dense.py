@@ -8,9 +8,9 @@ import numpy as np
 import pandas as pd
 import pytest
 from scipy.spatial import cKDTree
-from synthetic_config import micro_raw
+from synthetic_config import default_size_micro
 
-from fourdface.config import Settings, resolve_config
+from fourdface.config import Settings
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.obj import read_obj
 from fourdface.register import auto_mask
@@ -31,12 +31,7 @@ SEQUENCE = "A_D_open_01"
 @pytest.fixture(scope="module")
 def smile(tmp_path_factory) -> dict:
     """A cleaned synthetic smile (onset to apex) with its truth and true landmarks."""
-    raw_config = micro_raw()
-    micro = raw_config["presets"]["micro"]
-    micro["synth"].update(vertices=3000, fps=10, atlas_size=768, texture_format="jpg")
-    micro["synth"]["psych_validated"]["A"] = [0, 1, 0, 0]
-    micro["utm"] = {"size": 512}
-    config = resolve_config(raw_config, "micro")
+    config = default_size_micro([0, 1, 0, 0])
     seq = plan_manifest(config).get("psych", SEQUENCE)
     identity = face.identity_for(seq.subject, config["seed"])
     track = expression_track(config, sequence_scenario(config, seq))

@@ -137,7 +137,7 @@ def cleaned_chunks(wildcards):
 def mask_sequence():
     """The sequence whose annotated frame becomes the automatic registration mask (7.2)."""
     subject = SETTINGS.register.mask_subject
-    candidates = MANIFEST.select("psych", subject) or MANIFEST.select(subject=subject)
+    candidates = subject_sequences(subject)
     if not candidates:
         raise ValueError(f"register.mask_subject: no sequence of subject {subject!r}")
     return candidates[0]
@@ -266,8 +266,8 @@ def subject_sequences(subject):
     """A subject's annotated sequences, the one its annotations are averaged on first: the
     first psych sequence (the registration mask's, for the mask subject)."""
     sequences = MANIFEST.select(subject=subject)
-    first = (MANIFEST.select("psych", subject) or sequences)[0]
-    return [first] + [s for s in sequences if s != first]
+    first = (MANIFEST.select("psych", subject) or sequences)[:1]
+    return first + [s for s in sequences if s not in first]
 
 
 def subject_annotation_inputs(wildcards):
