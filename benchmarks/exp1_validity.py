@@ -5,17 +5,18 @@
 
 Each condition is a clean clone of this repository's HEAD under ``DIR/<condition>`` whose
 ``config/config.yaml`` has its ``seed`` (and, for the control, ``au6_difference: false``:
-both smile types get the same AU6, so nothing tells them apart) set. In each clone the
-workflow runs the psych half of experiment 1's inputs (synthetic data, cleaning,
-tracking, registration, the four AAMs without a subject and their b-vectors); experiment
-1 is then run on the psych smiles with the preset's grid and selection, and its
-per-subject table is written to ``DIR/<condition>/psych_exp1.csv``. Prints one Markdown
-row per condition: mean AUC and accuracy over the test subjects, the per-subject AUCs,
-and the condition's wall time.
+both smile types get the same AU6, so nothing tells them apart) set. Every clone is made
+before the first condition runs, so a commit made meanwhile changes none of them. In each
+clone the workflow runs the main job, ``results/exp1_classification.csv`` (synthetic data,
+cleaning, the subjects' annotations, registration, the AAMs without each subject and
+experiment 1 on the psych and the convo smiles, with the preset's grid and selection).
+Prints one Markdown row per condition and data set: mean AUC and accuracy over the test
+subjects, the per-subject AUCs, and the condition's wall time. The run's b-vectors are
+left in ``DIR/<condition>/work/<preset>`` for ``exp1_permutation.py``.
 
 With ``--landmarks truth`` the frames are registered with the generator's true landmarks
-(``register.landmarks: truth``): no tracking, about a third less time, and a test of the
-classifier rather than of the tracker. ``--set KEY=VALUE`` sets the first ``KEY:`` line of
+(``register.landmarks: truth``): a test of the classifier rather than of the
+correspondence. ``--set KEY=VALUE`` sets the first ``KEY:`` line of
 each clone's configuration as well (``--set annotator_noise_pct_iod=0 --set anchor=0``:
 exact annotations, the thesis's tracker).
 """
@@ -29,11 +30,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from fourdface.config import load_config
-from fourdface.experiments.exp1 import experiment1
-from fourdface.experiments.params import Exp1Params
-from fourdface.experiments.smiles import read_smile_table
-from fourdface.model.bvectors import read_bvectors
+import pandas as pd
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -47,17 +44,16 @@ def _set(config: Path, key: str, value: str) -> None:
     config.write_text(pattern.sub(lambda m: f"{m.group(1)}{key}: {value}", text, count=1))
 
 
-def run_condition(
+def make_clone(
     out: Path,
     name: str,
     seed: int,
     au6: bool,
     preset: str,
-    cores: int,
     landmarks: str,
     settings: list[tuple[str, str]],
-) -> dict:
-    """Clone, configure, run the workflow's psych experiment-1 inputs, classify."""
+) -> Path:
+    """Clone HEAD into ``out/name`` (unless it exists) and set its configuration."""
     clone = out / name
     if not clone.exists():
         subprocess.run(["git", "clone", "--quiet", str(REPO), str(clone)], check=True)
@@ -68,43 +64,26 @@ def run_condition(
     _set(config, "preset", preset)
     for key, value in settings:
         _set(config, key, value)
-    cfg = load_config(config)
-    subjects = sorted(cfg["synth"]["psych_validated"])
-    model = Path("work") / preset / "model" / "psych"
-    targets = [str(model / "smiles.csv")]
-    targets += [str(model / f"bvectors_without_{s}.csv") for s in subjects]
+    return clone
+
+
+def run_condition(clone: Path, cores: int) -> tuple[pd.DataFrame, float]:
+    """Run the clone's main job; its experiment-1 table (test subjects' rows) and the
+    wall time, minutes. Snakemake and its jobs import the clone's own ``src/``."""
     env = {**os.environ, "PYTHONPATH": str(clone / "src")}
+    target = "results/exp1_classification.csv"
     start = time.perf_counter()
     with open(clone / "validity_snakemake.log", "w") as log:
         subprocess.run(
-            ["snakemake", "--cores", str(cores), *targets],
+            ["snakemake", "--cores", str(cores), target],
             cwd=clone,
             env=env,
             check=True,
             stdout=log,
             stderr=subprocess.STDOUT,
         )
-    files = {s: read_bvectors(clone / model / f"bvectors_without_{s}.csv") for s in subjects}
-    smiles = {"psych": read_smile_table(clone / model / "smiles.csv")}
-    table, _ = experiment1(
-        smiles,
-        {"psych": files},
-        Exp1Params.from_mapping(cfg["exp1"]),
-        selection=cfg["exp1"]["selection"],
-        n_jobs=cores,
-    )
-    wall = time.perf_counter() - start
-    table.to_csv(clone / "psych_exp1.csv", index=False)
-    per_subject = table[table["subject"].isin(subjects)]
-    return {
-        "condition": name,
-        "seed": seed,
-        "au6_difference": au6,
-        "mean_auc": float(per_subject["auc"].mean()),
-        "mean_accuracy": float(per_subject["accuracy"].mean()),
-        "aucs": " / ".join(f"{a:.2f}" for a in per_subject["auc"]),
-        "wall_min": wall / 60,
-    }
+    table = pd.read_csv(clone / target)
+    return table[table["subject"] != "mean"], (time.perf_counter() - start) / 60
 
 
 def main() -> None:
@@ -132,19 +111,23 @@ def main() -> None:
         + "".join(f", {k}: {v}" for k, v in settings)
     )
     print(
-        "| condition | seed | AU6 difference | mean AUC | mean accuracy | AUC A / B / C / D "
-        "| wall min |"
+        "| condition | data set | seed | AU6 difference | mean AUC | mean accuracy "
+        "| AUC per subject | wall min |"
     )
-    print("|---|---|---|---|---|---|---|")
-    for name, seed, au6 in conditions:
-        r = run_condition(
-            args.out, name, seed, au6, args.preset, args.cores, args.landmarks, settings
-        )
-        print(
-            f"| {r['condition']} | {r['seed']} | {r['au6_difference']} | {r['mean_auc']:.3f} "
-            f"| {r['mean_accuracy']:.3f} | {r['aucs']} | {r['wall_min']:.1f} |",
-            flush=True,
-        )
+    print("|---|---|---|---|---|---|---|---|")
+    clones = [
+        (make_clone(args.out, name, seed, au6, args.preset, args.landmarks, settings), seed, au6)
+        for name, seed, au6 in conditions
+    ]
+    for clone, seed, au6 in clones:
+        table, wall = run_condition(clone, args.cores)
+        for dataset, rows in table.groupby("dataset", sort=False):
+            print(
+                f"| {clone.name} | {dataset} | {seed} | {au6} | {rows['auc'].mean():.3f} "
+                f"| {rows['accuracy'].mean():.3f} "
+                f"| {' / '.join(f'{a:.2f}' for a in rows['auc'])} | {wall:.1f} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":
