@@ -1,6 +1,6 @@
 """Experiment 1's chance level on a run's own b-vectors: a label-permutation test (issue #8).
 
-    python benchmarks/exp1_permutation.py WORK [--permutations 30] [--cores 2]
+    python benchmarks/exp1_permutation.py WORK [--permutations 30] [--first 1] [--cores 2]
 
 ``WORK`` is a workflow run's ``work/<preset>`` folder, as for ``exp1_jitter.py``; the
 run's ``config/config.yaml`` (two folders up) gives the grid and the selection.
@@ -13,6 +13,11 @@ within a subject, so the permuted mean AUCs are the experiment's null distributi
 these very features: what "chance" is for this data and this selection. Prints one
 Markdown row per permutation, then the null's mean, SD and 95th percentile and the
 one-sided p-value of the observed mean AUC, (1 + #{null >= observed}) / (1 + N).
+
+Permutation ``k``'s shuffle depends on ``k`` alone, so a null can be built in parts:
+``--first 31 --permutations 100`` runs permutations 31-100 (and 0), which with an earlier
+run of 1-30 on the same b-vectors make the null of 1-100; count the p-value over the
+rows of both.
 """
 
 from __future__ import annotations
@@ -37,14 +42,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("work", type=Path)
     parser.add_argument("--permutations", type=int, default=30)
+    parser.add_argument("--first", type=int, default=1)
     parser.add_argument("--cores", type=int, default=2)
     args = parser.parse_args()
     config, smiles, bvectors = load_run(args.work)
-    print(f"# {args.work}, {args.permutations} permutations within subjects")
+    print(f"# {args.work}, permutations {args.first}-{args.permutations} within subjects")
     print("| permutation | mean AUC | mean accuracy | AUC per subject |")
     print("|---|---|---|---|")
     aucs = []
-    for k in range(args.permutations + 1):
+    for k in [0, *range(max(args.first, 1), args.permutations + 1)]:
         labelled = smiles if k == 0 else permuted(smiles, np.random.default_rng(k))
         rows = psych_subjects(labelled, bvectors, config, args.cores)
         aucs.append(float(rows["auc"].mean()))
