@@ -16,3 +16,10 @@ rerun-incomplete: true
 show-failed-logs: true
 # Print the shell command of shell rules.
 printshellcmds: true
+# Jobs started at most 100 per 10 s. Snakemake re-runs its whole scheduling round once
+# per this timespan while jobs wait for a core (re-evaluating every ready job's params,
+# resources and inputs); a job's end wakes it anyway. At its default (100/1s) the round
+# ran every second and took half a core while ~50 registration jobs waited
+# (benchmarks/README.md, issue #21 third stop). On SLURM this is also the submission
+# rate: 10 jobs per second on average, so a large DAG does not hammer slurmctld.
+max-jobs-per-timespan: 100/10s

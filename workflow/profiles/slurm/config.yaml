@@ -21,8 +21,8 @@ cores: 4
 # Jobs in the queue at once (pending + running). ~5,800 jobs plan at the thesis preset;
 # a few hundred keeps the queue full without flooding the scheduler.
 jobs: 200
-# Jobs submitted per second at most, so a large DAG does not hammer slurmctld.
-max-jobs-per-timespan: 10/1s
+# Jobs submitted at most: 100 per 10 s, set in workflow/profiles/default (whose keys win
+# over this file's), so a large DAG does not hammer slurmctld.
 # Status queries per second at most (one query covers every active job).
 max-status-checks-per-second: 1
 # Seconds to wait for a job's outputs to appear on this node after the job ended: shared
