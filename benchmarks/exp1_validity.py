@@ -31,6 +31,7 @@ import time
 from pathlib import Path
 
 import pandas as pd
+from exp1_psych import score_cells
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -123,9 +124,7 @@ def main() -> None:
         table, wall = run_condition(clone, args.cores)
         for dataset, rows in table.groupby("dataset", sort=False):
             print(
-                f"| {clone.name} | {dataset} | {seed} | {au6} | {rows['auc'].mean():.3f} "
-                f"| {rows['accuracy'].mean():.3f} "
-                f"| {' / '.join(f'{a:.2f}' for a in rows['auc'])} | {wall:.1f} |",
+                f"| {clone.name} | {dataset} | {seed} | {au6} | {score_cells(rows)} | {wall:.1f} |",
                 flush=True,
             )
 
