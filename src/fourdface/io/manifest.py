@@ -5,6 +5,7 @@ A data root (real captures or the synthetic set) holds ``manifest.yaml``::
     format: fourdface-manifest/1
     name: cardiff-ccdb            # free text
     fps: 60                       # capture rate, frames per second
+    units: mm                     # of the OBJ vertices and annotations: mm, cm or m
     subjects: [A, B, C, D]
     generator: {...}              # synthetic data only: name, version, preset, seed
     sequences:
@@ -40,6 +41,9 @@ from fourdface.errors import CaptureFormatError
 
 FORMAT = "fourdface-manifest/1"
 DATASETS = ("psych", "convo")
+#: Millimetres per unit of the length units a manifest may declare (``units``); every
+#: stage works in millimetres, so frames and annotations are scaled by this on read.
+MM_PER_UNIT = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
 
 
@@ -89,6 +93,7 @@ class Manifest:
     sequences: list[Sequence]
     name: str = ""
     generator: dict[str, Any] | None = None
+    units: str = "mm"
     _index: dict[tuple[str, str], Sequence] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
@@ -111,6 +116,11 @@ class Manifest:
         ]
 
     @property
+    def mm_per_unit(self) -> float:
+        """Millimetres per unit of the data root's coordinates (:data:`MM_PER_UNIT`)."""
+        return MM_PER_UNIT[self.units]
+
+    @property
     def n_frames(self) -> int:
         """Total number of frames over all sequences."""
         return sum(s.n_frames for s in self.sequences)
@@ -118,6 +128,7 @@ class Manifest:
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form, as written to ``manifest.yaml``."""
         out: dict[str, Any] = {"format": FORMAT, "name": self.name, "fps": self.fps}
+        out["units"] = self.units
         out["subjects"] = list(self.subjects)
         if self.generator is not None:
             out["generator"] = dict(self.generator)
@@ -240,6 +251,11 @@ def manifest_from_dict(data: Any, path: str | Path = "manifest.yaml") -> Manifes
             raise CaptureFormatError(path, f"missing key {key!r}", element=key)
     if not isinstance(data["fps"], int) or data["fps"] < 1:
         raise CaptureFormatError(path, "fps must be a positive integer", element="fps")
+    units = data.get("units", "mm")
+    if units not in MM_PER_UNIT:
+        raise CaptureFormatError(
+            path, f"units {units!r} is not one of {', '.join(MM_PER_UNIT)}", element="units"
+        )
     sequences = [_sequence_from(e, path, i) for i, e in enumerate(data["sequences"] or [])]
     if not sequences:
         raise CaptureFormatError(path, "no sequences", element="sequences")
@@ -260,6 +276,7 @@ def manifest_from_dict(data: Any, path: str | Path = "manifest.yaml") -> Manifes
         sequences=sequences,
         name=str(data.get("name", "")),
         generator=data.get("generator"),
+        units=units,
     )
 
 
