@@ -15,10 +15,16 @@ preset: default
 # captures in the layout the README describes (manifest.yaml, per-sequence frame folders,
 # psych/labels.csv, convo/<conv>/<conv>_C1.eaf, one annotated frame per sequence).
 data_root: null
-# Intermediate files (cleaned frames, tracks, registered frames, models), per preset.
+# Where runs land (fourdface.runs). The default run (the synthetic data set at this file's
+# preset and seed, nothing overridden) keeps its intermediate files (cleaned frames,
+# tracks, registered frames, models) in <work_dir>/<preset>, its tables, figures and
+# videos in <results_dir> and its logs in logs/<preset>. Every other run (another preset
+# or seed, any --config value that changes outputs, or a data_root) lands in
+# <runs_dir>/<data>-<preset>-seed<seed>[-<hash>]/ with work/, results/, logs/ and
+# run.yaml, so that no run overwrites another.
 work_dir: work
-# Tables, figures, videos.
 results_dir: results
+runs_dir: runs
 # Seed of every random choice (synthetic data, annotator noise, CV splits, stimulus orders).
 seed: 0
 # Frames per workflow job: per-frame outputs stay one file per frame, but a job handles a

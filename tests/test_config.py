@@ -11,7 +11,6 @@ from fourdface.config import (
     DEFAULT_CONFIG,
     REPO_ROOT,
     Settings,
-    data_root,
     deep_merge,
     load_config,
     load_schema,
@@ -29,7 +28,7 @@ def raw() -> dict:
 def test_every_preset_resolves(preset: str) -> None:
     config = load_config(preset=preset)
     assert config["preset"] == preset
-    assert data_root(config).as_posix() == f"data/synthetic/{preset}"
+    assert Settings.from_mapping(config).data_root.as_posix() == f"data/synthetic/{preset}"
 
 
 def test_default_preset_is_default(raw: dict) -> None:
@@ -136,7 +135,9 @@ def test_settings_type_every_section_as_configured(preset: str) -> None:
     config = load_config(preset=preset)
     settings = Settings.from_mapping(config)
     assert settings.preset == preset and settings.chunk_frames == config["chunk_frames"]
-    assert settings.work_dir.as_posix() == f"work/{preset}"
+    # the default run keeps work/default; the other presets have run folders (test_runs.py)
+    work = "work/default" if preset == "default" else f"runs/synthetic-{preset}-seed0/work"
+    assert settings.work_dir.as_posix() == work
     assert settings.clean.hole_filling == config["clean"]["hole_filling"]
     assert settings.utm.size == config["utm"]["size"]
     search = settings.track.search

@@ -8,13 +8,13 @@ import re
 import numpy as np
 import pandas as pd
 import pytest
-from tiny_run import TINY_TARGETS, report
+from tiny_run import TINY, TINY_TARGETS, report
 
 
 @pytest.mark.slow
 def test_every_experiment_table_is_well_formed(tiny_run) -> None:
-    results = tiny_run / "results"
-    manifest = pd.read_csv(tiny_run / "data/synthetic/tiny/psych/labels.csv")
+    results = tiny_run / TINY.results
+    manifest = pd.read_csv(tiny_run / TINY.data / "psych/labels.csv")
 
     exp1 = pd.read_csv(results / "exp1_classification.csv")
     subjects = exp1[exp1["subject"] != "mean"]
@@ -66,7 +66,7 @@ def test_every_experiment_table_is_well_formed(tiny_run) -> None:
 
 @pytest.mark.slow
 def test_every_figure_is_drawn_and_in_the_report(tiny_run) -> None:
-    figures = tiny_run / "results" / "figures"
+    figures = tiny_run / TINY.results / "figures"
     sheet = pd.read_csv(figures / "contact_sheet.csv")
     drawn = sorted(p.name for p in figures.glob("fig*.png"))
     # the sheet shows every figure the workflow drew, in thesis order, each once
@@ -77,7 +77,7 @@ def test_every_figure_is_drawn_and_in_the_report(tiny_run) -> None:
         assert any(f.startswith(f"{chapter}.") for f in sheet["figure"]), chapter
     for name in drawn:  # the data of each figure lies beside it
         assert (figures / name).with_suffix(".csv").is_file(), name
-    ratings = pd.read_csv(tiny_run / "results" / "stimuli" / "SIMULATED_ratings.csv")
+    ratings = pd.read_csv(tiny_run / TINY.results / "stimuli" / "SIMULATED_ratings.csv")
     assert ratings["simulated"].all() and ratings["participant"].str.startswith("SIMULATED").all()
 
     html = report(tiny_run, TINY_TARGETS, tiny_run / "report.html")

@@ -24,14 +24,14 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from tiny_run import REPO, snakemake, workdir
+from tiny_run import REPO, TINY, snakemake, workdir
 
 from fourdface.io.texture import read_texture
 
 # What the cluster builds: the main job (experiment 1) from the raw captures.
-TARGETS = ["results/exp1_classification.csv"]
+TARGETS = [str(TINY.results / "exp1_classification.csv")]
 # Outputs compared between the runs: these folders of each working directory.
-COMPARED = ("work", "results")
+COMPARED = (TINY.work, TINY.results)
 # Table columns that hold timings (seconds) rather than results.
 TIMING_COLUMN = re.compile(r"(^|_)(s|seconds|time)$")
 # Slurm states of a node that accepts jobs.

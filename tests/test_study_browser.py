@@ -345,15 +345,16 @@ def test_trial_page_driven_by_hand(study, browser) -> None:
 def test_tiny_study_through_the_workflow(tiny_run, browser, tmp_path) -> None:
     """The `tiny` preset's studies built by the workflow's rules (their stimulus videos
     rendered), run for two participants of each, and analysed together."""
-    from tiny_run import snakemake
+    from tiny_run import TINY, snakemake
 
     _npm_or_skip()
-    targets = ["results/study/psych/index.html", "results/study/convo/index.html"]
+    results = TINY.results
+    targets = [str(results / "study" / d / "index.html") for d in ("psych", "convo")]
     snakemake(tiny_run, targets, "--cores", "2")
-    design = pd.read_csv(tiny_run / "results/stimuli/study_design.csv", dtype={"level": str})
+    design = pd.read_csv(tiny_run / results / "stimuli/study_design.csv", dtype={"level": str})
     downloads = tmp_path / "downloads"
     for dataset, groups in (("psych", {"p1": 1, "p2": 4}), ("convo", {"c1": 1, "c2": 2})):
-        folder = tiny_run / "results" / "study" / dataset
+        folder = tiny_run / results / "study" / dataset
         check_study_files(folder)
         simulate_participants(browser, folder, groups, downloads)
         check_downloads(downloads, design, groups)

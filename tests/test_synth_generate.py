@@ -14,11 +14,12 @@ import yaml
 from synthetic_config import MICRO, micro_raw
 
 from fourdface.cli import main
-from fourdface.config import resolve_config
+from fourdface.config import default_values, resolve_config
 from fourdface.io.elan import read_eaf
 from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track
 from fourdface.io.manifest import read_manifest
 from fourdface.io.obj import read_obj
+from fourdface.runs import run_paths
 from fourdface.synth import face
 from fourdface.synth.generate import (
     annotate,
@@ -166,7 +167,8 @@ def test_au6_control_switch(micro, difference: bool) -> None:
 def test_workflow_generates_the_data_root_and_figure(repo, tmp_path) -> None:
     configfile = tmp_path / "micro.yaml"
     configfile.write_text(yaml.safe_dump({"preset": "micro", "presets": {"micro": MICRO}}))
-    targets = ["synth_all", "results/figures/fig3_12_synthetic_smiles.png"]
+    run = run_paths(resolve_config(micro_raw(), "micro"), default_values())
+    targets = ["synth_all", str(run.results / "figures" / "fig3_12_synthetic_smiles.png")]
     result = subprocess.run(
         [
             "snakemake",
@@ -195,9 +197,10 @@ def test_workflow_generates_the_data_root_and_figure(repo, tmp_path) -> None:
     assert sorted(labels["sequence"]) == ["A_D_closed_01", "A_ND_closed_01", "C_D_open_01"]
     eaf = read_eaf(root / "convo" / "AB_1" / "AB_1_C1.eaf")
     assert "Smile" in eaf.tiers and "Frontchannel" in eaf.tiers
-    figure = pd.read_csv(tmp_path / "results" / "figures" / "fig3_12_synthetic_smiles.csv")
+    figure = pd.read_csv(tmp_path / run.results / "figures" / "fig3_12_synthetic_smiles.csv")
     assert figure["smile_type"].tolist() == ["D_closed", "ND_closed"]
-    assert (tmp_path / "logs" / "micro" / "synth_psych_sequence" / "A_D_closed_01.log").is_file()
+    assert (tmp_path / run.logs / "synth_psych_sequence" / "A_D_closed_01.log").is_file()
+    assert run.name == "synthetic-micro-seed0"  # a preset of its own: a run folder of its own
 
 
 def test_cli_synth(tmp_path, capsys) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 
 import pytest
+from tiny_run import run_folder
 
 from fourdface.config import load_config
 from fourdface.io.manifest import chunks
@@ -51,7 +52,9 @@ def test_lint_clean(repo) -> None:
 
 @pytest.mark.parametrize("preset", ["tiny", "default", "thesis"])
 def test_dry_run_plans_experiment1(repo, tmp_path, preset: str) -> None:
-    result = dry_run(repo, tmp_path, "results/exp1_classification.csv", preset=preset)
+    # the default run's table is where the README says; every run's is rule experiment1's
+    target = "results/exp1_classification.csv" if preset == "default" else "experiment1"
+    result = dry_run(repo, tmp_path, target, preset=preset)
     assert result.returncode == 0, result.stdout + result.stderr
     config = load_config(preset=preset)
     manifest = plan_manifest(config)
@@ -81,7 +84,9 @@ def test_real_data_root_is_planned_from_its_manifest(repo, tmp_path) -> None:
         "  - {dataset: psych, sequence: A_01, subject: A, n_frames: 330, path: psych/A_01}\n"
         "  - {dataset: psych, sequence: B_01, subject: B, n_frames: 70, path: psych/B_01}\n"
     )
-    target = "work/default/clean/psych/A_01/qc.csv"
+    run = run_folder("default", {"data_root": str(root)})
+    assert run.name.startswith("captures-default-seed0-")
+    target = str(run.work / "clean/psych/A_01/qc.csv")
     result = dry_run(repo, tmp_path, target, data_root=str(root))
     assert result.returncode != 0  # the frames themselves are the input
     assert "captures/psych/A_01" in result.stdout + result.stderr

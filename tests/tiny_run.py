@@ -7,19 +7,35 @@ import subprocess
 import sys
 from pathlib import Path
 
+from fourdface.config import default_values, load_config
+from fourdface.runs import RunPaths, run_paths
+
 REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+
+
+def run_folder(preset: str = "tiny", overrides: dict | None = None) -> RunPaths:
+    """The folders of a run of the repository's configuration (fourdface.runs)."""
+    return run_paths(load_config(preset=preset, overrides=overrides), default_values())
+
+
+TINY = run_folder("tiny")
 # Every table of chapter 7 (experiments 1-4, Table 7.1, the stimulus design), the
 # tracking evaluation, and every thesis figure with the contact sheet (rule `figures`).
 TINY_TARGETS = [
-    "results/eval/tracking_psych_summary.csv",
-    "results/exp1_classification.csv",
-    "results/exp1_confusion.csv",
-    "results/tables/table7_1_sequences.csv",
-    "results/exp2_amplitude_summary.csv",
-    "results/exp3_predicted_classification.csv",
-    "results/exp4_predicted_similarity.csv",
-    "results/stimuli/study_design.csv",
+    *(
+        str(TINY.results / name)
+        for name in (
+            "eval/tracking_psych_summary.csv",
+            "exp1_classification.csv",
+            "exp1_confusion.csv",
+            "tables/table7_1_sequences.csv",
+            "exp2_amplitude_summary.csv",
+            "exp3_predicted_classification.csv",
+            "exp4_predicted_similarity.csv",
+            "stimuli/study_design.csv",
+        )
+    ),
     "figures",
 ]
 RUN_TIMEOUT_S = 2400  # the figures target adds about half the work of the tables

@@ -38,6 +38,7 @@ from fourdface.experiments.params import (
 )
 from fourdface.preprocess import CleanParams, UtmParams
 from fourdface.register.dense import DenseParams
+from fourdface.runs import RunPaths, run_paths
 from fourdface.track.descriptor import DescriptorParams
 from fourdface.track.search import SearchParams
 
@@ -189,16 +190,16 @@ def load_config(
     return resolve_config(raw, preset, source=str(path))
 
 
-def data_root(config: Mapping[str, Any]) -> Path:
-    """Data root of a resolved configuration: the real captures, or the synthetic set."""
-    if config["data_root"] is not None:
-        return Path(config["data_root"])
-    return Path("data") / "synthetic" / config["preset"]
+@cache
+def _default_file(path: Path) -> dict[str, Any]:
+    return yaml.safe_load(path.read_text())
 
 
-def work_dir(config: Mapping[str, Any]) -> Path:
-    """Folder of the intermediate files of a resolved configuration (one per preset)."""
-    return Path(config["work_dir"]) / config["preset"]
+def default_values(path: str | Path | None = None) -> dict[str, Any]:
+    """A configuration file as read (before presets; the repository's
+    ``config/config.yaml`` by default): the defaults runs are named against
+    (:func:`fourdface.runs.run_paths`)."""
+    return copy.deepcopy(_default_file(Path(path) if path is not None else DEFAULT_CONFIG))
 
 
 def is_synthetic(config: Mapping[str, Any]) -> bool:
@@ -300,9 +301,7 @@ class Settings:
     """
 
     preset: str
-    data_root: Path
-    work_dir: Path
-    results_dir: Path
+    run: RunPaths
     synthetic: bool
     seed: int
     chunk_frames: int
@@ -320,16 +319,38 @@ class Settings:
     exp4: Exp4Params
     mapping: Mapping[str, Any]
 
+    @property
+    def data_root(self) -> Path:
+        """The captures: a real data root, or the synthetic data set's folder."""
+        return self.run.data
+
+    @property
+    def work_dir(self) -> Path:
+        """The run's work tree (cleaned frames, tracks, registered frames, models)."""
+        return self.run.work
+
+    @property
+    def results_dir(self) -> Path:
+        """The run's tables, figures and videos."""
+        return self.run.results
+
+    @property
+    def logs_dir(self) -> Path:
+        """The run's job logs (and ``benchmark/``)."""
+        return self.run.logs
+
     @classmethod
-    def from_mapping(cls, config: Mapping[str, Any]) -> Settings:
+    def from_mapping(
+        cls, config: Mapping[str, Any], defaults: Mapping[str, Any] | None = None
+    ) -> Settings:
         """From a configuration resolved by :func:`resolve_config` / :func:`load_config`
-        (validated there; this only types it)."""
+        (validated there; this only types it). ``defaults``: the configuration file its
+        run folders are named against (:func:`default_values`, the repository's file by
+        default)."""
         frozen = MappingProxyType(copy.deepcopy(dict(config)))
         return cls(
             preset=str(config["preset"]),
-            data_root=data_root(config),
-            work_dir=work_dir(config),
-            results_dir=Path(config["results_dir"]),
+            run=run_paths(config, defaults if defaults is not None else default_values()),
             synthetic=is_synthetic(config),
             seed=int(config["seed"]),
             chunk_frames=int(config["chunk_frames"]),

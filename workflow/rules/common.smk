@@ -1,24 +1,38 @@
 # Configuration, the data root's manifest, and the paths every rule shares.
 
 import os
+import sys
 from pathlib import Path
 
 from fourdface import layout
-from fourdface.config import Settings, resolve_config, synth_config
-from fourdface.io.manifest import chunks, read_manifest
+from fourdface.config import Settings, default_values, resolve_config, synth_config
+from fourdface.io.manifest import ID_PATTERN, chunks, read_manifest
+from fourdface.runs import write_run_record
 from fourdface.synth import plan_manifest
 
 # Validate the configuration and merge the preset (`--config preset=NAME`) over the base.
 # Rules pass sections of CFG as params (plain values, so Snakemake sees a changed
 # parameter); the scripts type them once (fourdface.config).
 CFG = resolve_config(config, source="config/config.yaml + --config")
-SETTINGS = Settings.from_mapping(CFG)
+# The run's folders (fourdface.runs): the default run's top-level ones, or runs/<name>/,
+# named against this working directory's configuration file.
+_DEFAULTS = Path("config/config.yaml")
+SETTINGS = Settings.from_mapping(CFG, default_values(_DEFAULTS if _DEFAULTS.is_file() else None))
 PRESET = SETTINGS.preset
 DATA = SETTINGS.data_root
 WORK = SETTINGS.work_dir
 RESULTS = SETTINGS.results_dir
-LOGS = Path("logs") / PRESET
+LOGS = SETTINGS.logs_dir
 BENCH = LOGS / "benchmark"
+if workflow.is_main_process:
+    RUN = SETTINGS.run
+    print(
+        f"fourdface: run {RUN.name or 'default'}: results in {RESULTS}/, work in {WORK}/, "
+        f"logs in {LOGS}/",
+        file=sys.stderr,
+    )
+    if not workflow.dryrun:
+        write_run_record(RUN, CFG)
 SYNTHETIC = SETTINGS.synthetic
 # The job graph comes from the manifest alone (planned from the config for synthetic data).
 MANIFEST = plan_manifest(CFG) if SYNTHETIC else read_manifest(DATA)
@@ -32,16 +46,18 @@ SRC = Path(str(workflow.current_basedir)).parents[1] / "src"
 os.environ.setdefault("PYTHONPATH", str(SRC))
 
 
+# Identifiers are what fourdface.io.manifest accepts (ID_PATTERN), so whatever a manifest
+# holds plans; the AAMs ({model}) are all, without_{subject} or, with {scope}
+# per_sequence/, a sequence.
 wildcard_constraints:
     dataset="psych|convo",
-    sequence="[A-Za-z0-9][A-Za-z0-9_-]*",
+    sequence=ID_PATTERN,
     chunk=r"\d{4}",
-    subject="[A-Za-z0-9]+",
-    conv=r"[A-Za-z0-9]+_\d+",
+    subject=ID_PATTERN,
+    conv=ID_PATTERN,
     side="C1|C2",
-    # the AAMs ({model}): all, without_{subject} or, with {scope} per_sequence/, a sequence
     scope="(per_sequence/)?",
-    model="all|without_[A-Za-z0-9]+|[A-Za-z0-9][A-Za-z0-9_-]*",
+    model=ID_PATTERN,
 
 
 def data(entry, **wildcards):

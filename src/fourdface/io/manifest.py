@@ -44,7 +44,10 @@ DATASETS = ("psych", "convo")
 #: Millimetres per unit of the length units a manifest may declare (``units``); every
 #: stage works in millimetres, so frames and annotations are scaled by this on read.
 MM_PER_UNIT = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
+#: Sequence, subject and conversation identifiers: they name files and are the workflow's
+#: wildcards (``workflow/rules/common.smk`` constrains them to this pattern).
+ID_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_-]*"
+_NAME = re.compile(rf"^{ID_PATTERN}$")
 
 
 @dataclass(frozen=True)

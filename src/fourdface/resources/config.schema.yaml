@@ -40,7 +40,7 @@ $defs:
 
 type: object
 additionalProperties: false
-required: [preset, data_root, work_dir, results_dir, seed, chunk_frames, synth, clean, utm,
+required: [preset, data_root, work_dir, results_dir, runs_dir, seed, chunk_frames, synth, clean, utm,
            track, register, dense, aam, curves, exp1, exp2, exp3, exp4, interactions, presets]
 properties:
   preset:
@@ -51,6 +51,10 @@ properties:
     description: Data root of real captures; null for the synthetic data set.
   work_dir: {type: string, minLength: 1}
   results_dir: {type: string, minLength: 1}
+  runs_dir:
+    type: string
+    minLength: 1
+    description: Folder of the runs other than the default one (fourdface.runs).
   seed: {type: integer, minimum: 0}
   chunk_frames: {$ref: "#/$defs/positive_int"}
   synth:
