@@ -374,14 +374,15 @@ def test_the_register_command(grid_mask, tmp_path, capsys) -> None:
     argv += ["--mask", str(tmp_path / "mask.obj"), "-o", str(tmp_path / "out")]
     assert main([*argv, "--texture-size", "32", "--method", "tps"]) == 0
     assert "2 of 2 frames registered" in capsys.readouterr().out
-    assert [k for k, _, _ in registered_frame_paths([tmp_path / "out"])] == [0, 1]
+    # every frame: the workflow's chunk folders of the sequence
+    assert [k for k, _, _ in registered_frame_paths([tmp_path / "out" / "0000"])] == [0, 1]
     dense = [*argv[:-1], str(tmp_path / "dense"), "--method", "dense", "--annotated-frame", "0"]
-    assert main([*dense, "--texture-size", "32"]) == 0
-    assert "2 of 2 frames registered" in capsys.readouterr().out
-    v, _ = read_registered_frame(tmp_path / "dense", 1)
+    assert main([*dense, "--texture-size", "32", "--frames", "1:2"]) == 0
+    assert "1 of 1 frames registered" in capsys.readouterr().out
+    v, _ = read_registered_frame(tmp_path / "dense", 1)  # --frames: one chunk folder
     # the same surface twice: the two methods agree up to the flow's noise on a plain grid
     # (largest difference 0.09 mm at dense stride 4 and 20 refinement iterations, 0.27 at
     # the defaults' 5 and 15)
-    assert np.abs(v - read_registered_frame(tmp_path / "out", 1)[0]).max() < 0.3
+    assert np.abs(v - read_registered_frame(tmp_path / "out" / "0000", 1)[0]).max() < 0.3
     assert main([*argv[:-4], "--mask", str(tmp_path / "none.obj"), "-o", "x"]) == 2
-    assert "give --reference and --annotation" in capsys.readouterr().err
+    assert "give --annotation" in capsys.readouterr().err

@@ -148,14 +148,34 @@ def cmd_inspect(args: argparse.Namespace) -> int:
 
 
 def cmd_clean(args: argparse.Namespace) -> int:
-    """Clean a raw frame and write it with its Unified Texture Map (thesis 4.6)."""
+    """Clean a raw frame, or a folder of a sequence's raw frames, with its Unified Texture
+    Map (thesis 4.6; a folder: with the failed-frame replacements of 4.7)."""
     from dataclasses import replace
 
     from fourdface.config import load_settings
-    from fourdface.stages.clean import preprocess_frame
+    from fourdface.stages.clean import clean_folder, preprocess_frame
 
     settings = load_settings(args.configfile, args.preset)
     utm = replace(settings.utm, size=args.utm_size) if args.utm_size else settings.utm
+    if args.mesh.is_dir():
+        if args.no_utm or args.report:
+            raise FourDFaceError(
+                f"{args.mesh}: --no-utm and --report are for one OBJ; a folder is cleaned "
+                "with UTMs and its QC goes to OUTPUT/qc.csv"
+            )
+        with _warnings_to_stderr(args.command, progress=True):
+            qc = clean_folder(
+                args.mesh,
+                args.output,
+                chunk_frames=settings.chunk_frames,
+                clean=settings.clean,
+                utm=utm,
+            )
+        print(
+            f"{args.output}: {len(qc)} frames cleaned, {int(qc['replaced'].sum())} failed and "
+            f"replaced (qc.csv), in {qc['chunk'].nunique()} chunk folder(s)"
+        )
+        return 0
     with _warnings_to_stderr(args.command):
         qc = preprocess_frame(
             args.mesh,
@@ -181,26 +201,44 @@ def cmd_clean(args: argparse.Namespace) -> int:
 
 
 @contextmanager
-def _warnings_to_stderr(command: str) -> Iterator[None]:
-    """Print the library's logged warnings as ``fourdface COMMAND: warning: ...`` lines."""
+def _warnings_to_stderr(command: str, *, progress: bool = False) -> Iterator[None]:
+    """Print the library's logged warnings as ``fourdface COMMAND: warning: ...`` lines;
+    with ``progress`` its progress messages too, as ``fourdface COMMAND: ...``."""
     handler = logging.StreamHandler(sys.stderr)
-    handler.setLevel(logging.WARNING)
-    handler.setFormatter(logging.Formatter(f"fourdface {command}: warning: %(message)s"))
+    handler.setLevel(logging.INFO if progress else logging.WARNING)
+    handler.setFormatter(_CommandFormatter(command))
     logger = logging.getLogger("fourdface")
+    level = logger.level
+    if progress and not logger.isEnabledFor(logging.INFO):
+        logger.setLevel(logging.INFO)
     logger.addHandler(handler)
     try:
         yield
     finally:
         logger.removeHandler(handler)
+        logger.setLevel(level)
+
+
+class _CommandFormatter(logging.Formatter):
+    """``fourdface COMMAND: message``, with ``warning:`` before a warning's message."""
+
+    def __init__(self, command: str) -> None:
+        super().__init__()
+        self.command = command
+
+    def format(self, record: logging.LogRecord) -> str:
+        kind = "warning: " if record.levelno >= logging.WARNING else ""
+        return f"fourdface {self.command}: {kind}{record.getMessage()}"
 
 
 def cmd_track(args: argparse.Namespace) -> int:
-    """Track the 28 landmarks through a sequence's cleaned frames (thesis 5.5)."""
+    """Track the 28 landmarks through a sequence's cleaned frames (thesis 5.5), from its
+    annotated frame or, without ``--init``, from landmarks placed automatically."""
     import logging
     from dataclasses import replace
 
     from fourdface.config import load_settings
-    from fourdface.stages.track import track_cleaned_sequence
+    from fourdface.stages.track import track_folder
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     settings = load_settings(args.configfile, args.preset)
@@ -210,9 +248,16 @@ def cmd_track(args: argparse.Namespace) -> int:
     if args.features:
         search = replace(search, features=tuple(args.features.split(",")))
     track = replace(track, method=args.method or track.method, search=search)
-    tracks = track_cleaned_sequence(
-        args.clean_dir, args.init, args.output, track, frame=args.frame, dense=settings.dense
+    tracks, annotation = track_folder(
+        args.clean_dir,
+        args.output,
+        track,
+        annotation=args.init,
+        frame=args.frame,
+        dense=settings.dense,
     )
+    if args.init is None:
+        print(f"{annotation}: frame {tracks.annotated_frame}'s landmarks, placed automatically")
     print(
         f"{args.output}: 28 landmarks x {tracks.n_frames} frames from frame "
         f"{tracks.annotated_frame}, {tracks.n_frames / max(tracks.seconds, 1e-9):.1f} frames/s"
@@ -224,10 +269,12 @@ def cmd_register(args: argparse.Namespace) -> int:
     """Register a sequence's cleaned frames to the registration mask (thesis 5.6)."""
     from fourdface import layout
     from fourdface.config import load_settings
+    from fourdface.errors import CaptureFormatError
     from fourdface.stages.register import (
         make_registration_mask,
         mask_landmarks_path,
         read_mask,
+        register_folder,
         register_frames,
     )
     from fourdface.track.sequence import read_annotation
@@ -237,12 +284,13 @@ def cmd_register(args: argparse.Namespace) -> int:
     method = args.method or settings.register.method
     mask_landmarks = mask_landmarks_path(args.mask)
     if not args.mask.is_file():
-        if args.reference is None or args.annotation is None:
+        if args.annotation is None:
             raise FourDFaceError(
-                f"{args.mask}: no such mask; give --reference and --annotation to make it"
+                f"{args.mask}: no such mask; give --annotation (and --reference, default "
+                "CLEAN_DIR) to make it"
             )
         make_registration_mask(
-            layout.qc_file(args.reference),
+            layout.qc_file(args.reference or args.clean_dir),
             args.annotation,
             args.mask,
             mask_landmarks,
@@ -251,24 +299,42 @@ def cmd_register(args: argparse.Namespace) -> int:
         )
     mask = read_mask(args.mask, mask_landmarks)
     qc_path = layout.qc_file(args.clean_dir)
-    frames = layout.cleaned_frame_sources(qc_path).index
-    if args.frames:
-        start, _, stop = args.frames.partition(":")
-        frames = range(int(start), int(stop) if stop else int(start) + 1)
     annotated = args.annotated_frame
     if method == "dense" and annotated is None:
-        annotated, _ = read_annotation(args.landmarks)
-    qc = register_frames(
-        mask,
-        qc_path,
-        args.landmarks,
-        frames,
-        args.output,
-        texture_size=size,
-        method=method,
-        annotated_frame=annotated,
-        dense=settings.dense,
-    )
+        try:
+            annotated, _ = read_annotation(args.landmarks)
+        except CaptureFormatError as exc:
+            raise FourDFaceError(
+                f"{exc}; --method dense starts from the annotated frame: give "
+                "--annotated-frame N, or the annotation as --landmarks"
+            ) from exc
+    with _warnings_to_stderr(args.command, progress=True):
+        if args.frames:  # one chunk folder, as one register_chunk job writes
+            start, _, stop = args.frames.partition(":")
+            frames = range(int(start), int(stop) if stop else int(start) + 1)
+            qc = register_frames(
+                mask,
+                qc_path,
+                args.landmarks,
+                frames,
+                args.output,
+                texture_size=size,
+                method=method,
+                annotated_frame=annotated,
+                dense=settings.dense,
+            )
+        else:  # every frame, in the sequence's chunk folders as the workflow writes them
+            qc = register_folder(
+                mask,
+                qc_path,
+                args.landmarks,
+                args.output,
+                chunk_frames=settings.chunk_frames,
+                texture_size=size,
+                method=method,
+                annotated_frame=annotated,
+                dense=settings.dense,
+            )
     print(
         f"{args.output}: {int(qc['ok'].sum())} of {len(qc)} frames registered to a mask of "
         f"{len(mask.vertices)} vertices, {qc['seconds'].mean():.3f} s per frame"
@@ -402,24 +468,43 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_inspect)
 
     p = sub.add_parser(
-        "clean", help="clean a raw frame and write it with its unified texture map (thesis 4)"
+        "clean",
+        help="clean a raw frame, or a folder of a sequence's raw frames, with unified "
+        "texture maps (thesis 4)",
+        description="Clean one raw OBJ into OUTPUT (an OBJ), or every *.obj of a folder "
+        "(natural order: frame_2 before frame_10) into OUTPUT as the workflow's clean "
+        "folder of one sequence: chunk folders 0000/, 0001/, ... of chunk_frames frames "
+        "(frame_NNNNN.obj/.mtl/.png and the chunk's qc.csv) and the sequence's qc.csv, a "
+        "failed frame replaced by its nearest cleaned neighbour (thesis 4.7). "
+        "`fourdface track` and `register` take that folder.",
     )
     _add_preset(p)
-    p.add_argument("mesh", type=Path, help="raw OBJ with its MTL and texture atlas")
-    p.add_argument("-o", "--output", type=Path, required=True, help="cleaned OBJ to write")
+    p.add_argument(
+        "mesh",
+        type=Path,
+        help="raw OBJ with its MTL and texture atlas, or a folder of one sequence's raw OBJs",
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        required=True,
+        help="cleaned OBJ to write, or (for a folder) the sequence's clean folder",
+    )
     utm = p.add_mutually_exclusive_group()
     utm.add_argument(
         "--utm-size",
         type=int,
         default=None,
-        help="UTM side, pixels (default: the config's); a frame without texture is then refused",
+        help="UTM side, pixels (default: the config's); one OBJ without texture is then refused",
     )
     utm.add_argument(
         "--no-utm",
         action="store_true",
-        help="clean without flattening (e.g. a closed surface): keep the raw texture and its uv",
+        help="one OBJ: clean without flattening (e.g. a closed surface), keep the raw "
+        "texture and its uv",
     )
-    p.add_argument("--report", type=Path, default=None, help="write the QC record as JSON")
+    p.add_argument("--report", type=Path, default=None, help="one OBJ: write its QC record as JSON")
     p.set_defaults(func=cmd_clean)
 
     p = sub.add_parser(
@@ -427,10 +512,26 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_preset(p)
     p.add_argument(
-        "clean_dir", type=Path, help="the sequence's cleaned frames (chunk folders + qc.csv)"
+        "clean_dir",
+        type=Path,
+        help="the sequence's cleaned frames: the folder `fourdface clean FOLDER` or the "
+        "workflow wrote (chunk folders + qc.csv), or a folder of frame_NNNNN.obj",
     )
-    p.add_argument("--init", type=Path, required=True, help="annotated landmarks (28, named)")
-    p.add_argument("--frame", type=int, default=None, help="annotated frame, if --init has none")
+    p.add_argument(
+        "--init",
+        "--annotation",
+        type=Path,
+        default=None,
+        help="annotated landmarks (28, named); without it the landmarks of --frame are "
+        "placed automatically (template face) and written as OUTPUT's <stem>_annotation.csv",
+    )
+    p.add_argument(
+        "--frame",
+        type=int,
+        default=None,
+        help="annotated frame, if --init has none; without --init the frame to annotate "
+        "(default 0)",
+    )
     p.add_argument("-o", "--output", type=Path, required=True, help="tracks table to write")
     p.add_argument(
         "--method",
@@ -447,7 +548,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_preset(p)
     p.add_argument(
-        "clean_dir", type=Path, help="the sequence's cleaned frames (chunk folders + qc.csv)"
+        "clean_dir",
+        type=Path,
+        help="the sequence's clean folder (chunk folders + qc.csv), as `fourdface clean "
+        "FOLDER` or the workflow writes it",
     )
     p.add_argument(
         "--landmarks",
@@ -473,9 +577,21 @@ def build_parser() -> argparse.ArgumentParser:
         required=True,
         help="registration mask OBJ (its <stem>_landmarks.csv beside it); made if absent",
     )
-    p.add_argument("--reference", type=Path, default=None, help="cleaned sequence to cut it from")
-    p.add_argument("--annotation", type=Path, default=None, help="that sequence's annotated frame")
-    p.add_argument("--frames", default=None, help="frames START:STOP (default: all)")
+    p.add_argument(
+        "--reference",
+        type=Path,
+        default=None,
+        help="clean folder to cut a new mask from (default: CLEAN_DIR)",
+    )
+    p.add_argument(
+        "--annotation", type=Path, default=None, help="that sequence's annotated frame (one)"
+    )
+    p.add_argument(
+        "--frames",
+        default=None,
+        help="frames START:STOP into one chunk folder OUTPUT (default: every frame, into "
+        "OUTPUT/NNNN/ chunk folders as the workflow writes them)",
+    )
     p.add_argument("--texture-size", type=int, default=None, help="registered texture side, px")
     p.add_argument("-o", "--output", type=Path, required=True, help="folder of registered frames")
     p.set_defaults(func=cmd_register)
@@ -499,7 +615,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_demosaic)
 
     p = sub.add_parser(
-        "annotate", help="place the 28 landmarks of sequences in the browser (127.0.0.1)"
+        "annotate",
+        help="place the 28 landmarks of sequences in the browser (127.0.0.1)",
+        description="Serve the browser landmarking tool on 127.0.0.1 only and print the "
+        "URL to open (with its token). On a remote machine, run `ssh -L 8765:localhost:8765 "
+        "HOST` on your own computer first (with --port N: N on both sides, as the server "
+        "checks the Host its page was opened with) and open the printed URL there.",
     )
     p.add_argument("data_root", type=Path, help="data root with manifest.yaml")
     p.add_argument("--port", type=int, default=8765, help="port (0: any free port)")

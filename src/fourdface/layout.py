@@ -266,6 +266,32 @@ def frame_file(folder: str | Path, frame: int, suffix: str) -> Path:
     return Path(folder) / f"{frame_name(frame)}{suffix}"
 
 
+def check_chunk_folders(folder: str | Path, chunks: Iterable[str]) -> None:
+    """Refuse to write ``chunks`` into ``folder`` when it holds other chunk folders.
+
+    A sequence folder written by hand (``fourdface clean`` or ``register`` on a folder)
+    holds one ``NNNN`` folder per chunk; a chunk left by an earlier, longer run would be
+    read as part of this one by whatever globs the chunks.
+
+    Raises
+    ------
+    FourDFaceError
+        ``folder`` holds a four-digit folder not among ``chunks``, named.
+    """
+    folder, wanted = Path(folder), set(chunks)
+    if not folder.is_dir():
+        return
+    stale = sorted(
+        p.name for p in folder.iterdir() if p.is_dir() and re.fullmatch(r"\d{4}", p.name)
+    )
+    stale = [name for name in stale if name not in wanted]
+    if stale:
+        raise FourDFaceError(
+            f"{folder}: holds chunk folder(s) {', '.join(stale)} of an earlier, longer run; "
+            "remove them or write to another folder"
+        )
+
+
 def cleaned_frame_sources(clean_qc: str | Path) -> pd.DataFrame:
     """Per frame, the cleaned file that stands for it (4.7 replacement): the reader of
     :data:`CLEAN_QC`, for every stage after cleaning.

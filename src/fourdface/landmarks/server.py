@@ -993,6 +993,16 @@ class AnnotateServer(ThreadingHTTPServer):
         self.worker.shutdown(wait=True)
 
 
+def remote_hint(port: int | str) -> str:
+    """How to open the tool of a remote machine (it listens on its loopback only): an SSH
+    tunnel from one's own machine with the same port on both sides (the server checks
+    ``Host``), then the printed URL there."""
+    return (
+        f"on a remote machine, run `ssh -L {port}:localhost:{port} HOST` on your own "
+        "computer (the same port on both sides) and open the URL there"
+    )
+
+
 def serve(
     session: AnnotationSession,
     port: int = 8765,
@@ -1004,13 +1014,15 @@ def serve(
 
     With ``announce`` it prints ``fourdface annotate: serving ROOT on URL``, the URL to
     open with the session's token (``http://127.0.0.1:PORT/?token=...``, as Jupyter
-    prints its own); ``token=None`` draws a new one. API calls run one at a time on one
+    prints its own), and how to reach it from another machine (:func:`remote_hint`);
+    ``token=None`` draws a new one. API calls run one at a time on one
     worker thread (the OpenGL context is created and used there only); the page keeps at
     most one render in flight.
     """
     httpd = AnnotateServer(session, port, token=token)
     if announce:
         print(f"fourdface annotate: serving {session.root} on {httpd.url}", flush=True)
+        print(f"fourdface annotate: {remote_hint(httpd.port)}", flush=True)
     else:
         log.info("serving %s on http://127.0.0.1:%d/", session.root, httpd.port)
     try:

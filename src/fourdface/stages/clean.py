@@ -2,8 +2,9 @@
 raw frames cleaned with their Unified Texture Maps (:data:`fourdface.layout.CLEAN_CHUNK`),
 and a sequence's QC table with the failed-frame replacements of 4.7
 (:data:`fourdface.layout.CLEAN_QC`); one raw OBJ cleaned into a cleaned OBJ with its UTM
-(:func:`preprocess_frame`, also what ``fourdface clean`` runs). The cleaning itself, in
-memory, is :func:`fourdface.preprocess.preprocess_mesh`.
+(:func:`preprocess_frame`) and a folder of raw frames into one sequence's clean folder
+(:func:`clean_folder`): what ``fourdface clean`` runs on a file or a folder. The cleaning
+itself, in memory, is :func:`fourdface.preprocess.preprocess_mesh`.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import pandas as pd
 from fourdface import layout
 from fourdface.errors import CaptureFormatError, FourDFaceError, MissingTextureError
 from fourdface.io.manifest import Sequence as ManifestSequence
-from fourdface.io.manifest import chunk_frames_range, frame_files
+from fourdface.io.manifest import chunk_frames_range, chunks, frame_files, obj_files
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.mesh.replacement import apply_replacements
 from fourdface.preprocess import (
@@ -58,6 +59,53 @@ def clean_qc(chunk_dirs: Sequence[str | Path], output: str | Path) -> pd.DataFra
     qc.to_csv(output, index=False)
     log.info("%d frames, %d failed and replaced", len(qc), int(qc["replaced"].sum()))
     return qc
+
+
+def clean_folder(
+    raw_dir: str | Path,
+    out_dir: str | Path,
+    *,
+    chunk_frames: int,
+    clean: CleanParams = THESIS_CLEANING,
+    utm: UtmParams = DEFAULT_UTM,
+) -> pd.DataFrame:
+    """Clean a folder of one sequence's raw frames into the workflow's clean folder.
+
+    The frames are ``raw_dir``'s ``*.obj`` files in natural order
+    (:func:`fourdface.io.manifest.obj_files`), frame index = position, as a data root's
+    sequence folder is read. ``out_dir`` gets what rules ``clean_chunk`` and ``clean_qc``
+    write for a sequence (:data:`fourdface.layout.CLEAN_CHUNK`, :data:`~fourdface.layout.
+    CLEAN_QC`): chunk folders ``NNNN/`` of ``chunk_frames`` frames each
+    (:func:`preprocess_chunk`) and the sequence's ``qc.csv`` with the failed-frame
+    replacements of 4.7 (:func:`clean_qc`), so ``fourdface track`` and ``register`` and the
+    workflow's readers take it as they take the work tree's.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The sequence's QC table (:func:`sequence_qc`), also written to ``out_dir/qc.csv``.
+
+    Raises
+    ------
+    FourDFaceError
+        ``raw_dir`` is not a folder or holds no OBJ file, or ``out_dir`` holds chunk
+        folders of an earlier, longer run (:func:`fourdface.layout.check_chunk_folders`).
+    """
+    raw_dir, out_dir = Path(raw_dir), Path(out_dir)
+    if not raw_dir.is_dir():
+        raise CaptureFormatError(raw_dir, "is not a folder of raw frames")
+    raw = obj_files(raw_dir)
+    if not raw:
+        raise CaptureFormatError(raw_dir, "holds no *.obj frame")
+    names = chunks(len(raw), chunk_frames)
+    layout.check_chunk_folders(out_dir, names)
+    log.info("%s: %d frames in %d chunk(s) of %d", raw_dir, len(raw), len(names), chunk_frames)
+    for chunk in names:
+        frames = chunk_frames_range(chunk, chunk_frames, len(raw))
+        preprocess_chunk(
+            raw[frames.start : frames.stop], frames.start, out_dir / chunk, clean=clean, utm=utm
+        )
+    return clean_qc([out_dir / chunk for chunk in names], layout.qc_file(out_dir))
 
 
 def preprocess_frame(

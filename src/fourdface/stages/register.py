@@ -53,7 +53,7 @@ from fourdface.io.landmarks import (
     write_landmarks,
 )
 from fourdface.io.manifest import Sequence as ManifestSequence
-from fourdface.io.manifest import chunk_frames_range, frame_files
+from fourdface.io.manifest import chunk_frames_range, chunks, frame_files
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.io.texture import read_texture, write_texture
 from fourdface.register.consensus import subject_consensus
@@ -481,6 +481,60 @@ def register_chunk(
     )
     log.info("registered %d of %d frames", int(qc["ok"].sum()), len(qc))
     return qc
+
+
+def register_folder(
+    mask: RegistrationMask,
+    clean_qc: str | Path,
+    track: str | Path,
+    out_dir: str | Path,
+    *,
+    chunk_frames: int,
+    texture_size: int,
+    method: str = "tps",
+    annotated_frame: int | None = None,
+    dense: DenseParams | None = None,
+) -> pd.DataFrame:
+    """What ``fourdface register`` runs on a whole sequence: every frame of a clean folder
+    registered into the workflow's layout of one sequence.
+
+    ``out_dir`` gets what the ``register_chunk`` jobs write for a sequence
+    (:data:`fourdface.layout.REGISTER_CHUNK`): one chunk folder ``NNNN/`` of
+    ``chunk_frames`` frames each (:func:`register_frames`), which :func:`registered_frame_paths`
+    and ``fourdface aam`` read. The other parameters are :func:`register_frames`'.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Every chunk's QC rows, in frame order.
+
+    Raises
+    ------
+    FourDFaceError
+        ``out_dir`` holds chunk folders of an earlier, longer run
+        (:func:`fourdface.layout.check_chunk_folders`); see also :func:`register_frames`.
+    """
+    n_frames = len(layout.cleaned_frame_sources(clean_qc))
+    names = chunks(n_frames, chunk_frames)
+    layout.check_chunk_folders(out_dir, names)
+    tables = []
+    for chunk in names:
+        frames = chunk_frames_range(chunk, chunk_frames, n_frames)
+        tables.append(
+            register_frames(
+                mask,
+                clean_qc,
+                track,
+                frames,
+                Path(out_dir) / chunk,
+                texture_size=texture_size,
+                method=method,
+                annotated_frame=annotated_frame,
+                dense=dense,
+            )
+        )
+        log.info("chunk %s: %d of %d frames registered", chunk, tables[-1]["ok"].sum(), len(frames))
+    return pd.concat(tables, ignore_index=True)
 
 
 def register_frames(

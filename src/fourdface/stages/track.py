@@ -90,6 +90,53 @@ def track_cleaned_sequence(
     return tracks
 
 
+def track_folder(
+    clean: str | Path,
+    output: str | Path,
+    track: TrackSettings,
+    *,
+    annotation: str | Path | None = None,
+    frame: int | None = None,
+    dense: DenseParams | None = None,
+) -> tuple[Tracks, Path]:
+    """What ``fourdface track`` runs: :func:`track_cleaned_sequence` on a clean folder, from
+    its annotation or, without one, from an automatic one.
+
+    Parameters
+    ----------
+    clean, output, track, dense
+        As :func:`track_cleaned_sequence` (``clean``: a sequence's clean folder as
+        ``fourdface clean`` or the workflow writes it, its ``qc.csv``, or a folder of
+        ``frame_NNNNN.obj`` files).
+    annotation
+        The annotated frame's landmarks; None to place them automatically on ``frame``
+        (:func:`initialise_sequence` from the template face, as rule
+        ``initialise_landmarks`` does for a sequence without annotation), written beside
+        ``output`` as ``<stem>_annotation.csv`` with its QC record ``<stem>_init.csv``.
+    frame
+        The annotated frame: the one to annotate automatically (default 0, the
+        manifest's default for a psych capture), or the frame of an ``annotation`` file
+        without a frame column.
+
+    Returns
+    -------
+    tracks : Tracks
+        The landmark track (also written to ``output``).
+    annotation : Path
+        The annotation it was tracked from (given or written).
+    """
+    output = Path(output)
+    output.parent.mkdir(parents=True, exist_ok=True)
+    if annotation is None:
+        annotation = output.with_name(f"{output.stem}_annotation.csv")
+        initialise_sequence(
+            clean, frame or 0, annotation, output.with_name(f"{output.stem}_init.csv")
+        )
+        frame = None
+    tracks = track_cleaned_sequence(clean, annotation, output, track, frame=frame, dense=dense)
+    return tracks, Path(annotation)
+
+
 def initialise_sequence(
     clean: str | Path,
     frame: int,
