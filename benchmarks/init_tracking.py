@@ -8,7 +8,8 @@ own tracks (from the generator's simulated manual annotation, whose noise is
 ``synth.annotator_noise_pct_iod``). Needs the workflow's cleaned frames and tracks of that
 preset::
 
-    snakemake --cores 2 --config preset=tiny -- results/eval/tracking_psych_summary.csv
+    snakemake --cores 2 --config preset=tiny -- \\
+        runs/synthetic-tiny-seed0/results/eval/tracking_psych_summary.csv
     python benchmarks/init_tracking.py --preset tiny --dataset psych
 """
 

@@ -2,10 +2,11 @@
 
     python benchmarks/job_times.py RUN [--preset default]
 
-``RUN`` is the folder a run was started in (its ``logs/<preset>/benchmark/`` holds one
-``.tsv`` per job, written by the rules' ``benchmark:``). Prints one Markdown row per rule:
-jobs, wall minutes (the sum of the jobs' ``s``), CPU minutes as Snakemake recorded them
-(``cpu_time``), and the largest peak memory (``max_rss``, MB).
+``RUN`` is the folder a default run was started in (its ``logs/<preset>/benchmark/``
+holds one ``.tsv`` per job, written by the rules' ``benchmark:``), or a run folder
+``runs/<name>`` (its ``logs/benchmark/``; ``--preset`` does not apply). Prints one
+Markdown row per rule: jobs, wall minutes (the sum of the jobs' ``s``), CPU minutes as
+Snakemake recorded them (``cpu_time``), and the largest peak memory (``max_rss``, MB).
 
 Snakemake's ``cpu_time`` is a lower bound. It is the CPU time of the job's processes at
 the last sample, and Snakemake samples a job every 0.5 s for its first 15 s and then every
@@ -47,7 +48,8 @@ def main() -> None:
     parser.add_argument("run", type=Path)
     parser.add_argument("--preset", default="default")
     args = parser.parse_args()
-    jobs = job_table(args.run / "logs" / args.preset / "benchmark")
+    own = args.run / "logs" / "benchmark"  # a run folder, runs/<name> (fourdface.runs)
+    jobs = job_table(own if own.is_dir() else args.run / "logs" / args.preset / "benchmark")
     table = (
         jobs.groupby("rule")
         .agg(
