@@ -7,6 +7,7 @@
 # src/fourdface/resources/config.schema.yaml (workflow/schemas/ links to it).
 #
 # Section numbers refer to the thesis (shared/thesis/thesis.txt).
+# Lengths are in mm; a data root in cm or m (its manifest's `units`) is converted on read.
 
 preset: default
 
@@ -140,7 +141,8 @@ register:
   # registered so once; every other frame through the dense map from it, `dense`).
   method: dense
   # Registration mask: "auto" (face region of the reference frame bounded by the
-  # landmarks with a margin) or a path to a hand-made mask OBJ (5.6.1, 7.2).
+  # landmarks with a margin) or a path to a hand-made mask OBJ (5.6.1, 7.2), in the data
+  # root's units like the captures it was cut from.
   mask: auto
   # Subject and sequence whose annotated frame becomes the mask (7.2: a frame of A).
   mask_subject: A

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from fourdface.figures import ch4
-from fourdface.io.obj import CaptureMesh, write_obj
+from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.stages.figures_ch4 import CUT_PATCH, repair_figure, usable_frames
 
 N = 12
@@ -250,3 +250,23 @@ def test_repair_figure_cuts_a_patch_where_the_run_has_no_defect(tmp_path) -> Non
     table = repair_figure("fig4_16_pinched_holes", raw, chunk, qc, png, csv)
     assert table["frame"].tolist() == [CUT_PATCH] and table.loc[0, "faces_added"] > 0
     assert png.stat().st_size > 0 and pd.read_csv(csv).equals(table)
+
+
+def test_repair_figure_reads_a_raw_frame_in_metres_in_mm(tmp_path) -> None:
+    """A data root in metres: the raw frame read with its mm_per_unit has the positions
+    of its cleaned frame (mm), as the cleaning read it; read in metres, it has none."""
+    positions, faces = ch4.sheet()
+    raw, chunk = tmp_path / "raw", tmp_path / "0000"
+    raw.mkdir()
+    chunk.mkdir()
+    write_obj(CaptureMesh(positions / 1000.0, faces), raw / "frame_0.obj")
+    cleaned = read_obj(raw / "frame_0.obj", mm_per_unit=1000.0)
+    write_obj(cleaned, chunk / "frame_00000.obj")
+    qc = tmp_path / "qc.csv"
+    pd.DataFrame({"frame": [0], "raw": ["frame_0.obj"], "ok": [True]}).to_csv(qc, index=False)
+    png, csv = tmp_path / "fig.png", tmp_path / "fig.csv"
+    figure = "fig4_16_pinched_holes"
+    table = repair_figure(figure, raw, chunk, qc, png, csv, mm_per_unit=1000.0)
+    assert table["frame"].tolist() == [CUT_PATCH]
+    with pytest.raises(ValueError, match="not positions of the raw frame"):
+        repair_figure(figure, raw, chunk, qc, png, csv)

@@ -863,3 +863,21 @@ def test_runs_of_records_read_as_line_by_line(
         assert_same_mesh(runs, by_line)
     else:
         assert runs == by_line
+
+
+def test_read_obj_scales_positions_only_to_mm(tmp_path) -> None:
+    """``mm_per_unit``: the ``v`` positions of a file in metres come back in mm; the uv and
+    normals are as stored; a scale that is not a positive number is refused."""
+    path = tmp_path / "m.obj"
+    path.write_text(
+        "v 0.1 0 0\nv 0 0.2 0\nv 0 0 0.003\nvt 0.5 0.25\nvt 1 0\nvt 0 1\nvn 0 0 1\n"
+        "f 1/1/1 2/2/1 3/3/1\n"
+    )
+    stored, scaled = read_obj(path), read_obj(path, mm_per_unit=1000.0)
+    np.testing.assert_allclose(scaled.vertices, [[100, 0, 0], [0, 200, 0], [0, 0, 3]])
+    np.testing.assert_array_equal(scaled.texcoords, stored.texcoords)
+    np.testing.assert_array_equal(scaled.normals, stored.normals)
+    np.testing.assert_array_equal(scaled.faces, stored.faces)
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="mm_per_unit"):
+            read_obj(path, mm_per_unit=bad)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from dataclasses import replace
 from pathlib import Path
 
@@ -169,3 +170,50 @@ def test_cli_cleans_a_real_untextured_scan(meshmonk_face, tmp_path, capsys) -> N
     counts = count_topology(read_obj(out))
     assert counts.components == 1
     assert counts.non_manifold_edges == counts.non_manifold_vertices == 0
+
+
+def _in_metres(raw: Path, folder: Path) -> Path:
+    """``raw`` with its ``v`` coordinates in metres (its MTL and atlas copied beside it)."""
+    folder.mkdir(parents=True)
+    lines = []
+    for line in raw.read_text().splitlines():
+        if line.startswith("v "):
+            line = "v " + " ".join(repr(float(t) / 1000.0) for t in line.split()[1:])
+        lines.append(line)
+    for other in raw.parent.glob(f"{raw.stem}.*"):
+        if other.suffix != ".obj":
+            shutil.copy(other, folder / other.name)
+    (folder / raw.name).write_text("\n".join(lines) + "\n")
+    return folder / raw.name
+
+
+def test_a_frame_in_metres_cleans_to_the_frame_in_millimetres(settings, raw_frames, tmp_path):
+    """The rule's call, clean_chunk with the manifest's mm_per_unit: a raw frame stored in
+    metres gives the cleaned frame of the same frame stored in mm (positions to float
+    precision), in mm; the uv and topology are the same."""
+    metres = _in_metres(raw_frames[0], tmp_path / "m" / "psych" / "A_01")
+    mm = tmp_path / "mm" / "psych" / "A_01"
+    mm.mkdir(parents=True)
+    for other in raw_frames[0].parent.glob(f"{raw_frames[0].stem}.*"):
+        shutil.copy(other, mm / other.name)
+    seq = Sequence("psych", "A_01", "A", 1, "psych/A_01")
+    utm = replace(settings.utm, size=64)
+    out = {}
+    for name, factor in (("mm", 1.0), ("m", 1000.0)):
+        folder = tmp_path / f"clean_{name}"
+        table = clean_chunk(
+            tmp_path / name,
+            seq,
+            "0000",
+            1,
+            folder,
+            clean=settings.clean,
+            utm=utm,
+            mm_per_unit=factor,
+        )
+        assert table["ok"].all()
+        out[name] = read_obj(folder / "frame_00000.obj")
+    assert read_obj(metres).vertices.max() < 1.0  # the file itself is in metres
+    np.testing.assert_array_equal(out["m"].faces, out["mm"].faces)
+    np.testing.assert_allclose(out["m"].vertices, out["mm"].vertices, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(out["m"].texcoords, out["mm"].texcoords, rtol=0, atol=1e-9)

@@ -228,6 +228,26 @@ def test_mask_files_round_trip_and_a_hand_made_mask(grid_mask, tmp_path) -> None
     assert np.sqrt(sq).max() < 1e-9
 
 
+def test_a_hand_made_mask_in_metres_is_read_in_mm(grid_mask, tmp_path) -> None:
+    """A hand-made mask and its own landmarks, cut from captures stored in metres, read
+    with the data root's mm_per_unit give the mask of the same files in mm."""
+    _, _, _, mask = grid_mask
+    write_obj(CaptureMesh(mask.vertices, mask.faces), tmp_path / "mm.obj")
+    write_landmarks(tmp_path / "mm_landmarks.csv", mask.landmarks)
+    write_obj(CaptureMesh(mask.vertices / 1000.0, mask.faces), tmp_path / "m.obj")
+    write_landmarks(tmp_path / "m_landmarks.csv", mask.landmarks / 1000.0)
+    in_mm = mask_from_obj(tmp_path / "mm.obj", tmp_path / "mm_landmarks.csv")
+    in_m = mask_from_obj(
+        tmp_path / "m.obj",
+        tmp_path / "m_landmarks.csv",
+        mm_per_unit=1000.0,
+        landmarks_mm_per_unit=1000.0,
+    )
+    np.testing.assert_allclose(in_m.vertices, in_mm.vertices, rtol=1e-12)
+    np.testing.assert_allclose(in_m.landmarks, in_mm.landmarks, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(in_m.uv, in_mm.uv, atol=1e-9)
+
+
 def test_missing_mask_files_are_named(tmp_path) -> None:
     with pytest.raises(CaptureFormatError, match=r"absent\.obj"):
         mask_from_obj(tmp_path / "absent.obj", tmp_path / "absent.csv")

@@ -1,5 +1,6 @@
 # Mesh cleaning and the single-view Unified Texture Map (thesis 4.2-4.6), one job per
-# chunk of frames; the per-sequence QC table applies the failed-frame rule of 4.7.
+# chunk of frames; the per-sequence QC table applies the failed-frame rule of 4.7. The raw
+# frames are read in the data root's units (manifest `units`) and cleaned into mm.
 
 
 rule clean_chunk:
@@ -20,6 +21,7 @@ rule clean_chunk:
     params:
         sequence=sequence_of,
         data_root=DATA,
+        mm_per_unit=MANIFEST.mm_per_unit,
         chunk=lambda wc: wc.chunk,
         chunk_frames=CHUNK,
         clean=CFG["clean"],

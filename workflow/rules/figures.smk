@@ -54,6 +54,7 @@ rule fig4_20_unified_texture_map:
     params:
         data_root=DATA,
         sequence=MANIFEST.sequences[0],
+        mm_per_unit=MANIFEST.mm_per_unit,
     script:
         "../scripts/fig4_20_unified_texture_map.py"
 

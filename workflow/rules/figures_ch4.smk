@@ -3,7 +3,8 @@
 # Every rule runs workflow/scripts/thesis_figure.py, which calls the entry point of
 # fourdface.stages.figures_ch4 that params.figure names on the first sequence's raw
 # frames, its first chunk of cleaned frames and its cleaning QC. Fig. 4.20 has its rule in
-# figures.smk.
+# figures.smk. Raw frames are read in the data root's units times params.mm_per_unit (the
+# manifest's), so their positions are the cleaned frames' mm.
 
 
 CH4_SEQUENCE = MANIFEST.sequences[0]
@@ -53,6 +54,7 @@ rule fig4_2_texture_seams:
         runtime=10,
     params:
         figure="fig4_2_texture_seams",
+        mm_per_unit=MANIFEST.mm_per_unit,
     script:
         "../scripts/thesis_figure.py"
 
@@ -105,6 +107,7 @@ rule fig4_6_duplicate_vertices:
         runtime=10,
     params:
         figure="fig4_6_duplicate_vertices",
+        mm_per_unit=MANIFEST.mm_per_unit,
     script:
         "../scripts/thesis_figure.py"
 
@@ -157,6 +160,7 @@ rule fig4_10_non_manifold_edge:
         runtime=10,
     params:
         figure="fig4_10_non_manifold_edge",
+        mm_per_unit=MANIFEST.mm_per_unit,
     script:
         "../scripts/thesis_figure.py"
 
@@ -183,6 +187,7 @@ rule fig4_11_non_manifold_vertex:
         runtime=10,
     params:
         figure="fig4_11_non_manifold_vertex",
+        mm_per_unit=MANIFEST.mm_per_unit,
     script:
         "../scripts/thesis_figure.py"
 
@@ -209,6 +214,7 @@ rule fig4_14_regular_holes:
         runtime=10,
     params:
         figure="fig4_14_regular_holes",
+        mm_per_unit=MANIFEST.mm_per_unit,
     script:
         "../scripts/thesis_figure.py"
 
@@ -235,6 +241,7 @@ rule fig4_15_holes_with_faces:
         runtime=10,
     params:
         figure="fig4_15_holes_with_faces",
+        mm_per_unit=MANIFEST.mm_per_unit,
     script:
         "../scripts/thesis_figure.py"
 
@@ -261,6 +268,7 @@ rule fig4_16_pinched_holes:
         runtime=10,
     params:
         figure="fig4_16_pinched_holes",
+        mm_per_unit=MANIFEST.mm_per_unit,
     script:
         "../scripts/thesis_figure.py"
 
@@ -287,6 +295,7 @@ rule fig4_19_scaled_uv:
         runtime=10,
     params:
         figure="fig4_19_scaled_uv",
+        mm_per_unit=MANIFEST.mm_per_unit,
         clean=CFG["clean"],
     script:
         "../scripts/thesis_figure.py"

@@ -48,6 +48,7 @@ rule registration_mask:
     params:
         register=CFG["register"],
         sequence=mask_sequence(),
+        mm_per_unit=MANIFEST.mm_per_unit,
     script:
         "../scripts/registration_mask.py"
 

@@ -14,4 +14,5 @@ clean_chunk(
     snakemake.output[0],
     clean=CleanParams.from_mapping(p.clean),
     utm=UtmParams.from_mapping(p.utm),
+    mm_per_unit=p.mm_per_unit,
 )

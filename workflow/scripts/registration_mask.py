@@ -15,4 +15,5 @@ registration_mask(
     truth=i.get("truth"),
     subject_annotations=i.get("subject_annotations"),
     sequence=snakemake.params.sequence,
+    mm_per_unit=snakemake.params.mm_per_unit,
 )

@@ -480,7 +480,13 @@ class _Material:
     texture_line: int | None = None
 
 
-def read_obj(path: str | Path, *, load_texture: bool = True, materials: bool = True) -> CaptureMesh:
+def read_obj(
+    path: str | Path,
+    *,
+    load_texture: bool = True,
+    materials: bool = True,
+    mm_per_unit: float = 1.0,
+) -> CaptureMesh:
     """Read a capture frame: OBJ, its MTL and the material's texture image.
 
     Parameters
@@ -494,11 +500,15 @@ def read_obj(path: str | Path, *, load_texture: bool = True, materials: bool = T
     materials
         Read the ``mtllib`` files and check the texture. If False, read the geometry (and
         the ``vt``/``vn`` records) only: the mesh has no material and no texture.
+    mm_per_unit
+        Millimetres per unit of the file's ``v`` coordinates (a data root's
+        :attr:`~fourdface.io.manifest.Manifest.mm_per_unit`): the vertex positions are
+        multiplied by it, so the mesh is in mm; texture coordinates and normals are kept.
 
     Returns
     -------
     CaptureMesh
-        Vertices in file order (seam duplicates kept), fan-triangulated faces.
+        Vertices in file order (seam duplicates kept), in mm; fan-triangulated faces.
 
     Raises
     ------
@@ -507,10 +517,12 @@ def read_obj(path: str | Path, *, load_texture: bool = True, materials: bool = T
         missing MTL file, material or image raises its subclass
         :class:`~fourdface.errors.MissingTextureError`.
     """
+    if not (np.isfinite(mm_per_unit) and mm_per_unit > 0):
+        raise ValueError(f"mm_per_unit must be a positive number, got {mm_per_unit}")
     path = Path(path)
     text = _read_text(path)
     try:
-        return _parse_obj(text, path, load_texture, materials)
+        mesh = _parse_obj(text, path, load_texture, materials)
     except CaptureFormatError as error:
         if error.path != path or error.line is None or not _ends_mid_line(text, error.line):
             raise
@@ -519,6 +531,9 @@ def read_obj(path: str | Path, *, load_texture: bool = True, materials: bool = T
             f"{error.problem}; the file ends in the middle of this line, so it looks truncated",
             line=error.line,
         ) from error
+    if mm_per_unit != 1.0:
+        mesh.vertices = mesh.vertices * mm_per_unit
+    return mesh
 
 
 def _read_text(path: Path) -> str:

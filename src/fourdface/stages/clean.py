@@ -44,12 +44,17 @@ def clean_chunk(
     *,
     clean: CleanParams,
     utm: UtmParams,
+    mm_per_unit: float = 1.0,
 ) -> pd.DataFrame:
     """Rule ``clean_chunk``: clean chunk ``chunk`` of ``sequence``'s raw frames (found in
-    ``data_root`` as its manifest entry says) into ``out_dir``; see :func:`preprocess_chunk`."""
+    ``data_root`` as its manifest entry says, in its units: ``mm_per_unit``, the manifest's
+    :attr:`~fourdface.io.manifest.Manifest.mm_per_unit`) into ``out_dir``, in mm; see
+    :func:`preprocess_chunk`."""
     frames = chunk_frames_range(chunk, chunk_frames, sequence.n_frames)
     raw = frame_files(data_root, sequence)[frames.start : frames.stop]
-    return preprocess_chunk(raw, frames.start, out_dir, clean=clean, utm=utm)
+    return preprocess_chunk(
+        raw, frames.start, out_dir, clean=clean, utm=utm, mm_per_unit=mm_per_unit
+    )
 
 
 def clean_qc(chunk_dirs: Sequence[str | Path], output: str | Path) -> pd.DataFrame:
@@ -68,6 +73,7 @@ def preprocess_frame(
     utm: UtmParams = DEFAULT_UTM,
     flatten: bool = True,
     require_utm: bool = False,
+    mm_per_unit: float = 1.0,
 ) -> dict[str, Any]:
     """Clean one raw frame and write it with its Unified Texture Map
     (:func:`fourdface.preprocess.preprocess_mesh`).
@@ -86,6 +92,8 @@ def preprocess_frame(
         As :func:`~fourdface.preprocess.preprocess_mesh`.
     require_utm
         Refuse a frame whose texture is missing instead of cleaning it without a UTM.
+    mm_per_unit
+        Millimetres per unit of the raw frame's coordinates; the cleaned frame is in mm.
 
     Returns
     -------
@@ -103,7 +111,7 @@ def preprocess_frame(
     """
     start = time.perf_counter()
     raw = Path(raw)
-    mesh, atlas, why = _read_raw(raw, require_utm and flatten)
+    mesh, atlas, why = _read_raw(raw, require_utm and flatten, mm_per_unit)
     frame = preprocess_mesh(mesh, atlas, clean=clean, utm=utm, flatten=flatten, source=raw)
     out = frame.mesh
     Path(out_obj).parent.mkdir(parents=True, exist_ok=True)
@@ -114,9 +122,10 @@ def preprocess_frame(
 
 
 def _read_raw(
-    raw: Path, require_texture: bool
+    raw: Path, require_texture: bool, mm_per_unit: float
 ) -> tuple[CaptureMesh, npt.NDArray[np.uint8] | None, str | None]:
-    """The raw frame, its atlas (None without a usable texture) and why it has none.
+    """The raw frame (in mm: its coordinates times ``mm_per_unit``), its atlas (None
+    without a usable texture) and why it has none.
 
     ``why`` is None for a textured frame and for an untextured scan (no ``vt``, no
     material): only a frame that looks textured but is not gets a reason to warn. A
@@ -128,13 +137,14 @@ def _read_raw(
         The frame cannot be read, or ``require_texture`` and it has no usable texture.
     """
     try:
-        mesh, why = read_obj(raw), None
+        mesh, why = read_obj(raw, mm_per_unit=mm_per_unit), None
     except MissingTextureError as error:
         if require_texture:
             raise CaptureFormatError(
                 raw, f"a UTM was asked for, but the texture is missing ({error})"
             ) from error
-        mesh, why = read_obj(raw, materials=False), f"its texture is missing ({error})"
+        mesh = read_obj(raw, materials=False, mm_per_unit=mm_per_unit)
+        why = f"its texture is missing ({error})"
     if mesh.texture is not None and mesh.face_texcoords is not None:
         return mesh, mesh.texture, None
     if why is None and mesh.material is not None:
@@ -159,6 +169,7 @@ def preprocess_chunk(
     *,
     clean: CleanParams = THESIS_CLEANING,
     utm: UtmParams = DEFAULT_UTM,
+    mm_per_unit: float = 1.0,
 ) -> pd.DataFrame:
     """Pre-process consecutive frames; a failing frame is recorded with its reason.
 
@@ -172,6 +183,9 @@ def preprocess_chunk(
         Folder of the cleaned ``frame_NNNNN.obj`` / ``.png`` files and of ``qc.csv``.
     clean, utm
         The ``clean`` and ``utm`` sections of the configuration.
+    mm_per_unit
+        Millimetres per unit of the raw frames' coordinates (the data root's
+        :attr:`~fourdface.io.manifest.Manifest.mm_per_unit`); the cleaned frames are in mm.
 
     Returns
     -------
@@ -187,7 +201,13 @@ def preprocess_chunk(
         row: dict[str, Any] = {"frame": k, "raw": Path(raw).name, "ok": True, "reason": ""}
         try:
             row.update(
-                preprocess_frame(raw, layout.frame_file(out_dir, k, ".obj"), clean=clean, utm=utm)
+                preprocess_frame(
+                    raw,
+                    layout.frame_file(out_dir, k, ".obj"),
+                    clean=clean,
+                    utm=utm,
+                    mm_per_unit=mm_per_unit,
+                )
             )
         except (FourDFaceError, ValueError) as exc:  # recorded, replaced by the 4.7 rule
             row.update(ok=False, reason=str(exc))

@@ -4,7 +4,10 @@ and rule ``fig4_20_unified_texture_map``).
 Each reads a sequence's raw frames (the data root), its first chunk of cleaned frames and
 its cleaning QC (``qc.csv``), draws with :mod:`fourdface.figures.ch4`, and writes the PNG
 and the CSV of what it shows. Only frames cleaned from themselves are used (``ok`` and not
-``replaced`` in the QC), so a cleaned frame's vertices are positions of its raw frame.
+``replaced`` in the QC), so a cleaned frame's vertices are positions of its raw frame: the
+raw frames are read in mm, their coordinates times ``mm_per_unit`` (the data root's
+:attr:`~fourdface.io.manifest.Manifest.mm_per_unit`, a rule param), as the cleaning read
+them. Figs. 4.5 and 4.7 use the raw frames' atlases only.
 """
 
 from __future__ import annotations
@@ -63,16 +66,23 @@ def usable_frames(qc: PathLike, chunk: PathLike) -> list[tuple[str, Path]]:
     return pairs
 
 
-def _first_frame(raw: PathLike, chunk: PathLike, qc: PathLike) -> tuple[CaptureMesh, CaptureMesh]:
+def _first_frame(
+    raw: PathLike, chunk: PathLike, qc: PathLike, mm_per_unit: float = 1.0
+) -> tuple[CaptureMesh, CaptureMesh]:
     name, cleaned = usable_frames(qc, chunk)[0]
-    return read_obj(Path(raw) / name), read_obj(cleaned)
+    return read_obj(Path(raw) / name, mm_per_unit=mm_per_unit), read_obj(cleaned)
 
 
 def fig4_2_texture_seams(
-    raw: PathLike, chunk: PathLike, qc: PathLike, png: PathLike, csv: PathLike
+    raw: PathLike,
+    chunk: PathLike,
+    qc: PathLike,
+    png: PathLike,
+    csv: PathLike,
+    mm_per_unit: float = 1.0,
 ) -> pd.DataFrame:
     """Fig. 4.2: the camera views and seams of the first usable raw frame."""
-    mesh, _ = _first_frame(raw, chunk, qc)
+    mesh, _ = _first_frame(raw, chunk, qc, mm_per_unit)
     fig, table = ch4.texture_seams_figure(mesh, ch4.atlas_views(mesh.texture))
     table.insert(0, "frame", mesh.source.name)
     return save_figure(fig, png, table, csv)
@@ -97,10 +107,15 @@ def fig4_5_atlas_layouts(raw: PathLike, png: PathLike, csv: PathLike) -> pd.Data
 
 
 def fig4_6_duplicate_vertices(
-    raw: PathLike, chunk: PathLike, qc: PathLike, png: PathLike, csv: PathLike
+    raw: PathLike,
+    chunk: PathLike,
+    qc: PathLike,
+    png: PathLike,
+    csv: PathLike,
+    mm_per_unit: float = 1.0,
 ) -> pd.DataFrame:
     """Fig. 4.6: the first usable raw frame with and without its seam duplicates."""
-    mesh, _ = _first_frame(raw, chunk, qc)
+    mesh, _ = _first_frame(raw, chunk, qc, mm_per_unit)
     fig, table = ch4.duplicate_vertices_figure(mesh, ch4.atlas_views(mesh.texture))
     table.insert(0, "frame", mesh.source.name)
     return save_figure(fig, png, table, csv)
@@ -119,7 +134,13 @@ def fig4_7_atlas_and_utm(
 
 
 def repair_figure(
-    figure: str, raw: PathLike, chunk: PathLike, qc: PathLike, png: PathLike, csv: PathLike
+    figure: str,
+    raw: PathLike,
+    chunk: PathLike,
+    qc: PathLike,
+    png: PathLike,
+    csv: PathLike,
+    mm_per_unit: float = 1.0,
 ) -> pd.DataFrame:
     """Figs. 4.10, 4.11, 4.14-4.16: the first instances of the figure's defect in the
     usable frames of a chunk (:data:`REPAIR_FIGURES`), before, opened and after repair;
@@ -132,7 +153,9 @@ def repair_figure(
     filled: list[tuple] = []
     unfilled: list[tuple] = []
     for name, cleaned_path in usable_frames(qc, chunk):
-        welded = ch4.WeldedFrame.of(read_obj(Path(raw) / name, load_texture=False))
+        welded = ch4.WeldedFrame.of(
+            read_obj(Path(raw) / name, load_texture=False, mm_per_unit=mm_per_unit)
+        )
         cleaned = read_obj(cleaned_path, load_texture=False, materials=False)
         faces = ch4.cleaned_in_raw(welded, cleaned.vertices)[cleaned.faces]
         for case in ch4.find_repair_cases(welded, faces):
@@ -162,6 +185,7 @@ def fig4_19_scaled_uv(
     clean: Mapping[str, Any],
     png: PathLike,
     csv: PathLike,
+    mm_per_unit: float = 1.0,
 ) -> pd.DataFrame:
     """Fig. 4.19: the new faces whose uv triangle was scaled, in the first usable raw
     frame that has some, cleaned again with the run's ``clean`` settings (the cleaned OBJ
@@ -175,7 +199,7 @@ def fig4_19_scaled_uv(
     options = inspect.signature(clean_frame).parameters
     settings = {k: v for k, v in clean.items() if k in options}
     for name, _ in usable_frames(qc, chunk):
-        mesh = read_obj(Path(raw) / name)
+        mesh = read_obj(Path(raw) / name, mm_per_unit=mm_per_unit)
         cleaned = clean_frame(mesh, **settings)
         threshold = ch4.uv_perimeter(mesh.corner_uv).mean() * settings.get(
             "uv_perimeter_threshold_scale", options["uv_perimeter_threshold_scale"].default
@@ -198,11 +222,15 @@ def fig4_19_scaled_uv(
 
 
 def fig4_20_unified_texture_map(
-    raw_obj: PathLike, cleaned_obj: PathLike, png: PathLike, csv: PathLike
+    raw_obj: PathLike,
+    cleaned_obj: PathLike,
+    png: PathLike,
+    csv: PathLike,
+    mm_per_unit: float = 1.0,
 ) -> pd.DataFrame:
     """Fig. 4.20: one frame before and after pre-processing; the CSV holds the topology
     counts of both meshes (:func:`fourdface.mesh.count_topology`)."""
-    raw, cleaned = read_obj(raw_obj), read_obj(cleaned_obj)
+    raw, cleaned = read_obj(raw_obj, mm_per_unit=mm_per_unit), read_obj(cleaned_obj)
     table = pd.DataFrame(
         [
             {"mesh": "raw", **count_topology(raw).to_dict()},

@@ -99,7 +99,12 @@ def mask_from_reference(
 
 
 def mask_from_obj(
-    path: str | Path, landmarks_path: str | Path, *, frame: int | None = None
+    path: str | Path,
+    landmarks_path: str | Path,
+    *,
+    frame: int | None = None,
+    mm_per_unit: float = 1.0,
+    landmarks_mm_per_unit: float = 1.0,
 ) -> RegistrationMask:
     """A hand-made registration mask (or one this module wrote).
 
@@ -112,6 +117,10 @@ def mask_from_obj(
         mask either way).
     frame
         Frame to read from a track-style landmark file; None for a one-frame table.
+    mm_per_unit, landmarks_mm_per_unit
+        Millimetres per unit of the OBJ's and of the landmark file's coordinates: a
+        hand-made mask and its own landmarks are in the data root's units; the mask
+        returned is in mm.
 
     Raises
     ------
@@ -121,13 +130,13 @@ def mask_from_obj(
     path = Path(path)
     if not path.is_file():
         raise CaptureFormatError(path, "the registration mask OBJ does not exist")
-    mesh = read_obj(path, load_texture=False)
+    mesh = read_obj(path, load_texture=False, mm_per_unit=mm_per_unit)
     uv = None
     if mesh.face_texcoords is not None:
         uv = mesh.vertex_uv()
         if uv is None or np.isnan(uv).any():
             raise CaptureFormatError(path, "the mask needs one uv per vertex (3dMD style)")
-    landmarks = read_landmarks(landmarks_path, frame=frame)
+    landmarks = read_landmarks(landmarks_path, frame=frame) * landmarks_mm_per_unit
     return mask_from_mesh(mesh.vertices, mesh.faces, landmarks, None, uv)
 
 
@@ -188,6 +197,7 @@ def make_registration_mask(
     margin_iod: float,
     texture_size: int,
     truth: str | Path | None = None,
+    mm_per_unit: float = 1.0,
 ) -> RegistrationMask:
     """Build and write the registration mask of the workflow (rule ``registration_mask``).
 
@@ -213,6 +223,9 @@ def make_registration_mask(
         A landmark track (or a folder holding it as ``landmarks.csv``) to take the
         annotated frame's landmarks from instead of ``annotation``: the synthetic truth,
         when frames are registered with their true landmarks too.
+    mm_per_unit
+        Millimetres per unit of a hand-made mask OBJ and of its own landmark table (the
+        data root's units, like the captures it was cut from); the annotation is in mm.
     """
     frames, _, _ = read_landmark_track(annotation)
     if len(frames) != 1:
@@ -226,9 +239,9 @@ def make_registration_mask(
     else:
         own = mask_landmarks_path(mask)
         result = (
-            mask_from_obj(mask, own)
+            mask_from_obj(mask, own, mm_per_unit=mm_per_unit, landmarks_mm_per_unit=mm_per_unit)
             if own.is_file()
-            else mask_from_obj(mask, annotation, frame=int(frames[0]))
+            else mask_from_obj(mask, annotation, frame=int(frames[0]), mm_per_unit=mm_per_unit)
         )
     write_mask(result, obj_path, landmarks_path)
     covered = mask_coverage(result.uv, result.faces, texture_size)
@@ -248,9 +261,11 @@ def registration_mask(
     truth: str | Path | None = None,
     subject_annotations: str | Path | None = None,
     sequence: ManifestSequence | None = None,
+    mm_per_unit: float = 1.0,
 ) -> RegistrationMask:
     """Rule ``registration_mask``: :func:`make_registration_mask` with the ``register``
-    section's mask, margin and texture size; with ``subject_annotations`` (the folder of
+    section's mask, margin and texture size (a hand-made mask in the data root's units,
+    ``mm_per_unit``); with ``subject_annotations`` (the folder of
     :func:`subject_annotations`, ``register.annotation: subject``) the reference
     ``sequence``'s landmarks come from there instead of ``annotation``."""
     if subject_annotations is not None:
@@ -268,6 +283,7 @@ def registration_mask(
         margin_iod=register.mask_margin_iod,
         texture_size=register.texture_size,
         truth=truth,
+        mm_per_unit=mm_per_unit,
     )
     log.info("registration mask: %d vertices, %d faces", len(mask.vertices), len(mask.faces))
     return mask
