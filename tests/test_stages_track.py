@@ -1,4 +1,4 @@
-"""The track stage's file-to-file entry points (rules track_eval)."""
+"""The track stage's file-to-file entry points (rules track_eval, import_annotation)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,14 @@ import pandas as pd
 import pytest
 
 from fourdface import layout
-from fourdface.errors import FourDFaceError
-from fourdface.io.landmarks import write_landmark_track
-from fourdface.stages.track import track_eval
+from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.landmarks import (
+    inter_ocular_distance,
+    read_landmark_track,
+    write_landmark_track,
+    write_landmarks,
+)
+from fourdface.stages.track import import_annotation, track_eval
 from fourdface.synth import face
 
 
@@ -60,3 +65,27 @@ def test_track_eval_names_a_track_whose_frames_are_not_the_truths(tmp_path: Path
         track_eval(
             ["A_01"], [track], [truth_dir], [0], [], 10.0, tmp_path / "e.csv", tmp_path / "s.csv"
         )
+
+
+def test_an_annotation_in_metres_is_imported_in_mm(tmp_path: Path, caplog) -> None:
+    """Rule import_annotation: a data root's annotation in metres becomes the work tree's
+    one-frame table in mm, on the manifest's annotated frame; one that annotates another
+    frame is refused naming the file, and one whose units are wrong is reported."""
+    mm = face.landmarks(face.make_identity("template", "female", 0))
+    source = tmp_path / "annotations" / "psych" / "A_01.csv"
+    source.parent.mkdir(parents=True)
+    write_landmark_track(source, [12], (mm / 1000.0)[None])
+    out = tmp_path / "imported.csv"
+    points = import_annotation(source, 12, out, mm_per_unit=1000.0)
+    frames, written, _ = read_landmark_track(out)
+    assert frames.tolist() == [12]
+    np.testing.assert_allclose(written[0], mm, rtol=1e-12)
+    np.testing.assert_allclose(points, mm, rtol=1e-12)
+    assert 80 < inter_ocular_distance(written[0]) < 110
+    with pytest.raises(CaptureFormatError, match=r"A_01\.csv.*annotated_frame is 3"):
+        import_annotation(source, 3, out, mm_per_unit=1000.0)
+    # a table without a frame column is the annotated frame's; read in mm, it is 1/1000 off
+    write_landmarks(source, mm / 1000.0)
+    import_annotation(source, 3, out)
+    assert read_landmark_track(out)[0].tolist() == [3]
+    assert "is the manifest's `units` right?" in caplog.text

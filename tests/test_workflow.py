@@ -3,12 +3,18 @@
 from __future__ import annotations
 
 import subprocess
+from pathlib import Path
 
+import numpy as np
 import pytest
+from synthetic_config import micro_raw
 
-from fourdface.config import load_config
+from fourdface.config import load_config, resolve_config
+from fourdface.io.landmarks import read_landmark_track, write_landmark_track
 from fourdface.io.manifest import chunks
-from fourdface.synth import plan_manifest
+from fourdface.io.obj import read_obj, write_obj
+from fourdface.synth import face, plan_manifest
+from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 
 
 def snakemake(repo, *args: str) -> subprocess.CompletedProcess:
@@ -90,3 +96,57 @@ def test_real_data_root_is_planned_from_its_manifest(repo, tmp_path) -> None:
     assert result.returncode == 0, result.stdout + result.stderr
     # 330 frames in chunks of the default preset's 300 frames
     assert job_counts(result.stdout) == {"clean_chunk": 2, "clean_qc": 1, "total": 3}
+
+
+def _root_in_metres(root: Path) -> np.ndarray:
+    """A data root in metres: one psych sequence of one synthetic frame and its annotation
+    (frame 0), both stored in metres; returns the frame's vertices in mm."""
+    config = resolve_config(micro_raw(), "micro")
+    seq = plan_manifest(config).get("psych", "A_D_closed_01")
+    identity = face.identity_for(seq.subject, config["seed"])
+    track = expression_track(config, sequence_scenario(config, seq))
+    folder = root / "psych" / "A_01"
+    folder.mkdir(parents=True)
+    generate_frame(config, seq, identity, track.at(0), 0, folder, folder)
+    mesh = read_obj(folder / "frame_00000.obj")
+    mm = mesh.vertices.copy()
+    mesh.vertices = mm / 1000.0
+    write_obj(mesh, folder / "frame_00000.obj")
+    for extra in folder.glob("*.npz"):  # the generator's truth, not part of a capture
+        extra.unlink()
+    annotation = root / "annotations" / "psych" / "A_01.csv"
+    annotation.parent.mkdir(parents=True)
+    write_landmark_track(annotation, [0], face.landmarks(identity)[None] / 1000.0)
+    (root / "psych" / "labels.csv").write_text(
+        "subject,sequence,smile_type,duchenne,open_mouth,validated\nA,A_01,D_closed,True,False,True\n"
+    )
+    (root / "manifest.yaml").write_text(
+        "format: fourdface-manifest/1\nfps: 60\nunits: m\nsubjects: [A]\nsequences:\n"
+        "  - {dataset: psych, sequence: A_01, subject: A, n_frames: 1, path: psych/A_01}\n"
+    )
+    return mm
+
+
+def test_a_data_root_in_metres_is_read_in_mm(repo, tmp_path) -> None:
+    """`units: m`: the registration mask's plan, run up to its cleaning and the rule that
+    imports the annotation: the cleaned frame and the imported annotation are in mm."""
+    root = tmp_path / "captures"
+    mm = _root_in_metres(root)
+    run = snakemake(
+        repo,
+        *("--snakefile", str(repo / "Snakefile"), "--directory", str(tmp_path)),
+        *("--configfile", str(repo / "config" / "config.yaml"), "--cores", "1"),
+        *("registration_mask", "--config", f"data_root={root}"),
+        *("--until", "clean_chunk", "import_annotation"),
+    )
+    assert run.returncode == 0, run.stdout + run.stderr
+    counts = job_counts(run.stdout + run.stderr)
+    assert counts["import_annotation"] == 1 and counts["clean_chunk"] == 1
+    (imported,) = tmp_path.glob("**/imported/annotations/psych/A_01.csv")
+    (cleaned,) = tmp_path.glob("**/clean/psych/A_01/0000/frame_00000.obj")
+    _, points, _ = read_landmark_track(imported)
+    identity = face.identity_for("A", resolve_config(micro_raw(), "micro")["seed"])
+    np.testing.assert_allclose(points[0], face.landmarks(identity), rtol=1e-9)
+    vertices = read_obj(cleaned, load_texture=False).vertices
+    assert np.abs(vertices).max() > 50  # mm, not m
+    assert {tuple(v) for v in np.round(vertices, 6)} <= {tuple(v) for v in np.round(mm, 6)}

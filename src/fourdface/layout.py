@@ -119,8 +119,9 @@ CONVO_FRAMES = _data(
 ANNOTATION = _data(
     "annotations/{dataset}/{sequence}.csv",
     "synth_psych_sequence, synth_convo_side",
-    ("track_sequence", "register_chunk", "registration_mask", "initialise_landmarks"),
-    note="the one annotated frame of a sequence (28 named landmarks)",
+    ("import_annotation", "track_sequence", "register_chunk", "registration_mask"),
+    note="the one annotated frame of a sequence (28 named landmarks), in the root's units; "
+    "a real root's is read by import_annotation alone, the synthetic one's (mm) directly",
 )
 TRUTH = _data(
     "truth/{dataset}/{sequence}",
@@ -152,6 +153,12 @@ INIT_LANDMARKS = _work(
     note="the automatic annotation of a sequence without one (issue #10)",
 )
 INIT_RECORD = _work("annotations/{dataset}/{sequence}_init.csv", "initialise_landmarks", ())
+IMPORTED_ANNOTATION = _work(
+    "imported/annotations/{dataset}/{sequence}.csv",
+    "import_annotation",
+    ("track_sequence", "register_chunk", "registration_mask", "initialise_landmarks"),
+    note="a real data root's annotation, checked and in mm (its `units` converted)",
+)
 TRACK = _work(
     "track/{dataset}/{sequence}.csv",
     "track_sequence",

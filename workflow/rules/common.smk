@@ -76,11 +76,14 @@ def raw_frames(wildcards):
 
 def given_annotation(seq):
     """The data root's annotation of a sequence, None where it has none (or it is not
-    used: ``track.initialisation: auto``)."""
+    used: ``track.initialisation: auto``): a real root's as rule import_annotation wrote
+    it into the work tree (checked, in mm), the synthetic root's (mm) itself."""
     path = data(layout.ANNOTATION, **of(seq))
-    if SETTINGS.track.initialisation == "annotation" and (SYNTHETIC or path.exists()):
+    if SETTINGS.track.initialisation != "annotation":
+        return None
+    if SYNTHETIC:
         return path
-    return None
+    return work(layout.IMPORTED_ANNOTATION, **of(seq)) if path.exists() else None
 
 
 def annotation_file(seq):

@@ -126,3 +126,27 @@ rule initialise_landmarks:
         frame=lambda wc: sequence_of(wc).annotated_frame,
     script:
         "../scripts/initialise_landmarks.py"
+
+
+# A real data root's annotation of a sequence, checked and converted from the manifest's
+# `units` into mm: every rule reads this copy, never the data root's file.
+rule import_annotation:
+    input:
+        data(layout.ANNOTATION),
+    output:
+        work(layout.IMPORTED_ANNOTATION),
+    log:
+        LOGS / "import_annotation" / "{dataset}" / "{sequence}.log",
+    benchmark:
+        BENCH / "import_annotation" / "{dataset}" / "{sequence}.tsv"
+    conda:
+        CONDA_ENV
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    params:
+        frame=lambda wc: sequence_of(wc).annotated_frame,
+        mm_per_unit=MANIFEST.mm_per_unit,
+    script:
+        "../scripts/import_annotation.py"

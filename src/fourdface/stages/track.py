@@ -1,7 +1,9 @@
 """File-to-file entry points of ``workflow/rules/track.smk`` (thesis 5.5): a sequence's
 landmarks tracked through its cleaned frames (:data:`fourdface.layout.TRACK`), the
 automatic annotation of a sequence without one (:data:`fourdface.layout.INIT_LANDMARKS`,
-issue #10), and on synthetic data the tracking error against the ground truth.
+issue #10), a real data root's annotation imported into the work tree in mm
+(:data:`fourdface.layout.IMPORTED_ANNOTATION`), and on synthetic data the tracking error
+against the ground truth.
 
 A sequence's cleaned frames are found through its cleaning QC table
 (:func:`fourdface.layout.cleaned_frame_paths`: a failed frame is tracked on its 4.7
@@ -19,8 +21,14 @@ import pandas as pd
 
 from fourdface import layout
 from fourdface.config import TrackSettings
-from fourdface.errors import FourDFaceError
-from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track
+from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.landmarks import (
+    LANDMARK_NAMES,
+    inter_ocular_distance,
+    read_landmark_track,
+    read_landmarks,
+    write_landmark_track,
+)
 from fourdface.io.obj import read_obj
 from fourdface.landmarks.init import initialise_landmarks, template_reference
 from fourdface.register.dense import DenseParams
@@ -34,6 +42,71 @@ from fourdface.track.sequence import (
 )
 
 log = logging.getLogger(__name__)
+
+PLAUSIBLE_IOD_MM = (40.0, 200.0)
+"""Inter-ocular distances (outer eye corners, mm) outside which an imported annotation is
+reported as probably in other units than the manifest's ``units`` say (adults: ~90)."""
+
+
+def import_annotation(
+    source: str | Path, frame: int, output: str | Path, *, mm_per_unit: float = 1.0
+) -> np.ndarray:
+    """Rule ``import_annotation``: a data root's annotation of one sequence, checked and
+    written into the work tree in mm, so that no stage reads the data root's units.
+
+    Parameters
+    ----------
+    source
+        The data root's ``annotations/<dataset>/<sequence>.csv``: 28 named landmarks,
+        ``frame, landmark, x, y, z`` (or ``landmark, x, y, z`` for the annotated frame),
+        in the data root's units.
+    frame
+        The sequence's ``annotated_frame`` in the manifest.
+    output
+        The table to write: one frame, ``frame, landmark, x, y, z``, mm.
+    mm_per_unit
+        Millimetres per unit of the data root (:attr:`~fourdface.io.manifest.Manifest.
+        mm_per_unit`).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(28, 3)`` landmarks, mm.
+
+    Raises
+    ------
+    CaptureFormatError
+        The table is malformed (see :func:`~fourdface.io.landmarks.read_landmark_track`),
+        or it does not annotate the manifest's annotated frame.
+    """
+    source = Path(source)
+    header = pd.read_csv(source, nrows=0).columns if source.is_file() else []
+    if "frame" in header:
+        frames, points, _ = read_landmark_track(source)
+        hit = np.flatnonzero(frames == frame)
+        if hit.size == 0:
+            raise CaptureFormatError(
+                source,
+                f"annotates frame(s) {', '.join(map(str, frames[:5]))}, but the manifest "
+                f"says the sequence's annotated_frame is {frame}",
+            )
+        points = points[hit[0]]
+    else:
+        points = read_landmarks(source)
+    points = points * mm_per_unit
+    write_landmark_track(output, [frame], points[None])
+    iod = float(inter_ocular_distance(points))
+    low, high = PLAUSIBLE_IOD_MM
+    if not low <= iod <= high:
+        log.warning(
+            "%s: inter-ocular distance %.4g mm after scaling by %g mm per unit; is the "
+            "manifest's `units` right?",
+            source,
+            iod,
+            mm_per_unit,
+        )
+    log.info("%s: frame %d imported, IOD %.1f mm", source, frame, iod)
+    return points
 
 
 def track_cleaned_sequence(
