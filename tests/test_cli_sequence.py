@@ -103,6 +103,25 @@ def test_clean_shows_progress_and_reads_frames_in_natural_order(capture, tmp_pat
     assert pd.read_csv(out / "qc.csv")["raw"].tolist() == ["take_2.obj", "take_10.obj"]
 
 
+def test_clean_reads_a_folder_in_metres_into_mm(capture, cleaned, tmp_path) -> None:
+    """`--units m`: the same frames written in metres clean to the mm frames' meshes."""
+    raw = tmp_path / "raw"
+    shutil.copytree(capture["raw"], raw)
+    for path in raw.glob("*.obj"):
+        lines = path.read_text().splitlines()
+        for i, line in enumerate(lines):
+            if line.startswith("v "):
+                lines[i] = "v " + " ".join(f"{float(x) / 1000:.12g}" for x in line.split()[1:])
+        path.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "clean"
+    assert main(["clean", str(raw), "-o", str(out), "--units", "m", *_options(capture)]) == 0
+    for k, chunk in ((0, "0000"), (3, "0001")):
+        name = f"{chunk}/frame_{k:05d}.obj"
+        ours, theirs = (read_obj(d / name, load_texture=False) for d in (out, cleaned))
+        np.testing.assert_array_equal(ours.faces, theirs.faces)
+        np.testing.assert_allclose(ours.vertices, theirs.vertices, atol=1e-6)
+
+
 def test_a_frame_that_fails_is_replaced_and_tracked_on(capture, tmp_path, capsys) -> None:
     raw = tmp_path / "raw"
     shutil.copytree(capture["raw"], raw)

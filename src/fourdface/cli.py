@@ -153,6 +153,7 @@ def cmd_clean(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from fourdface.config import load_settings
+    from fourdface.io.manifest import MM_PER_UNIT
     from fourdface.stages.clean import clean_folder, preprocess_frame
 
     settings = load_settings(args.configfile, args.preset)
@@ -170,6 +171,7 @@ def cmd_clean(args: argparse.Namespace) -> int:
                 chunk_frames=settings.chunk_frames,
                 clean=settings.clean,
                 utm=utm,
+                mm_per_unit=MM_PER_UNIT[args.units],
             )
         print(
             f"{args.output}: {len(qc)} frames cleaned, {int(qc['replaced'].sum())} failed and "
@@ -184,6 +186,7 @@ def cmd_clean(args: argparse.Namespace) -> int:
             utm=utm,
             flatten=not args.no_utm,
             require_utm=args.utm_size is not None,
+            mm_per_unit=MM_PER_UNIT[args.units],
         )
     if args.report:
         Path(args.report).write_text(json.dumps(qc, indent=1, default=str) + "\n")
@@ -490,6 +493,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         required=True,
         help="cleaned OBJ to write, or (for a folder) the sequence's clean folder",
+    )
+    p.add_argument(
+        "--units",
+        choices=("mm", "cm", "m"),
+        default="mm",
+        help="length unit of the raw vertices (default mm); cleaned frames are in mm",
     )
     utm = p.add_mutually_exclusive_group()
     utm.add_argument(

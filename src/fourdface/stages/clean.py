@@ -73,6 +73,7 @@ def clean_folder(
     chunk_frames: int,
     clean: CleanParams = THESIS_CLEANING,
     utm: UtmParams = DEFAULT_UTM,
+    mm_per_unit: float = 1.0,
 ) -> pd.DataFrame:
     """Clean a folder of one sequence's raw frames into the workflow's clean folder.
 
@@ -83,7 +84,8 @@ def clean_folder(
     CLEAN_QC`): chunk folders ``NNNN/`` of ``chunk_frames`` frames each
     (:func:`preprocess_chunk`) and the sequence's ``qc.csv`` with the failed-frame
     replacements of 4.7 (:func:`clean_qc`), so ``fourdface track`` and ``register`` and the
-    workflow's readers take it as they take the work tree's.
+    workflow's readers take it as they take the work tree's. ``mm_per_unit`` scales the
+    raw vertices to mm (:data:`fourdface.io.manifest.MM_PER_UNIT`).
 
     Returns
     -------
@@ -108,7 +110,12 @@ def clean_folder(
     for chunk in names:
         frames = chunk_frames_range(chunk, chunk_frames, len(raw))
         preprocess_chunk(
-            raw[frames.start : frames.stop], frames.start, out_dir / chunk, clean=clean, utm=utm
+            raw[frames.start : frames.stop],
+            frames.start,
+            out_dir / chunk,
+            clean=clean,
+            utm=utm,
+            mm_per_unit=mm_per_unit,
         )
     return clean_qc([out_dir / chunk for chunk in names], layout.qc_file(out_dir))
 
