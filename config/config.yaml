@@ -142,8 +142,10 @@ register:
   # Registration mask: "auto" (face region of the reference frame bounded by the
   # landmarks with a margin) or a path to a hand-made mask OBJ (5.6.1, 7.2).
   mask: auto
-  # Subject and sequence whose annotated frame becomes the mask (7.2: a frame of A).
-  mask_subject: A
+  # Subject whose annotated frame becomes the mask (its first psych sequence, else its
+  # first sequence). null: the first subject of the manifest's `subjects` with a psych
+  # sequence, else with any (7.2: a frame of A, the first subject of the synthetic set).
+  mask_subject: null
   # Margin around the landmarks' face region, as a share of the inter-ocular distance.
   mask_margin_iod: 0.35
   # Side of the registered texture map, pixels (5.6).

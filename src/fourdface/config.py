@@ -246,7 +246,8 @@ class TrackSettings:
 class RegisterSettings:
     """The ``register`` section (thesis 5.6, 7.2): ``method`` ``tps`` (the thesis's) or
     ``dense``; ``mask`` ``auto`` or a hand-made mask OBJ; ``mask_subject`` whose annotated
-    frame the mask is cut from; ``mask_margin_iod`` its margin (share of the IOD);
+    frame the mask is cut from (``None``: chosen from the data,
+    :func:`fourdface.supports.mask_subject`); ``mask_margin_iod`` its margin (share of the IOD);
     ``texture_size`` the registered texture maps' side (texels); ``landmarks`` ``track``
     or (synthetic data) ``truth``; ``frames`` ``smiles`` (only the smile table's frames)
     or ``all``; ``annotation`` ``subject`` (each annotated frame's landmarks averaged over
@@ -254,7 +255,7 @@ class RegisterSettings:
 
     method: str = "dense"
     mask: str = "auto"
-    mask_subject: str = "A"
+    mask_subject: str | None = None
     mask_margin_iod: float = 0.35
     texture_size: int = 512
     landmarks: str = "track"
@@ -267,7 +268,9 @@ class RegisterSettings:
         return cls(
             method=str(section["method"]),
             mask=str(section["mask"]),
-            mask_subject=str(section["mask_subject"]),
+            mask_subject=(
+                None if section["mask_subject"] is None else str(section["mask_subject"])
+            ),
             mask_margin_iod=float(section["mask_margin_iod"]),
             texture_size=int(section["texture_size"]),
             landmarks=str(section["landmarks"]),

@@ -1,11 +1,13 @@
 # Configuration, the data root's manifest, and the paths every rule shares.
 
 import os
+import sys
 from pathlib import Path
 
 from fourdface import layout
 from fourdface.config import Settings, resolve_config, synth_config
 from fourdface.io.manifest import chunks, read_manifest
+from fourdface.supports import data_support, product
 from fourdface.synth import plan_manifest
 
 # Validate the configuration and merge the preset (`--config preset=NAME`) over the base.
@@ -134,13 +136,34 @@ def cleaned_chunks(wildcards):
     return per_chunk(work(layout.CLEAN_CHUNK), [sequence_of(wildcards)])
 
 
+# What this data root supports (fourdface.supports): the data sets used beyond cleaning
+# (sequences and their smile annotations), experiment 1's data sets, the mask subject.
+SUPPORT = data_support(MANIFEST, None if SYNTHETIC else DATA, SETTINGS.register.mask_subject)
+# The sequences of the data sets used (all where none is).
+USED = SUPPORT.used_manifest(MANIFEST)
+
+
+def report_skipped(figures):
+    """Print once, in the main process, what this data root does not support and why."""
+    lines = SUPPORT.skipped(Path(f).stem for f in figures)
+    if lines and workflow.is_main_process:
+        print(
+            "fourdface: this data root supports part of the workflow; skipped:",
+            *(f"  {line}" for line in lines),
+            sep="\n",
+            file=sys.stderr,
+        )
+
+
+def supported(paths):
+    """The figure files among ``paths`` that this data root supports."""
+    return [p for p in paths if SUPPORT.supports(Path(p).stem)]
+
+
 def mask_sequence():
-    """The sequence whose annotated frame becomes the automatic registration mask (7.2)."""
-    subject = SETTINGS.register.mask_subject
-    candidates = subject_sequences(subject)
-    if not candidates:
-        raise ValueError(f"register.mask_subject: no sequence of subject {subject!r}")
-    return candidates[0]
+    """The sequence whose annotated frame becomes the automatic registration mask (7.2):
+    the first psych sequence of the mask subject, else its first."""
+    return subject_sequences(SUPPORT.mask_subject)[0]
 
 
 def mask_inputs(wildcards):
@@ -178,14 +201,13 @@ def dataset_annotations(dataset):
 
 
 def experiment1_inputs(wildcards):
-    """Smile tables, interactions and, per target subject, the b-vectors of every
-    sequence in the AAM built without that subject (7.3)."""
-    inputs = {
-        "psych_smiles": smiles_table("psych"),
-        "convo_smiles": smiles_table("convo"),
-        "interactions": rules.interactions.output[0],
-    }
-    for dataset in ("psych", "convo"):
+    """Per data set it classifies (psych, convo): the smile table (convo: and the
+    interactions) and, per target subject, the b-vectors of every sequence in the AAM
+    built without that subject (7.3)."""
+    inputs = {f"{d}_smiles": smiles_table(d) for d in SUPPORT.experiment1}
+    if "convo" in SUPPORT.experiment1:
+        inputs["interactions"] = rules.interactions.output[0]
+    for dataset in SUPPORT.experiment1:
         subjects = sorted({s.subject for s in MANIFEST.select(dataset)})
         inputs[f"{dataset}_bvectors"] = [
             aam_output("bvectors", dataset, f"without_{subject}") for subject in subjects
@@ -315,8 +337,13 @@ def registration_eval_inputs(wildcards):
 
 
 def registration_figure_inputs(wildcards):
-    """Per subject: its first psych sequence's first registered and cleaned chunk."""
-    sequences = [MANIFEST.select("psych", s)[0] for s in MANIFEST.subjects]
+    """Per subject: the first registered and cleaned chunk of its first psych sequence
+    (else of its first sequence) of the data sets used."""
+    sequences = [
+        (USED.select("psych", s) or USED.select(subject=s))[0]
+        for s in USED.subjects
+        if USED.select(subject=s)
+    ]
     return {
         "registered": per_sequence(work(layout.REGISTER_CHUNK, chunk="0000"), sequences),
         "clean_qc": per_sequence(work(layout.CLEAN_QC), sequences),
@@ -402,8 +429,8 @@ def tracking_figure_inputs(wildcards):
 
 
 def all_targets(wildcards):
-    """Every table and figure of the workflow (and, on synthetic data, the evaluations
-    against the ground truth)."""
+    """Every table and figure of the workflow that this data root supports (and, on
+    synthetic data, the evaluations against the ground truth)."""
     files = [
         layout.EXP1_CLASSIFICATION,
         layout.EXP1_CONFUSION,
@@ -419,11 +446,11 @@ def all_targets(wildcards):
     ]
     if SYNTHETIC:
         files += [layout.FIG3_12, layout.FIG5_17]
-    targets = [result(f) for f in files]
+    targets = [result(f) for f in files if SUPPORT.supports(product(f))]
     if SYNTHETIC:
         for dataset in ("psych", "convo"):
-            targets += [
-                result(layout.TRACKING_SUMMARY, dataset=dataset),
-                result(layout.REGISTRATION_SUMMARY, dataset=dataset),
-            ]
+            if MANIFEST.select(dataset):
+                targets.append(result(layout.TRACKING_SUMMARY, dataset=dataset))
+            if dataset in SUPPORT.used:
+                targets.append(result(layout.REGISTRATION_SUMMARY, dataset=dataset))
     return targets

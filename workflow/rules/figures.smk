@@ -58,9 +58,10 @@ rule fig4_20_unified_texture_map:
         "../scripts/fig4_20_unified_texture_map.py"
 
 
-# Every thesis figure the workflow draws, in the order of the chapter lists (included
-# before this file); the contact sheet puts them in thesis order.
-THESIS_FIGURES = list(
+# Every thesis figure the workflow draws that this data root supports, in the order of
+# the chapter lists (included before this file); the contact sheet puts them in thesis
+# order. What the data root does not support is printed once, here.
+ALL_THESIS_FIGURES = list(
     dict.fromkeys(
         str(p)
         for p in [
@@ -73,6 +74,8 @@ THESIS_FIGURES = list(
         ]
     )
 )
+THESIS_FIGURES = supported(ALL_THESIS_FIGURES)
+report_skipped(ALL_THESIS_FIGURES)
 
 
 rule contact_sheet:

@@ -7,8 +7,14 @@
 
 from fourdface.stages.figures_ch5 import rule_inputs as ch5_rule_inputs
 
+# planned on the data sets used (USED), from the mask subject's sequences (where it has
+# none there, the figures are skipped: their rules are planned on the whole manifest)
 CH5 = ch5_rule_inputs(
-    MANIFEST, WORK, CHUNK, CFG["register"]["mask_subject"], annotation_file
+    USED if SUPPORT.supports("fig5_3_tracked_frames") else MANIFEST,
+    WORK,
+    CHUNK,
+    SUPPORT.mask_subject,
+    annotation_file,
 )
 
 

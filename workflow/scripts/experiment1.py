@@ -6,11 +6,11 @@ from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
 i = snakemake.input
+datasets = [d for d in ("psych", "convo") if f"{d}_smiles" in i.keys()]
 experiment1(
-    i.psych_smiles,
-    i.convo_smiles,
-    i.interactions,
-    {"psych": list(i.psych_bvectors), "convo": list(i.convo_bvectors)},
+    {d: i[f"{d}_smiles"] for d in datasets},
+    i.get("interactions"),
+    {d: list(i[f"{d}_bvectors"]) for d in datasets},
     Exp1Params.from_mapping(snakemake.params.exp1),
     snakemake.output.classification,
     snakemake.output.confusion,

@@ -163,7 +163,12 @@ properties:
         type: string
         description: '"auto" or the path of a hand-made mask OBJ.'
         minLength: 1
-      mask_subject: {type: string, minLength: 1}
+      mask_subject:
+        type: [string, "null"]
+        minLength: 1
+        description: >-
+          Subject whose annotated frame the mask is cut from; null: the first subject of
+          the manifest with a psych sequence (else with any sequence).
       mask_margin_iod: {type: number, minimum: 0}
       texture_size: {type: integer, minimum: 16, maximum: 8192}
       landmarks:

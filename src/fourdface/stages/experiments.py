@@ -111,9 +111,8 @@ def table7_1(
 
 
 def experiment1(
-    psych_smiles: PathLike,
-    convo_smiles: PathLike,
-    pairs: PathLike,
+    smiles: Mapping[str, PathLike],
+    pairs: PathLike | None,
     bvectors: Mapping[str, Sequence[PathLike]],
     grid: Exp1Params,
     classification: PathLike,
@@ -121,13 +120,26 @@ def experiment1(
     *,
     n_jobs: int = 1,
 ) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Write experiment 1's classification and confusion tables.
+    """Write experiment 1's classification and confusion tables, with the rows of the
+    data sets of ``smiles`` (``psych`` before ``convo``; a data root may have only one).
 
-    ``bvectors``: data set -> its ``bvectors_without_<subject>.csv`` files (the subject
-    is read from the file name). ``n_jobs``: test subjects classified in parallel.
+    ``smiles``: data set -> its smile table; ``pairs``: the interactions (needed with
+    ``convo``, whose smiles are those that form one). ``bvectors``: data set -> its
+    ``bvectors_without_<subject>.csv`` files (the subject is read from the file name).
+    ``n_jobs``: test subjects classified in parallel.
     """
-    convo, _ = _convo_smiles(convo_smiles, pairs)
-    by_dataset = {"psych": read_smile_table(psych_smiles), "convo": convo}
+    by_dataset = {}
+    for dataset in ("psych", "convo"):
+        if dataset not in smiles:
+            continue
+        if dataset == "psych":
+            by_dataset["psych"] = read_smile_table(smiles["psych"])
+        elif pairs is None:
+            raise ValueError("experiment 1 on conversations needs their interactions")
+        else:
+            by_dataset["convo"] = _convo_smiles(smiles["convo"], pairs)[0]
+    if not by_dataset:
+        raise ValueError("experiment 1 needs the smiles of psych or convo")
     bvector_tables = {
         d: {Path(p).stem.removeprefix("bvectors_without_"): read_bvector_table(p) for p in paths}
         for d, paths in bvectors.items()
