@@ -107,8 +107,9 @@ def test_every_stage_writes_consistent_tables(root) -> None:
     assert t71.loc[0, "mean_s"] == pytest.approx(3.0)
 
     bv = {d: sorted((work / d).glob("bvectors_without_*.csv")) for d in ("psych", "convo")}
+    smiles = {"psych": work / "p.csv", "convo": work / "c.csv"}
     table, confusion = stage.experiment1(
-        work / "p.csv", work / "c.csv", work / "i.csv", bv, GRID, res / "e1.csv", res / "c1.csv"
+        smiles, work / "i.csv", bv, GRID, res / "e1.csv", res / "c1.csv"
     )
     per_subject = table[table["subject"] != "mean"]
     assert len(per_subject) == 8 and (table["subject"] == "mean").sum() == 2
@@ -117,6 +118,20 @@ def test_every_stage_writes_consistent_tables(root) -> None:
     assert sums == {(r.dataset, r.subject): r.n_sequences for r in per_subject.itertuples()}
     assert table.loc[table["subject"] == "mean", "auc"].min() > 0.8  # planted differences
     assert pd.read_csv(res / "e1.csv").shape == table.shape
+    # a data root with one data set: its rows alone, as in the table of both
+    for dataset in ("psych", "convo"):
+        alone, _ = stage.experiment1(
+            {dataset: smiles[dataset]},
+            work / "i.csv" if dataset == "convo" else None,
+            {dataset: bv[dataset]},
+            GRID,
+            res / f"e1_{dataset}.csv",
+            res / f"c1_{dataset}.csv",
+        )
+        full_rows = (res / "e1.csv").read_text().splitlines()
+        rows = (res / f"e1_{dataset}.csv").read_text().splitlines()
+        assert rows[0] == full_rows[0] and set(alone["dataset"]) == {dataset}
+        assert rows[1:] == [r for r in full_rows[1:] if r.startswith(f"{dataset},")]
 
     exp3 = stage.experiment3(
         work / "c.csv",
