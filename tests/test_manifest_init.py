@@ -166,7 +166,9 @@ def test_cli_init(captures, capsys) -> None:
     assert main(["manifest", "--init", str(captures)]) == 2
     assert "--force overwrites it" in capsys.readouterr().err
     assert main(["manifest", "--init", str(captures), "--force"]) == 0
-    assert main(["manifest", str(captures), "--check"]) == 0
+    # the stub leaves validated (and a smile type the name does not say) to fill in
+    assert main(["manifest", str(captures), "--check"]) == 1
+    assert "labels.csv:2: validated is empty" in capsys.readouterr().out
     _frames(captures / "psych" / "x", 1)
     assert main(["manifest", "--init", str(captures), "--force"]) == 2
     assert f"{captures / 'psych' / 'x'}: folder name does not match" in capsys.readouterr().err

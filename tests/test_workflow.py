@@ -5,8 +5,10 @@ from __future__ import annotations
 import subprocess
 
 import pytest
+from check_roots import make_root
 
 from fourdface.config import load_config
+from fourdface.io.check import check_data_root, format_report
 from fourdface.io.manifest import chunks
 from fourdface.synth import plan_manifest
 
@@ -83,10 +85,33 @@ def test_real_data_root_is_planned_from_its_manifest(repo, tmp_path) -> None:
     )
     target = "work/default/clean/psych/A_01/qc.csv"
     result = dry_run(repo, tmp_path, target, data_root=str(root))
-    assert result.returncode != 0  # the frames themselves are the input
-    assert "captures/psych/A_01" in result.stdout + result.stderr
-    (root / "psych" / "A_01").mkdir(parents=True)
+    assert result.returncode != 0  # the planning check: no frames yet
+    assert "captures/psych/A_01: frame folder of sequence psych/A_01 not found" in result.stderr
+    for name, n in (("A_01", 330), ("B_01", 70)):
+        (root / "psych" / name).mkdir(parents=True)
+        for k in range(n):
+            (root / "psych" / name / f"{name}_{k:04d}.obj").write_text("v 0 0 0\n")
+    (root / "psych" / "labels.csv").write_text(
+        "subject,sequence,smile_type,duchenne,open_mouth,validated\n"
+        "A,A_01,D_closed,True,False,True\nB,B_01,ND_open,False,True,True\n"
+    )
     result = dry_run(repo, tmp_path, target, data_root=str(root))
     assert result.returncode == 0, result.stdout + result.stderr
     # 330 frames in chunks of the default preset's 300 frames
     assert job_counts(result.stdout) == {"clean_chunk": 2, "clean_qc": 1, "total": 3}
+
+
+def test_planning_check_stops_with_every_problem(repo, tmp_path) -> None:
+    root = make_root(tmp_path / "rig")
+    (root / "psych" / "labels.csv").unlink()
+    (root / "convo" / "Ap-07_1" / "Ap-07_1_C2.eaf").unlink()
+    (root / "psych" / "A_D_closed_01" / "Take2_0003.obj").write_text("v 0 0 0\n")
+    problems = check_data_root(root)
+    assert len(problems) == 4  # the stray also breaks its folder's frame count
+    result = dry_run(repo, tmp_path / "run", "all", data_root=str(root))
+    assert result.returncode == 1
+    # the same report as `fourdface manifest --check`, and nothing like a crash
+    assert format_report(problems, root, None) + "\n" in result.stderr
+    assert "4 problems; fix them before running the workflow" in result.stderr
+    for crash in ("Traceback", "Exception", "Error", 'File "'):
+        assert crash not in result.stdout + result.stderr

@@ -55,16 +55,24 @@ def cmd_config(args: argparse.Namespace) -> int:
 
 
 def cmd_manifest(args: argparse.Namespace) -> int:
-    """Summarise the sequences of a data root (or the synthetic set a preset plans)."""
-    from fourdface.io.manifest import frame_files, read_manifest
+    """Summarise the sequences of a data root (or the synthetic set a preset plans);
+    with ``--check``, list every problem of the data root and end in a verdict (exit
+    status 1 on problems)."""
+    from fourdface.io.manifest import read_manifest
 
     if args.init:
         return _init_manifest(args)
+    if args.check:
+        from fourdface.io.check import check_data_root, format_report
+
+        if args.data_root is None:
+            raise FourDFaceError("manifest --check needs the DATA_ROOT to check")
+        problems = check_data_root(args.data_root, deep=True)
+        manifest = None if problems else read_manifest(args.data_root)
+        print(format_report(problems, args.data_root, manifest))
+        return 1 if problems else 0
     if args.data_root is not None:
         manifest = read_manifest(args.data_root)
-        if args.check:
-            for seq in manifest.sequences:
-                frame_files(args.data_root, seq)
     else:
         from fourdface.config import load_config
         from fourdface.synth import plan_manifest
@@ -84,7 +92,7 @@ def cmd_manifest(args: argparse.Namespace) -> int:
 
 def _init_manifest(args: argparse.Namespace) -> int:
     """``fourdface manifest --init``: write manifest.yaml and psych/labels.csv stubs."""
-    from fourdface.io.manifest import init_manifest, write_manifest_stubs
+    from fourdface.io.manifest import frame_files, head_extent, init_manifest, write_manifest_stubs
 
     if args.data_root is None:
         raise FourDFaceError("manifest --init needs the DATA_ROOT to scan")
@@ -95,6 +103,7 @@ def _init_manifest(args: argparse.Namespace) -> int:
             name=args.name,
             subject_pattern=args.subject_pattern,
             conversation_pattern=args.conversation_pattern,
+            units=args.units,
         )
         written = write_manifest_stubs(manifest, args.data_root, force=args.force)
     except FourDFaceError:
@@ -107,9 +116,15 @@ def _init_manifest(args: argparse.Namespace) -> int:
         seqs = manifest.select(dataset)
         frames = sum(s.n_frames for s in seqs)
         print(f"  {dataset}: {len(seqs)} sequences, {frames} frames")
+    units = f"units: {manifest.units}"
+    if args.units is None:
+        extent = head_extent(frame_files(args.data_root, manifest.sequences[0])[0])
+        units += f" (guessed from a head {extent:.3g} units across; check it)"
+    print(f"  {units}")
     print(
         f"  subjects {', '.join(manifest.subjects)}; fps {manifest.fps} (check it); "
-        "fill in psych/labels.csv (smile_type, duchenne, open_mouth, validated)"
+        "fill in psych/labels.csv (smile_type, duchenne, open_mouth, validated), then "
+        f"run `fourdface manifest {args.data_root} --check`"
     )
     return 0
 
@@ -361,7 +376,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_preset(p)
     p.add_argument("data_root", nargs="?", type=Path, help="data root with manifest.yaml")
-    p.add_argument("--check", action="store_true", help="also check every frame folder")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="check everything the workflow reads from DATA_ROOT (frames, textures, labels, "
+        "ELAN files, annotations, units, orientation); list every problem; exit 1 on any",
+    )
     p.add_argument("--json", action="store_true", help="print the manifest as JSON")
     p.add_argument(
         "--init",
@@ -373,6 +393,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--fps", type=int, default=60, help="with --init: capture rate (default 60, 3dMD's)"
     )
     p.add_argument("--name", default=None, help="with --init: manifest name (default: folder)")
+    p.add_argument(
+        "--units",
+        choices=("mm", "cm", "m"),
+        default=None,
+        help="with --init: the frames' units (default: guessed from the first frame's size)",
+    )
     p.add_argument(
         "--subject-pattern",
         default=None,

@@ -5,6 +5,7 @@ from pathlib import Path
 
 from fourdface import layout
 from fourdface.config import Settings, resolve_config, synth_config
+from fourdface.io.check import check_data_root, format_report
 from fourdface.io.manifest import chunks, read_manifest
 from fourdface.synth import plan_manifest
 
@@ -21,6 +22,12 @@ LOGS = Path("logs") / PRESET
 BENCH = LOGS / "benchmark"
 SYNTHETIC = SETTINGS.synthetic
 # The job graph comes from the manifest alone (planned from the config for synthetic data).
+# A real data root is checked first (headers and listings, no whole mesh: seconds at the
+# thesis's size; not again in each cluster job): every problem, then stop, no traceback.
+if not SYNTHETIC and workflow.is_main_process:
+    PROBLEMS = check_data_root(DATA)
+    if PROBLEMS:
+        raise SystemExit(format_report(PROBLEMS, DATA, None))
 MANIFEST = plan_manifest(CFG) if SYNTHETIC else read_manifest(DATA)
 CHUNK = SETTINGS.chunk_frames
 # The software of every rule: environment.yml, built by `snakemake --use-conda` (without

@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from fourdface.errors import CaptureFormatError
-from fourdface.io.elan import ms_to_frame, read_eaf
+from fourdface.io.elan import EXPERIMENT_TIERS, ms_to_frame, read_eaf
 from fourdface.io.manifest import Manifest
 
 logger = logging.getLogger(__name__)
@@ -186,7 +186,7 @@ def convo_smiles(eaf_paths: Iterable[str | Path], manifest: Manifest) -> pd.Data
                 path, f"no convo sequence of conversation {conv!r}, side {side!r} in the manifest"
             )
         eaf = read_eaf(path)
-        eaf.require_tiers("Smile", "Frontchannel", "Backchannel")
+        eaf.require_tiers(*EXPERIMENT_TIERS)
         fc = [(a.start_ms, a.end_ms) for a in eaf.annotations("Frontchannel")]
         bc = [(a.start_ms, a.end_ms) for a in eaf.annotations("Backchannel")]
         for n, ann in enumerate(eaf.annotations("Smile"), start=1):

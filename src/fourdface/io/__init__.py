@@ -5,6 +5,7 @@
 - :mod:`fourdface.io.landmarks`: the 28-landmark scheme and named landmark tables.
 - :mod:`fourdface.io.bayer`: demosaicing of raw colour-camera images.
 - :mod:`fourdface.io.manifest`: the data root's manifest of sequences.
+- :mod:`fourdface.io.check`: every problem of a data root at once (``manifest --check``).
 """
 
 from fourdface.io.bayer import demosaic, demosaic_file

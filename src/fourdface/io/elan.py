@@ -57,6 +57,9 @@ CCDB_TIERS: tuple[str, ...] = (
 )
 """The annotation tiers of a CCDb ELAN file, in the order :func:`write_eaf` creates them."""
 
+EXPERIMENT_TIERS: tuple[str, ...] = ("Smile", "Frontchannel", "Backchannel")
+"""The tiers the experiments read (:func:`fourdface.experiments.smiles.convo_smiles`)."""
+
 ANNOTATION_COLUMNS: tuple[str, ...] = ("tier", "start_ms", "end_ms", "value")
 """Columns of the tidy annotation table (:meth:`EafAnnotations.to_frame`)."""
 

@@ -34,17 +34,26 @@ from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 import yaml
 
 from fourdface.errors import CaptureFormatError
+from fourdface.io.elan import CCDB_SIDES
 
 FORMAT = "fourdface-manifest/1"
 DATASETS = ("psych", "convo")
 #: Millimetres per unit of the length units a manifest may declare (``units``); every
 #: stage works in millimetres, so frames and annotations are scaled by this on read.
 MM_PER_UNIT = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_-]*$")
+#: What every sequence, subject and conversation ID must match (whole): a letter or digit,
+#: then letters, digits, ``_`` and ``-``. IDs are workflow wildcards and folder names, and
+#: the workflow's wildcard constraints are exactly this.
+ID_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_-]*"
+_ID_RULE = f"an ID is a letter or digit, then letters, digits, '_' or '-' ({ID_PATTERN})"
+#: The extent of a head, mm (the largest side of a frame's bounding box): what
+#: :func:`guess_units` fits the units to, and what ``manifest --check`` expects.
+HEAD_EXTENT_MM = (80.0, 600.0)
 
 
 @dataclass(frozen=True)
@@ -162,8 +171,10 @@ def frame_name(index: int) -> str:
     return f"frame_{index:05d}"
 
 
-def _natural_key(path: Path) -> list[Any]:
-    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", path.name)]
+def _natural_key(path: str | Path) -> list[Any]:
+    """Sort key of a file name (or a path's name): its runs of digits as numbers."""
+    name = path if isinstance(path, str) else path.name
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", name)]
 
 
 def obj_files(folder: str | Path) -> list[Path]:
@@ -198,7 +209,31 @@ def annotation_path(root: str | Path, sequence: Sequence) -> Path:
     return Path(root) / "annotations" / sequence.dataset / f"{sequence.sequence}.csv"
 
 
-def _sequence_from(entry: Any, path: Path, i: int) -> Sequence:
+def _refuse(problems: list[CaptureFormatError] | None, error: CaptureFormatError) -> None:
+    """Raise ``error``, or collect it where a check lists every problem (``problems``)."""
+    if problems is None:
+        raise error
+    problems.append(error)
+
+
+def _id_problem(what: str, value: Any) -> str | None:
+    """Why ``value`` cannot be a workflow ID (:data:`ID_PATTERN`); None if it can.
+
+    ``what`` names the ID in the message (``"subject"``, ``"sequence name"``, ...).
+    """
+    if not isinstance(value, str):
+        return (
+            f"{what} {value!r} is a YAML {type(value).__name__}, not text: quote it in "
+            "manifest.yaml as the folders spell it ('007', not 007)"
+        )
+    if re.fullmatch(ID_PATTERN, value) is None:
+        return f"{what} {value!r} cannot be a workflow wildcard or folder name: {_ID_RULE}"
+    return None
+
+
+def _sequence_from(
+    entry: Any, path: Path, i: int, problems: list[CaptureFormatError] | None
+) -> Sequence:
     where = f"sequences[{i}]"
     if not isinstance(entry, dict):
         raise CaptureFormatError(path, "expected a mapping", element=where)
@@ -215,30 +250,73 @@ def _sequence_from(entry: Any, path: Path, i: int) -> Sequence:
         raise CaptureFormatError(
             path, f"dataset {seq.dataset!r} is not one of {', '.join(DATASETS)}", element=where
         )
-    if not _NAME.match(str(seq.sequence)):
-        raise CaptureFormatError(
-            path,
-            f"sequence name {seq.sequence!r} must be letters, digits, '_' and '-'",
-            element=where,
-        )
     if not isinstance(seq.n_frames, int) or seq.n_frames < 1:
         raise CaptureFormatError(path, "n_frames must be a positive integer", element=where)
-    if not isinstance(seq.annotated_frame, int) or not 0 <= seq.annotated_frame < seq.n_frames:
-        raise CaptureFormatError(
-            path,
-            f"annotated_frame {seq.annotated_frame!r} is outside the sequence's "
-            f"{seq.n_frames} frames",
-            element=where,
-        )
     if seq.dataset == "convo" and (seq.conversation is None or seq.side is None):
         raise CaptureFormatError(
             path, "convo sequences need 'conversation' and 'side'", element=where
         )
+    if (why := _id_problem("sequence name", seq.sequence)) is not None:
+        _refuse(problems, CaptureFormatError(path, why, element=where))
+    if seq.dataset == "convo" and seq.side not in CCDB_SIDES:
+        error = CaptureFormatError(
+            path, f"side {seq.side!r} is not one of {', '.join(CCDB_SIDES)}", element=where
+        )
+        _refuse(problems, error)
+    if not isinstance(seq.annotated_frame, int) or not 0 <= seq.annotated_frame < seq.n_frames:
+        _refuse(
+            problems,
+            CaptureFormatError(
+                path,
+                f"annotated_frame {seq.annotated_frame!r} is outside the sequence's "
+                f"{seq.n_frames} frames",
+                element=where,
+            ),
+        )
     return seq
 
 
-def manifest_from_dict(data: Any, path: str | Path = "manifest.yaml") -> Manifest:
-    """Build and check a :class:`Manifest` from its plain-data form."""
+def _case_clashes(path: Path, manifest: Manifest) -> list[CaptureFormatError]:
+    """IDs that differ only in case: one folder on macOS's and Windows's file systems."""
+    groups = [("subjects", manifest.subjects)]
+    groups += [(f"{d} sequences", [s.sequence for s in manifest.select(d)]) for d in DATASETS]
+    groups.append(
+        ("conversations", sorted({str(s.conversation) for s in manifest.select("convo")}))
+    )
+    out = []
+    for what, names in groups:
+        seen: dict[str, str] = {}
+        for name in map(str, names):
+            first = seen.setdefault(name.lower(), name)
+            if first != name:
+                out.append(
+                    CaptureFormatError(
+                        path,
+                        f"{what} {first!r} and {name!r} differ only in case; file systems "
+                        "of macOS and Windows take them for the same folder: rename one",
+                        element=what.split()[-1],
+                    )
+                )
+    return out
+
+
+def manifest_from_dict(
+    data: Any,
+    path: str | Path = "manifest.yaml",
+    *,
+    problems: list[CaptureFormatError] | None = None,
+) -> Manifest:
+    """Build and check a :class:`Manifest` from its plain-data form.
+
+    Raises
+    ------
+    CaptureFormatError
+        Naming the element of the first problem. Where ``problems`` is a list, the
+        problems that leave a manifest to check the data root with (an ID the workflow
+        cannot use, :data:`ID_PATTERN`; IDs differing only in case; a side other than
+        C1/C2; an ``annotated_frame`` outside its sequence; a duplicate sequence) are
+        appended to it instead, every one of them; the others still raise.
+    """
     path = Path(path)
     if not isinstance(data, dict):
         raise CaptureFormatError(path, "expected a mapping with keys format, fps, sequences")
@@ -256,21 +334,35 @@ def manifest_from_dict(data: Any, path: str | Path = "manifest.yaml") -> Manifes
         raise CaptureFormatError(
             path, f"units {units!r} is not one of {', '.join(MM_PER_UNIT)}", element="units"
         )
-    sequences = [_sequence_from(e, path, i) for i, e in enumerate(data["sequences"] or [])]
+    entries = data["sequences"] or []
+    sequences = [_sequence_from(e, path, i, problems) for i, e in enumerate(entries)]
     if not sequences:
         raise CaptureFormatError(path, "no sequences", element="sequences")
     seen: set[tuple[str, str]] = set()
     for i, s in enumerate(sequences):
         if (s.dataset, s.sequence) in seen:
-            raise CaptureFormatError(path, f"duplicate sequence {s.key}", element=f"sequences[{i}]")
+            error = CaptureFormatError(
+                path, f"duplicate sequence {s.key}", element=f"sequences[{i}]"
+            )
+            _refuse(problems, error)
         seen.add((s.dataset, s.sequence))
-    subjects = list(data.get("subjects") or sorted({s.subject for s in sequences}))
-    stray = sorted({s.subject for s in sequences} - set(subjects))
+    subjects = list(data.get("subjects") or sorted({s.subject for s in sequences}, key=str))
+    stray = sorted(map(str, {s.subject for s in sequences} - set(subjects)))
     if stray:
         raise CaptureFormatError(
             path, f"sequences name subjects not listed: {', '.join(stray)}", element="subjects"
         )
-    return Manifest(
+    for i, subject in enumerate(subjects):
+        if (why := _id_problem("subject", subject)) is not None:
+            _refuse(problems, CaptureFormatError(path, why, element=f"subjects[{i}]"))
+    conversations: set[Any] = set()
+    for i, s in enumerate(sequences):
+        if s.conversation is None or s.conversation in conversations:
+            continue
+        conversations.add(s.conversation)
+        if (why := _id_problem("conversation", s.conversation)) is not None:
+            _refuse(problems, CaptureFormatError(path, why, element=f"sequences[{i}]"))
+    manifest = Manifest(
         fps=data["fps"],
         subjects=subjects,
         sequences=sequences,
@@ -278,10 +370,18 @@ def manifest_from_dict(data: Any, path: str | Path = "manifest.yaml") -> Manifes
         generator=data.get("generator"),
         units=units,
     )
+    for error in _case_clashes(path, manifest):
+        _refuse(problems, error)
+    return manifest
 
 
-def read_manifest(root_or_file: str | Path) -> Manifest:
-    """Read ``manifest.yaml`` of a data root (or the file itself)."""
+def read_manifest(
+    root_or_file: str | Path, *, problems: list[CaptureFormatError] | None = None
+) -> Manifest:
+    """Read ``manifest.yaml`` of a data root (or the file itself).
+
+    ``problems``: see :func:`manifest_from_dict`.
+    """
     path = Path(root_or_file)
     if path.is_dir():
         path = path / "manifest.yaml"
@@ -291,7 +391,7 @@ def read_manifest(root_or_file: str | Path) -> Manifest:
         raise CaptureFormatError(path, f"cannot read manifest ({exc.strerror})") from exc
     except yaml.YAMLError as exc:
         raise CaptureFormatError(path, f"not valid YAML ({exc})") from exc
-    return manifest_from_dict(data, path)
+    return manifest_from_dict(data, path, problems=problems)
 
 
 def write_manifest(manifest: Manifest, root_or_file: str | Path) -> Path:
@@ -377,14 +477,16 @@ def _psych_sequences(root: Path, subject_re: re.Pattern[str]) -> list[Sequence]:
         n = len(obj_files(sub))
         if n == 0:
             raise CaptureFormatError(sub, "a psych folder without OBJ frames")
-        if not _NAME.match(sub.name):
-            raise CaptureFormatError(sub, "sequence names are letters, digits, '_' and '-'")
+        if (why := _id_problem("sequence name", sub.name)) is not None:
+            raise CaptureFormatError(sub, why)
         match = subject_re.fullmatch(sub.name)
         if match is None:
             raise CaptureFormatError(
                 sub, f"folder name does not match the subject pattern {subject_re.pattern!r}"
             )
         subject = match["subject"]
+        if (why := _id_problem("subject", subject)) is not None:
+            raise CaptureFormatError(sub, f"{why} (from --subject-pattern)")
         seq = Sequence("psych", sub.name, subject, n, f"psych/{sub.name}")
         out.append(seq)
     return out
@@ -407,6 +509,8 @@ def _convo_sides(root: Path, conversation_re: re.Pattern[str]) -> list[tuple[int
                 conv,
                 f"conversation name does not match the pattern {conversation_re.pattern!r}",
             )
+        if (why := _id_problem("conversation", conv.name)) is not None:
+            raise CaptureFormatError(conv, why)
         groups = match.groupdict()
         if groups.get("c1") is not None:
             by_side, session = {"C1": groups["c1"], "C2": groups["c2"]}, 0
@@ -418,6 +522,9 @@ def _convo_sides(root: Path, conversation_re: re.Pattern[str]) -> list[tuple[int
             if session % 2 == 0:
                 pair = pair[::-1]
             by_side = dict(zip(("C1", "C2"), pair, strict=True))
+        for subject in by_side.values():
+            if (why := _id_problem("subject", subject)) is not None:
+                raise CaptureFormatError(conv, f"{why} (from --conversation-pattern)")
         for side in sorted(sides, key=_natural_key):
             parsed = _SIDE.match(side.name)
             if parsed is None or parsed["conversation"] != conv.name:
@@ -448,6 +555,7 @@ def init_manifest(
     name: str | None = None,
     subject_pattern: str | None = None,
     conversation_pattern: str | None = None,
+    units: str | None = None,
 ) -> Manifest:
     """A first manifest of a data root of captures, from its folder names.
 
@@ -462,7 +570,8 @@ def init_manifest(
     the OBJ files; ``annotated_frame`` is the frame of
     ``annotations/<dataset>/<sequence>.csv`` where it exists, else 0 (psych) or the
     middle frame (convo). Psych sequences come in name order, conversations by session,
-    then name.
+    then name. ``units`` are guessed from the size of the first sequence's first frame
+    (:func:`guess_units`) unless given.
 
     Parameters
     ----------
@@ -484,7 +593,9 @@ def init_manifest(
     CaptureFormatError
         Naming the first folder or file the rule cannot place: OBJ files outside a
         sequence folder, a sequence folder without frames, a name the patterns do not
-        match, or an annotation file naming no single frame of its sequence.
+        match, an ID the workflow cannot use (:data:`ID_PATTERN`) or two differing only
+        in case, an annotation file naming no single frame of its sequence, or (guessing
+        units) a first frame that cannot be read.
     ValueError
         If a pattern is not a regular expression with the groups it needs.
     """
@@ -509,10 +620,48 @@ def init_manifest(
         raise CaptureFormatError(
             root, "no sequences: expected psych/<sequence>/*.obj or convo/<conv>/<conv>_C1/*.obj"
         )
-    subjects = sorted({s.subject for s in sequences}, key=lambda s: _natural_key(Path(s)))
-    return Manifest(
-        fps=fps, subjects=subjects, sequences=sequences, name=name or root.resolve().name
+    subjects = sorted({s.subject for s in sequences}, key=_natural_key)
+    if units is None:
+        units = guess_units(head_extent(frame_files(root, sequences[0])[0]))
+    if units not in MM_PER_UNIT:
+        raise ValueError(f"--units: {units!r} is not one of {', '.join(MM_PER_UNIT)}")
+    manifest = Manifest(
+        fps=fps,
+        subjects=subjects,
+        sequences=sequences,
+        name=name or root.resolve().name,
+        units=units,
     )
+    for error in _case_clashes(root, manifest):
+        raise error
+    return manifest
+
+
+def head_extent(obj: str | Path) -> float:
+    """The largest side of a frame's vertex bounding box, in the file's own units.
+
+    Reads the geometry only (no MTL or texture). Raises CaptureFormatError for an
+    unreadable frame or one without vertices.
+    """
+    from fourdface.io.obj import read_obj
+
+    vertices = read_obj(obj, load_texture=False, materials=False).vertices
+    if len(vertices) == 0:
+        raise CaptureFormatError(obj, "a frame without vertices")
+    return float(np.ptp(vertices, axis=0).max())
+
+
+def guess_units(extent: float) -> str:
+    """The units in which a head ``extent`` units across is :data:`HEAD_EXTENT_MM` long.
+
+    The three ranges do not overlap; an extent in none of them gets the units that bring
+    it nearest (in ratio) to a 200 mm head.
+    """
+    low, high = HEAD_EXTENT_MM
+    fits = [u for u, mm in MM_PER_UNIT.items() if low <= extent * mm <= high]
+    if fits:
+        return fits[0]
+    return min(MM_PER_UNIT, key=lambda u: abs(np.log(max(extent, 1e-12) * MM_PER_UNIT[u] / 200)))
 
 
 def labels_stub(manifest: Manifest) -> pd.DataFrame:
