@@ -7,10 +7,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from check_roots import make_root
 from synthetic_config import micro_raw
 from tiny_run import run_folder
 
 from fourdface.config import load_config, resolve_config
+from fourdface.io.check import check_data_root, format_report
 from fourdface.io.landmarks import read_landmark_track, write_landmark_track
 from fourdface.io.manifest import chunks
 from fourdface.io.obj import read_obj, write_obj
@@ -94,9 +96,16 @@ def test_real_data_root_is_planned_from_its_manifest(repo, tmp_path) -> None:
     assert run.name.startswith("captures-default-seed0-")
     target = str(run.work / "clean/psych/A_01/qc.csv")
     result = dry_run(repo, tmp_path, target, data_root=str(root))
-    assert result.returncode != 0  # the frames themselves are the input
-    assert "captures/psych/A_01" in result.stdout + result.stderr
-    (root / "psych" / "A_01").mkdir(parents=True)
+    assert result.returncode != 0  # the planning check: no frames yet
+    assert "captures/psych/A_01: frame folder of sequence psych/A_01 not found" in result.stderr
+    for name, n in (("A_01", 330), ("B_01", 70)):
+        (root / "psych" / name).mkdir(parents=True)
+        for k in range(n):
+            (root / "psych" / name / f"{name}_{k:04d}.obj").write_text("v 0 0 0\n")
+    (root / "psych" / "labels.csv").write_text(
+        "subject,sequence,smile_type,duchenne,open_mouth,validated\n"
+        "A,A_01,D_closed,True,False,True\nB,B_01,ND_open,False,True,True\n"
+    )
     result = dry_run(repo, tmp_path, target, data_root=str(root))
     assert result.returncode == 0, result.stdout + result.stderr
     # 330 frames in chunks of the default preset's 300 frames
@@ -155,3 +164,19 @@ def test_a_data_root_in_metres_is_read_in_mm(repo, tmp_path) -> None:
     vertices = read_obj(cleaned, load_texture=False).vertices
     assert np.abs(vertices).max() > 50  # mm, not m
     assert {tuple(v) for v in np.round(vertices, 6)} <= {tuple(v) for v in np.round(mm, 6)}
+
+
+def test_planning_check_stops_with_every_problem(repo, tmp_path) -> None:
+    root = make_root(tmp_path / "rig")
+    (root / "psych" / "labels.csv").unlink()
+    (root / "convo" / "Ap-07_1" / "Ap-07_1_C2.eaf").unlink()
+    (root / "psych" / "A_D_closed_01" / "Take2_0003.obj").write_text("v 0 0 0\n")
+    problems = check_data_root(root)
+    assert len(problems) == 4  # the stray also breaks its folder's frame count
+    result = dry_run(repo, tmp_path / "run", "all", data_root=str(root))
+    assert result.returncode == 1
+    # the same report as `fourdface manifest --check`, and nothing like a crash
+    assert format_report(problems, root, None) + "\n" in result.stderr
+    assert "4 problems; fix them before running the workflow" in result.stderr
+    for crash in ("Traceback", "Exception", "Error", 'File "'):
+        assert crash not in result.stdout + result.stderr
