@@ -199,6 +199,14 @@ def test_every_problem_at_once(root) -> None:
     assert len(problems) == len(BROKEN) + len(others) and len(others) == 3
 
 
+def test_conversations_without_any_elan_file_are_partial_data(root) -> None:
+    """No .eaf at all: the conversations are not annotated (the workflow skips what needs
+    their smiles); one .eaf missing beside the others is a broken root."""
+    for eaf in root.glob("convo/*/*.eaf"):
+        eaf.unlink()
+    assert check_data_root(root) == []
+
+
 def test_missing_labels(root) -> None:
     (root / "psych" / "labels.csv").unlink()
     [problem] = check_data_root(root)

@@ -29,7 +29,9 @@ What it checks:
   one row per psych sequence, and valid values on every row;
 - each conversation's two sides and ELAN files ``convo/<conv>/<conv>_C1.eaf`` and
   ``_C2.eaf``, readable, with the tiers the experiments read
-  (:data:`~fourdface.io.elan.EXPERIMENT_TIERS`);
+  (:data:`~fourdface.io.elan.EXPERIMENT_TIERS`); a root with no ELAN file at all is
+  partial data (what needs the conversations' smiles is skipped, :mod:`fourdface.
+  supports`), one with some of them misses the others;
 - ``annotations/<dataset>/<sequence>.csv``: a readable 28-landmark table of the
   sequence's ``annotated_frame``, and no table that annotates no sequence;
 - with ``deep``: the first frame's size in mm (units) and the face's orientation (y up,
@@ -464,6 +466,15 @@ def _check_conversations(root: Path, manifest: Manifest) -> list[Problem]:
     sides: dict[str, list[str]] = {}
     for seq in manifest.select("convo"):
         sides.setdefault(str(seq.conversation), []).append(str(seq.side))
+    eafs = {
+        (conv, side): layout.CONVERSATION_EAF.path(root, conv=conv, side=side)
+        for conv in sides
+        for side in CCDB_SIDES
+    }
+    # conversations with no ELAN file at all are partial data, not a broken root: they
+    # are cleaned and registered, and what needs their smiles is skipped with its reason
+    # (fourdface.supports); once one file is there, every one must be
+    annotated = any(path.is_file() for path in eafs.values())
     for conv, found in sides.items():
         for side in CCDB_SIDES:
             if found.count(side) != 1:
@@ -474,7 +485,9 @@ def _check_conversations(root: Path, manifest: Manifest) -> list[Problem]:
                         f"{side}; a conversation is one C1 and one C2 sequence",
                     )
                 )
-            path = layout.CONVERSATION_EAF.path(root, conv=conv, side=side)
+            path = eafs[conv, side]
+            if not annotated:
+                continue
             if not path.is_file():
                 problems.append(
                     Problem(
