@@ -7,6 +7,7 @@
 # src/fourdface/resources/config.schema.yaml (workflow/schemas/ links to it).
 #
 # Section numbers refer to the thesis (shared/thesis/thesis.txt).
+# Lengths are in mm; a data root in cm or m (its manifest's `units`) is converted on read.
 
 preset: default
 
@@ -15,10 +16,16 @@ preset: default
 # captures in the layout the README describes (manifest.yaml, per-sequence frame folders,
 # psych/labels.csv, convo/<conv>/<conv>_C1.eaf, one annotated frame per sequence).
 data_root: null
-# Intermediate files (cleaned frames, tracks, registered frames, models), per preset.
+# Where runs land (fourdface.runs). The default run (the synthetic data set at this file's
+# preset and seed, nothing overridden) keeps its intermediate files (cleaned frames,
+# tracks, registered frames, models) in <work_dir>/<preset>, its tables, figures and
+# videos in <results_dir> and its logs in logs/<preset>. Every other run (another preset
+# or seed, any --config value that changes outputs, or a data_root) lands in
+# <runs_dir>/<data>-<preset>-seed<seed>[-<hash>]/ with work/, results/, logs/ and
+# run.yaml, so that no run overwrites another.
 work_dir: work
-# Tables, figures, videos.
 results_dir: results
+runs_dir: runs
 # Seed of every random choice (synthetic data, annotator noise, CV splits, stimulus orders).
 seed: 0
 # Frames per workflow job: per-frame outputs stay one file per frame, but a job handles a
@@ -140,10 +147,13 @@ register:
   # registered so once; every other frame through the dense map from it, `dense`).
   method: dense
   # Registration mask: "auto" (face region of the reference frame bounded by the
-  # landmarks with a margin) or a path to a hand-made mask OBJ (5.6.1, 7.2).
+  # landmarks with a margin) or a path to a hand-made mask OBJ (5.6.1, 7.2), in the data
+  # root's units like the captures it was cut from.
   mask: auto
-  # Subject and sequence whose annotated frame becomes the mask (7.2: a frame of A).
-  mask_subject: A
+  # Subject whose annotated frame becomes the mask (its first psych sequence, else its
+  # first sequence). null: the first subject of the manifest's `subjects` with a psych
+  # sequence, else with any (7.2: a frame of A, the first subject of the synthetic set).
+  mask_subject: null
   # Margin around the landmarks' face region, as a share of the inter-ocular distance.
   mask_margin_iod: 0.35
   # Side of the registered texture map, pixels (5.6).

@@ -228,6 +228,26 @@ def test_mask_files_round_trip_and_a_hand_made_mask(grid_mask, tmp_path) -> None
     assert np.sqrt(sq).max() < 1e-9
 
 
+def test_a_hand_made_mask_in_metres_is_read_in_mm(grid_mask, tmp_path) -> None:
+    """A hand-made mask and its own landmarks, cut from captures stored in metres, read
+    with the data root's mm_per_unit give the mask of the same files in mm."""
+    _, _, _, mask = grid_mask
+    write_obj(CaptureMesh(mask.vertices, mask.faces), tmp_path / "mm.obj")
+    write_landmarks(tmp_path / "mm_landmarks.csv", mask.landmarks)
+    write_obj(CaptureMesh(mask.vertices / 1000.0, mask.faces), tmp_path / "m.obj")
+    write_landmarks(tmp_path / "m_landmarks.csv", mask.landmarks / 1000.0)
+    in_mm = mask_from_obj(tmp_path / "mm.obj", tmp_path / "mm_landmarks.csv")
+    in_m = mask_from_obj(
+        tmp_path / "m.obj",
+        tmp_path / "m_landmarks.csv",
+        mm_per_unit=1000.0,
+        landmarks_mm_per_unit=1000.0,
+    )
+    np.testing.assert_allclose(in_m.vertices, in_mm.vertices, rtol=1e-12)
+    np.testing.assert_allclose(in_m.landmarks, in_mm.landmarks, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(in_m.uv, in_mm.uv, atol=1e-9)
+
+
 def test_missing_mask_files_are_named(tmp_path) -> None:
     with pytest.raises(CaptureFormatError, match=r"absent\.obj"):
         mask_from_obj(tmp_path / "absent.obj", tmp_path / "absent.csv")
@@ -374,14 +394,15 @@ def test_the_register_command(grid_mask, tmp_path, capsys) -> None:
     argv += ["--mask", str(tmp_path / "mask.obj"), "-o", str(tmp_path / "out")]
     assert main([*argv, "--texture-size", "32", "--method", "tps"]) == 0
     assert "2 of 2 frames registered" in capsys.readouterr().out
-    assert [k for k, _, _ in registered_frame_paths([tmp_path / "out"])] == [0, 1]
+    # every frame: the workflow's chunk folders of the sequence
+    assert [k for k, _, _ in registered_frame_paths([tmp_path / "out" / "0000"])] == [0, 1]
     dense = [*argv[:-1], str(tmp_path / "dense"), "--method", "dense", "--annotated-frame", "0"]
-    assert main([*dense, "--texture-size", "32"]) == 0
-    assert "2 of 2 frames registered" in capsys.readouterr().out
-    v, _ = read_registered_frame(tmp_path / "dense", 1)
+    assert main([*dense, "--texture-size", "32", "--frames", "1:2"]) == 0
+    assert "1 of 1 frames registered" in capsys.readouterr().out
+    v, _ = read_registered_frame(tmp_path / "dense", 1)  # --frames: one chunk folder
     # the same surface twice: the two methods agree up to the flow's noise on a plain grid
     # (largest difference 0.09 mm at dense stride 4 and 20 refinement iterations, 0.27 at
     # the defaults' 5 and 15)
-    assert np.abs(v - read_registered_frame(tmp_path / "out", 1)[0]).max() < 0.3
+    assert np.abs(v - read_registered_frame(tmp_path / "out" / "0000", 1)[0]).max() < 0.3
     assert main([*argv[:-4], "--mask", str(tmp_path / "none.obj"), "-o", "x"]) == 2
-    assert "give --reference and --annotation" in capsys.readouterr().err
+    assert "give --annotation" in capsys.readouterr().err

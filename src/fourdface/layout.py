@@ -119,8 +119,9 @@ CONVO_FRAMES = _data(
 ANNOTATION = _data(
     "annotations/{dataset}/{sequence}.csv",
     "synth_psych_sequence, synth_convo_side",
-    ("track_sequence", "register_chunk", "registration_mask", "initialise_landmarks"),
-    note="the one annotated frame of a sequence (28 named landmarks)",
+    ("import_annotation", "track_sequence", "register_chunk", "registration_mask"),
+    note="the one annotated frame of a sequence (28 named landmarks), in the root's units; "
+    "a real root's is read by import_annotation alone, the synthetic one's (mm) directly",
 )
 TRUTH = _data(
     "truth/{dataset}/{sequence}",
@@ -152,6 +153,12 @@ INIT_LANDMARKS = _work(
     note="the automatic annotation of a sequence without one (issue #10)",
 )
 INIT_RECORD = _work("annotations/{dataset}/{sequence}_init.csv", "initialise_landmarks", ())
+IMPORTED_ANNOTATION = _work(
+    "imported/annotations/{dataset}/{sequence}.csv",
+    "import_annotation",
+    ("track_sequence", "register_chunk", "registration_mask", "initialise_landmarks"),
+    note="a real data root's annotation, checked and in mm (its `units` converted)",
+)
 TRACK = _work(
     "track/{dataset}/{sequence}.csv",
     "track_sequence",
@@ -264,6 +271,32 @@ def qc_file(folder: str | Path) -> Path:
 def frame_file(folder: str | Path, frame: int, suffix: str) -> Path:
     """``folder/frame_NNNNN<suffix>``: a frame's file in a chunk folder."""
     return Path(folder) / f"{frame_name(frame)}{suffix}"
+
+
+def check_chunk_folders(folder: str | Path, chunks: Iterable[str]) -> None:
+    """Refuse to write ``chunks`` into ``folder`` when it holds other chunk folders.
+
+    A sequence folder written by hand (``fourdface clean`` or ``register`` on a folder)
+    holds one ``NNNN`` folder per chunk; a chunk left by an earlier, longer run would be
+    read as part of this one by whatever globs the chunks.
+
+    Raises
+    ------
+    FourDFaceError
+        ``folder`` holds a four-digit folder not among ``chunks``, named.
+    """
+    folder, wanted = Path(folder), set(chunks)
+    if not folder.is_dir():
+        return
+    stale = sorted(
+        p.name for p in folder.iterdir() if p.is_dir() and re.fullmatch(r"\d{4}", p.name)
+    )
+    stale = [name for name in stale if name not in wanted]
+    if stale:
+        raise FourDFaceError(
+            f"{folder}: holds chunk folder(s) {', '.join(stale)} of an earlier, longer run; "
+            "remove them or write to another folder"
+        )
 
 
 def cleaned_frame_sources(clean_qc: str | Path) -> pd.DataFrame:

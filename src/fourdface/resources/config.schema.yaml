@@ -40,7 +40,7 @@ $defs:
 
 type: object
 additionalProperties: false
-required: [preset, data_root, work_dir, results_dir, seed, chunk_frames, synth, clean, utm,
+required: [preset, data_root, work_dir, results_dir, runs_dir, seed, chunk_frames, synth, clean, utm,
            track, register, dense, aam, curves, exp1, exp2, exp3, exp4, interactions, presets]
 properties:
   preset:
@@ -51,6 +51,10 @@ properties:
     description: Data root of real captures; null for the synthetic data set.
   work_dir: {type: string, minLength: 1}
   results_dir: {type: string, minLength: 1}
+  runs_dir:
+    type: string
+    minLength: 1
+    description: Folder of the runs other than the default one (fourdface.runs).
   seed: {type: integer, minimum: 0}
   chunk_frames: {$ref: "#/$defs/positive_int"}
   synth:
@@ -163,7 +167,12 @@ properties:
         type: string
         description: '"auto" or the path of a hand-made mask OBJ.'
         minLength: 1
-      mask_subject: {type: string, minLength: 1}
+      mask_subject:
+        type: [string, "null"]
+        minLength: 1
+        description: >-
+          Subject whose annotated frame the mask is cut from; null: the first subject of
+          the manifest with a psych sequence (else with any sequence).
       mask_margin_iod: {type: number, minimum: 0}
       texture_size: {type: integer, minimum: 16, maximum: 8192}
       landmarks:

@@ -2,8 +2,9 @@
 raw frames cleaned with their Unified Texture Maps (:data:`fourdface.layout.CLEAN_CHUNK`),
 and a sequence's QC table with the failed-frame replacements of 4.7
 (:data:`fourdface.layout.CLEAN_QC`); one raw OBJ cleaned into a cleaned OBJ with its UTM
-(:func:`preprocess_frame`, also what ``fourdface clean`` runs). The cleaning itself, in
-memory, is :func:`fourdface.preprocess.preprocess_mesh`.
+(:func:`preprocess_frame`) and a folder of raw frames into one sequence's clean folder
+(:func:`clean_folder`): what ``fourdface clean`` runs on a file or a folder. The cleaning
+itself, in memory, is :func:`fourdface.preprocess.preprocess_mesh`.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import pandas as pd
 from fourdface import layout
 from fourdface.errors import CaptureFormatError, FourDFaceError, MissingTextureError
 from fourdface.io.manifest import Sequence as ManifestSequence
-from fourdface.io.manifest import chunk_frames_range, frame_files
+from fourdface.io.manifest import chunk_frames_range, chunks, frame_files, obj_files
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
 from fourdface.mesh.replacement import apply_replacements
 from fourdface.preprocess import (
@@ -44,12 +45,17 @@ def clean_chunk(
     *,
     clean: CleanParams,
     utm: UtmParams,
+    mm_per_unit: float = 1.0,
 ) -> pd.DataFrame:
     """Rule ``clean_chunk``: clean chunk ``chunk`` of ``sequence``'s raw frames (found in
-    ``data_root`` as its manifest entry says) into ``out_dir``; see :func:`preprocess_chunk`."""
+    ``data_root`` as its manifest entry says, in its units: ``mm_per_unit``, the manifest's
+    :attr:`~fourdface.io.manifest.Manifest.mm_per_unit`) into ``out_dir``, in mm; see
+    :func:`preprocess_chunk`."""
     frames = chunk_frames_range(chunk, chunk_frames, sequence.n_frames)
     raw = frame_files(data_root, sequence)[frames.start : frames.stop]
-    return preprocess_chunk(raw, frames.start, out_dir, clean=clean, utm=utm)
+    return preprocess_chunk(
+        raw, frames.start, out_dir, clean=clean, utm=utm, mm_per_unit=mm_per_unit
+    )
 
 
 def clean_qc(chunk_dirs: Sequence[str | Path], output: str | Path) -> pd.DataFrame:
@@ -60,6 +66,60 @@ def clean_qc(chunk_dirs: Sequence[str | Path], output: str | Path) -> pd.DataFra
     return qc
 
 
+def clean_folder(
+    raw_dir: str | Path,
+    out_dir: str | Path,
+    *,
+    chunk_frames: int,
+    clean: CleanParams = THESIS_CLEANING,
+    utm: UtmParams = DEFAULT_UTM,
+    mm_per_unit: float = 1.0,
+) -> pd.DataFrame:
+    """Clean a folder of one sequence's raw frames into the workflow's clean folder.
+
+    The frames are ``raw_dir``'s ``*.obj`` files in natural order
+    (:func:`fourdface.io.manifest.obj_files`), frame index = position, as a data root's
+    sequence folder is read. ``out_dir`` gets what rules ``clean_chunk`` and ``clean_qc``
+    write for a sequence (:data:`fourdface.layout.CLEAN_CHUNK`, :data:`~fourdface.layout.
+    CLEAN_QC`): chunk folders ``NNNN/`` of ``chunk_frames`` frames each
+    (:func:`preprocess_chunk`) and the sequence's ``qc.csv`` with the failed-frame
+    replacements of 4.7 (:func:`clean_qc`), so ``fourdface track`` and ``register`` and the
+    workflow's readers take it as they take the work tree's. ``mm_per_unit`` scales the
+    raw vertices to mm (:data:`fourdface.io.manifest.MM_PER_UNIT`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The sequence's QC table (:func:`sequence_qc`), also written to ``out_dir/qc.csv``.
+
+    Raises
+    ------
+    FourDFaceError
+        ``raw_dir`` is not a folder or holds no OBJ file, or ``out_dir`` holds chunk
+        folders of an earlier, longer run (:func:`fourdface.layout.check_chunk_folders`).
+    """
+    raw_dir, out_dir = Path(raw_dir), Path(out_dir)
+    if not raw_dir.is_dir():
+        raise CaptureFormatError(raw_dir, "is not a folder of raw frames")
+    raw = obj_files(raw_dir)
+    if not raw:
+        raise CaptureFormatError(raw_dir, "holds no *.obj frame")
+    names = chunks(len(raw), chunk_frames)
+    layout.check_chunk_folders(out_dir, names)
+    log.info("%s: %d frames in %d chunk(s) of %d", raw_dir, len(raw), len(names), chunk_frames)
+    for chunk in names:
+        frames = chunk_frames_range(chunk, chunk_frames, len(raw))
+        preprocess_chunk(
+            raw[frames.start : frames.stop],
+            frames.start,
+            out_dir / chunk,
+            clean=clean,
+            utm=utm,
+            mm_per_unit=mm_per_unit,
+        )
+    return clean_qc([out_dir / chunk for chunk in names], layout.qc_file(out_dir))
+
+
 def preprocess_frame(
     raw: str | Path,
     out_obj: str | Path,
@@ -68,6 +128,7 @@ def preprocess_frame(
     utm: UtmParams = DEFAULT_UTM,
     flatten: bool = True,
     require_utm: bool = False,
+    mm_per_unit: float = 1.0,
 ) -> dict[str, Any]:
     """Clean one raw frame and write it with its Unified Texture Map
     (:func:`fourdface.preprocess.preprocess_mesh`).
@@ -86,6 +147,8 @@ def preprocess_frame(
         As :func:`~fourdface.preprocess.preprocess_mesh`.
     require_utm
         Refuse a frame whose texture is missing instead of cleaning it without a UTM.
+    mm_per_unit
+        Millimetres per unit of the raw frame's coordinates; the cleaned frame is in mm.
 
     Returns
     -------
@@ -103,7 +166,7 @@ def preprocess_frame(
     """
     start = time.perf_counter()
     raw = Path(raw)
-    mesh, atlas, why = _read_raw(raw, require_utm and flatten)
+    mesh, atlas, why = _read_raw(raw, require_utm and flatten, mm_per_unit)
     frame = preprocess_mesh(mesh, atlas, clean=clean, utm=utm, flatten=flatten, source=raw)
     out = frame.mesh
     Path(out_obj).parent.mkdir(parents=True, exist_ok=True)
@@ -114,9 +177,10 @@ def preprocess_frame(
 
 
 def _read_raw(
-    raw: Path, require_texture: bool
+    raw: Path, require_texture: bool, mm_per_unit: float
 ) -> tuple[CaptureMesh, npt.NDArray[np.uint8] | None, str | None]:
-    """The raw frame, its atlas (None without a usable texture) and why it has none.
+    """The raw frame (in mm: its coordinates times ``mm_per_unit``), its atlas (None
+    without a usable texture) and why it has none.
 
     ``why`` is None for a textured frame and for an untextured scan (no ``vt``, no
     material): only a frame that looks textured but is not gets a reason to warn. A
@@ -128,13 +192,14 @@ def _read_raw(
         The frame cannot be read, or ``require_texture`` and it has no usable texture.
     """
     try:
-        mesh, why = read_obj(raw), None
+        mesh, why = read_obj(raw, mm_per_unit=mm_per_unit), None
     except MissingTextureError as error:
         if require_texture:
             raise CaptureFormatError(
                 raw, f"a UTM was asked for, but the texture is missing ({error})"
             ) from error
-        mesh, why = read_obj(raw, materials=False), f"its texture is missing ({error})"
+        mesh = read_obj(raw, materials=False, mm_per_unit=mm_per_unit)
+        why = f"its texture is missing ({error})"
     if mesh.texture is not None and mesh.face_texcoords is not None:
         return mesh, mesh.texture, None
     if why is None and mesh.material is not None:
@@ -159,6 +224,7 @@ def preprocess_chunk(
     *,
     clean: CleanParams = THESIS_CLEANING,
     utm: UtmParams = DEFAULT_UTM,
+    mm_per_unit: float = 1.0,
 ) -> pd.DataFrame:
     """Pre-process consecutive frames; a failing frame is recorded with its reason.
 
@@ -172,6 +238,9 @@ def preprocess_chunk(
         Folder of the cleaned ``frame_NNNNN.obj`` / ``.png`` files and of ``qc.csv``.
     clean, utm
         The ``clean`` and ``utm`` sections of the configuration.
+    mm_per_unit
+        Millimetres per unit of the raw frames' coordinates (the data root's
+        :attr:`~fourdface.io.manifest.Manifest.mm_per_unit`); the cleaned frames are in mm.
 
     Returns
     -------
@@ -187,7 +256,13 @@ def preprocess_chunk(
         row: dict[str, Any] = {"frame": k, "raw": Path(raw).name, "ok": True, "reason": ""}
         try:
             row.update(
-                preprocess_frame(raw, layout.frame_file(out_dir, k, ".obj"), clean=clean, utm=utm)
+                preprocess_frame(
+                    raw,
+                    layout.frame_file(out_dir, k, ".obj"),
+                    clean=clean,
+                    utm=utm,
+                    mm_per_unit=mm_per_unit,
+                )
             )
         except (FourDFaceError, ValueError) as exc:  # recorded, replaced by the 4.7 rule
             row.update(ok=False, reason=str(exc))
