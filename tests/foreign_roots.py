@@ -3,8 +3,8 @@ synthetic generator's own layout, for the integration tests (issue #33).
 
 A root starts as the generator's layout, either generated for real at the `tiny` preset's
 sizes (:func:`generated_root`: meshes, textures, annotations) or, for dry runs, planned
-without meshes (:func:`planned_root`: the generator's manifest, labels and ELAN files, and
-one hand-written 6-vertex OBJ per frame). :func:`make_foreign` then rewrites it as a
+without generating (:func:`planned_root`: the generator's manifest, labels and ELAN files,
+and one small template face per frame). :func:`make_foreign` then rewrites it as a
 :class:`Variant` says:
 
 - subject IDs with hyphens and in lower case (``A`` -> ``P-07``, ``B`` -> ``p-12``): the
@@ -32,7 +32,7 @@ import shutil
 import subprocess
 import sys
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +43,7 @@ import yaml
 
 from fourdface.cli import main
 from fourdface.config import DEFAULT_CONFIG, resolve_config
-from fourdface.io.landmarks import N_LANDMARKS, write_landmark_track
+from fourdface.io.landmarks import write_landmark_track
 from fourdface.io.manifest import (
     MM_PER_UNIT,
     Manifest,
@@ -52,6 +52,7 @@ from fourdface.io.manifest import (
     read_manifest,
     write_manifest,
 )
+from fourdface.landmarks.init import template_reference
 from fourdface.stages.synth import generate_dataset
 from fourdface.synth import plan_manifest
 from fourdface.synth.annotate import write_conversation_eafs, write_labels
@@ -70,14 +71,11 @@ LABELS = ("smile_type", "duchenne", "open_mouth", "validated")
 
 @dataclass(frozen=True)
 class Variant:
-    """How a foreign root differs from the generator's layout.
+    """How a foreign root differs from the generator's layout beyond what every foreign
+    root has (the IDs of :data:`SUBJECT_IDS`, ``Take<NNN>_<MMMM>.obj`` frames, JPEG).
 
     Attributes
     ----------
-    subjects
-        Generator subject -> foreign ID (empty: keep the generator's IDs).
-    take_names
-        Frames named ``Take<NNN>_<MMMM>.obj`` (1-based) instead of ``frame_NNNNN.obj``.
     units
         ``"mm"`` (the generator's), ``"cm"`` or ``"m"`` (coordinates / 10 or / 1000).
     annotations
@@ -88,16 +86,10 @@ class Variant:
         Keep only this generator subject's captures (no conversation then).
     """
 
-    subjects: Mapping[str, str] = field(default_factory=lambda: dict(SUBJECT_IDS))
-    take_names: bool = True
     units: str = "mm"
     annotations: bool = True
     datasets: tuple[str, ...] = ("psych", "convo")
     only_subject: str | None = None
-
-    def subject(self, name: str) -> str:
-        """The foreign ID of generator subject ``name``."""
-        return self.subjects.get(name, name)
 
 
 #: Every transformation at once: what the slow test runs end to end.
@@ -117,22 +109,14 @@ def generated_root(config: Mapping[str, Any], root: Path) -> Path:
     return root
 
 
-# A head-sized (160 mm) octahedron, textured: enough for planning and for the checks that
-# read file lists, MTL and texture names, and the coordinates' scale.
-_OCTAHEDRON_V = 80.0 * np.array(
-    [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=float
-)
-_OCTAHEDRON_F = [(0, 2, 4), (2, 1, 4), (1, 3, 4), (3, 0, 4), (2, 0, 5), (1, 2, 5), (3, 1, 5)]
-_OCTAHEDRON_F += [(0, 3, 5)]
-
-
-def _octahedron(stem: str) -> str:
-    uv = 0.5 + 0.5 * _OCTAHEDRON_V[:, :2] / 80.0
+def _template_frame(stem: str, vertices: np.ndarray, faces: np.ndarray) -> str:
+    """An OBJ of ``vertices`` (mm) and ``faces``, textured by a planar ``vt`` of x and y."""
+    uv = (vertices[:, :2] - vertices[:, :2].min(0)) / np.ptp(vertices[:, :2], axis=0)
     lines = [f"mtllib {stem}.mtl"]
-    lines += [f"v {x:.6f} {y:.6f} {z:.6f}" for x, y, z in _OCTAHEDRON_V]
-    lines += [f"vt {u:.6f} {v:.6f}" for u, v in uv]
+    lines += [f"v {x:.4f} {y:.4f} {z:.4f}" for x, y, z in vertices]
+    lines += [f"vt {u:.4f} {v:.4f}" for u, v in uv]
     lines.append("usemtl material0")
-    lines += ["f " + " ".join(f"{i + 1}/{i + 1}" for i in face) for face in _OCTAHEDRON_F]
+    lines += ["f " + " ".join(f"{i + 1}/{i + 1}" for i in face) for face in faces]
     return "\n".join(lines) + "\n"
 
 
@@ -144,8 +128,9 @@ def _jpeg(size: int = 8) -> bytes:
 
 def planned_root(config: Mapping[str, Any], root: Path) -> Path:
     """The generator's layout of ``config`` without its meshes, for dry runs: its manifest,
-    labels and ELAN files (the generator's own writers), one 6-vertex OBJ (+ MTL and an
-    8 x 8 JPEG) per frame, and an annotation of 28 landmarks per sequence."""
+    labels and ELAN files (the generator's own writers), and per frame the same small face
+    (the automatic landmarks' template, 84 vertices, in mm, y up, looking along +z) as an
+    OBJ, MTL and 8 x 8 JPEG, annotated with the template's 28 landmarks."""
     manifest = plan_manifest(config)
     write_manifest(manifest, root)
     (root / "psych").mkdir(parents=True, exist_ok=True)
@@ -155,23 +140,22 @@ def planned_root(config: Mapping[str, Any], root: Path) -> Path:
         folder.mkdir(parents=True, exist_ok=True)
         write_conversation_eafs(config, conv, folder / f"{conv}_C1.eaf", folder / f"{conv}_C2.eaf")
     texture = _jpeg()
-    rng = np.random.default_rng(0)
+    vertices, faces, landmarks = template_reference(resolution=12)
     for seq in manifest.sequences:
         frames = root / seq.path
         frames.mkdir(parents=True, exist_ok=True)
         for k in range(seq.n_frames):
             stem = f"frame_{k:05d}"
-            (frames / f"{stem}.obj").write_text(_octahedron(stem))
+            (frames / f"{stem}.obj").write_text(_template_frame(stem, vertices, faces))
             (frames / f"{stem}.mtl").write_text(f"newmtl material0\nmap_Kd {stem}.jpg\n")
             (frames / f"{stem}.jpg").write_bytes(texture)
         annotation = root / "annotations" / seq.dataset / f"{seq.sequence}.csv"
         annotation.parent.mkdir(parents=True, exist_ok=True)
-        points = rng.uniform(-60.0, 60.0, (1, N_LANDMARKS, 3))
-        write_landmark_track(annotation, [seq.annotated_frame], points)
+        write_landmark_track(annotation, [seq.annotated_frame], landmarks[None])
     return root
 
 
-def _conversation_names(manifest: Manifest, variant: Variant) -> dict[str, str]:
+def _conversation_names(manifest: Manifest) -> dict[str, str]:
     """Generator conversation -> foreign name ``<first>_<second>_<session>``, where C1 is
     ``first`` in odd sessions and ``second`` in even ones (the thesis's rotation, 3.3)."""
     names = {}
@@ -179,10 +163,7 @@ def _conversation_names(manifest: Manifest, variant: Variant) -> dict[str, str]:
         sides = {s.side: s.subject for s in manifest.select("convo") if s.conversation == conv}
         session = int(conv.rsplit("_", 1)[1])
         first, second = (sides["C1"], sides["C2"])[:: 1 if session % 2 else -1]
-        if variant.subjects:
-            names[conv] = f"{variant.subject(first)}_{variant.subject(second)}_{session}"
-        else:
-            names[conv] = conv
+        names[conv] = f"{SUBJECT_IDS[first]}_{SUBJECT_IDS[second]}_{session}"
     return names
 
 
@@ -255,11 +236,11 @@ def make_foreign(source: Path, root: Path, variant: Variant) -> pd.DataFrame:
     """
     manifest = read_manifest(source)
     factor = MM_PER_UNIT[variant.units]
-    conversations = _conversation_names(manifest, variant)
+    conversations = _conversation_names(manifest)
     renamed: dict[str, str] = {}
     for take, seq in enumerate(_kept(manifest, variant), start=1):
         if seq.dataset == "psych":
-            name = variant.subject(seq.subject) + seq.sequence[len(seq.subject) :]
+            name = SUBJECT_IDS[seq.subject] + seq.sequence[len(seq.subject) :]
             folder = root / "psych" / name
         else:
             conv = conversations[seq.conversation]
@@ -272,8 +253,7 @@ def make_foreign(source: Path, root: Path, variant: Variant) -> pd.DataFrame:
         renamed[seq.sequence] = name
         folder.mkdir(parents=True)
         for k, obj in enumerate(obj_files(source / seq.path)):
-            stem = f"Take{take:03d}_{k + 1:04d}" if variant.take_names else obj.stem
-            _copy_frame(obj, folder, stem, factor)
+            _copy_frame(obj, folder, f"Take{take:03d}_{k + 1:04d}", factor)
         annotation = source / "annotations" / seq.dataset / f"{seq.sequence}.csv"
         if variant.annotations and annotation.is_file():
             table = pd.read_csv(annotation)
@@ -284,7 +264,7 @@ def make_foreign(source: Path, root: Path, variant: Variant) -> pd.DataFrame:
     labels = pd.read_csv(source / "psych" / "labels.csv", dtype=str, keep_default_na=False)
     labels = labels[labels["sequence"].isin(renamed)].copy()
     labels["sequence"] = labels["sequence"].map(renamed)
-    labels["subject"] = labels["subject"].map(variant.subject)
+    labels["subject"] = labels["subject"].map(SUBJECT_IDS)
     return labels.reset_index(drop=True)
 
 
@@ -300,23 +280,16 @@ def cli(*args: str) -> tuple[int, str]:
     return status, out.getvalue()
 
 
-def init_root(root: Path, labels: pd.DataFrame, *, fps: int, units: str) -> Manifest:
-    """``fourdface manifest --init ROOT`` as a user runs it on ``root``, then what the user
-    does next: the labels stub filled in from ``labels`` (:data:`LABELS`, matched by
-    sequence), and the manifest's ``units`` set where ``--init`` guessed otherwise.
-
-    Returns the manifest as ``--init`` wrote it (before any units edit).
-    """
+def init_root(root: Path, labels: pd.DataFrame, *, fps: int) -> Manifest:
+    """``fourdface manifest --init ROOT`` as a user runs it on ``root`` (the units guessed
+    from the heads' size), then the labels stub filled in from ``labels`` (:data:`LABELS`,
+    matched by sequence), as the user does next. Returns the manifest ``--init`` wrote."""
     status, output = cli(
         "manifest", "--init", str(root), "--fps", str(fps),
         "--conversation-pattern", CONVERSATION_PATTERN,
     )  # fmt: skip
     assert status == 0, output
     written = read_manifest(root)
-    if written.units != units:
-        data = yaml.safe_load((root / "manifest.yaml").read_text())
-        data["units"] = units
-        (root / "manifest.yaml").write_text(yaml.safe_dump(data, sort_keys=False))
     stub_path = root / "psych" / "labels.csv"
     if written.select("psych"):
         stub = pd.read_csv(stub_path, dtype=str, keep_default_na=False)

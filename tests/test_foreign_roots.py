@@ -59,7 +59,7 @@ def generator_frame(source: Path, seq: Sequence, frame: int) -> Path:
 def foreign(source: Path, root: Path, variant: Variant, fps: int) -> None:
     """``root`` made from ``source`` as ``variant`` says, initialised and checked."""
     labels = make_foreign(source, root, variant)
-    written = init_root(root, labels, fps=fps, units=variant.units)
+    written = init_root(root, labels, fps=fps)
     assert written.units == variant.units, "manifest --init guessed the units wrongly"
     status, output = check_root(root)
     assert status == 0, output
@@ -73,9 +73,9 @@ def test_foreign_root_is_initialised_checked_and_planned(
     root = tmp_path / name
     foreign(source, root, variant, fps=tiny_config()["synth"]["fps"])
     manifest = read_manifest(root)
-    kept = {variant.subject(s) for s in read_manifest(planned_source).subjects}
+    kept = {SUBJECT_IDS[s] for s in read_manifest(planned_source).subjects}
     if variant.only_subject:
-        kept = {variant.subject(variant.only_subject)}
+        kept = {SUBJECT_IDS[variant.only_subject]}
     assert set(manifest.subjects) == kept
     assert all(s.subject in SUBJECT_IDS.values() for s in manifest.sequences)
     for seq in manifest.sequences:
@@ -163,7 +163,7 @@ def check_run(manifest: Manifest, source: Path, work: Path, results: Path) -> No
 @pytest.mark.slow
 def test_combined_foreign_root_runs_to_experiment1(tmp_path) -> None:
     """Hyphenated lower-case IDs, Take names, JPEG, metres and no annotations at once, run
-    from the raw frames to experiment 1's table. About N min on 2 shared cores."""
+    from the raw frames to experiment 1's table: 65-119 s on a shared 2-core machine."""
     started = time.monotonic()
     config = tiny_config(
         psych_validated={"A": [1, 0, 1, 0], "B": [1, 0, 1, 0], "C": [1, 0, 1, 0]},
@@ -183,7 +183,7 @@ def test_combined_foreign_root_runs_to_experiment1(tmp_path) -> None:
     result = snakemake(workdir, *args, timeout=3600)
     assert result.returncode == 0, (result.stdout + result.stderr)[-6000:]
     # the run's outputs in its own folder, nothing in the default run's
-    assert not {"results", "work", "logs"} & {p.name for p in workdir.iterdir()}
+    assert not {"results", "work", "logs", "data"} & {p.name for p in workdir.iterdir()}
     (run,) = (workdir / "runs").iterdir()
     assert run.name.startswith("rig-capture-tiny-seed0-")
     assert str(root) in (run / "run.yaml").read_text()
