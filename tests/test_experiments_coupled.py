@@ -163,3 +163,6 @@ def test_table7_1() -> None:
     assert fc["sd_s"] == pytest.approx(np.std([2.0, 3.0], ddof=1))
     assert (fc["min_s"], fc["max_s"]) == (2.0, 3.0)
     assert np.isnan(table.iloc[1]["sd_s"])
+    # a data root with one data set: its rows alone
+    assert table7_1(psych, None, fps)["group"].tolist() == ["D/ND"]
+    pd.testing.assert_frame_equal(table7_1(None, convo, fps), table.iloc[:2])

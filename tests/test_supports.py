@@ -7,11 +7,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from check_roots import face_grid, write_frame
 from test_workflow import dry_run, job_counts
 
 from fourdface.config import load_config
 from fourdface.errors import ConfigError
-from fourdface.io.manifest import Manifest, Sequence, write_manifest
+from fourdface.io.elan import write_eaf
+from fourdface.io.manifest import Manifest, Sequence, labels_stub, write_manifest
 from fourdface.supports import NEEDS, data_support, mask_subject
 from fourdface.synth import plan_manifest
 
@@ -28,18 +30,28 @@ HEADER = "fourdface: this data root supports part of the workflow; skipped:"
 def make_root(
     base: Path, sequences: list[Sequence], *, labels: bool = True, elan: bool = True
 ) -> Path:
-    """A data root the planner can read: manifest.yaml, empty frame folders and (empty)
-    annotation files; subjects in the order B, A where both are present."""
+    """A data root that passes the planning check (fourdface.io.check): manifest.yaml,
+    every frame as a small textured OBJ, labels and empty ELAN files with the CCDb tiers;
+    subjects in the order B, A where both are present."""
     subjects = list(dict.fromkeys(s.subject for s in sequences))
     manifest = Manifest(fps=60, subjects=subjects, sequences=sequences, name=base.name)
     write_manifest(manifest, base)
+    vertices, faces = face_grid()
     for s in sequences:
         (base / s.path).mkdir(parents=True, exist_ok=True)
+        for k in range(s.n_frames):
+            write_frame(base / s.path / f"frame_{k:05d}.obj", vertices, faces, ".png")
     if labels and manifest.select("psych"):
-        (base / "psych" / "labels.csv").write_text("subject,sequence\n")
+        table = labels_stub(manifest).assign(
+            smile_type=lambda t: ["ND_closed" if "_ND_" in n else "D_closed" for n in t.sequence],
+            duchenne=lambda t: t.smile_type.str.startswith("D_"),
+            open_mouth=False,
+            validated=True,
+        )
+        table.to_csv(base / "psych" / "labels.csv", index=False)
     if elan:
         for s in manifest.select("convo"):
-            (base / "convo" / s.conversation / f"{s.conversation}_{s.side}.eaf").write_text("")
+            write_eaf(base / "convo" / s.conversation / f"{s.conversation}_{s.side}.eaf", {})
     return base
 
 
@@ -95,7 +107,8 @@ def test_one_subject_cannot_leave_one_subject_out() -> None:
         "experiment1 psych rows: leaving one subject out needs psych sequences of at least "
         "2 subjects; this data root has 1 (A)"
     )
-    assert lines[1].startswith("experiment1 convo rows, table7_1, experiment2, experiment3")
+    assert lines[1].startswith("experiment1 convo rows, experiment2, experiment3")
+    assert support.supports("table7_1")  # with the posed smiles' row alone
     assert lines[1].endswith(": no conversations (convo sequences) in this data root")
     assert support.supports("fig5_21_registered_frames") and support.supports("fig4_2_x")
 
@@ -113,11 +126,10 @@ CASES = {
     "psych_only": (PSYCH, {}, "no conversations (convo sequences) in this data root"),
     "convo_only": (CONVO, {}, "no posed smiles (psych sequences) in this data root"),
     "one_subject": (
-        [s for s in PSYCH + CONVO if s.subject == "A"],
+        [s for s in PSYCH if s.subject == "A"],  # a conversation has two subjects
         {},
         "leaving one subject out needs psych sequences of at least 2 subjects",
     ),
-    "no_labels": (PSYCH + CONVO, {"labels": False}, "labels.csv is missing"),
     "no_elan": (PSYCH + CONVO, {"elan": False}, "no ELAN annotation of the conversations"),
 }
 
@@ -136,7 +148,8 @@ def test_partial_roots_plan_and_say_once_what_they_skip(repo, tmp_path, case, ta
     assert "experiment2" not in counts and "study_design" not in counts
     if target == "all":  # experiment 1 on the data set with >= 2 subjects; 3 on convo
         assert counts.get("experiment1", 0) == (case != "one_subject")
-        assert counts.get("experiment3", 0) == (case in ("convo_only", "no_labels"))
+        assert counts.get("experiment3", 0) == (case == "convo_only")
+        assert counts["table7_1"] == 1  # with the rows of the data sets used
 
 
 def test_full_root_skips_nothing(repo, tmp_path) -> None:

@@ -12,8 +12,9 @@ any size) and builds what the data supports:
   set's smiles from at least 2 subjects (the AAM of each target subject is built from
   the others'); its table has the rows of the data sets it classifies;
 - experiment 3 needs the conversations and experiment 1's conversation rows (its Table
-  7.16); Table 7.1, experiments 2 and 4 and the perceptual studies' design need both
-  data sets (each combines the posed smiles with the conversations' interactions);
+  7.16); Table 7.1 has the rows of the data sets used; experiments 2 and 4 and the
+  perceptual studies' design need both data sets (each combines the posed smiles with
+  the conversations' interactions);
 - each figure needs the data set it draws (:data:`NEEDS`).
 
 :func:`data_support` decides; the workflow (``workflow/rules/common.smk``) asks it
@@ -43,7 +44,7 @@ NEEDS: dict[str, tuple[str, ...]] = {
     "experiment1 psych rows": (EXP1_PSYCH,),
     "experiment1 convo rows": (EXP1_CONVO,),
     "experiment3": (CONVO, EXP1_CONVO),
-    "table7_1": _BOTH,
+    "table7_1": _ANY,
     "experiment2": _BOTH,
     "experiment4": _BOTH,
     "study_design": _BOTH,

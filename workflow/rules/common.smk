@@ -240,6 +240,16 @@ def experiment1_inputs(wildcards):
     return inputs
 
 
+def table7_1_inputs(wildcards):
+    """The manifest and the smile tables of the data sets used (with the interactions
+    where the conversations are)."""
+    inputs = {"manifest": data(layout.MANIFEST)}
+    inputs |= {f"{d}_smiles": smiles_table(d) for d in SUPPORT.used}
+    if "convo" in SUPPORT.used:
+        inputs["interactions"] = rules.interactions.output[0]
+    return inputs
+
+
 def all_sequence_inputs(wildcards):
     """Smile tables, interactions and the b-vectors of the AAM of all sequences of each
     data set (experiments 2 and 4)."""

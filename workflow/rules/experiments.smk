@@ -51,10 +51,7 @@ rule interactions:
 
 rule table7_1:
     input:
-        manifest=data(layout.MANIFEST),
-        psych_smiles=smiles_table("psych"),
-        convo_smiles=smiles_table("convo"),
-        interactions=rules.interactions.output[0],
+        unpack(table7_1_inputs),
     output:
         report(
             result(layout.TABLE7_1),

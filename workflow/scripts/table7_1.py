@@ -5,4 +5,10 @@ from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)
 i = snakemake.input
-table7_1(i.manifest, i.psych_smiles, i.convo_smiles, i.interactions, snakemake.output[0])
+table7_1(
+    i.manifest,
+    i.get("psych_smiles"),
+    i.get("convo_smiles"),
+    i.get("interactions"),
+    snakemake.output[0],
+)

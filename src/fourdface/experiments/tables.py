@@ -29,15 +29,19 @@ def _row(group: str, lengths: np.ndarray, fps: float) -> dict:
     }
 
 
-def table7_1(psych: pd.DataFrame, convo: pd.DataFrame, fps: float) -> pd.DataFrame:
+def table7_1(
+    psych: pd.DataFrame | None, convo: pd.DataFrame | None, fps: float
+) -> pd.DataFrame:
     """Counts and lengths of the frontchannel, backchannel and D/ND smile sequences.
 
     Parameters
     ----------
     psych
-        The psych smiles used (validated, by default).
+        The psych smiles used (validated, by default); ``None`` for a data root without
+        posed smiles.
     convo
-        The FC and BC smiles that form interactions.
+        The FC and BC smiles that form interactions; ``None`` for a data root without
+        annotated conversations.
     fps
         Capture rate, frames per second.
 
@@ -45,13 +49,15 @@ def table7_1(psych: pd.DataFrame, convo: pd.DataFrame, fps: float) -> pd.DataFra
     -------
     pandas.DataFrame
         Columns :data:`TABLE7_1_COLUMNS`; rows ``frontchannel``, ``backchannel``,
-        ``D/ND`` (the thesis's order). The standard deviation is the sample one.
+        ``D/ND`` (the thesis's order), those of an absent data set left out. The standard
+        deviation is the sample one.
     """
-    lengths = {
-        "frontchannel": convo.loc[convo["role"] == "FC"],
-        "backchannel": convo.loc[convo["role"] == "BC"],
-        "D/ND": psych,
-    }
+    lengths = {}
+    if convo is not None:
+        lengths["frontchannel"] = convo.loc[convo["role"] == "FC"]
+        lengths["backchannel"] = convo.loc[convo["role"] == "BC"]
+    if psych is not None:
+        lengths["D/ND"] = psych
     rows = [
         _row(group, (t["stop"] - t["start"]).to_numpy(np.int64), fps)
         for group, t in lengths.items()

@@ -98,14 +98,16 @@ def _convo_smiles(smiles: PathLike, pairs: PathLike) -> tuple[pd.DataFrame, pd.D
 
 def table7_1(
     manifest: PathLike,
-    psych_smiles: PathLike,
-    convo_smiles: PathLike,
-    pairs: PathLike,
+    psych_smiles: PathLike | None,
+    convo_smiles: PathLike | None,
+    pairs: PathLike | None,
     output: PathLike,
 ) -> pd.DataFrame:
-    """Write Table 7.1 (sequence details)."""
-    convo, _ = _convo_smiles(convo_smiles, pairs)
-    table = sequence_details(read_smile_table(psych_smiles), convo, read_manifest(manifest).fps)
+    """Write Table 7.1 (sequence details), with the rows of the data sets given (a data
+    root may have only posed smiles, or only conversations with ``pairs``)."""
+    psych = None if psych_smiles is None else read_smile_table(psych_smiles)
+    convo = None if convo_smiles is None else _convo_smiles(convo_smiles, pairs)[0]
+    table = sequence_details(psych, convo, read_manifest(manifest).fps)
     _write(table, output)
     return table
 
