@@ -29,9 +29,7 @@ def _row(group: str, lengths: np.ndarray, fps: float) -> dict:
     }
 
 
-def table7_1(
-    psych: pd.DataFrame | None, convo: pd.DataFrame | None, fps: float
-) -> pd.DataFrame:
+def table7_1(psych: pd.DataFrame | None, convo: pd.DataFrame | None, fps: float) -> pd.DataFrame:
     """Counts and lengths of the frontchannel, backchannel and D/ND smile sequences.
 
     Parameters
