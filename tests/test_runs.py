@@ -12,8 +12,9 @@ import pytest
 import yaml
 from tiny_run import REPO, SNAKEMAKE, run_folder, workdir
 
+from fourdface.cli import main
 from fourdface.config import default_values, load_config
-from fourdface.runs import changed_values, run_paths
+from fourdface.runs import changed_values, run_paths, write_run_record
 
 
 def test_the_default_run_keeps_the_top_level_folders() -> None:
@@ -68,6 +69,22 @@ def test_changed_values_are_dotted_leaves() -> None:
     other = load_config(preset="default", overrides={"register": {"method": "tps"}})
     assert changed_values(other, base) == {"register.method": "tps"}
     assert changed_values(base, base) == {}
+
+
+def test_fourdface_runs_lists_each_run_and_what_it_changed(tmp_path, capsys) -> None:
+    overrides = {"seed": 3, "aam": {"energy": 0.9}}
+    config = load_config(preset="tiny", overrides=overrides)
+    run = run_paths(config, default_values())
+    record = write_run_record(run, config)
+    (tmp_path / record).parent.mkdir(parents=True)
+    record.rename(tmp_path / record)
+    record.parent.rmdir()
+    assert main(["runs", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines == [
+        "default: results/, work/default/ (not run yet)",
+        f"{run.root}/: preset=tiny, seed=3, aam.energy=0.9",
+    ]
 
 
 def _snapshot(root: Path) -> dict[str, tuple[str, int]]:

@@ -54,6 +54,25 @@ def cmd_config(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_runs(args: argparse.Namespace) -> int:
+    """List the runs of a working directory: the default run's folders, then each
+    ``runs/<name>/`` with what its configuration changed (its ``run.yaml``)."""
+    from fourdface.config import default_values, load_config
+    from fourdface.runs import run_paths
+
+    default = run_paths(load_config(args.configfile), default_values(args.configfile))
+    present = "" if (args.directory / default.results).is_dir() else " (not run yet)"
+    print(f"default: {default.results}/, {default.work}/{present}")
+    for record in sorted((args.directory / "runs").glob("*/run.yaml")):
+        data = yaml.safe_load(record.read_text()) or {}
+        config = data.get("config") or {}
+        named = {k: config[k] for k in ("data_root", "preset", "seed") if config.get(k) is not None}
+        changed = {**named, **(data.get("changed") or {})}
+        what = ", ".join(f"{k}={v}" for k, v in changed.items())
+        print(f"{record.parent.relative_to(args.directory)}/: {what}")
+    return 0
+
+
 def cmd_manifest(args: argparse.Namespace) -> int:
     """Summarise the sequences of a data root (or the synthetic set a preset plans);
     with ``--check``, list every problem of the data root and end in a verdict (exit
@@ -439,6 +458,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_preset(p)
     p.add_argument("key", nargs="?", help="dotted key to print, e.g. track.rings")
     p.set_defaults(func=cmd_config)
+
+    p = sub.add_parser(
+        "runs",
+        help="list the runs of a working directory and what each changed (fourdface.runs)",
+    )
+    p.add_argument(
+        "--configfile",
+        type=Path,
+        default=None,
+        help="configuration file runs are named against (default: config/config.yaml)",
+    )
+    p.add_argument("directory", nargs="?", type=Path, default=Path("."), help="working directory")
+    p.set_defaults(func=cmd_runs)
 
     p = sub.add_parser(
         "manifest", help="list the sequences of a data root or of a preset's synthetic set"
