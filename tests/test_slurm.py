@@ -4,13 +4,15 @@ Runs the ``tiny`` preset's cleaning-to-experiment-1 path through the SLURM profi
 local single-node Slurm that ``.ci/slurm/`` installs, configures and starts (CI does,
 before the test command), beside the local run of the end-to-end test (``tiny_run``,
 ``--cores 2``). The raw synthetic data of the local run is copied into the SLURM run, so
-both clean the same captures; everything downstream runs as SLURM jobs. The test checks the
+both clean the same captures; everything downstream runs as SLURM jobs, under a copy of the
+profile whose account placeholder is set. The test checks the
 snakemake log shows every job submitted with sbatch and tracked to completion, that Slurm itself
 reports those jobs COMPLETED, and that every output file equals the local run's (tables
 without their timing columns, cleaned OBJ/MTL byte for byte, texture maps pixel for
 pixel, arrays value for value).
 
 Skips, with a one-line reason, where ``sbatch`` is not on PATH or no Slurm node is up.
+Without Slurm: the profile's account placeholder stops a dry run at planning.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from tiny_run import REPO, snakemake, workdir
+from tiny_run import REPO, SNAKEMAKE, snakemake, workdir
 
 from fourdface.io.texture import read_texture
 
@@ -36,6 +38,18 @@ COMPARED = ("work", "results")
 TIMING_COLUMN = re.compile(r"(^|_)(s|seconds|time)$")
 # Slurm states of a node that accepts jobs.
 UP = {"idle", "mixed", "allocated", "completing"}
+PROFILE = REPO / "workflow" / "profiles" / "slurm"
+# The profile's account until a user sets theirs (workflow/Snakefile refuses it).
+PLACEHOLDER = "SET-YOUR-ACCOUNT"
+
+
+def _profile_with_account(folder: Path, account: str) -> Path:
+    """A copy of the SLURM profile in ``folder`` with ``account`` for its placeholder."""
+    text = (PROFILE / "config.yaml").read_text()
+    assert f'slurm_account: "{PLACEHOLDER}"' in text
+    folder.mkdir()
+    (folder / "config.yaml").write_text(text.replace(PLACEHOLDER, account))
+    return folder
 
 
 def _node_states() -> set[str]:
@@ -54,9 +68,10 @@ def _node_states() -> set[str]:
     return {s.strip().rstrip("*~#") for s in out.stdout.split() if s.strip()}
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def slurm_up() -> None:
-    """Skip unless a Slurm with a node that accepts jobs answers here."""
+    """Skip unless a Slurm with a node that accepts jobs answers here (session scope, so
+    that it is set up, and skips, before the session's ``tiny_run``)."""
     if shutil.which("sbatch") is None:
         pytest.skip("sbatch not on PATH: no Slurm here (.ci/slurm/ provisions one)")
     if not _node_states() & UP:
@@ -123,7 +138,8 @@ def test_slurm_run_equals_local_run(slurm_up, tiny_run: Path, tmp_path: Path) ->
         cluster,
         TARGETS,
         "--profile",
-        str(REPO / "workflow" / "profiles" / "slurm"),
+        # The local Slurm keeps no accounts (no slurmdbd): any name passes.
+        str(_profile_with_account(tmp_path / "profile", "fourdface")),
         # Group jobs no wider than the one local node (profile: 4 CPUs); a wider one
         # would wait in the queue for ever (PartitionConfig).
         "--cores",
@@ -155,3 +171,19 @@ def test_slurm_run_equals_local_run(slurm_up, tiny_run: Path, tmp_path: Path) ->
         if (why := _differences(local_outputs[name], path)) is not None
     }
     assert not differing, differing
+
+
+def test_account_placeholder_stops_planning(tmp_path: Path) -> None:
+    run = subprocess.run(
+        [*SNAKEMAKE, "--snakefile", str(REPO / "Snakefile"), "-n", "--profile", str(PROFILE)],
+        cwd=workdir(tmp_path / "run"),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert run.returncode != 0
+    message = [line for line in run.stderr.splitlines() if PLACEHOLDER in line]
+    assert len(message) == 1, run.stdout + run.stderr
+    assert "slurm_account" in message[0]
+    assert "workflow/profiles/slurm/config.yaml" in message[0]
+    assert "Traceback" not in run.stderr

@@ -2,7 +2,11 @@
 # (pip install -e ".[cluster]": snakemake-executor-plugin-slurm). Run it from the
 # repository root on a login node, in the environment jobs should use:
 #
-#   snakemake --profile workflow/profiles/slurm all --config preset=thesis
+#   snakemake --profile workflow/profiles/slurm all --config data_root=/path/to/captures
+#
+# (on your own captures; `--config preset=thesis` without a data root would first generate
+# the synthetic thesis-size data set: ~3.3 TB and ~78 core-hours, docs/cluster.md).
+# Set slurm_account below first: the workflow refuses its placeholder at planning.
 #
 # Every key is a Snakemake command-line option (`key: value` = `--key value`); the
 # command line overrides any of them. Snakemake runs on the login node, submits each job
@@ -43,8 +47,11 @@ printshellcmds: true
 
 # Resources of every job unless its rule or set-resources says otherwise.
 default-resources:
-  # SITE: the SLURM account charged (sbatch -A). Snakemake checks it with sacctmgr.
-  slurm_account: "fourdface"
+  # SITE: the SLURM account charged (sbatch -A; `sacctmgr show associations user=$USER
+  # format=account` lists yours). Snakemake checks it with sacctmgr. The placeholder stops
+  # the workflow at planning (workflow/Snakefile). On the command line, --default-resources
+  # replaces this whole block: give every key of it there, or edit it here.
+  slurm_account: "SET-YOUR-ACCOUNT"
   # SITE: the partition jobs go to (sbatch -p); `sinfo -s` lists them.
   slurm_partition: "main"
   # Memory per job, MB (sbatch --mem), for rules that declare none.
