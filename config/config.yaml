@@ -6,7 +6,9 @@
 # value are written down. Validated at start-up against the package's schema,
 # src/fourdface/resources/config.schema.yaml (workflow/schemas/ links to it).
 #
-# Section numbers refer to the thesis (shared/thesis/thesis.txt).
+# Section numbers refer to the thesis: J. Vandeventer, "4D (3D Dynamic) Statistical Models
+# of Conversational Expressions and the Synthesis of Highly-Realistic 4D Facial Expression
+# Sequences", PhD thesis, Cardiff University, 2015 (CITATION.cff; not in this repository).
 
 preset: default
 
