@@ -61,9 +61,6 @@ REPO = Path(__file__).resolve().parents[1]
 
 #: Generator subject -> the foreign root's ID (hyphens, mixed case).
 SUBJECT_IDS: dict[str, str] = {"A": "P-07", "B": "p-12", "C": "P-03", "D": "p-21"}
-#: ``fourdface manifest --init --conversation-pattern`` of conversations named
-#: ``<first>_<second>_<session>`` (``P-07_p-12_1``).
-CONVERSATION_PATTERN = r"(?P<first>[A-Za-z0-9-]+)_(?P<second>[A-Za-z0-9-]+)_(?P<session>\d+)"
 #: The label columns the tests fill from the generator's truth (the stub leaves
 #: ``validated`` empty).
 LABELS = ("smile_type", "duchenne", "open_mouth", "validated")
@@ -284,10 +281,8 @@ def init_root(root: Path, labels: pd.DataFrame, *, fps: int) -> Manifest:
     """``fourdface manifest --init ROOT`` as a user runs it on ``root`` (the units guessed
     from the heads' size), then the labels stub filled in from ``labels`` (:data:`LABELS`,
     matched by sequence), as the user does next. Returns the manifest ``--init`` wrote."""
-    status, output = cli(
-        "manifest", "--init", str(root), "--fps", str(fps),
-        "--conversation-pattern", CONVERSATION_PATTERN,
-    )  # fmt: skip
+    # conversations ``P-07_p-12_1`` parse by the default rule (the psych subjects' names)
+    status, output = cli("manifest", "--init", str(root), "--fps", str(fps))
     assert status == 0, output
     written = read_manifest(root)
     stub_path = root / "psych" / "labels.csv"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import pandas as pd
@@ -14,6 +15,7 @@ from fourdface.config import resolve_config
 from fourdface.errors import CaptureFormatError
 from fourdface.io.landmarks import write_landmark_track
 from fourdface.io.manifest import (
+    default_conversation_pattern,
     frame_files,
     init_manifest,
     labels_stub,
@@ -205,3 +207,12 @@ def test_synthetic_root_gives_the_generators_manifest(tmp_path) -> None:
     assert list(stub.columns) == list(labels.columns)
     assert stub[known].equals(labels[known])
     assert labels_stub(written)["validated"].eq("").all()
+
+
+@pytest.mark.parametrize(
+    ("name", "pair"),
+    [("ALB_1", ("AL", "B")), ("AL_B_2", ("AL", "B")), ("P-07_p-12_1", ("P-07", "p-12"))],
+)
+def test_default_conversation_pattern_joins_names_directly_or_by_one_separator(name, pair):
+    match = re.fullmatch(default_conversation_pattern(["AL", "B", "P-07", "p-12"]), name)
+    assert match is not None and (match["first"], match["second"]) == pair

@@ -430,14 +430,16 @@ def _regex(pattern: str, alternatives: list[tuple[str, ...]], option: str) -> re
 
 
 def default_conversation_pattern(subjects: Iterable[str]) -> str:
-    """The conversation folder rule: the two subjects' names joined, ``_``, the session.
+    """The conversation folder rule: the two subjects' names, joined directly or by one
+    ``_`` or ``-``, then ``_`` and the session.
 
-    ``AB_2`` is subjects ``A`` and ``B``, session 2. A subject's name is one of
+    ``AB_2`` is subjects ``A`` and ``B``, session 2; so are ``A_B_2`` and ``A-B_2``
+    (``P-07_p-12_1``: subjects ``P-07`` and ``p-12``). A subject's name is one of
     ``subjects`` (the psych subjects, longest first) or any one letter or digit.
     """
     names = sorted(set(subjects), key=lambda s: (-len(s), s))
     one = "|".join([*(re.escape(s) for s in names), "[A-Za-z0-9]"])
-    return rf"(?P<first>{one})(?P<second>{one})_(?P<session>\d+)"
+    return rf"(?P<first>{one})[_-]?(?P<second>{one})_(?P<session>\d+)"
 
 
 def _stray_objs(folder: Path, why: str) -> None:
