@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from check_roots import make_root
 from tiny_run import REPO, SNAKEMAKE, run_folder, workdir
 
 from fourdface.cli import main
@@ -98,13 +99,17 @@ def _snapshot(root: Path) -> dict[str, tuple[str, int]]:
 
 @pytest.mark.slow
 def test_runs_leave_each_others_outputs_unchanged(tmp_path) -> None:
-    """Table 7.1 (from the generated annotations, no frames) for the default run, the
-    `tiny` preset and another seed in one working directory: each run writes only under
-    its own folders, and every file of the runs before it stays byte for byte (and mtime
-    for mtime) as it was."""
+    """Table 7.1 (from the annotations alone, no frame is cleaned) for the default run,
+    the `tiny` preset, another seed and two data roots of one's own in one working
+    directory: each run writes only under its own folders, and every file of the runs
+    before it stays byte for byte (and mtime for mtime) as it was."""
     wd = workdir(tmp_path / "wd")
+    roots = [make_root(tmp_path / lab / "captures") for lab in ("lab1", "lab2")]
     before: dict[str, tuple[str, int]] = {}
-    for preset, overrides in (("default", {}), ("tiny", {}), ("tiny", {"seed": 1})):
+    runs = [("default", {}), ("tiny", {}), ("tiny", {"seed": 1})]
+    runs += [("default", {"data_root": str(root)}) for root in roots]
+    captures = [_snapshot(root) for root in roots]
+    for preset, overrides in runs:
         run = run_paths(load_config(preset=preset, overrides=overrides), default_values())
         pairs = [f"preset={preset}", *(f"{k}={v}" for k, v in overrides.items())]
         cmd = [*SNAKEMAKE, "-s", str(REPO / "Snakefile"), "--cores", "2", "table7_1"]
@@ -115,10 +120,13 @@ def test_runs_leave_each_others_outputs_unchanged(tmp_path) -> None:
         after = _snapshot(wd)
         assert {k: after.get(k) for k in before} == before
         new = [Path(p) for p in set(after) - set(before)]
-        mine = [run.data, run.work, run.results, run.logs] + ([run.root] if run.root else [])
+        mine = [run.work, run.results, run.logs] + ([run.root] if run.root else [])
+        if overrides.get("data_root") is None:
+            mine.append(run.data)  # a data root of one's own is only read
         assert new and all(any(p.is_relative_to(m) for m in mine) for p in new), new
         assert (wd / run.results / "tables" / "table7_1_sequences.csv").is_file()
         if run.record is not None:
             record = yaml.safe_load((wd / run.record).read_text())
             assert record["run"] == run.name and record["changed"] == dict(run.changed)
         before = after
+    assert [_snapshot(root) for root in roots] == captures  # only read
