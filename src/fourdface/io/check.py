@@ -10,8 +10,9 @@ At planning (``deep=False``) it reads the manifest, ``psych/labels.csv``, the EL
 the annotation tables, the listing of every folder it checks, and the header (the lines
 before the first ``v``) of the first OBJ of each sequence and that OBJ's MTL file; never
 a whole mesh. On a fake data root of the thesis's size (141 sequences of 1,000 frames,
-each frame an OBJ, an MTL and a BMP texture: 423,000 files) it takes 0.9 s of CPU, 1.4-1.8 s
-wall on a shared 2-core machine (file-system cache warm). ``deep=True`` also reads the
+each frame an OBJ, an MTL and a BMP texture: 423,000 files) it takes 0.5-0.9 s of CPU,
+0.5-1.8 s wall on a 2-core machine, idle or shared (file-system cache warm;
+``benchmarks/planning_check.py``). ``deep=True`` also reads the
 first frame of every sequence (the units and orientation checks).
 
 What it checks:
