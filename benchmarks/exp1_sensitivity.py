@@ -2,7 +2,7 @@
 Duchenne difference, through the pipeline and against the truth (issue #34).
 
     python benchmarks/exp1_sensitivity.py run --out DIR [--scales 0 0.5 1 2] [--seeds 3 4]
-        [--conditions pipeline truth ceiling] [--cores 2]
+        [--conditions pipeline truth ceiling] [--texture 64] [--cores 2]
     python benchmarks/exp1_sensitivity.py report --out DIR [--permutations 100] [--cores 2]
 
 ``run`` generates, for each scale (``synth.duchenne.scale``: 0 the control, 1 the
@@ -20,7 +20,9 @@ experiment 1 (the workflow's grid, nested selection) under three conditions:
     (c) the true dense correspondence: the generator's smiles sampled at 1,500 fixed
     material points, and its shaded albedo on a 64 x 64 chart grid, in an AAM built as the
     workflow builds them (``exp1_signal.exact_frames``, ``aam_bvectors``): no capture,
-    cleaning, tracking, registration, shading or texture-map error.
+    cleaning, tracking, registration, shading or texture-map error. ``--texture N`` kept
+    as ``ceiling-N`` draws ``N x N`` maps instead; ``--texture 0`` (``ceiling-shape``)
+    the exact shape alone in a shape PCA, to tell the shape's cue from the texture's.
 
 Each point keeps what the report needs under ``DIR/points/<scale>-seed<seed>/<condition>/``
 (the classification table; for the workflow conditions also the smile table and the
@@ -50,7 +52,14 @@ import numpy as np
 import pandas as pd
 import yaml
 from exp1_psych import psych_permutations, psych_subjects, read_model
-from exp1_signal import aam_bvectors, exact_frames, material_points
+from exp1_signal import (
+    TEXTURE_SIZE,
+    aam_bvectors,
+    exact_frames,
+    exact_shapes,
+    material_points,
+    shape_bvectors,
+)
 from job_times import job_table
 
 from fourdface.config import default_values, load_config, resolve_config
@@ -150,15 +159,29 @@ def clean_up(scale: float, seed: int) -> None:
     shutil.rmtree(REPO / run.data, ignore_errors=True)
 
 
-def run_ceiling(out: Path, scale: float, seed: int, cores: int) -> None:
-    """Condition (c): experiment 1 on the generator's exact correspondences."""
-    keep = point_dir(out, scale, seed) / "ceiling"
+def ceiling_name(texture: int) -> str:
+    """The kept folder of condition (c) with ``texture`` x ``texture`` maps (0: the exact
+    shape alone, no texture model)."""
+    if texture == TEXTURE_SIZE:
+        return "ceiling"
+    return "ceiling-shape" if texture == 0 else f"ceiling-{texture}"
+
+
+def run_ceiling(out: Path, scale: float, seed: int, cores: int, texture: int) -> None:
+    """Condition (c): experiment 1 on the generator's exact correspondences, the AAM of
+    shape and ``texture``-sided maps, or a shape PCA alone where ``texture`` is 0."""
+    keep = point_dir(out, scale, seed) / ceiling_name(texture)
     if (keep / "exp1_classification.csv").is_file():
         return
     start = time.perf_counter()
     config = point_config(scale, seed, "ceiling")
-    smiles, shapes, maps, owners = exact_frames(config, material_points(1500))
-    bvectors = aam_bvectors(shapes, maps, owners, config["aam"]["energy"])
+    energy = config["aam"]["energy"]
+    if texture:
+        smiles, shapes, maps, owners = exact_frames(config, material_points(1500), texture)
+        bvectors = aam_bvectors(shapes, maps, owners, energy)
+    else:
+        smiles, shapes, owners = exact_shapes(config, material_points(1500))
+        bvectors = shape_bvectors(shapes, owners, energy)
     rows = psych_subjects(smiles, bvectors, config, cores)
     keep.mkdir(parents=True, exist_ok=True)
     rows.to_csv(keep / "exp1_classification.csv", index=False)
@@ -202,6 +225,24 @@ def minimum_detectable(scales: np.ndarray, aucs: np.ndarray) -> float:
     return float("nan")
 
 
+def kept_conditions(curve: pd.DataFrame) -> list[str]:
+    """The conditions with kept points: (a), (b), then the variants of (c)."""
+    names = set(curve["condition"])
+    return [c for c in CONDITIONS[:2] if c in names] + sorted(names - set(CONDITIONS[:2]))
+
+
+def label(condition: str) -> str:
+    """A condition's legend entry."""
+    if condition == "pipeline":
+        return "(a) the pipeline (default)"
+    if condition == "truth":
+        return "(b) TPS from the true landmarks"
+    if condition == "ceiling-shape":
+        return "(c) exact shape alone"
+    size = TEXTURE_SIZE if condition == "ceiling" else int(condition.split("-")[1])
+    return f"(c) exact shape + {size} x {size} shaded texture"
+
+
 def figure(curve: pd.DataFrame, path: Path) -> None:
     """The three curves: mean AUC over seeds (each seed a dot) against the scale."""
     import matplotlib
@@ -209,18 +250,12 @@ def figure(curve: pd.DataFrame, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    labels = {
-        "pipeline": "(a) the pipeline (default)",
-        "truth": "(b) TPS from the true landmarks",
-        "ceiling": "(c) exact shape + 64 x 64 shaded texture",
-    }
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    for condition, colour in zip(CONDITIONS, ("C0", "C1", "C2"), strict=True):
+    for k, condition in enumerate(kept_conditions(curve)):
         rows = curve[curve["condition"] == condition]
-        if rows.empty:
-            continue
         mean = rows.groupby("scale")["auc"].mean()
-        ax.plot(mean.index, mean.values, "-o", color=colour, label=labels[condition])
+        colour = f"C{k}"
+        ax.plot(mean.index, mean.values, "-o", color=colour, label=label(condition))
         ax.scatter(rows["scale"], rows["auc"], color=colour, s=10, alpha=0.5)
     ax.axhline(THRESHOLD, color="grey", lw=0.8, ls="--")
     ax.axhline(0.5, color="grey", lw=0.8, ls=":")
@@ -279,19 +314,17 @@ def report(out: Path, permutations: int, cores: int) -> None:
     print("\n| condition | " + " | ".join(f"{s:g}" for s in scales) + " | minimum detectable |")
     print("|---|" + "---|" * (len(scales) + 1))
     mde = {}
-    for condition in CONDITIONS:
+    for condition in kept_conditions(curve):
         rows = means[means["condition"] == condition]
-        if rows.empty:
-            continue
         mde[condition] = minimum_detectable(rows["scale"].to_numpy(), rows["mean"].to_numpy())
         cells = {r.scale: f"{r.mean:.3f} ({r.count})" for r in rows.itertuples()}
         print(
             f"| {condition} | {' | '.join(cells.get(s, '-') for s in scales)} "
             f"| {mde[condition]:.2f} |"
         )
-    if "pipeline" in mde and "ceiling" in mde:
-        ratio = mde["pipeline"] / mde["ceiling"]
-        print(f"\nminimum detectable effect, pipeline / ceiling: {ratio:.2f}")
+    for ceiling in (c for c in mde if c.startswith("ceiling") and "pipeline" in mde):
+        ratio = mde["pipeline"] / mde[ceiling]
+        print(f"\nminimum detectable effect, pipeline / {ceiling}: {ratio:.2f}")
     tests = tests_of(out, permutations, cores)
     if not tests.empty:
         print("\n| scale | seed | nested AUC | p (permutations) | null mean, 95th pct "
@@ -313,6 +346,7 @@ def main() -> None:
     parser.add_argument("--scales", type=float, nargs="+", default=[0, 0.25, 0.5, 0.75, 1, 1.5, 2])
     parser.add_argument("--seeds", type=int, nargs="+", default=[3, 4])
     parser.add_argument("--conditions", nargs="+", choices=CONDITIONS, default=list(CONDITIONS))
+    parser.add_argument("--texture", type=int, default=TEXTURE_SIZE)
     parser.add_argument("--permutations", type=int, default=100)
     parser.add_argument("--cores", type=int, default=os.cpu_count() or 2)
     args = parser.parse_args()
@@ -325,7 +359,7 @@ def main() -> None:
             print(f"scale {scale:g}, seed {seed}", flush=True)
             for condition in args.conditions:
                 if condition == "ceiling":
-                    run_ceiling(out, scale, seed, args.cores)
+                    run_ceiling(out, scale, seed, args.cores, args.texture)
                 else:
                     run_workflow(out, scale, seed, condition, args.cores)
             if set(args.conditions) & set(WORKFLOW_SETTINGS):
