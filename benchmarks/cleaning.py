@@ -57,8 +57,9 @@ from scipy.sparse.csgraph import connected_components  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
 from fourdface.config import load_config  # noqa: E402
-from fourdface.io.obj import CaptureMesh, read_obj  # noqa: E402
+from fourdface.io.obj import read_obj  # noqa: E402
 from fourdface.mesh import clean_frame, count_topology  # noqa: E402
+from fourdface.mesh.capture import CaptureMesh  # noqa: E402
 from fourdface.synth import chart, face, generate  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
 from fourdface.utm import count_bad_triangles, make_utm, texel_density  # noqa: E402
@@ -149,7 +150,7 @@ class Reference:
 def run_fourdface(obj: Path, ref: Reference, config: dict[str, Any]) -> dict[str, Any]:
     """fourdface cleaning, then flattening + UTM rendering."""
     mesh = read_obj(obj)
-    atlas = mesh.load_texture()
+    atlas = mesh.texture
     clock = Clock()
     clean = config["clean"]
     cleaned = clean_frame(

@@ -58,8 +58,9 @@ from typing import Any
 import numpy as np
 from scipy import sparse
 
-from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.io.obj import read_obj
 from fourdface.mesh import clean_frame, count_topology
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.synth.defects import DEFECT_KINDS, DefectRates, _Editor
 
 MESHMONK = Path(__file__).resolve().parents[2] / "shared/data/meshmonk/DemoFace_10K.obj"

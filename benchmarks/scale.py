@@ -113,8 +113,9 @@ def clean_frame(config: Mapping[str, Any], work: Path, k: int) -> None:
 
 def utm_frame(config: Mapping[str, Any], work: Path, k: int) -> None:
     """Flatten cleaned frame ``k``, render its UTM (4.5) and write the cleaned OBJ + PNG."""
-    from fourdface.io.obj import CaptureMesh, write_obj
+    from fourdface.io.obj import write_obj
     from fourdface.io.texture import read_texture
+    from fourdface.mesh.capture import CaptureMesh
     from fourdface.utm import make_utm
 
     vertices, faces, corner_uv, atlas_path = pickle.loads(

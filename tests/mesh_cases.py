@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fourdface.io.obj import CaptureMesh
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.clean import CleanedFrame
 from fourdface.mesh.topology import count_topology
 

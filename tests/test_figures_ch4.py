@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 
 from fourdface.figures import ch4
-from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.obj import read_obj, write_obj
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.stages.figures_ch4 import CUT_PATCH, repair_figure, usable_frames
 
 N = 12

@@ -11,8 +11,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from fourdface.errors import CaptureFormatError
-from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.obj import read_mesh_texture, read_obj, write_obj
 from fourdface.io.texture import read_texture, write_texture
+from fourdface.mesh.capture import CaptureMesh
 
 DEMO_FACE = Path(__file__).parents[2] / "shared/data/meshmonk/DemoFace_10K.obj"
 
@@ -385,7 +386,7 @@ def test_texture_is_loaded_lazily_and_copied_unchanged(tmp_path: Path) -> None:
     round_trip(mesh, out)
     assert (out / "frame.bmp").read_bytes() == (tmp_path / "frame.bmp").read_bytes()
     assert mesh.texture is None
-    assert_same(mesh.load_texture(), image())
+    assert_same(read_mesh_texture(mesh), image())
 
 
 def test_texture_format_reencodes_the_texture(tmp_path: Path) -> None:
@@ -585,7 +586,7 @@ def test_unreadable_texture_is_reported_when_loaded_lazily(tmp_path: Path) -> No
     write(tmp_path, "bad.bmp", b"not an image")
     mesh = read_obj(tmp_path / "frame.obj", load_texture=False)
     with pytest.raises(CaptureFormatError, match=error_pattern(tmp_path / "bad.bmp", None, "")):
-        mesh.load_texture()
+        read_mesh_texture(mesh)
 
 
 # --------------------------------------------------------------------------------------

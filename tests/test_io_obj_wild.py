@@ -13,8 +13,9 @@ import pytest
 from fourdface.cli import main
 from fourdface.config import Settings, load_settings
 from fourdface.errors import CaptureFormatError, MissingTextureError
-from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.obj import read_obj, write_obj
 from fourdface.io.texture import write_texture
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.stages.clean import preprocess_frame
 
 TRIANGLE = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"

@@ -13,8 +13,8 @@ import pytest
 from mesh_cases import capture, grid
 
 from fourdface.errors import CaptureFormatError, FourDFaceError
-from fourdface.io.obj import CaptureMesh
 from fourdface.mesh import clean_frame, count_topology
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.clean import CleaningError
 from fourdface.mesh.holes import boundary_components, dangling_vertices, fill_hole, trace_loop
 from fourdface.mesh.intersect import FaceIndex, fills_intersect, triangle_pairs_intersect

@@ -18,7 +18,8 @@ from hypothesis import strategies as st
 
 from fourdface.config import Settings, load_settings
 from fourdface.errors import CaptureFormatError, FourDFaceError
-from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.obj import read_obj, write_obj
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.preprocess import UtmParams
 from fourdface.stages.clean import preprocess_frame
 

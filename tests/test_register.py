@@ -10,8 +10,9 @@ from scipy.interpolate import LinearNDInterpolator
 
 from fourdface.errors import CaptureFormatError
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track, write_landmarks
-from fourdface.io.obj import CaptureMesh, write_obj
+from fourdface.io.obj import write_obj
 from fourdface.mesh import count_topology
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.register import (
     auto_mask,
     fit_tps,

@@ -9,8 +9,9 @@ import pytest
 from synthetic_config import micro_raw
 
 from fourdface.config import Settings, resolve_config
-from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.io.obj import read_obj
 from fourdface.mesh import count_topology
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.register import auto_mask, register_frame
 from fourdface.register.evaluate import canonical_of, frame_errors
 from fourdface.stages.clean import preprocess_frame

@@ -13,7 +13,8 @@ from scipy import ndimage, sparse
 from scipy.sparse.csgraph import connected_components
 
 from fourdface.io.bayer import BAYER_PATTERNS, demosaic
-from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.obj import read_obj, write_obj
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.render import gl
 from fourdface.render.gl import RenderContextError
 from fourdface.synth import chart, face, texture

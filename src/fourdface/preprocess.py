@@ -26,8 +26,8 @@ import numpy as np
 import numpy.typing as npt
 
 from fourdface.errors import CaptureFormatError, FourDFaceError
-from fourdface.io.obj import CaptureMesh
 from fourdface.mesh import clean_frame, count_topology
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.clean import CleanedFrame
 from fourdface.mesh.geometry import boundary_edges
 from fourdface.utm import make_utm

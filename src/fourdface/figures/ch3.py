@@ -12,7 +12,7 @@ from matplotlib.figure import Figure
 
 from fourdface.errors import CaptureFormatError
 from fourdface.io.landmarks import inter_ocular_distance
-from fourdface.io.obj import CaptureMesh
+from fourdface.mesh.capture import CaptureMesh
 
 RENDER_SIZE = (400, 520)
 """``(width, height)`` of each apex render, pixels."""

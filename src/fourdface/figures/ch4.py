@@ -29,7 +29,7 @@ from matplotlib.patches import Polygon, Rectangle
 from scipy import ndimage
 from scipy.sparse.csgraph import connected_components
 
-from fourdface.io.obj import CaptureMesh
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.geometry import MeshTopology, vertex_components, vertex_sharing
 from fourdface.mesh.holes import uv_perimeter
 from fourdface.mesh.structures import weld_positions

@@ -20,13 +20,12 @@ from fourdface.io.landmarks import (
     write_landmarks,
 )
 from fourdface.io.manifest import Manifest, Sequence, read_manifest, write_manifest
-from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.obj import read_obj, write_obj
 from fourdface.io.texture import read_texture, write_texture
 
 __all__ = [
     "CCDB_TIERS",
     "LANDMARK_NAMES",
-    "CaptureMesh",
     "EafAnnotations",
     "Manifest",
     "Sequence",

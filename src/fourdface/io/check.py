@@ -333,7 +333,7 @@ def _check_materials(folder: _Folder, frames: list[str]) -> list[Problem]:
 
 def _check_mtl(folder: _Folder, frames: list[str], mtl: str, why: str) -> list[Problem]:
     """Each frame's MTL file of the first frame's ``mtl`` and its texture images."""
-    from fourdface.io.obj import _read_mtl
+    from fourdface.io.mtl import read_mtl
 
     stem = frames[0][:-4]
     absent = sorted({m for m in _per_frame(mtl, stem, frames) if not folder.has(m)})
@@ -341,7 +341,7 @@ def _check_mtl(folder: _Folder, frames: list[str], mtl: str, why: str) -> list[P
     if mtl in absent:
         return problems
     try:
-        materials = _read_mtl(folder.path / mtl)
+        materials = read_mtl(folder.path / mtl)
     except CaptureFormatError as error:
         return [*problems, Problem.of(error, folder.path / mtl)]
     for material in materials:

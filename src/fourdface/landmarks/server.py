@@ -118,8 +118,9 @@ from fourdface.io.manifest import (
     frame_name,
     read_manifest,
 )
-from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.io.obj import read_obj
 from fourdface.layout import cleaned_frame_sources
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.geometry import face_normals
 from fourdface.mesh.surface import barycentric
 from fourdface.render.gl import MeshView, OffscreenTarget, gl_context, mesh_program, rgb_texture

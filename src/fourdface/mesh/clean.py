@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fourdface.errors import CaptureFormatError
-from fourdface.io.obj import CaptureMesh
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.holes import HOLE_FILLING, uv_perimeter_threshold
 from fourdface.mesh.repair import Repairer
 from fourdface.mesh.structures import KeptDuplicateStructures

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from fourdface.io.obj import CaptureMesh
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.geometry import MeshTopology
 
 

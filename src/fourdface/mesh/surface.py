@@ -19,7 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fourdface.errors import CaptureFormatError
-from fourdface.io.obj import CaptureMesh
+from fourdface.mesh.capture import CaptureMesh
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -177,17 +177,18 @@ def _corner_min(values: FloatArray) -> FloatArray:
 
 def cleaned_frame_maps(mesh: CaptureMesh) -> tuple[FloatArray, npt.NDArray[np.uint8]]:
     """The per-vertex uv ``(V, 2)`` (v up) and the UTM ``(S, S, 3) uint8`` of a cleaned
-    frame (as :func:`fourdface.stages.clean.preprocess_frame` writes it).
+    frame (as :func:`fourdface.stages.clean.preprocess_frame` writes it), its texture
+    decoded (:func:`~fourdface.io.obj.read_obj`'s default).
 
     Raises
     ------
     CaptureFormatError
-        Naming the mesh's file: it has no uv for some vertex, or no UTM texture.
+        Naming the mesh's file: it has no uv for some vertex, or no decoded UTM texture.
     """
     uv = mesh.vertex_uv()
     if uv is None or np.isnan(uv).any():
         raise CaptureFormatError(mesh.source, "a cleaned frame needs one uv per vertex")
-    texture = mesh.load_texture()
+    texture = mesh.texture
     if texture is None:
         raise CaptureFormatError(mesh.source, "the cleaned frame has no UTM texture")
     return uv, texture

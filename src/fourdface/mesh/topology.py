@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import numpy.typing as npt
 
-from fourdface.io.obj import CaptureMesh
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.geometry import MeshTopology, doubled_areas, vertex_components
 from fourdface.mesh.structures import weld_positions
 

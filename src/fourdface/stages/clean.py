@@ -23,7 +23,8 @@ from fourdface import layout
 from fourdface.errors import CaptureFormatError, FourDFaceError, MissingTextureError
 from fourdface.io.manifest import Sequence as ManifestSequence
 from fourdface.io.manifest import chunk_frames_range, chunks, frame_files, obj_files
-from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.obj import read_obj, write_obj
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.replacement import apply_replacements
 from fourdface.preprocess import (
     DEFAULT_UTM,

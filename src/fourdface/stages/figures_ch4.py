@@ -24,8 +24,9 @@ import pandas as pd
 from fourdface.errors import CaptureFormatError
 from fourdface.figures import ch4, save_figure
 from fourdface.io.manifest import frame_name, obj_files
-from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.io.obj import read_obj
 from fourdface.mesh import clean_frame, count_topology
+from fourdface.mesh.capture import CaptureMesh
 
 PathLike = str | Path
 

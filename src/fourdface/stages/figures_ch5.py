@@ -39,8 +39,9 @@ from fourdface.figures.ch5 import (
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track, read_landmarks
 from fourdface.io.manifest import Manifest, chunks
 from fourdface.io.manifest import Sequence as ManifestSequence
-from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.io.obj import read_obj
 from fourdface.layout import cleaned_frame_paths, cleaned_frame_sources
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.register.frames import register_frame
 from fourdface.register.mask import RegistrationMask
 from fourdface.register.snap import CASE_NAMES

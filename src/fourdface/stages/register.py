@@ -54,8 +54,9 @@ from fourdface.io.landmarks import (
 )
 from fourdface.io.manifest import Sequence as ManifestSequence
 from fourdface.io.manifest import chunk_frames_range, chunks, frame_files
-from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.obj import read_obj, write_obj
 from fourdface.io.texture import read_texture, write_texture
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.register.consensus import subject_consensus
 from fourdface.register.dense import DenseFrame, DenseParams, DenseReference, dense_frame
 from fourdface.register.evaluate import canonical_of, frame_errors, summarise

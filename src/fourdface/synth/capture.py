@@ -56,7 +56,7 @@ from scipy import ndimage
 from scipy.spatial import Delaunay
 
 from fourdface.io.bayer import BAYER_PATTERNS
-from fourdface.io.obj import CaptureMesh
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.geometry import (
     doubled_areas,
     edge_adjacency,

@@ -55,7 +55,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy import sparse
 
-from fourdface.io.obj import CaptureMesh
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.geometry import triangle_edges, vertex_adjacency
 
 

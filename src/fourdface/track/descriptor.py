@@ -34,7 +34,8 @@ import numpy.typing as npt
 from scipy import sparse
 from scipy.sparse import csgraph
 
-from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.io.obj import read_obj
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.geometry import doubled_areas, face_normals, vertex_sharing
 from fourdface.mesh.surface import (
     aabb_tree,

@@ -20,7 +20,8 @@ import numpy.typing as npt
 
 from fourdface.errors import FourDFaceError
 from fourdface.io.landmarks import check_landmark_array
-from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.io.obj import read_obj
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.render.offscreen import OrthoCamera, render_view
 from fourdface.track.descriptor import TrackFrame
 from fourdface.track.sequence import Tracks, source_frames
