@@ -60,7 +60,8 @@ from fourdface.config import load_config  # noqa: E402
 from fourdface.io.obj import read_obj  # noqa: E402
 from fourdface.mesh import clean_frame, count_topology  # noqa: E402
 from fourdface.mesh.capture import CaptureMesh  # noqa: E402
-from fourdface.synth import chart, face, generate  # noqa: E402
+from fourdface.synth import chart, generate  # noqa: E402
+from fourdface.synth.identity import identity_for  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
 from fourdface.utm import count_bad_triangles, make_utm, texel_density  # noqa: E402
 
@@ -98,7 +99,7 @@ def make_frames(root: Path, n: int, seed: int) -> list[Path]:
     config = load_config(preset="thesis")
     config["seed"] = seed
     seq = plan_manifest(config).select("psych")[0]
-    identity = face.identity_for(seq.subject, config["seed"])
+    identity = identity_for(seq.subject, config["seed"])
     track = generate.expression_track(config, generate.sequence_scenario(config, seq))
     step = max(1, seq.n_frames // n)
     paths = []

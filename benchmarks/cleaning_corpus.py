@@ -203,13 +203,14 @@ def synthetic_host(seed: int) -> Host:
 
     from fourdface.synth import face, generate, texture
     from fourdface.synth.capture import capture_frame
+    from fourdface.synth.identity import identity_for
     from fourdface.synth.plan import plan_manifest, stream
 
     config = copy.deepcopy(thesis_config())
     config["seed"] = seed
     synth = config["synth"]
     seq = plan_manifest(config).select("psych")[0]
-    identity = face.identity_for(seq.subject, seed)
+    identity = identity_for(seq.subject, seed)
     track = generate.expression_track(config, generate.sequence_scenario(config, seq))
     k = (37 * seed) % seq.n_frames
     expression = track.at(k)
@@ -475,6 +476,7 @@ def thesis_frames(seed: int, n: int, indices: list[int] | None = None) -> Iterat
     from fourdface.io.obj import write_obj
     from fourdface.synth import face, generate, texture
     from fourdface.synth.capture import capture_frame
+    from fourdface.synth.identity import identity_for
     from fourdface.synth.plan import plan_manifest, stream
 
     config = copy.deepcopy(thesis_config())
@@ -486,7 +488,7 @@ def thesis_frames(seed: int, n: int, indices: list[int] | None = None) -> Iterat
         for i in range(n) if indices is None else indices:
             seq = sequences[i % len(sequences)]
             if seq.sequence not in tracks:
-                identity = face.identity_for(seq.subject, seed)
+                identity = identity_for(seq.subject, seed)
                 scenario = generate.sequence_scenario(config, seq)
                 tracks[seq.sequence] = (identity, generate.expression_track(config, scenario))
             identity, track = tracks[seq.sequence]

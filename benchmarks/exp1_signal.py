@@ -45,6 +45,7 @@ from fourdface.model.procrustes import generalised_procrustes
 from fourdface.stages.model import read_shape, smile_frame_paths
 from fourdface.synth import chart, face, texture
 from fourdface.synth.generate import expression_track, sequence_scenario
+from fourdface.synth.identity import Identity, identity_for
 from fourdface.synth.plan import SMILE_TYPES, psych_sequences
 
 
@@ -60,7 +61,7 @@ def validated_smiles(config: dict) -> Iterator[tuple]:
     smile of the configuration's synthetic data set, in manifest order."""
     for seq, smile_type, validated in psych_sequences(config):
         if validated:
-            identity = face.identity_for(seq.subject, config["seed"])
+            identity = identity_for(seq.subject, config["seed"])
             yield (
                 seq,
                 smile_type,
@@ -142,7 +143,7 @@ _FRONT = np.array([0.0, 0.0, 1.0])
 """Toward the centre camera and its light."""
 
 
-def _normals(identity: face.Identity, st: np.ndarray, expression: face.Expression) -> np.ndarray:
+def _normals(identity: Identity, st: np.ndarray, expression: face.Expression) -> np.ndarray:
     """``(n, 3)`` unit normals of the posed surface at ``st`` (outward: +z on the face)."""
     h = 1e-3
     base = face.surface(identity, st, expression)

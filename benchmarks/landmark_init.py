@@ -55,9 +55,10 @@ def synthetic_frame(
         planned_sequence,
         sequence_scenario,
     )
+    from fourdface.synth.identity import identity_for
 
     seq = planned_sequence(config, dataset, sequence)
-    identity = face.identity_for(seq.subject, config["seed"])
+    identity = identity_for(seq.subject, config["seed"])
     expression = expression_track(config, sequence_scenario(config, seq)).at(k)
     truth = face.landmarks(identity, expression)
     raw_dir, clean_dir = out / "raw" / sequence, out / "clean" / sequence

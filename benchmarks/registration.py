@@ -67,6 +67,7 @@ from fourdface.synth.generate import (  # noqa: E402
     generate_frame,
     sequence_scenario,
 )
+from fourdface.synth.identity import identity_for  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
 
 
@@ -79,7 +80,7 @@ def make_frames(config: dict[str, Any], n_frames: int, out: Path) -> list[dict[s
         plan.append((manifest.select("psych", subject)[0], n_frames))
     frames = []
     for seq, count in plan:
-        identity = face.identity_for(seq.subject, config["seed"])
+        identity = identity_for(seq.subject, config["seed"])
         track = expression_track(config, sequence_scenario(config, seq))
         picks = (
             [seq.annotated_frame]

@@ -78,13 +78,14 @@ _SYNTH_SEQUENCE: dict[str, tuple[Sequence, Any, Any]] = {}
 
 def synth_frame(config: Mapping[str, Any], work: Path, k: int) -> None:
     """Generate raw frame ``k`` (OBJ, MTL, atlas, truth) of the first psych sequence."""
-    from fourdface.synth import face, generate
+    from fourdface.synth import generate
+    from fourdface.synth.identity import identity_for
 
     if "seq" not in _SYNTH_SEQUENCE:
         seq = _first_psych(config)
         _SYNTH_SEQUENCE["seq"] = (
             seq,
-            face.identity_for(seq.subject, config["seed"]),
+            identity_for(seq.subject, config["seed"]),
             generate.expression_track(config, generate.sequence_scenario(config, seq)),
         )
     seq, identity, track = _SYNTH_SEQUENCE["seq"]

@@ -16,7 +16,8 @@ import time
 from pathlib import Path
 
 from fourdface.config import load_config
-from fourdface.synth import face, generate
+from fourdface.synth import generate
+from fourdface.synth.identity import identity_for
 from fourdface.synth.plan import plan_manifest
 
 
@@ -27,7 +28,7 @@ def measure(preset: str, frames: int) -> dict[str, float]:
     seconds = size = count = 0.0
     for dataset in ("psych", "convo"):
         seq = manifest.select(dataset)[0]
-        identity = face.identity_for(seq.subject, config["seed"])
+        identity = identity_for(seq.subject, config["seed"])
         track = generate.expression_track(config, generate.sequence_scenario(config, seq))
         with tempfile.TemporaryDirectory() as tmp:
             root = Path(tmp)

@@ -45,6 +45,7 @@ from fourdface.preprocess import CleanParams, UtmParams  # noqa: E402
 from fourdface.stages.clean import preprocess_frame  # noqa: E402
 from fourdface.synth import face  # noqa: E402
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario  # noqa: E402
+from fourdface.synth.identity import identity_for  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
 from fourdface.track import TrackFrame  # noqa: E402
 from fourdface.track.evaluate import drift_per_s, summarise, tracking_errors  # noqa: E402
@@ -58,7 +59,7 @@ def make_sequence(
     """Generate and clean ``n`` frames from ``start``; a frame that fails cleaning is
     replaced by the previous one (thesis 4.7). Returns paths, truth, failures."""
     seq = plan_manifest(config).get(dataset, name)
-    identity = face.identity_for(seq.subject, config["seed"])
+    identity = identity_for(seq.subject, config["seed"])
     expression = expression_track(config, sequence_scenario(config, seq))
     raw, clean = folder / "raw", folder / "clean"
     raw.mkdir(parents=True)

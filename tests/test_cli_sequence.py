@@ -22,6 +22,7 @@ from fourdface.mesh.surface import closest_surface_points
 from fourdface.stages.register import read_registered_frame, registered_frame_paths
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.identity import identity_for
 from fourdface.synth.plan import plan_manifest
 
 N_FRAMES = 4
@@ -42,7 +43,7 @@ def capture(tmp_path_factory) -> dict[str, Path | np.ndarray]:
     configfile.write_text(yaml.safe_dump(raw))
     config = resolve_config(raw, "micro")
     seq = plan_manifest(config).get("psych", "A_D_closed_01")
-    identity = face.identity_for(seq.subject, config["seed"])
+    identity = identity_for(seq.subject, config["seed"])
     expressions = expression_track(config, sequence_scenario(config, seq))
     frames, truth = root / "raw", root / "truth"
     frames.mkdir()

@@ -23,6 +23,7 @@ from fourdface.synth.generate import (
     planned_sequence,
     sequence_scenario,
 )
+from fourdface.synth.identity import identity_for
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +37,7 @@ def config() -> dict:
 def _frame(config: dict, sequence: str, k: int, out: Path):
     """Raw frame ``k`` of a synthetic psych sequence and its true landmarks (28, 3) mm."""
     seq = planned_sequence(config, "psych", sequence)
-    identity = face.identity_for(seq.subject, config["seed"])
+    identity = identity_for(seq.subject, config["seed"])
     expression = expression_track(config, sequence_scenario(config, seq)).at(k)
     out.mkdir(parents=True, exist_ok=True)
     generate_frame(config, seq, identity, expression, k, out, out)

@@ -15,6 +15,7 @@ from fourdface.mesh.holes import uv_perimeter, uv_perimeter_threshold
 from fourdface.synth import face, texture
 from fourdface.synth.capture import capture_frame
 from fourdface.synth.defects import DEFECT_KINDS, DefectRates
+from fourdface.synth.identity import identity_for
 
 DEMO_FACE = Path(__file__).resolve().parents[2] / "shared/data/meshmonk/DemoFace_10K.obj"
 
@@ -144,7 +145,7 @@ def test_unknown_hole_filling_is_an_error() -> None:
 
 # --- synthetic raw frames -------------------------------------------------------------------
 
-IDENTITY = face.identity_for("A", 0)
+IDENTITY = identity_for("A", 0)
 NEUTRAL = face.Expression.neutral()
 MANY_DEFECTS = DefectRates(**dict.fromkeys(DEFECT_KINDS, 3.0))
 

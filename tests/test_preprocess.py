@@ -20,8 +20,8 @@ from fourdface.io.obj import read_obj
 from fourdface.layout import cleaned_frame_paths, cleaned_frame_sources
 from fourdface.mesh import count_topology
 from fourdface.stages.clean import clean_chunk, clean_qc, preprocess_chunk, sequence_qc
-from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.identity import identity_for
 from fourdface.synth.plan import plan_manifest
 
 
@@ -40,7 +40,7 @@ def raw_frames(config, tmp_path_factory) -> list[Path]:
     """Four raw frames of a synthetic smile, with every defect kind possible."""
     out = tmp_path_factory.mktemp("raw")
     seq = plan_manifest(config).get("psych", "A_D_closed_01")
-    identity = face.identity_for(seq.subject, config["seed"])
+    identity = identity_for(seq.subject, config["seed"])
     track = expression_track(config, sequence_scenario(config, seq))
     for k in range(4):
         generate_frame(config, seq, identity, track.at(k), k, out, out)

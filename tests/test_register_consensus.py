@@ -15,6 +15,7 @@ from fourdface.stages.clean import preprocess_chunk, sequence_qc
 from fourdface.stages.register import subject_annotations
 from fourdface.synth import face
 from fourdface.synth.generate import annotate, expression_track, generate_frame, sequence_scenario
+from fourdface.synth.identity import identity_for
 from fourdface.synth.plan import plan_manifest, stream
 
 pytestmark = pytest.mark.slow  # five annotated frames of subject A, cleaned: ~15 s
@@ -27,7 +28,7 @@ def captures(tmp_path_factory) -> dict:
     config = default_size_micro([2, 1, 2, 0])
     settings = Settings.from_mapping(config)
     sequences = plan_manifest(config).select("psych", "A")
-    identity = face.identity_for("A", config["seed"])
+    identity = identity_for("A", config["seed"])
     out = tmp_path_factory.mktemp("captures")
     qcs, annotations, truth = [], [], []
     for seq in sequences:

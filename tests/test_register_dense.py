@@ -20,6 +20,7 @@ from fourdface.stages.clean import preprocess_chunk, sequence_qc
 from fourdface.stages.register import read_canonical, read_registered_frame, register_frames
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.identity import identity_for
 from fourdface.synth.plan import plan_manifest
 from fourdface.track.sequence import track_sequence_dense
 
@@ -33,7 +34,7 @@ def smile(tmp_path_factory) -> dict:
     """A cleaned synthetic smile (onset to apex) with its truth and true landmarks."""
     config = default_size_micro([0, 1, 0, 0])
     seq = plan_manifest(config).get("psych", SEQUENCE)
-    identity = face.identity_for(seq.subject, config["seed"])
+    identity = identity_for(seq.subject, config["seed"])
     track = expression_track(config, sequence_scenario(config, seq))
     frames = [0, 3, 6, 9, 12]
     out = tmp_path_factory.mktemp("smile")

@@ -18,6 +18,7 @@ from fourdface.stages.clean import preprocess_frame
 from fourdface.stages.register import read_canonical
 from fourdface.synth import chart, face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.identity import identity_for
 from fourdface.synth.plan import plan_manifest
 
 pytestmark = pytest.mark.slow  # three synthetic captures, cleaned: ~30 s
@@ -39,7 +40,7 @@ def captures(tmp_path_factory) -> dict:
     frames = {}
     for name, k in FRAMES:
         seq = manifest.get("psych", name)
-        identity = face.identity_for(seq.subject, config["seed"])
+        identity = identity_for(seq.subject, config["seed"])
         expression = expression_track(config, sequence_scenario(config, seq)).at(k)
         folder = out / name
         folder.mkdir(exist_ok=True)

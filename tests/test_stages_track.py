@@ -18,12 +18,13 @@ from fourdface.io.landmarks import (
 )
 from fourdface.stages.track import import_annotation, track_eval
 from fourdface.synth import face
+from fourdface.synth.identity import make_identity
 
 
 def _sequence(root: Path, name: str, n: int, shift_mm: float) -> tuple[Path, Path]:
     """A true track of ``n`` frames (the template face, drifting along x) and a track
     ``shift_mm`` off it on every frame but the first."""
-    truth = face.landmarks(face.make_identity("template", "female", 0))
+    truth = face.landmarks(make_identity("template", "female", 0))
     frames = np.arange(n)
     points = truth[None] + np.arange(n)[:, None, None] * np.array([0.5, 0.0, 0.0])
     truth_dir = layout.TRUTH.path(root, dataset="psych", sequence=name)
@@ -71,7 +72,7 @@ def test_an_annotation_in_metres_is_imported_in_mm(tmp_path: Path, caplog) -> No
     """Rule import_annotation: a data root's annotation in metres becomes the work tree's
     one-frame table in mm, on the manifest's annotated frame; one that annotates another
     frame is refused naming the file, and one whose units are wrong is reported."""
-    mm = face.landmarks(face.make_identity("template", "female", 0))
+    mm = face.landmarks(make_identity("template", "female", 0))
     source = tmp_path / "annotations" / "psych" / "A_01.csv"
     source.parent.mkdir(parents=True)
     write_landmark_track(source, [12], (mm / 1000.0)[None])

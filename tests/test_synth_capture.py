@@ -25,6 +25,7 @@ from fourdface.synth.capture import (
     capture_frame,
 )
 from fourdface.synth.defects import DEFECT_KINDS, DefectRates, expected_counts, inject_defects
+from fourdface.synth.identity import identity_for
 
 TINY = {"n_vertices": 1500, "atlas_size": 512}
 ChartFn = Callable[[np.ndarray], np.ndarray]
@@ -72,7 +73,7 @@ def standin_normals(st: np.ndarray) -> np.ndarray:
 
 def face_sources(expression: face.Expression) -> Source:
     """Surface, albedo, holes and normals of subject A of the face model."""
-    identity = face.identity_for("A", 0)
+    identity = identity_for("A", 0)
 
     def surface(st: np.ndarray) -> np.ndarray:
         return face.surface(identity, st, expression)

@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 from fourdface.synth import chart, face, texture
 from fourdface.synth import expression as xp
 from fourdface.synth.face import Expression
+from fourdface.synth.identity import Identity, identity_for, make_identity
 
 SUBJECT_NAMES = ("A", "B", "C", "D")
 # The scheme order this module was written against (thesis 5.5.1, fourdface's order).
@@ -46,8 +47,8 @@ IDX = {name: i for i, name in enumerate(EXPECTED_NAMES)}
 
 
 @pytest.fixture(scope="module")
-def subjects() -> dict[str, face.Identity]:
-    return {name: face.identity_for(name, 0) for name in SUBJECT_NAMES}
+def subjects() -> dict[str, Identity]:
+    return {name: identity_for(name, 0) for name in SUBJECT_NAMES}
 
 
 def grid(s_range: tuple[float, float], t_range: tuple[float, float], step: float):
@@ -59,7 +60,7 @@ def gap(points: np.ndarray, a: str, b: str) -> float:
     return float(np.linalg.norm(points[IDX[a]] - points[IDX[b]]))
 
 
-def slit_height(identity: face.Identity, expr: Expression, side: float = -1.0) -> float:
+def slit_height(identity: Identity, expr: Expression, side: float = -1.0) -> float:
     """3D distance between the upper and lower lid margins at the middle of one eye."""
     s = np.array([side * chart.S_EYE])
     _, upper, lower = chart.eye_margins(s)
@@ -81,15 +82,15 @@ def test_landmark_names_follow_the_scheme() -> None:
 
 
 def test_identities_are_deterministic_and_distinct(subjects) -> None:
-    assert face.identity_for("A", 0) == subjects["A"]
-    assert face.make_identity("A", "male", 0) == subjects["A"]
-    assert face.identity_for("A", 1) != subjects["A"]
+    assert identity_for("A", 0) == subjects["A"]
+    assert make_identity("A", "male", 0) == subjects["A"]
+    assert identity_for("A", 1) != subjects["A"]
     assert [subjects[n].sex for n in SUBJECT_NAMES] == ["male", "male", "female", "female"]
     assert len({subjects[n] for n in SUBJECT_NAMES}) == 4
-    other = face.identity_for("Zoe", 7)
-    assert other == face.identity_for("Zoe", 7) and other.sex in ("male", "female")
+    other = identity_for("Zoe", 7)
+    assert other == identity_for("Zoe", 7) and other.sex in ("male", "female")
     with pytest.raises(ValueError, match="sex"):
-        face.make_identity("X", "other", 0)
+        make_identity("X", "other", 0)
 
 
 def test_surface_is_deterministic(subjects) -> None:
@@ -97,7 +98,7 @@ def test_surface_is_deterministic(subjects) -> None:
     expr = Expression(au6=0.5, au12=0.7, au26=0.3, rotation=np.array([0.1, 0.0, 0.0]))
     first = face.surface(subjects["C"], st, expr)
     assert first.shape == (5000, 3) and first.dtype == np.float64
-    assert np.array_equal(first, face.surface(face.identity_for("C", 0), st, expr))
+    assert np.array_equal(first, face.surface(identity_for("C", 0), st, expr))
     assert np.isfinite(first).all()
 
 
@@ -348,7 +349,7 @@ def test_albedo_is_deterministic_and_in_range(subjects) -> None:
         rgb = texture.albedo(identity, st, expr)
         assert rgb.shape == (20000, 3) and rgb.dtype == np.float32
         assert rgb.min() >= 0.0 and rgb.max() <= 1.0
-        assert np.array_equal(rgb, texture.albedo(face.identity_for(identity.name, 0), st, expr))
+        assert np.array_equal(rgb, texture.albedo(identity_for(identity.name, 0), st, expr))
     assert not np.array_equal(texture.albedo(subjects["A"], st), texture.albedo(subjects["B"], st))
 
 
@@ -500,8 +501,8 @@ def test_expression_track() -> None:
     assert both == track.plus(extra) and both != track
     assert expr.pose[0].shape == (3,) and np.allclose(expr.rotation, 0.1)
     assert np.array_equal(
-        face.landmarks(face.identity_for("A", 0), xp.ExpressionTrack.neutral(3).at(1)),
-        face.landmarks(face.identity_for("A", 0)),
+        face.landmarks(identity_for("A", 0), xp.ExpressionTrack.neutral(3).at(1)),
+        face.landmarks(identity_for("A", 0)),
     )
     with pytest.raises(ValueError, match="shape"):
         xp.ExpressionTrack.build(n, au6=np.zeros(n + 1))

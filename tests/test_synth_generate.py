@@ -30,6 +30,7 @@ from fourdface.synth.generate import (
     shared_annotator_error,
     smile_dynamics,
 )
+from fourdface.synth.identity import identity_for, reference_identity
 from fourdface.synth.plan import plan_manifest, stream
 
 
@@ -119,7 +120,7 @@ def test_ground_truth_files(micro, psych_a) -> None:
         skin = ~np.isnan(canonical[:, 0])
         assert skin.mean() > 0.95
         # the canonical coordinate of a v line names the surface point it was sampled at
-        identity = face.identity_for("A", micro["seed"])
+        identity = identity_for("A", micro["seed"])
         expression = expression_track(micro, sequence_scenario(micro, seq)).at(k)
         true_xyz = face.surface(identity, canonical[skin], expression)
         error = np.linalg.norm(true_xyz - mesh.vertices[skin], axis=1)
@@ -131,7 +132,7 @@ def test_ground_truth_files(micro, psych_a) -> None:
 
 
 def test_the_annotators_shared_error_is_shared(micro) -> None:
-    identity = face.identity_for("B", 0)
+    identity = identity_for("B", 0)
     iod = face.inter_ocular_distance(identity)
     config = copy.deepcopy(micro)
     config["synth"]["annotator"].update(subject_pct_iod=1.0, landmark_pct_iod=2.0)
@@ -141,7 +142,7 @@ def test_the_annotators_shared_error_is_shared(micro) -> None:
     config["synth"]["annotator"]["subject_pct_iod"] = 0.0
     landmark = shared_annotator_error(config, "B", identity)
     # per landmark: the same offset for every subject (in % IOD)
-    other = face.identity_for("C", 0)
+    other = identity_for("C", 0)
     scaled = shared_annotator_error(config, "C", other) / face.inter_ocular_distance(other)
     assert np.allclose(landmark / iod, scaled)
     subject = np.linalg.norm(b - landmark, axis=1).mean() / iod * 100
@@ -151,7 +152,7 @@ def test_the_annotators_shared_error_is_shared(micro) -> None:
 
 
 def test_annotator_noise_has_the_configured_size(micro) -> None:
-    identity = face.identity_for("B", 0)
+    identity = identity_for("B", 0)
     expression = face.Expression.neutral()
     truth = face.landmarks(identity, expression)
     iod = face.inter_ocular_distance(identity)
@@ -193,7 +194,7 @@ def test_a_duchenne_apex_moves_the_cheeks_as_configured(micro) -> None:
     duchenne = micro["synth"]["duchenne"]
     dynamics = smile_dynamics(micro, "A")
     raiser = dynamics.cheek_raiser
-    identity = face.reference_identity()
+    identity = reference_identity()
     lower = float(chart.eye_margins(np.array([chart.S_EYE]))[2][0])
     st = np.array([[0.33, 0.30], [-0.33, 0.30], [chart.S_EYE, lower - 0.002]])
     for is_d, share in ((True, 1.0), (False, duchenne["non_duchenne_share"])):

@@ -18,6 +18,7 @@ from fourdface.layout import cleaned_frame_paths
 from fourdface.stages.clean import preprocess_frame
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.identity import identity_for
 from fourdface.synth.plan import plan_manifest
 from fourdface.track import DescriptorParams, LandmarkTracker, SearchParams, TrackFrame
 from fourdface.track.descriptor import rasterize_many, ring_faces
@@ -47,7 +48,7 @@ def smile(tmp_path_factory):
     raw = tmp_path_factory.mktemp("raw")
     clean = tmp_path_factory.mktemp("clean")
     seq = plan_manifest(config).get("psych", "A_D_closed_01")
-    identity = face.identity_for(seq.subject, config["seed"])
+    identity = identity_for(seq.subject, config["seed"])
     expression = expression_track(config, sequence_scenario(config, seq))
     start = seq.n_frames // 6  # the onset, where the landmarks move most
     truth = []
@@ -219,7 +220,7 @@ def test_the_anchor_limits_drift_over_a_long_track(smile) -> None:
 
 def test_the_motion_error_cancels_the_annotations_own_error() -> None:
     rng = np.random.default_rng(1)
-    truth = face.landmarks(face.identity_for("A", 0), face.Expression.neutral())
+    truth = face.landmarks(identity_for("A", 0), face.Expression.neutral())
     truth = truth + rng.normal(0, 2.0, (5, 1, 3)) * np.linspace(0, 1, 28)[None, :, None]
     tracked = truth + rng.normal(0, 1.0, (1, 28, 3))  # the annotation's error, carried on
     errors = tracking_errors(tracked, truth, annotated=2)

@@ -13,6 +13,7 @@ from scipy.sparse.linalg import spsolve
 
 from fourdface.synth import chart, face, texture
 from fourdface.synth.capture import capture_frame
+from fourdface.synth.identity import identity_for
 from fourdface.utm import (
     FlattenError,
     UnifiedTextureMap,
@@ -50,7 +51,7 @@ class Frame:
 @pytest.fixture(scope="module")
 def frame() -> Frame:
     """Subject A with the mouth open, 1500 vertices, 512^2 atlas, no defects."""
-    identity = face.identity_for("A", 0)
+    identity = identity_for("A", 0)
     expression = face.Expression(au25=1.0, au26=0.6)
     raw = capture_frame(
         lambda st: face.surface(identity, st, expression),

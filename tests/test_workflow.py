@@ -18,6 +18,7 @@ from fourdface.io.manifest import chunks
 from fourdface.io.obj import read_obj, write_obj
 from fourdface.synth import face, plan_manifest
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.identity import identity_for
 
 
 def snakemake(repo, *args: str) -> subprocess.CompletedProcess:
@@ -117,7 +118,7 @@ def _root_in_metres(root: Path) -> np.ndarray:
     (frame 0), both stored in metres; returns the frame's vertices in mm."""
     config = resolve_config(micro_raw(), "micro")
     seq = plan_manifest(config).get("psych", "A_D_closed_01")
-    identity = face.identity_for(seq.subject, config["seed"])
+    identity = identity_for(seq.subject, config["seed"])
     track = expression_track(config, sequence_scenario(config, seq))
     folder = root / "psych" / "A_01"
     folder.mkdir(parents=True)
@@ -159,7 +160,7 @@ def test_a_data_root_in_metres_is_read_in_mm(repo, tmp_path) -> None:
     (imported,) = tmp_path.glob("**/imported/annotations/psych/A_01.csv")
     (cleaned,) = tmp_path.glob("**/clean/psych/A_01/0000/frame_00000.obj")
     _, points, _ = read_landmark_track(imported)
-    identity = face.identity_for("A", resolve_config(micro_raw(), "micro")["seed"])
+    identity = identity_for("A", resolve_config(micro_raw(), "micro")["seed"])
     np.testing.assert_allclose(points[0], face.landmarks(identity), rtol=1e-9)
     vertices = read_obj(cleaned, load_texture=False).vertices
     assert np.abs(vertices).max() > 50  # mm, not m

@@ -38,6 +38,7 @@ from fourdface.io.landmarks import LANDMARK_NAMES, N_LANDMARKS, check_landmark_a
 from fourdface.mesh.geometry import boundary_edges
 from fourdface.mesh.surface import SurfacePoints, aabb_tree, closest_surface_points
 from fourdface.synth import chart, face
+from fourdface.synth.identity import make_identity
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -472,7 +473,7 @@ def template_reference(
     landmarks : numpy.ndarray
         ``(28, 3)`` mm, scheme order.
     """
-    identity = face.make_identity("template", "female", 0)
+    identity = make_identity("template", "female", 0)
     s, t = np.meshgrid(np.linspace(-0.7, 0.7, resolution), np.linspace(-0.6, 1.0, resolution))
     st = np.column_stack([s.ravel(), t.ravel()])
     keep = (

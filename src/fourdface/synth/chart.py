@@ -231,7 +231,7 @@ def _nostril_rho2(s: FloatArray, t: FloatArray) -> FloatArray:
 
 
 # --------------------------------------------------------------------------------------
-# Small helpers (shared with fourdface.synth.face)
+# Small helpers (shared with fourdface.synth.face and fourdface.synth.motion)
 # --------------------------------------------------------------------------------------
 
 
@@ -264,6 +264,36 @@ def _k(x2: FloatArray) -> FloatArray:
 
 def _g1(x: FloatArray, sigma: float) -> FloatArray:
     return _k((x / sigma) ** 2)
+
+
+def _smoothstep(x: FloatArray) -> FloatArray:
+    """C1 ramp from 0 (x <= 0) to 1 (x >= 1)."""
+    x = np.minimum(np.maximum(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def _g2(s: FloatArray, t: FloatArray, s0: float, t0: float, ss: float, st: float) -> FloatArray:
+    return _k(((s - s0) / ss) ** 2 + ((t - t0) / st) ** 2)
+
+
+def _pair(s: FloatArray, t: FloatArray, s0: float, t0: float, ss: float, st: float) -> FloatArray:
+    """A bell on each side of the midline, at ``s = +-s0`` (smooth across it)."""
+    return _g2(s, t, s0, t0, ss, st) + _g2(s, t, -s0, t0, ss, st)
+
+
+def _capsule(
+    s: FloatArray, t: FloatArray, a: tuple[float, float], b: tuple[float, float], width: float
+) -> FloatArray:
+    """Bell-profile ridge of unit height along the chart segment from ``a`` to ``b``."""
+    ab = np.array(b) - np.array(a)
+    ps, pt = s - a[0], t - a[1]
+    lam = np.clip((ps * ab[0] + pt * ab[1]) / (ab @ ab), 0.0, 1.0)
+    return _k(((ps - lam * ab[0]) ** 2 + (pt - lam * ab[1]) ** 2) / width**2)
+
+
+def _nasolabial(s: FloatArray, t: FloatArray) -> FloatArray:
+    """Unit-depth profile of the nasolabial folds (alae to beside the lip corners)."""
+    return _capsule(np.abs(s), t, *NASOLABIAL_SEGMENT, 0.014)
 
 
 LANDMARK_ST: FloatArray = _landmark_st()

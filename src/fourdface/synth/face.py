@@ -6,6 +6,11 @@ in every expression (the same landmark, the same spot on the cheek). Identities 
 where that point sits in space (their proportions); expressions move it. Registration and
 tracking errors can therefore be measured exactly by comparing canonical coordinates.
 
+The subjects (:class:`~fourdface.synth.identity.Identity`) are drawn in
+:mod:`fourdface.synth.identity`, and what the action units do to the skin (its slide in the
+chart, the bulges, the jaw) is in :mod:`fourdface.synth.motion`; this module holds the
+expression of a frame and the surface built from them.
+
 Conventions
 -----------
 Chart
@@ -42,8 +47,7 @@ Structure of the surface
 
 from __future__ import annotations
 
-import zlib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from functools import lru_cache
 
 import numpy as np
@@ -55,7 +59,6 @@ from fourdface.synth.chart import (
     _EYE_TILT,
     LANDMARK_ST,
     LENS_HALF_HEIGHT,
-    NASOLABIAL_SEGMENT,
     S_ALAR,
     S_EAR,
     S_EYE,
@@ -78,9 +81,14 @@ from fourdface.synth.chart import (
     THETA_MAX,
     W_EYE,
     _box,
+    _capsule,
     _g1,
+    _g2,
     _k,
+    _nasolabial,
     _nostril_rho2,
+    _pair,
+    _smoothstep,
     _split,
     eye_margins,
     eyeball_region,
@@ -88,230 +96,14 @@ from fourdface.synth.chart import (
     lens_half_height,
     nostril_region,
 )
-from fourdface.synth.plan import stream
+from fourdface.synth.identity import SHAPE_STATS, TEMPLATE, Identity, reference_identity
+from fourdface.synth.motion import jaw_motion, skin_bulge, skin_flow
 
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
 
 _THETA_LINEAR = 0.7  # share of the linear term of the template angle map (denser face)
 _LENS_BLEND = 0.06  # how far from the lens its closing warp fades out
-_LIDS_TOP = 0.52  # above every upper lid margin: brow motion starts here
-_TMJ = np.array([0.0, -2.0, 10.0])  # jaw hinge axis (along x) through this point, mm
-_JAW_MAX = 0.26  # jaw rotation at AU26 = 1, radians (~25 mm at the incisors)
-_SPEECH_JAW = 0.10  # jaw rotation at speech jaw = 1, radians
-
-# --------------------------------------------------------------------------------------
-# Identities
-# --------------------------------------------------------------------------------------
-
-SUBJECTS: dict[str, str] = {"A": "male", "B": "male", "C": "female", "D": "female"}
-"""The four subjects of the thesis's captures (3.3) and their sex."""
-
-RGB = tuple[float, float, float]
-
-
-@dataclass(frozen=True)
-class Identity:
-    """One synthetic subject: proportions (mm unless noted) and appearance.
-
-    Lengths are anthropometric: vertical ones along ``y``, widths full (both sides). The
-    vertical lengths, ``eye_spacing``, ``eye_width`` (so the inter-ocular distance
-    ``eye_spacing + 2 eye_width``), ``nose_width`` and ``mouth_width`` are exact on the
-    neutral face's landmarks; the other widths and depths scale cross-sections and relief.
-    Appearance colours are linear RGB in ``[0, 1]``; they drive
-    :mod:`fourdface.synth.texture`.
-    """
-
-    name: str
-    sex: str
-    seed: int
-    forehead_height: float  # hairline to nasion
-    nose_length: float  # nasion to subnasale
-    upper_lip_height: float  # subnasale to the mouth slit (stomion)
-    lower_face_height: float  # stomion to menton (bottom of the chin)
-    neck_length: float  # throat to the base of the neck (sternal notch)
-    eye_level: float  # height of the eye line above the ear canals
-    eye_spacing: float  # inner eye corners (endocanthion to endocanthion)
-    eye_width: float  # one eye, inner to outer corner
-    nose_width: float  # alar width
-    mouth_width: float  # lip corner to lip corner
-    head_width: float  # across the head at the ears (no ears)
-    face_width: float  # across the cheekbones (bizygomatic)
-    jaw_width: float  # across the jaw angles (bigonial)
-    face_depth: float  # depth of the face's midline in front of the ear canals
-    nose_projection: float  # nose tip ahead of the face
-    brow_ridge: float  # supraorbital ridge prominence
-    cheekbone: float  # zygomatic prominence
-    chin_projection: float  # chin prominence
-    upper_lip_fullness: float  # scale of the upper vermilion (1 = average male)
-    lower_lip_fullness: float  # scale of the lower vermilion
-    forehead_slope: float  # how far the hairline sits behind the brow
-    eye_depth: float  # depth of the eye sockets
-    neck_width: float  # across the neck
-    shoulder_width: float  # across the shoulders
-    ear_length: float
-    ear_height: float  # ear raised (+) or lowered (-) from its average height
-    ear_protrusion: float  # how far the ear rim stands out from the head
-    skin_rgb: RGB
-    lip_rgb: RGB
-    hair_rgb: RGB
-    iris_rgb: RGB
-    clothing_rgb: RGB
-    freckles: float  # 0-1, density of freckles
-    stubble: float  # 0-1, beard shadow (0 for the female subjects)
-    brow_density: float  # 0-1, eyebrow hair density
-    long_hair: bool  # hair over the temples and behind the ears down to the neck
-
-    @property
-    def texture_seed(self) -> int:
-        """A 32-bit seed of this identity's skin texture noise."""
-        return zlib.crc32(f"{self.name}/{self.sex}/{self.seed}".encode())
-
-
-# (male mean, female mean, sd) of each shape parameter, mm (anthropometric norms of adults).
-_SHAPE_STATS: dict[str, tuple[float, float, float]] = {
-    "forehead_height": (62.0, 58.0, 5.0),
-    "nose_length": (56.0, 51.0, 3.5),
-    "upper_lip_height": (23.0, 21.0, 2.0),
-    "lower_face_height": (46.0, 41.0, 3.0),
-    "neck_length": (60.0, 55.0, 5.0),
-    "eye_level": (10.0, 9.0, 2.0),
-    "eye_spacing": (33.0, 31.5, 2.2),
-    "eye_width": (30.0, 29.0, 1.4),
-    "nose_width": (36.0, 32.0, 2.4),
-    "mouth_width": (53.0, 49.0, 3.0),
-    "head_width": (150.0, 142.0, 5.0),
-    "face_width": (140.0, 130.0, 5.0),
-    "jaw_width": (108.0, 96.0, 5.0),
-    "face_depth": (92.0, 88.0, 3.0),
-    "nose_projection": (22.0, 19.0, 2.0),
-    "brow_ridge": (5.0, 2.5, 1.0),
-    "cheekbone": (4.0, 4.5, 1.0),
-    "chin_projection": (6.0, 5.0, 1.5),
-    "upper_lip_fullness": (1.0, 1.15, 0.12),
-    "lower_lip_fullness": (1.0, 1.1, 0.12),
-    "forehead_slope": (14.0, 10.0, 3.0),
-    "eye_depth": (7.0, 6.5, 1.0),
-    "neck_width": (116.0, 100.0, 6.0),
-    "shoulder_width": (370.0, 330.0, 15.0),
-    "ear_length": (63.0, 58.0, 3.0),
-    "ear_height": (0.0, 0.0, 3.0),
-    "ear_protrusion": (17.0, 15.0, 3.0),
-}
-_TEMPLATE = {name: stats[0] for name, stats in _SHAPE_STATS.items()}  # the average male
-
-_SKIN_TONES: tuple[RGB, ...] = (
-    (0.87, 0.70, 0.60),
-    (0.80, 0.61, 0.50),
-    (0.74, 0.55, 0.42),
-    (0.62, 0.44, 0.32),
-    (0.45, 0.31, 0.23),
-)
-_HAIR_COLOURS: tuple[RGB, ...] = (
-    (0.05, 0.04, 0.04),
-    (0.16, 0.10, 0.06),
-    (0.30, 0.19, 0.10),
-    (0.58, 0.44, 0.27),
-    (0.42, 0.19, 0.09),
-)
-_IRIS_COLOURS: tuple[RGB, ...] = (
-    (0.30, 0.17, 0.08),
-    (0.42, 0.33, 0.17),
-    (0.28, 0.40, 0.26),
-    (0.33, 0.46, 0.62),
-)
-
-
-def make_identity(name: str, sex: str, seed: int) -> Identity:
-    """Draw one identity, deterministically from ``(name, sex, seed)``.
-
-    Shape parameters are normal around the sex's anthropometric mean (clipped to +-2 sd)
-    and drawn independently, so identities differ in proportions, not only in scale; the
-    eye width is then nudged so that the inter-ocular distance lies in 86-102 mm. Hair and
-    iris colours are drawn among those common with the drawn skin tone.
-
-    Parameters
-    ----------
-    name
-        Subject name (any string).
-    sex
-        ``"male"`` or ``"female"``.
-    seed
-        Data-set seed.
-
-    Returns
-    -------
-    Identity
-    """
-    if sex not in ("male", "female"):
-        raise ValueError(f"sex must be 'male' or 'female', got {sex!r}")
-    rng = stream(seed, "identity", name, sex)
-    female = sex == "female"
-    shape = {}
-    for key, (male_mean, female_mean, sd) in _SHAPE_STATS.items():
-        z = float(np.clip(rng.normal(), -2.0, 2.0))
-        shape[key] = (female_mean if female else male_mean) + sd * z
-    iod = shape["eye_spacing"] + 2.0 * shape["eye_width"]
-    shape["eye_width"] += 0.5 * float(np.clip(iod, 86.0, 102.0) - iod)
-    tone = int(rng.integers(len(_SKIN_TONES)))
-    skin = np.array(_SKIN_TONES[tone]) * rng.uniform(0.95, 1.05, 3)
-    lip = skin * np.array([0.88, 0.66, 0.68]) + np.array([0.04, 0.0, 0.01])
-    if female:
-        lip = lip * np.array([1.04, 0.92, 0.96])
-    # darker skin goes with darker hair and eyes
-    hair_choices = len(_HAIR_COLOURS) if tone < 2 else (3 if tone == 2 else 2)
-    iris_choices = len(_IRIS_COLOURS) if tone < 2 else (3 if tone == 2 else 1)
-    hair = np.array(_HAIR_COLOURS[rng.integers(hair_choices)]) * rng.uniform(0.85, 1.15)
-    iris = np.array(_IRIS_COLOURS[rng.integers(iris_choices)]) * rng.uniform(0.85, 1.1)
-    hue = rng.uniform(0.0, 2.0 * np.pi)
-    clothing = 0.35 + 0.25 * np.cos(hue + np.array([0.0, 2.1, 4.2]))
-    return Identity(
-        name=name,
-        sex=sex,
-        seed=seed,
-        **shape,
-        skin_rgb=_rgb(skin),
-        lip_rgb=_rgb(lip),
-        hair_rgb=_rgb(hair),
-        iris_rgb=_rgb(iris),
-        clothing_rgb=_rgb(clothing),
-        freckles=float(rng.uniform(0.0, 1.0) ** 2),
-        stubble=0.0 if female else float(rng.uniform(0.35, 0.95)),
-        brow_density=float(rng.uniform(0.55, 1.0) * (0.8 if female else 1.0)),
-        long_hair=female or bool(rng.uniform() < 0.15),
-    )
-
-
-@lru_cache(maxsize=1)
-def reference_identity() -> Identity:
-    """The mean face: every shape parameter at the mean of the male and female means
-    (colours those of a drawn identity; shape only matters here)."""
-    drawn = make_identity("reference", "female", 0)
-    means = {key: 0.5 * (male + female) for key, (male, female, _) in _SHAPE_STATS.items()}
-    return replace(drawn, **means)
-
-
-def identity_for(subject: str, seed: int) -> Identity:
-    """The identity of a named subject.
-
-    Subjects ``A``-``D`` have the sex of :data:`SUBJECTS`; any other name gets a sex drawn
-    deterministically from the name.
-
-    Parameters
-    ----------
-    subject
-        Subject name.
-    seed
-        Data-set seed.
-
-    Returns
-    -------
-    Identity
-    """
-    sex = SUBJECTS.get(subject)
-    if sex is None:
-        sex = ("male", "female")[zlib.crc32(subject.encode()) % 2]
-    return make_identity(subject, sex, seed)
 
 
 # --------------------------------------------------------------------------------------
@@ -700,7 +492,7 @@ def _fit_warp(identity: Identity, head: PchipInterpolator, neck: PchipInterpolat
 
 @lru_cache(maxsize=64)
 def _profiles(identity: Identity) -> _Profiles:
-    p = {name: getattr(identity, name) for name in _SHAPE_STATS}
+    p = {name: getattr(identity, name) for name in SHAPE_STATS}
     head = PchipInterpolator(_ROW_KNOTS, _head_table(p), axis=0)
     neck = PchipInterpolator(_ROW_KNOTS, _neck_table(p), axis=0)
     return _fit_warp(identity, head, neck)
@@ -725,13 +517,13 @@ def _skin(
     direction and follows the jaw. Eyeball points do not slide.
     """
     tc = _close_lens(s, t)
-    ds, dt = _flow(s, tc, amounts)
+    ds, dt = skin_flow(s, tc, amounts)
     ds[eyeball] = 0.0
     dt[eyeball] = 0.0
     lip_scale = 1.0 - 0.25 * amounts["au12"] - 0.15 * amounts["spread"] + 0.2 * amounts["round"]
     points, radial = _neutral(identity, s + ds, tc + dt, ~eyeball, lip_scale)
-    points += radial * _bulge(s, tc, amounts)[:, None]
-    return _jaw(points, s, t, amounts)
+    points += radial * skin_bulge(s, tc, amounts)[:, None]
+    return jaw_motion(points, s, t, amounts)
 
 
 def _close_lens(s: FloatArray, t: FloatArray) -> FloatArray:
@@ -819,7 +611,7 @@ def _ear_shift(
 ) -> FloatArray:
     """Vertical shift and scaling of the ear region (ear height and length), mm."""
     near = _g2(np.abs(s), t, S_EAR, T_EAR, 0.05, 0.2)
-    scale = identity.ear_length / _TEMPLATE["ear_length"] - 1.0
+    scale = identity.ear_length / TEMPLATE["ear_length"] - 1.0
     return near * (identity.ear_height + scale * (y - ear_y))
 
 
@@ -906,11 +698,6 @@ def _chin(identity: Identity, s: FloatArray, t: FloatArray, *_: object) -> Float
     return identity.chin_projection * _g2(s, t, 0.0, T_CHIN, 0.1, 0.06)
 
 
-def _nasolabial(s: FloatArray, t: FloatArray) -> FloatArray:
-    """Unit-depth profile of the nasolabial folds (alae to beside the lip corners)."""
-    return _capsule(np.abs(s), t, *NASOLABIAL_SEGMENT, 0.014)
-
-
 def _ears(identity: Identity, s: FloatArray, t: FloatArray, *_: object) -> FloatArray:
     """The ears: flaps with a raised helix rim, a concha bowl and a tragus, mm."""
     u = (np.abs(s) - S_EAR) / 0.07
@@ -944,131 +731,6 @@ def _neck_relief(identity: Identity, s: FloatArray, t: FloatArray) -> FloatArray
     if identity.sex == "male":
         r += 4.0 * _g2(s, t, 0.0, -0.62, 0.035, 0.04)
     return r
-
-
-# --------------------------------------------------------------------------------------
-# Expression fields
-# --------------------------------------------------------------------------------------
-
-
-def _flow(s: FloatArray, t: FloatArray, amounts: dict[str, float]) -> tuple[FloatArray, FloatArray]:
-    """Tangential skin motion in the chart (lens-closed ``t``): ``(ds, dt)``, each (n,).
-
-    The skin at ``(s, t)`` moves to where the neutral face has ``(s + ds, t + dt)``.
-    """
-    ds = np.zeros_like(s)
-    dt = np.zeros_like(s)
-    a12, a6, a1 = amounts["au12"], amounts["au6"], amounts["au1_2"]
-    lift = amounts["au6_lift"]
-    outward = 0.05 * a12 + 0.03 * amounts["spread"] - 0.03 * amounts["round"]
-    if outward or a12:
-        idx = _box(s, t, (0.0, 0.62, T_MOUTH - 0.32, T_MOUTH + 0.33))
-        si, ti = s[idx], t[idx]
-        left = _g2(si, ti, S_MOUTH_OUTER, T_MOUTH + 0.01, 0.1, 0.09)
-        right = _g2(si, ti, -S_MOUTH_OUTER, T_MOUTH + 0.01, 0.1, 0.09)
-        ds[idx] += outward * (left - right)
-        dt[idx] += 0.06 * a12 * (left + right)
-    if a6:
-        idx = _box(s, t, (0.0, 0.75, 0.02, 0.74))
-        si, ti = s[idx], t[idx]
-        below_lids = 1.0 - _smoothstep((ti - 0.33) / 0.09)
-        above_lids = _smoothstep((ti - _LIDS_TOP) / 0.04)
-        dt[idx] += lift * _pair(si, ti, 0.33, 0.3, 0.12, 0.08) * below_lids
-        dt[idx] -= lift * (5.0 / 6.0) * _pair(si, ti, 0.42, 0.56, 0.08, 0.05) * above_lids
-    if a1:
-        idx = _box(s, t, (0.0, 0.65, 0.5, 1.0))
-        si, ti = s[idx], t[idx]
-        across = 1.0 - _smoothstep((np.abs(si) - 0.35) / 0.3)
-        up = _smoothstep((ti - _LIDS_TOP) / 0.065)
-        up *= 1.0 - 0.65 * _smoothstep((ti - T_BROW) / 0.415)
-        dt[idx] += 0.06 * a1 * across * up
-    if a6 or amounts["au45"]:
-        idx = _box(s, t, (S_EYE - W_EYE, S_EYE + W_EYE, T_EYE - 0.1, T_EYE + 0.13))
-        dt[idx] += _lid_flow(s[idx], t[idx], amounts["au6_lid"], amounts["au45"])
-    return ds, dt
-
-
-def _lid_flow(s: FloatArray, t: FloatArray, lid: float, blink: float) -> FloatArray:
-    """Vertical chart motion of the lids: blink closes, AU6 raises the lower lid by the
-    share ``lid`` of its way to the eye line."""
-    u, upper, lower = eye_margins(s)
-    raised = lower + lid * (T_EYE + _EYE_TILT * u - lower)
-    meet = raised + 0.3 * (upper - raised)
-    flow_up = -blink * (upper - meet) * (1.0 - _smoothstep((t - upper) / 0.075))
-    flow_lo = (raised - lower + blink * (meet - raised)) * (1.0 - _smoothstep((lower - t) / 0.06))
-    return np.where(t >= upper, flow_up, np.where(t <= lower, flow_lo, 0.0))
-
-
-def _bulge(s: FloatArray, t: FloatArray, amounts: dict[str, float]) -> FloatArray:
-    """Radial tissue motion attached to the material (lens-closed chart), mm."""
-    r = np.zeros_like(s)
-    a12, a6 = amounts["au12"], amounts["au6"]
-    lips = 4.0 * amounts["round"] - 1.0 * amounts["spread"]
-    if a12 or lips:
-        idx = _box(s, t, (0.0, 0.6, T_MOUTH - 0.2, 0.37))
-        si, ti = s[idx], t[idx]
-        r[idx] -= 2.5 * a12 * _pair(si, ti, S_MOUTH_OUTER, T_MOUTH, 0.03, 0.03)
-        r[idx] += 3.0 * a12 * _pair(si, ti, 0.3, 0.12, 0.08, 0.07)
-        r[idx] -= 1.5 * a12 * _nasolabial(si, ti)
-        r[idx] += lips * _g2(si, ti, 0.0, T_MOUTH, 0.12, 0.05)
-    if a6:
-        idx = _box(s, t, (0.0, 0.7, 0.05, 0.55))
-        si, ti = s[idx], t[idx]
-        u, _, lower = eye_margins(si)
-        band = np.maximum(1.0 - u * u, 0.0) ** 2 * _g1(ti - lower + 0.022, 0.014)
-        band *= _smoothstep((lower - ti) / 0.02)
-        cheek = _pair(si, ti, 0.36, 0.3, 0.09, 0.07) * (1.0 - _smoothstep((ti - 0.34) / 0.06))
-        r[idx] += 3.75 * amounts["au6_lid"] * band + amounts["au6_bulge"] * cheek
-    return r
-
-
-def _jaw_weight(s: FloatArray, t: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """How much material points follow the mandible: ``(near, full)``, each (n,).
-
-    ``near`` is 0 above the mouth slit and 1 below it, 0.5 level with the corners, as a
-    function of the elliptic coordinates ``(mu, nu)`` round the slit. It jumps only across
-    the slit, by ``sin(nu)^4``, which is proportional to the lens height there, so the lips
-    part in proportion to the chart room the lens gives them (a lens-shaped opening).
-    ``full`` also fades out down the neck, towards the ears and up the cheeks.
-    """
-    dy = t - T_MOUTH
-    d1 = np.hypot(s - S_MOUTH_INNER, dy)
-    d2 = np.hypot(s + S_MOUTH_INNER, dy)
-    cos_nu = np.clip((d2 - d1) / (2.0 * S_MOUTH_INNER), -1.0, 1.0)
-    sin_nu = np.sqrt(1.0 - cos_nu**2)
-    mu = np.arccosh(np.maximum((d1 + d2) / (2.0 * S_MOUTH_INNER), 1.0))
-    far = _smoothstep(mu / 0.6)
-    u = np.clip(sin_nu / 0.6, 0.0, 1.0)
-    saturated = u**4 * (35.0 + u * (-84.0 + u * (70.0 - 20.0 * u)))
-    side = np.sign(dy) * ((1.0 - far) * sin_nu**4 + far * saturated)
-    near = 0.5 - 0.5 * side
-    neck = _smoothstep((t - jaw_line(s) + 0.16) / 0.12)
-    lateral = 1.0 - _smoothstep((np.abs(s) - 0.7) / 0.2)
-    cheeks = 1.0 - _smoothstep((t - T_MOUTH - 0.25) / 0.1)
-    return near, near * neck * lateral * cheeks
-
-
-def _jaw(points: FloatArray, s: FloatArray, t: FloatArray, amounts: dict[str, float]) -> FloatArray:
-    """Lips part (AU25) and the jaw drops (AU26, speech) about the jaw hinge."""
-    angle = _JAW_MAX * amounts["au26"] + _SPEECH_JAW * amounts["jaw"]
-    part = amounts["au25"]
-    if not (angle or part):
-        return points
-    idx = _box(s, t, (0.0, 0.9, -1.0, T_MOUTH + 0.35))
-    near, full = _jaw_weight(s[idx], t[idx])
-    moved = points[idx]
-    if part:
-        around = _g1(t[idx] - T_MOUTH, 0.06) * (1.0 - _smoothstep((np.abs(s[idx]) - 0.15) / 0.15))
-        moved[:, 1] += part * (2.0 * (1.0 - near) - 2.5 * near) * around
-    if angle:
-        phi = angle * full
-        dy, dz = moved[:, 1] - _TMJ[1], moved[:, 2] - _TMJ[2]
-        c, sn = np.cos(phi), np.sin(phi)
-        moved[:, 1] = _TMJ[1] + dy * c - dz * sn
-        moved[:, 2] = _TMJ[2] + dy * sn + dz * c
-    out = points.copy()
-    out[idx] = moved
-    return out
 
 
 def _inner_lips(
@@ -1133,38 +795,3 @@ def _rotate(points: FloatArray, axis: FloatArray, phi: FloatArray) -> FloatArray
     cross = np.cross(axis, points)
     dot = np.einsum("ij,j->i", points, axis)[:, None]
     return points * c + cross * sn + axis * dot * (1.0 - c)
-
-
-# --------------------------------------------------------------------------------------
-# Small helpers
-# --------------------------------------------------------------------------------------
-
-
-def _smoothstep(x: FloatArray) -> FloatArray:
-    """C1 ramp from 0 (x <= 0) to 1 (x >= 1)."""
-    x = np.minimum(np.maximum(x, 0.0), 1.0)
-    return x * x * (3.0 - 2.0 * x)
-
-
-def _g2(s: FloatArray, t: FloatArray, s0: float, t0: float, ss: float, st: float) -> FloatArray:
-    return _k(((s - s0) / ss) ** 2 + ((t - t0) / st) ** 2)
-
-
-def _pair(s: FloatArray, t: FloatArray, s0: float, t0: float, ss: float, st: float) -> FloatArray:
-    """A bell on each side of the midline, at ``s = +-s0`` (smooth across it)."""
-    return _g2(s, t, s0, t0, ss, st) + _g2(s, t, -s0, t0, ss, st)
-
-
-def _capsule(
-    s: FloatArray, t: FloatArray, a: tuple[float, float], b: tuple[float, float], width: float
-) -> FloatArray:
-    """Bell-profile ridge of unit height along the chart segment from ``a`` to ``b``."""
-    ab = np.array(b) - np.array(a)
-    ps, pt = s - a[0], t - a[1]
-    lam = np.clip((ps * ab[0] + pt * ab[1]) / (ab @ ab), 0.0, 1.0)
-    return _k(((ps - lam * ab[0]) ** 2 + (pt - lam * ab[1]) ** 2) / width**2)
-
-
-def _rgb(values: npt.ArrayLike) -> RGB:
-    r, g, b = np.clip(np.asarray(values, dtype=np.float64), 0.0, 1.0)
-    return (float(r), float(g), float(b))

@@ -50,6 +50,7 @@ from fourdface.synth.expression import (
     smile_track,
     speech_track,
 )
+from fourdface.synth.identity import Identity, identity_for
 from fourdface.synth.plan import convo_sequences, psych_sequences, stream
 from fourdface.synth.scenario import (
     MEAN_PSYCH_INTENSITY,
@@ -166,7 +167,7 @@ def expression_track(config: Mapping[str, Any], scenario: SequenceScenario) -> E
 
 
 def annotate(
-    identity: face.Identity,
+    identity: Identity,
     expression: face.Expression,
     rng: np.random.Generator,
     noise_pct_iod: float,
@@ -199,14 +200,14 @@ def annotate(
     return face.surface(identity, np.clip(st + delta, -1.0, 1.0), expression)
 
 
-def _sigma_mm(pct_iod: float, identity: face.Identity) -> float:
+def _sigma_mm(pct_iod: float, identity: Identity) -> float:
     """The per-axis SD (mm) of an isotropic 2D Gaussian whose mean norm is ``pct_iod`` %
     of the identity's inter-ocular distance (mean norm = sigma sqrt(pi / 2))."""
     return pct_iod / 100.0 * face.inter_ocular_distance(identity) / np.sqrt(np.pi / 2.0)
 
 
 def shared_annotator_error(
-    config: Mapping[str, Any], subject: str, identity: face.Identity
+    config: Mapping[str, Any], subject: str, identity: Identity
 ) -> npt.NDArray[np.float64]:
     """The annotator's error shared between annotations, ``(28, 2)`` mm in each landmark's
     tangent plane: one offset per subject and landmark (``synth.annotator.subject_pct_iod``)
@@ -243,7 +244,7 @@ def _frame_record(k: int, raw: Any, expression: face.Expression) -> dict[str, An
 def generate_frame(
     config: Mapping[str, Any],
     seq: Sequence,
-    identity: face.Identity,
+    identity: Identity,
     expression: face.Expression,
     k: int,
     frames_dir: Path,
@@ -302,7 +303,7 @@ def generate_sequence(
     """
     synth, seed = config["synth"], config["seed"]
     seq = planned_sequence(config, dataset, sequence)
-    identity = face.identity_for(seq.subject, seed)
+    identity = identity_for(seq.subject, seed)
     track = expression_track(config, sequence_scenario(config, seq))
     frames_dir, truth_dir = Path(frames_dir), Path(truth_dir)
     frames_dir.mkdir(parents=True, exist_ok=True)

@@ -38,7 +38,8 @@ import numpy.typing as npt
 from scipy.interpolate import PchipInterpolator
 
 from fourdface.synth import chart
-from fourdface.synth.face import Expression, Identity
+from fourdface.synth.face import Expression
+from fourdface.synth.identity import Identity
 
 FloatArray = npt.NDArray[np.float64]
 F32Array = npt.NDArray[np.float32]
