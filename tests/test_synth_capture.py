@@ -12,20 +12,16 @@ import pytest
 from scipy import ndimage, sparse
 from scipy.sparse.csgraph import connected_components
 
-from fourdface.io.bayer import BAYER_PATTERNS, demosaic
+from fourdface.io.bayer import BAYER_PATTERNS, bayer_mosaic, demosaic
 from fourdface.io.obj import read_obj, write_obj
 from fourdface.mesh.capture import CaptureMesh
 from fourdface.render import gl
 from fourdface.render.gl import RenderContextError
 from fourdface.synth import chart, face, texture
-from fourdface.synth.capture import (
-    LAYOUTS,
-    RawFrame,
-    bayer_mosaic,
-    capture_frame,
-)
+from fourdface.synth.capture import RawFrame, capture_frame
 from fourdface.synth.defects import DEFECT_KINDS, DefectRates, expected_counts, inject_defects
 from fourdface.synth.identity import identity_for
+from fourdface.synth.rig import LAYOUTS
 
 TINY = {"n_vertices": 1500, "atlas_size": 512}
 ChartFn = Callable[[np.ndarray], np.ndarray]

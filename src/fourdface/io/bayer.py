@@ -3,7 +3,8 @@
 To reach 60 fps the capture system's colour cameras skipped colourisation and wrote raw
 Bayer-mosaic BMPs: one single-channel image per frame in which each pixel holds one colour
 sample, laid out in a repeating 2x2 pattern. The colour (texture) images are reconstructed
-offline by demosaicing, here with OpenCV.
+offline by demosaicing, here with OpenCV; :func:`bayer_mosaic` is the inverse, the raw
+image a camera records of an RGB image (the synthetic captures' raw frames).
 
 Patterns are named as sensor data sheets name them: by the first two pixels of the
 image's first row, so ``"RG"`` is the layout ::
@@ -71,6 +72,38 @@ def demosaic(
         If ``pattern`` or ``method`` is unknown.
     """
     return _demosaic(np.ascontiguousarray(raw), pattern, method, source, "RGB")
+
+
+def bayer_mosaic(rgb: npt.ArrayLike, pattern: str = "RG") -> npt.NDArray[np.uint8]:
+    """The raw Bayer-mosaic image a colour camera records before colourisation (3.2.1).
+
+    Parameters
+    ----------
+    rgb
+        ``(H, W, 3) uint8`` RGB image, e.g. a synthetic camera's
+        (:meth:`fourdface.synth.capture.RawFrame.view_image`).
+    pattern
+        Sensor pattern, named by the first two pixels of the first row, one of
+        :data:`BAYER_PATTERNS` (``"RG"``: R G / G B).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(H, W) uint8``: each pixel's sample of its filter's colour;
+        :func:`demosaic` with the same pattern inverts it.
+    """
+    if pattern not in BAYER_PATTERNS:
+        raise ValueError(f"pattern must be one of {BAYER_PATTERNS}, got {pattern!r}")
+    image = np.asarray(rgb)
+    if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] != 3:
+        raise ValueError(f"rgb must be an (H, W, 3) uint8 image, got {image.dtype} {image.shape}")
+    channel_of = {"R": 0, "G": 1, "B": 2}
+    second_row = {"RG": "GB", "BG": "GR", "GR": "BG", "GB": "RG"}[pattern]
+    raw = np.empty(image.shape[:2], dtype=np.uint8)
+    for row, letters in enumerate((pattern, second_row)):
+        for col, letter in enumerate(letters):
+            raw[row::2, col::2] = image[row::2, col::2, channel_of[letter]]
+    return raw
 
 
 def demosaic_file(
