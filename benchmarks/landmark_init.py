@@ -148,7 +148,7 @@ def main() -> None:
     from fourdface.config import load_config
     from fourdface.io.obj import read_obj
     from fourdface.landmarks.init import template_reference
-    from fourdface.landmarks.server import FrameView, ViewParams
+    from fourdface.landmarks.view import FrameView, ViewParams
 
     config = load_config(preset=args.preset, overrides={"seed": args.seed})
     out = args.cache or Path(tempfile.mkdtemp(prefix="fourdface_lminit_"))

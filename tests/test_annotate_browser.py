@@ -27,7 +27,8 @@ from fourdface.errors import FourDFaceError
 from fourdface.io.landmarks import N_LANDMARKS, read_landmark_track, read_landmarks
 from fourdface.io.manifest import Manifest, annotation_path, frame_files, write_manifest
 from fourdface.io.obj import read_obj
-from fourdface.landmarks.server import AnnotationSession, ViewParams
+from fourdface.landmarks.session import AnnotationSession
+from fourdface.landmarks.view import ViewParams
 from fourdface.mesh.surface import closest_surface_points
 from fourdface.synth.generate import generate_sequence, planned_sequence
 

@@ -28,7 +28,9 @@ from synthetic_config import micro_raw
 from fourdface.config import resolve_config
 from fourdface.io.landmarks import read_landmark_track
 from fourdface.io.manifest import Manifest, Sequence, annotation_path, write_manifest
-from fourdface.landmarks.server import TOKEN_HEADER, AnnotationSession, RefusedError
+from fourdface.landmarks.errors import RefusedError
+from fourdface.landmarks.server import TOKEN_HEADER
+from fourdface.landmarks.session import AnnotationSession
 from fourdface.synth.generate import generate_sequence, planned_sequence
 
 SEQUENCE = "A_D_closed_01"

@@ -410,7 +410,8 @@ def cmd_annotate(args: argparse.Namespace) -> int:
     """Serve the browser landmarking tool for a data root on 127.0.0.1 (thesis 5.5.3)."""
     import logging
 
-    from fourdface.landmarks.server import AnnotationSession, serve
+    from fourdface.landmarks.server import serve
+    from fourdface.landmarks.session import AnnotationSession
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s")
     session = AnnotationSession(

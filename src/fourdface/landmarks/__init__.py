@@ -6,7 +6,9 @@
 - :func:`fourdface.stages.track.initialise_sequence`: the same for a workflow
   sequence, with the QC record saying it was automatic.
 - :mod:`fourdface.landmarks.server`: the browser landmarking tool behind
-  ``fourdface annotate DATA_ROOT`` (a local page on 127.0.0.1).
+  ``fourdface annotate DATA_ROOT`` (a local page on 127.0.0.1): its HTTP server, over
+  :mod:`fourdface.landmarks.session` (the data root, frames and annotation files) and
+  :mod:`fourdface.landmarks.view` (a frame on the GPU: views, images, picked points).
 """
 
 from fourdface.landmarks.init import (
