@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fourdface.figures import ch4
+from fourdface.figures import ch4, ch4_analysis
 from fourdface.io.obj import read_obj, write_obj
 from fourdface.mesh.capture import CaptureMesh
 from fourdface.stages.figures_ch4 import CUT_PATCH, repair_figure, usable_frames
@@ -16,7 +16,7 @@ LEFT, RIGHT = (4, 60, 2, 30), (4, 60, 34, 62)  # camera images: rows, columns of
 
 
 def _grid(n: int = N) -> tuple[np.ndarray, np.ndarray]:
-    return ch4.sheet(n)
+    return ch4_analysis.sheet(n)
 
 
 def _at(i: int, j: int) -> int:
@@ -60,23 +60,23 @@ def _two_view_frame() -> tuple[CaptureMesh, np.ndarray, np.ndarray]:
 
 
 def test_atlas_views_and_layouts() -> None:
-    boxes = ch4.atlas_views(_atlas([RIGHT, LEFT]))
+    boxes = ch4_analysis.atlas_views(_atlas([RIGHT, LEFT]))
     assert boxes.tolist() == [list(LEFT), list(RIGHT)]  # left to right
-    assert ch4.atlas_layout(boxes) == "side_by_side"
-    stacked = ch4.atlas_views(_atlas([(2, 20, 10, 40), (30, 60, 2, 30), (30, 62, 34, 62)]))
+    assert ch4_analysis.atlas_layout(boxes) == "side_by_side"
+    stacked = ch4_analysis.atlas_views(_atlas([(2, 20, 10, 40), (30, 60, 2, 30), (30, 62, 34, 62)]))
     assert stacked[:, 0].tolist() == [2, 30, 30] and stacked[1:, 2].tolist() == [2, 34]
-    assert ch4.atlas_layout(stacked) == "stacked"
+    assert ch4_analysis.atlas_layout(stacked) == "stacked"
     # a speck smaller than min_share is no camera image
     speck = _atlas([LEFT])
     speck[0:2, 40:42] = 200
-    assert len(ch4.atlas_views(speck)) == 1
+    assert len(ch4_analysis.atlas_views(speck)) == 1
 
 
 def test_views_seams_and_welded_uv() -> None:
     mesh, view, seam = _two_view_frame()
-    boxes = ch4.atlas_views(mesh.texture)
-    assert np.array_equal(ch4.face_views(mesh.corner_uv, boxes, mesh.texture.shape), view)
-    assert not ch4.cross_view_faces(mesh.corner_uv, boxes, mesh.texture.shape).any()
+    boxes = ch4_analysis.atlas_views(mesh.texture)
+    assert np.array_equal(ch4_analysis.face_views(mesh.corner_uv, boxes, mesh.texture.shape), view)
+    assert not ch4_analysis.cross_view_faces(mesh.corner_uv, boxes, mesh.texture.shape).any()
     _, seams = ch4.texture_seams_figure(mesh, boxes)
     assert seams["faces"].tolist() == np.bincount(view).tolist()
     assert seams["seam_v_lines"].tolist() == [len(seam), len(seam)]
@@ -84,18 +84,18 @@ def test_views_seams_and_welded_uv() -> None:
     row = duplicates.iloc[0]
     assert row["duplicate_v_lines"] == len(seam) > 0
     # welded, the right view's faces at the seam take the left view's uv there
-    at_seam = np.isin(ch4.WeldedFrame.of(mesh).faces, seam).any(axis=1) & (view == 1)
+    at_seam = np.isin(ch4_analysis.WeldedFrame.of(mesh).faces, seam).any(axis=1) & (view == 1)
     assert 0 < row["faces_spanning_views_when_welded"] <= at_seam.sum()
 
 
 def _cases(vertices, faces, cleaned_faces):
     raw = CaptureMesh(vertices, faces)
-    welded = ch4.WeldedFrame.of(raw)
+    welded = ch4_analysis.WeldedFrame.of(raw)
     used = np.unique(cleaned_faces)
     remap = np.full(len(vertices), -1)
     remap[used] = np.arange(len(used))
-    in_raw = ch4.cleaned_in_raw(welded, vertices[used])[remap[cleaned_faces]]
-    return welded, in_raw, ch4.find_repair_cases(welded, in_raw)
+    in_raw = ch4_analysis.cleaned_in_raw(welded, vertices[used])[remap[cleaned_faces]]
+    return welded, in_raw, ch4_analysis.find_repair_cases(welded, in_raw)
 
 
 def _without(faces, vertices_gone) -> np.ndarray:
@@ -117,11 +117,11 @@ def test_finds_a_non_manifold_edge_and_what_its_repair_did() -> None:
     case = cases[kinds.index("non_manifold_edge")]
     np.testing.assert_allclose(case.centre, 0.5 * (vertices[a] + vertices[b]))
     assert len(case.defect_faces) == 3
-    removed, added = ch4.repair_difference(welded, in_raw)
+    removed, added = ch4_analysis.repair_difference(welded, in_raw)
     assert removed.sum() == len(raw_faces) - len(cleaned) and added.sum() == len(fill)
-    assert ch4.added_near(welded, in_raw, case) > 0
+    assert ch4_analysis.added_near(welded, in_raw, case) > 0
     _, table = ch4.repair_cases_figure([welded], [in_raw], [case], ["frame"])
-    assert table.loc[0, "faces_added"] == ch4.added_near(welded, in_raw, case)
+    assert table.loc[0, "faces_added"] == ch4_analysis.added_near(welded, in_raw, case)
     assert table.loc[0, "faces_removed"] > 0
 
 
@@ -168,32 +168,32 @@ def test_regular_hole_is_a_fill_away_from_raw_holes() -> None:
 
 def test_cleaned_vertices_must_be_raw_positions() -> None:
     vertices, faces = _grid()
-    welded = ch4.WeldedFrame.of(CaptureMesh(vertices, faces))
+    welded = ch4_analysis.WeldedFrame.of(CaptureMesh(vertices, faces))
     with pytest.raises(ValueError, match="1 cleaned vertices"):
-        ch4.cleaned_in_raw(welded, np.vstack([vertices[:3], [[0.5, 0.5, 0.0]]]))
+        ch4_analysis.cleaned_in_raw(welded, np.vstack([vertices[:3], [[0.5, 0.5, 0.0]]]))
 
 
 def test_loops_and_the_pinned_map() -> None:
     vertices, faces = _grid()
     faces = _without(faces, [_at(5, 5)])
-    loops = ch4.loop_table(vertices, faces)
+    loops = ch4_analysis.loop_table(vertices, faces)
     assert sorted(loops["vertices"]) == [6, 4 * (N - 1)]
     outline = loops.loc[loops["outline"]].iloc[0]
     assert outline["vertices"] == 4 * (N - 1) and bool(outline["by_perimeter"])
     np.testing.assert_allclose(outline["perimeter_mm"], 4 * (N - 1), rtol=1e-3)
     inner = int(loops.index[~loops["outline"]][0])
-    uv = ch4.pinned_map(vertices, faces, loops.attrs["loops"], inner)
+    uv = ch4_analysis.pinned_map(vertices, faces, loops.attrs["loops"], inner)
     ring = loops.attrs["loops"][inner]
     np.testing.assert_allclose(np.linalg.norm(uv[ring] - 0.5, axis=1), 0.5, atol=1e-9)
     assert uv.min() >= 0 and uv.max() <= 1
     identity = vertices[:, :2] / (N - 1)
-    assert ch4.stretch_ratio(vertices, faces, identity) < 1.1
-    assert ch4.stretch_ratio(vertices, faces, uv) > 10
+    assert ch4_analysis.stretch_ratio(vertices, faces, identity) < 1.1
+    assert ch4_analysis.stretch_ratio(vertices, faces, uv) > 10
 
 
 def test_scaled_uv_table() -> None:
     atlas = _atlas([LEFT, RIGHT])
-    boxes = ch4.atlas_views(atlas)
+    boxes = ch4_analysis.atlas_views(atlas)
     before = np.array([[[0.1, 0.5], [0.12, 0.52], [0.8, 0.5]]])  # one corner in the right image
     after = before.copy()
     after[0, 2] = [0.2, 0.5]
@@ -224,22 +224,22 @@ def test_usable_frames_skips_failed_and_replaced_frames(tmp_path) -> None:
 
 
 def test_sheet_and_cut_patches() -> None:
-    positions, faces = ch4.sheet(4)
+    positions, faces = ch4_analysis.sheet(4)
     assert positions.shape == (16, 3) and faces.shape == (18, 3)
     corners = positions[faces]
     normal = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     assert (normal[:, 2] > 0).all()  # every face towards +z
     for kind in ch4.CASE_TITLES:
-        v, f = ch4.cut_patch(kind)
-        welded = ch4.WeldedFrame.of(CaptureMesh(v, f))
-        kinds = {c.kind for c in ch4.find_repair_cases(welded, welded.faces)}
+        v, f = ch4_analysis.cut_patch(kind)
+        welded = ch4_analysis.WeldedFrame.of(CaptureMesh(v, f))
+        kinds = {c.kind for c in ch4_analysis.find_repair_cases(welded, welded.faces)}
         assert kind in kinds or kind == "regular_hole", kind  # holes appear once repaired
     with pytest.raises(ValueError, match="no cut patch"):
-        ch4.cut_patch("hole")
+        ch4_analysis.cut_patch("hole")
 
 
 def test_repair_figure_cuts_a_patch_where_the_run_has_no_defect(tmp_path) -> None:
-    positions, faces = ch4.sheet()
+    positions, faces = ch4_analysis.sheet()
     raw, chunk = tmp_path / "raw", tmp_path / "0000"
     raw.mkdir()
     chunk.mkdir()
@@ -256,7 +256,7 @@ def test_repair_figure_cuts_a_patch_where_the_run_has_no_defect(tmp_path) -> Non
 def test_repair_figure_reads_a_raw_frame_in_metres_in_mm(tmp_path) -> None:
     """A data root in metres: the raw frame read with its mm_per_unit has the positions
     of its cleaned frame (mm), as the cleaning read it; read in metres, it has none."""
-    positions, faces = ch4.sheet()
+    positions, faces = ch4_analysis.sheet()
     raw, chunk = tmp_path / "raw", tmp_path / "0000"
     raw.mkdir()
     chunk.mkdir()

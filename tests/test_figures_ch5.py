@@ -21,7 +21,6 @@ from fourdface.figures.ch5 import (
     ring_colours,
     snapping_cases_figure,
     tracked_smile_figure,
-    uv_pixels,
 )
 from fourdface.io.manifest import Manifest, Sequence
 from fourdface.stages import figures_ch5
@@ -70,11 +69,6 @@ def test_edge_segments_once_per_edge():
     segments = edge_segments(xy, faces)
     assert segments.shape == (5, 2, 2)
     assert segments[2].tolist() == [[1.0, 0.0], [0.0, 1.0]]
-
-
-def test_uv_pixels_puts_v_up_at_row_zero():
-    xy = uv_pixels(np.array([[0.0, 1.0], [1.0, 0.0], [0.5, 0.5]]), (40, 80, 3))
-    assert xy.tolist() == [[-0.5, -0.5], [79.5, 39.5], [39.5, 19.5]]
 
 
 def test_face_camera_frames_the_points_with_a_margin():

@@ -15,8 +15,13 @@ from fourdface.mesh.geometry import (
     edge_adjacency,
     edge_length_graph,
     face_components,
+    face_cross,
     face_normals,
+    triangle_cross,
+    triangle_doubled_areas,
     triangle_edges,
+    triangle_normals,
+    uv_to_pixel,
     vertex_adjacency,
     vertex_components,
     vertex_normals,
@@ -214,3 +219,30 @@ def test_topology_edges_sides_and_fans_whatever_the_vertex_count(offset: int) ->
     fans = topology.fan_count()
     assert fans.shape == (n,) and fans[offset + 24] == 3  # the grid's and two triangles
     assert np.all(np.delete(fans, [offset + 24])[offset:] <= 1)
+    count, fan_of_corner = topology.corner_fans()
+    assert fan_of_corner.shape == (3 * len(f),) and count == fans.sum()
+    at_24 = np.flatnonzero(f.ravel() == offset + 24)
+    groups = [at_24[fan_of_corner[at_24] == k] // 3 for k in np.unique(fan_of_corner[at_24])]
+    grid_faces = np.flatnonzero((f[: len(faces)] == offset + 24).any(axis=1))
+    assert [g.tolist() for g in groups] == [grid_faces.tolist(), [len(faces)], [len(faces) + 1]]
+    first_corner = [np.flatnonzero(fan_of_corner == k)[0] for k in range(count)]
+    assert first_corner == sorted(first_corner)  # fans numbered by their lowest corner
+
+
+def test_triangle_helpers_are_the_face_helpers_on_corners() -> None:
+    """Normals and areas from ``triangles (m, 3, 3)`` equal, bit for bit, those from
+    vertices and faces (one cross product, ``(c1 - c0) x (c2 - c0)``)."""
+    vertices, faces = grid(5)
+    vertices = vertices + np.random.default_rng(0).normal(0.0, 0.1, vertices.shape)
+    triangles = vertices[faces]
+    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+    assert np.array_equal(triangle_cross(triangles), np.cross(b - a, c - a))
+    assert np.array_equal(triangle_cross(triangles), face_cross(vertices, faces))
+    assert np.array_equal(triangle_doubled_areas(triangles), doubled_areas(vertices, faces))
+    assert np.array_equal(triangle_normals(triangles), face_normals(vertices, faces))
+    assert np.array_equal(triangle_cross(triangles[:1])[0], np.cross(b[0] - a[0], c[0] - a[0]))
+
+
+def test_uv_to_pixel_puts_v_up_at_row_zero() -> None:
+    xy = uv_to_pixel(np.array([[0.0, 1.0], [1.0, 0.0], [0.5, 0.5]]), (40, 80, 3))
+    assert xy.tolist() == [[-0.5, -0.5], [79.5, 39.5], [39.5, 19.5]]

@@ -24,7 +24,7 @@ from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 from scipy.spatial import Delaunay
 
 from fourdface.io.landmarks import landmark_groups
-from fourdface.mesh.geometry import triangle_edges
+from fourdface.mesh.geometry import triangle_cross, triangle_edges
 from fourdface.render.offscreen import OrthoCamera
 
 FloatArray = npt.NDArray[np.float64]
@@ -83,13 +83,6 @@ def concave_delaunay(uv: npt.ArrayLike, max_edge_factor: float = 3.0) -> IntArra
     cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
     tri[cross < 0] = tri[cross < 0][:, [0, 2, 1]]
     return tri
-
-
-def uv_pixels(uv: npt.ArrayLike, shape: tuple[int, ...]) -> FloatArray:
-    """Pixel (column, row) in an image of ``shape`` (H, W, ...) of OBJ-convention uv (v up)."""
-    p = np.asarray(uv, dtype=np.float64)
-    h, w = shape[:2]
-    return np.stack([p[..., 0] * w - 0.5, (1.0 - p[..., 1]) * h - 0.5], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -312,7 +305,7 @@ class SnapExample:
 def _local_frame(triangles: FloatArray) -> FloatArray:
     """Rows (e1, e2, n): ``n`` the area-weighted mean normal of ``triangles (k, 3, 3)``,
     ``e1`` the global x axis projected off it, ``e2 = n x e1``."""
-    n = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0]).sum(axis=0)
+    n = triangle_cross(triangles).sum(axis=0)
     n /= max(np.linalg.norm(n), 1e-300)
     ref = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     e1 = ref - (ref @ n) * n

@@ -20,7 +20,7 @@ import numpy.typing as npt
 
 from fourdface.landmarks.errors import AnnotateError
 from fourdface.mesh.capture import CaptureMesh
-from fourdface.mesh.geometry import face_normals
+from fourdface.mesh.geometry import face_normals, triangle_cross
 from fourdface.mesh.surface import barycentric
 from fourdface.render.gl import MeshView, OffscreenTarget, gl_context, mesh_program, rgb_texture
 
@@ -274,7 +274,7 @@ class FrameView:
 def _ray_hit(triangle: FloatArray, q_xy: FloatArray) -> tuple[FloatArray, float]:
     """Barycentric coordinates and view depth where the ray through ``q_xy`` (along -z in
     view space) meets the plane of ``triangle (3, 3)`` (view space, mm)."""
-    normal = np.cross(triangle[1] - triangle[0], triangle[2] - triangle[0])
+    normal = triangle_cross(triangle[None])[0]
     if abs(normal[2]) < 1e-12:  # seen edge-on
         z = float(triangle[:, 2].mean())
     else:

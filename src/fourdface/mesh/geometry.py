@@ -3,8 +3,11 @@
 Normals, edges, adjacency, connected components and boundary edges of a mesh given as
 ``vertices (n, 3)`` (mm) and ``faces (m, 3)`` (0-based vertex indices), used by every
 stage (cleaning, flattening, tracking, registration, rendering, the generator and the
-landmarking server). The module depends on numpy and scipy only, so that any package of
-the library can import it.
+landmarking server). The face normals and areas also take the faces' corners directly,
+``triangles (m, 3, 3)`` mm (:func:`triangle_cross` and the ``triangle_*`` helpers), for
+callers that hold those; :func:`uv_to_pixel` is the one conversion of OBJ texture
+coordinates to image pixels. The module depends on numpy and scipy only, so that any
+package of the library can import it.
 
 Conventions: side ``k`` of a face runs from corner ``k`` to corner ``k + 1`` (mod 3); an
 *edge* is a sorted vertex pair, listed once; components are labelled as
@@ -23,14 +26,32 @@ FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
 
-def face_cross(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
-    """``(m, 3)`` cross products ``(c1 - c0) x (c2 - c0)`` of the faces' corners.
+def triangle_cross(triangles: npt.ArrayLike) -> FloatArray:
+    """``(m, 3)`` cross products ``(c1 - c0) x (c2 - c0)`` of triangles' corners.
 
-    Each is normal to its face (right-handed with the corner order) and as long as twice
-    the face's area, mm^2.
+    ``triangles (m, 3, 3)``: the corners ``c0, c1, c2`` of each triangle, mm. Each product
+    is normal to its triangle (right-handed with the corner order) and as long as twice
+    the triangle's area, mm^2.
     """
-    corners = np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
+    corners = np.asarray(triangles, dtype=np.float64)
     return np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+
+
+def triangle_doubled_areas(triangles: npt.ArrayLike) -> FloatArray:
+    """``(m,)`` twice the area of each of ``triangles (m, 3, 3)``, mm^2."""
+    return np.linalg.norm(triangle_cross(triangles), axis=1)
+
+
+def triangle_normals(triangles: npt.ArrayLike) -> FloatArray:
+    """``(m, 3)`` unit normals of ``triangles (m, 3, 3)`` (zero for those of zero area)."""
+    cross = triangle_cross(triangles)
+    return cross / np.maximum(np.linalg.norm(cross, axis=1), 1e-300)[:, None]
+
+
+def face_cross(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
+    """``(m, 3)`` :func:`triangle_cross` of the faces' corners (twice the area along the
+    normal, mm^2)."""
+    return triangle_cross(np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)])
 
 
 def doubled_areas(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
@@ -40,8 +61,18 @@ def doubled_areas(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
 
 def face_normals(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
     """``(m, 3)`` unit face normals (zero for faces of zero area)."""
-    cross = face_cross(vertices, faces)
-    return cross / np.maximum(np.linalg.norm(cross, axis=1), 1e-300)[:, None]
+    return triangle_normals(
+        np.asarray(vertices, dtype=np.float64)[np.asarray(faces, dtype=np.int64)]
+    )
+
+
+def uv_to_pixel(uv: npt.ArrayLike, shape: tuple[int, ...]) -> FloatArray:
+    """``(..., 2)`` OBJ texture coordinates (v up, origin bottom left) to ``(..., 2)`` pixel
+    ``(column, row)`` positions in an image of ``shape (H, W, ...)``, row 0 at the top and
+    pixel centres at integers: ``(u W - 0.5, (1 - v) H - 0.5)``."""
+    p = np.asarray(uv, dtype=np.float64)
+    height, width = shape[:2]
+    return np.stack([p[..., 0] * width - 0.5, (1.0 - p[..., 1]) * height - 0.5], axis=-1)
 
 
 def vertex_normals(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
@@ -290,10 +321,20 @@ class MeshTopology:
         return vertex_components(self.edges, self.n)
 
     def fan_count(self) -> IntArray:
-        """``(n,)`` number of fans around each vertex (0 for unused vertices).
+        """``(n,)`` number of fans around each vertex (0 for unused vertices), see
+        :meth:`corner_fans`."""
+        count, label = self.corner_fans()
+        vertex_of_fan = np.empty(count, dtype=np.int64)
+        vertex_of_fan[label] = self.faces.ravel()  # a fan's corners are at one vertex
+        return np.bincount(vertex_of_fan, minlength=self.n)
+
+    def corner_fans(self) -> tuple[int, IntArray]:
+        """The fans of face corners: their number and the ``(3f,)`` fan of each corner
+        ``3 f + k``.
 
         Face corners at one vertex are joined when their faces share an edge at the
-        vertex; the fans are the groups of corners.
+        vertex; the fans are the groups of corners, numbered in the order of their lowest
+        corner (so of their lowest face).
         """
         faces = self.faces
         m = len(faces)
@@ -306,9 +347,7 @@ class MeshTopology:
         rows, cols = np.r_[c1a, c1b], np.r_[c2a, c2b]
         graph = sparse.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
         count, label = connected_components(graph, directed=False)
-        vertex_of_fan = np.empty(count, dtype=np.int64)
-        vertex_of_fan[label] = faces.ravel()  # a fan's corners are at one vertex
-        return np.bincount(vertex_of_fan, minlength=self.n)
+        return int(count), label
 
     def boundary_half_edges(self) -> IntArray:
         """``(b, 2)`` boundary sides (a, b), oriented as in their one face."""

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 
 from fourdface.errors import CaptureFormatError
-from fourdface.figures import ch4, save_figure
+from fourdface.figures import ch4, ch4_analysis, save_figure
 from fourdface.io.manifest import frame_name, obj_files
 from fourdface.io.obj import read_obj
 from fourdface.mesh import clean_frame, count_topology
@@ -37,10 +37,10 @@ REPAIR_FIGURES: dict[str, tuple[str, int]] = {
     "fig4_15_holes_with_faces": ("hole_with_faces", 1),
     "fig4_16_pinched_holes": ("pinched_hole", 1),
 }
-"""Per repair figure: the case it shows (:func:`fourdface.figures.ch4.find_repair_cases`)
+"""Per repair figure: the case it shows (:func:`fourdface.figures.ch4_analysis.find_repair_cases`)
 and how many instances (Figs. 4.11 and 4.14 show two)."""
 CUT_PATCH = "a cut patch (no such defect in the run's frames)"
-"""The frame name of a repair figure drawn on :func:`fourdface.figures.ch4.cut_patch`."""
+"""The frame name of a repair figure drawn on :func:`fourdface.figures.ch4_analysis.cut_patch`."""
 
 
 def usable_frames(qc: PathLike, chunk: PathLike) -> list[tuple[str, Path]]:
@@ -84,7 +84,7 @@ def fig4_2_texture_seams(
 ) -> pd.DataFrame:
     """Fig. 4.2: the camera views and seams of the first usable raw frame."""
     mesh, _ = _first_frame(raw, chunk, qc, mm_per_unit)
-    fig, table = ch4.texture_seams_figure(mesh, ch4.atlas_views(mesh.texture))
+    fig, table = ch4.texture_seams_figure(mesh, ch4_analysis.atlas_views(mesh.texture))
     table.insert(0, "frame", mesh.source.name)
     return save_figure(fig, png, table, csv)
 
@@ -96,9 +96,9 @@ def fig4_5_atlas_layouts(raw: PathLike, png: PathLike, csv: PathLike) -> pd.Data
     firsts = []
     for path in obj_files(raw):
         atlas = read_obj(path, materials=True).texture
-        boxes = ch4.atlas_views(atlas)
+        boxes = ch4_analysis.atlas_views(atlas)
         firsts.append((path.stem, atlas, boxes))
-        found.setdefault(ch4.atlas_layout(boxes), (path.stem, atlas, boxes))
+        found.setdefault(ch4_analysis.atlas_layout(boxes), (path.stem, atlas, boxes))
         if len(found) == 2:
             break
     shown = list(found.values()) if len(found) == 2 else firsts[:2]
@@ -117,7 +117,7 @@ def fig4_6_duplicate_vertices(
 ) -> pd.DataFrame:
     """Fig. 4.6: the first usable raw frame with and without its seam duplicates."""
     mesh, _ = _first_frame(raw, chunk, qc, mm_per_unit)
-    fig, table = ch4.duplicate_vertices_figure(mesh, ch4.atlas_views(mesh.texture))
+    fig, table = ch4.duplicate_vertices_figure(mesh, ch4_analysis.atlas_views(mesh.texture))
     table.insert(0, "frame", mesh.source.name)
     return save_figure(fig, png, table, csv)
 
@@ -128,7 +128,7 @@ def fig4_7_atlas_and_utm(
     """Fig. 4.7: the first usable raw frame's atlas beside its cleaned frame's UTM."""
     mesh, cleaned = _first_frame(raw, chunk, qc)
     fig, table = ch4.atlas_and_utm_figure(
-        mesh.texture, ch4.atlas_views(mesh.texture), cleaned.texture
+        mesh.texture, ch4_analysis.atlas_views(mesh.texture), cleaned.texture
     )
     table.insert(0, "frame", mesh.source.name)
     return save_figure(fig, png, table, csv)
@@ -147,32 +147,33 @@ def repair_figure(
     usable frames of a chunk (:data:`REPAIR_FIGURES`), before, opened and after repair;
     instances whose repair added faces nearby (a hole filled) come first. Where no frame
     has one, a small patch with the defect cut for the purpose
-    (:func:`fourdface.figures.ch4.cut_patch`), cleaned by :func:`fourdface.mesh.clean_frame`
-    with its defaults, named :data:`CUT_PATCH` in the figure and the table.
+    (:func:`fourdface.figures.ch4_analysis.cut_patch`), cleaned by
+    :func:`fourdface.mesh.clean_frame` with its defaults, named :data:`CUT_PATCH` in the
+    figure and the table.
     """
     kind, wanted = REPAIR_FIGURES[figure]
     filled: list[tuple] = []
     unfilled: list[tuple] = []
     for name, cleaned_path in usable_frames(qc, chunk):
-        welded = ch4.WeldedFrame.of(
+        welded = ch4_analysis.WeldedFrame.of(
             read_obj(Path(raw) / name, load_texture=False, mm_per_unit=mm_per_unit)
         )
         cleaned = read_obj(cleaned_path, load_texture=False, materials=False)
-        faces = ch4.cleaned_in_raw(welded, cleaned.vertices)[cleaned.faces]
-        for case in ch4.find_repair_cases(welded, faces):
+        faces = ch4_analysis.cleaned_in_raw(welded, cleaned.vertices)[cleaned.faces]
+        for case in ch4_analysis.find_repair_cases(welded, faces):
             if case.kind != kind:
                 continue
-            found = (ch4.added_near(welded, faces, case) > 0, welded, faces, case, name)
+            found = (ch4_analysis.added_near(welded, faces, case) > 0, welded, faces, case, name)
             (filled if found[0] else unfilled).append(found)
         if len(filled) >= wanted:
             break
     chosen = (filled + unfilled)[:wanted]  # repairs that filled a hole first
     if not chosen:
-        positions, faces = ch4.cut_patch(kind)
+        positions, faces = ch4_analysis.cut_patch(kind)
         patch = CaptureMesh(positions, faces)
-        welded, cleaned = ch4.WeldedFrame.of(patch), clean_frame(patch)
-        faces = ch4.cleaned_in_raw(welded, cleaned.vertices)[cleaned.faces]
-        cases = [c for c in ch4.find_repair_cases(welded, faces) if c.kind == kind]
+        welded, cleaned = ch4_analysis.WeldedFrame.of(patch), clean_frame(patch)
+        faces = ch4_analysis.cleaned_in_raw(welded, cleaned.vertices)[cleaned.faces]
+        cases = [c for c in ch4_analysis.find_repair_cases(welded, faces) if c.kind == kind]
         chosen = [(True, welded, faces, cases[0], CUT_PATCH)]
     _, frames, cleaned_faces, cases, names = zip(*chosen, strict=True)
     fig, table = ch4.repair_cases_figure(frames, cleaned_faces, cases, names)
@@ -212,7 +213,7 @@ def fig4_19_scaled_uv(
             order = np.argsort(-ch4.uv_perimeter(before[moved]))
             fig, table = ch4.scaled_uv_figure(
                 mesh.texture,
-                ch4.atlas_views(mesh.texture),
+                ch4_analysis.atlas_views(mesh.texture),
                 before[moved][order],
                 after[moved][order],
                 float(threshold),
@@ -252,7 +253,7 @@ def fig4_25_flattening_failure(
 
     _, cleaned_path = usable_frames(qc, chunk)[0]
     cleaned = read_obj(cleaned_path)
-    loops = ch4.loop_table(cleaned.vertices, cleaned.faces)
+    loops = ch4_analysis.loop_table(cleaned.vertices, cleaned.faces)
     inner = loops[~loops["outline"]]
     if inner.empty:
         raise CaptureFormatError(cleaned_path, "the cleaned frame has no loop but its outline")
@@ -262,7 +263,9 @@ def fig4_25_flattening_failure(
         else inner["perimeter_mm"].idxmax()
     )
     loops["pinned"] = loops.index == wrong
-    failed_uv = ch4.pinned_map(cleaned.vertices, cleaned.faces, loops.attrs["loops"], wrong)
+    failed_uv = ch4_analysis.pinned_map(
+        cleaned.vertices, cleaned.faces, loops.attrs["loops"], wrong
+    )
     failed_utm = render_utm(
         failed_uv, cleaned.faces, cleaned.corner_uv, cleaned.texture, cleaned.texture.shape[0]
     )

@@ -34,7 +34,6 @@ from fourdface.figures.ch5 import (
     ring_colours,
     snapping_cases_figure,
     tracked_smile_figure,
-    uv_pixels,
 )
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track, read_landmarks
 from fourdface.io.manifest import Manifest, chunks
@@ -42,6 +41,7 @@ from fourdface.io.manifest import Sequence as ManifestSequence
 from fourdface.io.obj import read_obj
 from fourdface.layout import cleaned_frame_paths, cleaned_frame_sources
 from fourdface.mesh.capture import CaptureMesh
+from fourdface.mesh.geometry import uv_to_pixel
 from fourdface.register.frames import register_frame
 from fourdface.register.mask import RegistrationMask
 from fourdface.register.snap import CASE_NAMES
@@ -313,7 +313,7 @@ def fig5_7_triangulated_uv(
     """
     frame, mesh, _, uv, tri = _triangulated_frame(clean_qc, registered)
     utm = mesh.texture
-    xy = uv_pixels(uv, utm.shape)
+    xy = uv_to_pixel(uv, utm.shape)
     title = f"{_sequence_of(registered[0])} frame {frame}: UTM"
     fig = panel_grid(
         [
@@ -819,7 +819,7 @@ def fig5_21_registered_frames(
         _, texture = read_registered_frame(folder, frame)
         sequence = _sequence_of(folder)
         top.append(Panel(cleaned.texture, f"{sequence} frame {frame}: UTM"))
-        xy = uv_pixels(mask.uv, texture.shape)
+        xy = uv_to_pixel(mask.uv, texture.shape)
         bottom.append(
             Panel(
                 texture,

@@ -56,7 +56,7 @@ import numpy.typing as npt
 from scipy import sparse
 
 from fourdface.mesh.capture import CaptureMesh
-from fourdface.mesh.geometry import triangle_edges, vertex_adjacency
+from fourdface.mesh.geometry import triangle_cross, triangle_edges, vertex_adjacency
 
 
 @dataclass(frozen=True)
@@ -392,8 +392,7 @@ class _Editor:
 
     def face_normal(self, lines: list[int]) -> npt.NDArray[np.float64]:
         """``(3,)`` unit normal of the triangle with these ``v`` lines."""
-        a, b, c = self.mesh.vertices[lines]
-        normal = np.cross(b - a, c - a)
+        normal = triangle_cross(self.mesh.vertices[lines][None])[0]
         return normal / np.linalg.norm(normal)
 
     # --- the defects ----------------------------------------------------------------
