@@ -55,9 +55,10 @@ def synthetic_frame(
         planned_sequence,
         sequence_scenario,
     )
+    from fourdface.synth.identity import identity_for
 
     seq = planned_sequence(config, dataset, sequence)
-    identity = face.identity_for(seq.subject, config["seed"])
+    identity = identity_for(seq.subject, config["seed"])
     expression = expression_track(config, sequence_scenario(config, seq)).at(k)
     truth = face.landmarks(identity, expression)
     raw_dir, clean_dir = out / "raw" / sequence, out / "clean" / sequence
@@ -147,7 +148,7 @@ def main() -> None:
     from fourdface.config import load_config
     from fourdface.io.obj import read_obj
     from fourdface.landmarks.init import template_reference
-    from fourdface.landmarks.server import FrameView, ViewParams
+    from fourdface.landmarks.view import FrameView, ViewParams
 
     config = load_config(preset=args.preset, overrides={"seed": args.seed})
     out = args.cache or Path(tempfile.mkdtemp(prefix="fourdface_lminit_"))

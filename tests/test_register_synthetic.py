@@ -9,14 +9,16 @@ import pytest
 from synthetic_config import micro_raw
 
 from fourdface.config import Settings, resolve_config
-from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.io.obj import read_obj
 from fourdface.mesh import count_topology
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.register import auto_mask, register_frame
 from fourdface.register.evaluate import canonical_of, frame_errors
 from fourdface.stages.clean import preprocess_frame
 from fourdface.stages.register import read_canonical
 from fourdface.synth import chart, face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.identity import identity_for
 from fourdface.synth.plan import plan_manifest
 
 pytestmark = pytest.mark.slow  # three synthetic captures, cleaned: ~30 s
@@ -38,7 +40,7 @@ def captures(tmp_path_factory) -> dict:
     frames = {}
     for name, k in FRAMES:
         seq = manifest.get("psych", name)
-        identity = face.identity_for(seq.subject, config["seed"])
+        identity = identity_for(seq.subject, config["seed"])
         expression = expression_track(config, sequence_scenario(config, seq)).at(k)
         folder = out / name
         folder.mkdir(exist_ok=True)

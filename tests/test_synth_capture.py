@@ -12,18 +12,16 @@ import pytest
 from scipy import ndimage, sparse
 from scipy.sparse.csgraph import connected_components
 
-from fourdface.io.bayer import BAYER_PATTERNS, demosaic
-from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.bayer import BAYER_PATTERNS, bayer_mosaic, demosaic
+from fourdface.io.obj import read_obj, write_obj
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.render import gl
 from fourdface.render.gl import RenderContextError
 from fourdface.synth import chart, face, texture
-from fourdface.synth.capture import (
-    LAYOUTS,
-    RawFrame,
-    bayer_mosaic,
-    capture_frame,
-)
+from fourdface.synth.capture import RawFrame, capture_frame
 from fourdface.synth.defects import DEFECT_KINDS, DefectRates, expected_counts, inject_defects
+from fourdface.synth.identity import identity_for
+from fourdface.synth.rig import LAYOUTS
 
 TINY = {"n_vertices": 1500, "atlas_size": 512}
 ChartFn = Callable[[np.ndarray], np.ndarray]
@@ -71,7 +69,7 @@ def standin_normals(st: np.ndarray) -> np.ndarray:
 
 def face_sources(expression: face.Expression) -> Source:
     """Surface, albedo, holes and normals of subject A of the face model."""
-    identity = face.identity_for("A", 0)
+    identity = identity_for("A", 0)
 
     def surface(st: np.ndarray) -> np.ndarray:
         return face.surface(identity, st, expression)
