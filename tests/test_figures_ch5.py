@@ -1,8 +1,5 @@
 """Drawing functions of the chapter 5 figures (fourdface.figures.ch5) on small made data."""
 
-import inspect
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -23,8 +20,6 @@ from fourdface.figures.ch5 import (
     tracked_smile_figure,
     uv_pixels,
 )
-from fourdface.io.manifest import Manifest, Sequence
-from fourdface.stages import figures_ch5
 from fourdface.stages.figures_ch5 import snap_example
 
 
@@ -177,39 +172,3 @@ def test_snapping_cases_figure_has_a_panel_per_case(missing):
     assert "10 vertices" in fig.axes[0].get_title()
     texts = [t.get_text() for t in fig.axes[2].texts]
     assert ("no example in this frame" in texts) == (missing == "vertex")
-
-
-def test_rule_inputs_plan_every_figure_from_the_manifest():
-    def seq(subject: str, k: int, n: int, annotated: int = 0) -> Sequence:
-        name = f"{subject}_{k:02d}"
-        return Sequence("psych", name, subject, n, f"psych/{name}", annotated)
-
-    manifest = Manifest(
-        fps=10,
-        subjects=["A", "B"],
-        sequences=[seq("A", 1, 30), seq("A", 2, 130, annotated=120), seq("B", 1, 21)],
-    )
-    plan = figures_ch5.rule_inputs(
-        manifest, "w", 100, "B", lambda s: Path("ann") / f"{s.sequence}.csv"
-    )
-    assert len(plan) == 11
-    for entry in plan.values():  # every rule's function exists and takes the rule's params
-        function = getattr(figures_ch5, entry["params"]["figure"])
-        taken = set(inspect.signature(function).parameters)
-        assert set(entry["params"]) - {"figure", "track"} <= taken
-        assert {"png", "csv"} <= taken
-    # the mask subject (B) is the reference; the other subject (A) is registered to it
-    assert plan["fig5_3_tracked_frames"]["input"]["clean_qc"] == "w/clean/psych/B_01/qc.csv"
-    assert plan["fig5_18_annotated_registered"]["params"]["subjects"] == ["B", "A"]
-    assert plan["fig5_20_snapping_cases"]["input"]["annotation"] == "ann/A_01.csv"
-    other = plan["fig5_23_other_subject"]
-    assert other["params"]["frames"] == [0, 64]  # beginning, middle
-    assert other["input"]["registered"] == [
-        "w/register/psych/A_01/0000",
-        "w/register/psych/A_02/0000",
-    ]
-    assert other["input"]["tracks"] == ["w/track/psych/A_01.csv", "w/track/psych/A_02.csv"]
-    assert len(other["input"]["clean_chunks"]) == 3  # 30 frames: 1 chunk, 130: 2
-    assert plan["fig5_18_annotated_registered"]["input"]["registered"][1] == (
-        "w/register/psych/A_01/0000"
-    )

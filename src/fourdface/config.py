@@ -293,6 +293,19 @@ class AamSettings:
 
 
 @dataclass(frozen=True)
+class CurvesSettings:
+    """The ``curves`` section (6.4): the B-spline fit's equispaced control points
+    (Figs. 6.5, 6.7)."""
+
+    bspline_control_points: int = 30
+
+    @classmethod
+    def from_mapping(cls, section: Mapping[str, Any]) -> CurvesSettings:
+        """From the resolved ``curves`` section."""
+        return cls(bspline_control_points=int(section["bspline_control_points"]))
+
+
+@dataclass(frozen=True)
 class Settings:
     """A resolved configuration, one typed object per section.
 
@@ -315,6 +328,7 @@ class Settings:
     dense: DenseParams
     register: RegisterSettings
     aam: AamSettings
+    curves: CurvesSettings
     interactions: InteractionParams
     exp1: Exp1Params
     exp2: Exp2Params
@@ -364,6 +378,7 @@ class Settings:
             dense=DenseParams.from_config(config["dense"]),
             register=RegisterSettings.from_mapping(config["register"]),
             aam=AamSettings.from_mapping(config["aam"]),
+            curves=CurvesSettings.from_mapping(config["curves"]),
             interactions=InteractionParams.from_mapping(config["interactions"]),
             exp1=Exp1Params.from_mapping(config["exp1"]),
             exp2=Exp2Params.from_mapping(config["exp2"]),

@@ -162,13 +162,13 @@ IMPORTED_ANNOTATION = _work(
 TRACK = _work(
     "track/{dataset}/{sequence}.csv",
     "track_sequence",
-    ("register_chunk", "track_eval", "fig5_17_tracked_smile"),
+    ("register_chunk", "track_eval", "thesis_figure"),
     note="frame, landmark, x, y, z, u, v, score, source_frame",
 )
 TRACK_FLOW = _work(
     "track_flow/{dataset}/{sequence}.csv",
     "track_flow",
-    ("fig5_17_tracked_smile",),
+    ("thesis_figure",),
     note="the 2D optical-flow baseline's track (5.5), same columns as the track",
 )
 SUBJECT_ANNOTATIONS = _work(
@@ -189,7 +189,7 @@ MASK_SOURCE = _work("register/mask_source.npy", "registration_mask", ())
 REGISTER_CHUNK = _work(
     "register/{dataset}/{sequence}/{chunk}",
     "register_chunk",
-    ("aam", "amplitude_videos", "registration_eval", "fig5_21_registration"),
+    ("aam", "amplitude_videos", "registration_eval", "thesis_figure"),
     folder=True,
     note="registered frame_NNNNN.npz/.png and the chunk's qc.csv",
 )
@@ -220,10 +220,6 @@ BVECTORS = _work(
 
 TRACKING_ERRORS = _results("eval/tracking_{dataset}.csv", "track_eval")
 TRACKING_SUMMARY = _results("eval/tracking_{dataset}_summary.csv", "track_eval")
-FIG3_12 = _results("figures/fig3_12_synthetic_smiles.png", "fig3_12_synthetic_smiles")
-FIG4_20 = _results("figures/fig4_20_unified_texture_map.png", "fig4_20_unified_texture_map")
-FIG5_17 = _results("figures/fig5_17_tracked_smile.png", "fig5_17_tracked_smile")
-FIG5_17_DATA = _results("figures/fig5_17_tracked_smile.csv", "fig5_17_tracked_smile")
 REGISTRATION_ERRORS = _results("eval/registration_{dataset}.csv", "registration_eval")
 REGISTRATION_SUMMARY = _results("eval/registration_{dataset}_summary.csv", "registration_eval")
 REGISTERED_VIDEO = _results("videos/{dataset}/{sequence}_registered.mp4", "amplitude_videos")
@@ -242,12 +238,27 @@ EXP3_CLASSIFICATION = _results("exp3_predicted_classification.csv", "experiment3
 EXP4_SIMILARITY = _results("exp4_predicted_similarity.csv", "experiment4")
 EXP4_CURVES_CSV = _results("figures/fig7_11_14_predicted_curves.csv", "experiment4")
 EXP4_CURVES_PNG = _results("figures/fig7_11_14_predicted_curves.png", "experiment4")
-FIG5_21 = _results("figures/fig5_21_registered_frames.png", "fig5_21_registration")
-FIG5_21_DATA = _results("figures/fig5_21_registered_frames.csv", "fig5_21_registration")
-FIG6_5 = _results("figures/fig6_5_polynomial_fit.png", "fig6_5_polynomial_fit")
-FIG6_5_DATA = _results("figures/fig6_5_polynomial_fit.csv", "fig6_5_polynomial_fit")
+FIGURE = _results(
+    "figures/{figure}.png",
+    "the figure rules (fourdface.figure_table)",
+    ("contact_sheet",),
+    note="{figure}: a thesis figure's name, figC_N_<slug> (fourdface.figure_table.FIGURES)",
+)
+FIGURE_DATA = _results(
+    "figures/{figure}.csv",
+    "the figure rules (fourdface.figure_table)",
+    note="the data a figure shows, beside it",
+)
 FIG6_5_ERRORS = _results("figures/fig6_5_fit_errors.csv", "fig6_5_polynomial_fit")
+CONTACT_SHEET = _results("figures/contact_sheet.png", "contact_sheet")
+CONTACT_SHEET_DATA = _results("figures/contact_sheet.csv", "contact_sheet")
 STUDY_DESIGN = _results("stimuli/study_design.csv", "study_design")
+SIMULATED_RATINGS = _results(
+    "stimuli/SIMULATED_ratings.csv",
+    "simulated_ratings",
+    ("fig7_ratings",),
+    note="no perceptual study has been run: simulated ratings (participants SIMULATED-...)",
+)
 
 #: The true landmarks' file in a :data:`TRUTH` folder (frame, landmark, x, y, z; mm).
 TRUTH_LANDMARKS_NAME = "landmarks.csv"

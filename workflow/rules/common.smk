@@ -274,26 +274,6 @@ def synthetic_data_root(wildcards):
     return files + dataset_annotations("convo")
 
 
-def synthetic_smile_inputs(wildcards):
-    """The psych frames and ground truth of the first subject, with the labels."""
-    seqs = MANIFEST.select("psych", MANIFEST.subjects[0])
-    return {
-        "labels": data(layout.PSYCH_LABELS),
-        "manifest": data(layout.MANIFEST),
-        "frames": [DATA / s.path for s in seqs],
-        "truth": [data(layout.TRUTH, **of(s)) for s in seqs],
-    }
-
-
-def utm_figure_inputs(wildcards):
-    """The first sequence's raw frames and its first chunk of cleaned frames."""
-    seq = MANIFEST.sequences[0]
-    return {
-        "raw": DATA / seq.path,
-        "chunk": work(layout.CLEAN_CHUNK, **of(seq), chunk="0000"),
-    }
-
-
 def landmarks_file(dataset, sequence):
     """The landmarks a sequence is registered with: its track (`register.method: dense`:
     its annotated frame's alone), or the synthetic truth."""
@@ -371,22 +351,6 @@ def registration_eval_inputs(wildcards):
     }
 
 
-def registration_figure_inputs(wildcards):
-    """Per subject: the first registered and cleaned chunk of its first psych sequence
-    (else of its first sequence) of the data sets used."""
-    sequences = [
-        (USED.select("psych", s) or USED.select(subject=s))[0]
-        for s in USED.subjects
-        if USED.select(subject=s)
-    ]
-    return {
-        "registered": per_sequence(work(layout.REGISTER_CHUNK, chunk="0000"), sequences),
-        "clean_qc": per_sequence(work(layout.CLEAN_QC), sequences),
-        "landmarks": [landmarks_file(s.dataset, s.sequence) for s in sequences],
-        "mask": work(layout.MASK),
-    }
-
-
 def smiles_table(dataset):
     """The smile table of a data set (rule smile_table)."""
     return rules.smile_table.output[0].format(dataset=dataset)
@@ -416,12 +380,6 @@ def registered_sequence_chunks(dataset, sequence):
     return per_chunk(work(layout.REGISTER_CHUNK), [MANIFEST.get(dataset, sequence)])
 
 
-def fig6_5_inputs(wildcards):
-    """Fig. 6.5: the b-vectors of the first psych sequence, from its own AAM (as in 7.5)."""
-    seq = MANIFEST.select("psych")[0]
-    return {"bvectors": aam_output("bvectors", seq.dataset, seq.sequence, "per_sequence/")}
-
-
 def registration_mask_inputs(wildcards):
     """:func:`mask_inputs`, plus the reference's true landmarks when registering with them."""
     inputs = mask_inputs(wildcards)
@@ -444,25 +402,6 @@ def track_eval_inputs(wildcards):
     }
 
 
-def longest_sequence(dataset):
-    """The sequence of a dataset with the most frames."""
-    return max(MANIFEST.select(dataset), key=lambda s: s.n_frames)
-
-
-def tracking_figure_inputs(wildcards):
-    """The first psych smile's tracks and the longest conversation capture's."""
-    smile = MANIFEST.select("psych")[0]
-    convo = longest_sequence("convo")
-    return {
-        "smile_qc": work(layout.CLEAN_QC, **of(smile)),
-        "smile_chunks": per_chunk(work(layout.CLEAN_CHUNK), [smile]),
-        "smile_tracks": work(layout.TRACK, **of(smile)),
-        "convo_tracks": work(layout.TRACK, **of(convo)),
-        "convo_truth": data(layout.TRUTH, **of(convo)),
-        "convo_flow": work(layout.TRACK_FLOW, **of(convo)),
-    }
-
-
 def all_targets(wildcards):
     """Every table and figure of the workflow that this data root supports (and, on
     synthetic data, the evaluations against the ground truth)."""
@@ -474,14 +413,17 @@ def all_targets(wildcards):
         layout.EXP3_CLASSIFICATION,
         layout.EXP4_SIMILARITY,
         layout.STUDY_DESIGN,
-        layout.FIG4_20,
-        layout.FIG5_21,
-        layout.FIG6_5,
         layout.EXP4_CURVES_PNG,
     ]
-    if SYNTHETIC:
-        files += [layout.FIG3_12, layout.FIG5_17]
     targets = [result(f) for f in files if SUPPORT.supports(product(f))]
+    figures = [
+        "fig4_20_unified_texture_map",
+        "fig5_21_registered_frames",
+        "fig6_5_polynomial_fit",
+    ]
+    if SYNTHETIC:
+        figures += ["fig3_12_synthetic_smiles", "fig5_17_tracked_smile"]
+    targets += [result(layout.FIGURE, figure=f) for f in figures if SUPPORT.supports(f)]
     if SYNTHETIC:
         for dataset in ("psych", "convo"):
             if MANIFEST.select(dataset):

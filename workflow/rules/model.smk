@@ -64,32 +64,3 @@ rule amplitude_videos:
         fps=MANIFEST.fps,
     script:
         "../scripts/amplitude_videos.py"
-
-
-rule fig6_5_polynomial_fit:
-    input:
-        unpack(fig6_5_inputs),
-    output:
-        png=report(
-            result(layout.FIG6_5),
-            caption="../report/fig6_5_polynomial_fit.rst",
-            category="Modelling",
-        ),
-        csv=result(layout.FIG6_5_DATA),
-        errors=result(layout.FIG6_5_ERRORS),
-    log:
-        LOGS / "fig6_5_polynomial_fit.log",
-    benchmark:
-        BENCH / "fig6_5_polynomial_fit.tsv"
-    conda:
-        CONDA_ENV
-    threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
-    params:
-        degree=CFG["exp2"]["degree"],
-        n_pcs=CFG["exp2"]["n_pcs"],
-        control_points=CFG["curves"]["bspline_control_points"],
-    script:
-        "../scripts/fig6_5_polynomial_fit.py"

@@ -90,30 +90,6 @@ rule register_all:
         per_chunk(rules.register_chunk.output[0], MANIFEST.sequences),
 
 
-rule fig5_21_registration:
-    input:
-        unpack(registration_figure_inputs),
-    output:
-        png=report(
-            result(layout.FIG5_21),
-            caption="../report/fig5_21_registered_frames.rst",
-            category="Registration",
-        ),
-        csv=result(layout.FIG5_21_DATA),
-    log:
-        LOGS / "fig5_21_registration.log",
-    benchmark:
-        BENCH / "fig5_21_registration.tsv"
-    conda:
-        CONDA_ENV
-    threads: 1
-    resources:
-        mem_mb=2000,
-        runtime=10,
-    script:
-        "../scripts/fig5_21_registration.py"
-
-
 if SYNTHETIC:
 
     rule registration_eval:

@@ -57,31 +57,6 @@ if SYNTHETIC:
         script:
             "../scripts/track_eval.py"
 
-    rule fig5_17_tracked_smile:
-        input:
-            unpack(tracking_figure_inputs),
-        output:
-            png=report(
-                result(layout.FIG5_17),
-                caption="../report/fig5_17_tracked_smile.rst",
-                category="Tracking",
-            ),
-            csv=result(layout.FIG5_17_DATA),
-        log:
-            LOGS / "fig5_17_tracked_smile.log",
-        benchmark:
-            BENCH / "fig5_17_tracked_smile.tsv"
-        conda:
-            CONDA_ENV
-        threads: 1
-        resources:
-            mem_mb=2000,
-            runtime=30,
-        params:
-            fps=MANIFEST.fps,
-        script:
-            "../scripts/fig5_17_tracked_smile.py"
-
 
 # The 2D baseline the thesis argues against (5.5): the landmarks followed by optical flow
 # on fixed-camera renders of the cleaned frames (drawn beside the 3D tracker in Fig. 5.17).

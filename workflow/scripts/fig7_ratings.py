@@ -1,12 +1,10 @@
-"""Rules fig7_3_7_psych_ratings and fig7_9_convo_ratings: experiment 2's ratings figures."""
+"""Rule ratings (Figs. 7.3-7.7, 7.9): one panel of experiment 2's ratings figures, of the
+data set and panel ``params.panel`` names."""
 
 from fourdface.stages.figures_ch7 import fig7_ratings
 from fourdface.workflow import log_to_rule_log
 
 log = log_to_rule_log(snakemake)
-o = snakemake.output
-outputs = {
-    key: (o[f"{name}_png"], o[f"{name}_csv"]) for key, name in snakemake.params.figures.items()
-}
-written = fig7_ratings(snakemake.input.ratings, snakemake.params.dataset, outputs)
+o, p = snakemake.output, snakemake.params.panel
+written = fig7_ratings(snakemake.input.ratings, p["dataset"], {p["panel"]: (o.png, o.csv)})
 log.info("figures: %s", ", ".join(written))

@@ -1,16 +1,15 @@
-"""Rules fig4_* to fig6_* (figures_ch4.smk .. figures_ch6.smk): the thesis figure that
-``params.figure`` names (the rule's own name where it names none), drawn by
-:func:`fourdface.stages.figures.draw_figure` from the rule's named inputs, params and
-outputs."""
+"""Rule thesis_figure: the thesis figure ``{figure}`` (its entry point ``params.figure``,
+fourdface.figure_table), drawn by :func:`fourdface.stages.figures.draw_figure` from the
+rule's named inputs, the figure's params (``params.named``) and the outputs."""
 
 from fourdface.stages.figures import draw_figure
 from fourdface.workflow import log_to_rule_log
 
 log = log_to_rule_log(snakemake)
-figure = snakemake.params.get("figure", snakemake.rule)
+figure = snakemake.params.figure
 named = {
     **dict(snakemake.input.items()),
-    **dict(snakemake.params.items()),
+    **snakemake.params.named,
     **dict(snakemake.output.items()),
 }
 table = draw_figure(figure, named)

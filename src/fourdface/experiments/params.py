@@ -57,16 +57,23 @@ class InteractionParams:
 @dataclass(frozen=True)
 class Exp2Params:
     """The ``exp2`` section (7.5): polynomial ``degree`` on ``n_pcs`` PCs of each
-    sequence's own AAM, and the ``amplitudes`` (% of the original)."""
+    sequence's own AAM, the ``amplitudes`` and the ``durations`` (Fig. 6.10) it
+    modifies, % of the original."""
 
     degree: int = 14
     n_pcs: int = 3
     amplitudes: tuple[float, ...] = (30, 70, 100, 130, 170)
+    durations: tuple[float, ...] = (30, 70, 130, 170)
 
     @classmethod
     def from_mapping(cls, section: Mapping[str, Any]) -> Exp2Params:
         """From the resolved ``exp2`` section."""
-        return cls(int(section["degree"]), int(section["n_pcs"]), tuple(section["amplitudes"]))
+        return cls(
+            int(section["degree"]),
+            int(section["n_pcs"]),
+            tuple(section["amplitudes"]),
+            tuple(section["durations"]),
+        )
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,6 @@
-"""File-to-file entry points of the chapter 4 figure rules (``workflow/rules/figures_ch4.smk``
-and rule ``fig4_20_unified_texture_map``).
+"""File-to-file entry points of the chapter 4 figures (rules ``thesis_figure`` and
+``fig4_20_unified_texture_map`` of ``workflow/rules/figures.smk``; their inputs:
+:mod:`fourdface.figure_table`).
 
 Each reads a sequence's raw frames (the data root), its first chunk of cleaned frames and
 its cleaning QC (``qc.csv``), draws with :mod:`fourdface.figures.ch4`, and writes the PNG
@@ -12,11 +13,10 @@ them. Figs. 4.5 and 4.7 use the raw frames' atlases only.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
-import inspect
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -26,6 +26,7 @@ from fourdface.figures import ch4, save_figure
 from fourdface.io.manifest import frame_name, obj_files
 from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.mesh import clean_frame, count_topology
+from fourdface.preprocess import CleanParams
 
 PathLike = str | Path
 
@@ -182,7 +183,7 @@ def fig4_19_scaled_uv(
     raw: PathLike,
     chunk: PathLike,
     qc: PathLike,
-    clean: Mapping[str, Any],
+    clean: CleanParams,
     png: PathLike,
     csv: PathLike,
     mm_per_unit: float = 1.0,
@@ -196,14 +197,10 @@ def fig4_19_scaled_uv(
     CaptureFormatError
         If no usable frame of the chunk has a scaled new face.
     """
-    options = inspect.signature(clean_frame).parameters
-    settings = {k: v for k, v in clean.items() if k in options}
     for name, _ in usable_frames(qc, chunk):
         mesh = read_obj(Path(raw) / name, mm_per_unit=mm_per_unit)
-        cleaned = clean_frame(mesh, **settings)
-        threshold = ch4.uv_perimeter(mesh.corner_uv).mean() * settings.get(
-            "uv_perimeter_threshold_scale", options["uv_perimeter_threshold_scale"].default
-        )
+        cleaned = clean_frame(mesh, **dataclasses.asdict(clean))
+        threshold = ch4.uv_perimeter(mesh.corner_uv).mean() * clean.uv_perimeter_threshold_scale
         before = mesh.vertex_uv()[cleaned.corner_source_vertex]
         after = cleaned.atlas_corner_uv
         moved = cleaned.new_face & np.any(np.abs(before - after) > 1e-12, axis=(1, 2))

@@ -1,5 +1,5 @@
-"""File-to-file entry points of the chapter 5 figure rules (``workflow/rules/figures_ch5.smk``,
-and Figs. 5.17 and 5.21 of ``track.smk`` and ``register.smk``).
+"""File-to-file entry points of the chapter 5 figures (rule ``thesis_figure`` of
+``workflow/rules/figures.smk``; their inputs: :mod:`fourdface.figure_table`).
 
 Each reads the workflow's outputs (cleaned frames and their UTMs, landmark tracks, the
 registration mask, registered frames), renders the meshes through :mod:`fourdface.render`
@@ -9,16 +9,14 @@ shows and returns that table.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 import pandas as pd
 from scipy.spatial import cKDTree
 
-from fourdface import layout
 from fourdface.config import TrackSettings
 from fourdface.errors import CaptureFormatError
 from fourdface.figures import save_figure
@@ -37,8 +35,6 @@ from fourdface.figures.ch5 import (
     uv_pixels,
 )
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track, read_landmarks
-from fourdface.io.manifest import Manifest, chunks
-from fourdface.io.manifest import Sequence as ManifestSequence
 from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.layout import cleaned_frame_paths, cleaned_frame_sources
 from fourdface.register.frames import register_frame
@@ -66,134 +62,6 @@ ZOOM = (300, 300)
 """``(width, height)`` of a close-up render (Figs. 5.14-5.16), pixels."""
 GREY = np.full((2, 2, 3), 200, dtype=np.uint8)
 """An untextured surface's texture."""
-
-
-SUBJECT_STAGES = (0.0, 0.5, 1.0, 0.25)
-"""Where in each sequence Figs. 5.22-5.23 take their frame: beginning, middle, end, ..."""
-LANDMARK = "lip_corner_r"
-"""The landmark of Figs. 5.14-5.16."""
-
-
-def rule_inputs(
-    manifest: Manifest,
-    work: PathLike,
-    chunk_frames: int,
-    mask_subject: str,
-    annotation: Callable[[ManifestSequence], PathLike],
-) -> dict[str, dict[str, dict[str, Any]]]:
-    """The inputs and params of every chapter 5 figure rule (``figures_ch5.smk``), by rule.
-
-    Parameters
-    ----------
-    manifest
-        The data root's manifest (the job graph).
-    work
-        The work tree.
-    chunk_frames
-        Frames per chunk.
-    mask_subject
-        The subject the registration mask is cut from (``register.mask_subject``).
-    annotation
-        The annotated-frame file of a sequence (the data root's or the automatic one).
-
-    Returns
-    -------
-    dict
-        Rule name -> ``{"input": {name: path or paths}, "params": {name: value}}``; each
-        rule's ``params.figure`` names its function in this module.
-    """
-    # the subjects with a capture (a preset may list subjects without one)
-    subjects = [s for s in manifest.subjects if manifest.select(subject=s)]
-    others = [s for s in subjects if s != mask_subject]
-    other = others[0] if others else mask_subject
-
-    def sequences(subject: str) -> list[ManifestSequence]:
-        return manifest.select("psych", subject) or manifest.select(subject=subject)
-
-    def of(seq: ManifestSequence) -> dict[str, str]:
-        return {"dataset": seq.dataset, "sequence": seq.sequence}
-
-    def clean(seq: ManifestSequence) -> dict[str, Any]:
-        return {
-            "clean_qc": str(layout.CLEAN_QC.path(work, **of(seq))),
-            "clean_chunks": [
-                str(layout.CLEAN_CHUNK.path(work, **of(seq), chunk=c))
-                for c in chunks(seq.n_frames, chunk_frames)
-            ],
-        }
-
-    def cleans(seqs: list[ManifestSequence]) -> dict[str, list[str]]:
-        each = [clean(s) for s in seqs]
-        return {
-            "clean_qcs": [c["clean_qc"] for c in each],
-            "clean_chunks": [path for c in each for path in c["clean_chunks"]],
-        }
-
-    def registered(seq: ManifestSequence, frame: int | None = None) -> list[str]:
-        wanted = chunks(seq.n_frames, chunk_frames)
-        if frame is not None:
-            wanted = [f"{frame // chunk_frames:04d}"]
-        return [str(layout.REGISTER_CHUNK.path(work, **of(seq), chunk=c)) for c in wanted]
-
-    mask = {
-        "mask_obj": str(layout.MASK.path(work)),
-        "mask_landmarks": str(layout.MASK_LANDMARKS.path(work)),
-    }
-    reference = sequences(mask_subject)[0]
-    sequence_inputs = {**clean(reference), "registered": registered(reference), **mask}
-    annotated = {**clean(reference), "annotation": str(annotation(reference))}
-    pair = [sequences(s)[0] for s in (mask_subject, other)]
-    plan: dict[str, dict[str, dict[str, Any]]] = {
-        "fig5_3_tracked_frames": {"input": sequence_inputs},
-        "fig5_7_triangulated_uv": {"input": sequence_inputs},
-        "fig5_8_tracked_mesh": {"input": sequence_inputs},
-        "fig5_14_n_ring_neighbourhood": {"input": annotated, "params": {"landmark": LANDMARK}},
-        "fig5_15_descriptor": {"input": annotated, "params": {"landmark": LANDMARK}},
-        "fig5_16_local_search": {"input": annotated, "params": {"landmark": LANDMARK}},
-        "fig5_18_annotated_registered": {
-            "input": {
-                **cleans(pair),
-                "annotations": [str(annotation(s)) for s in pair],
-                "registered": [registered(s, s.annotated_frame)[0] for s in pair],
-                **mask,
-            },
-            "params": {"subjects": [mask_subject, other]},
-        },
-        "fig5_19_textured_wireframe": {
-            "input": {
-                "registered": [registered(sequences(s)[0], 0)[0] for s in subjects],
-                **mask,
-            },
-            "params": {"subjects": subjects},
-        },
-        "fig5_20_snapping_cases": {
-            "input": {**clean(pair[1]), "annotation": str(annotation(pair[1])), **mask}
-        },
-    }
-    for name, subject in (
-        ("fig5_22_reference_subject", mask_subject),
-        ("fig5_23_other_subject", other),
-    ):
-        columns = [
-            (s, round(f * (s.n_frames - 1)))
-            for s, f in zip(sequences(subject)[:4], SUBJECT_STAGES, strict=False)
-        ]
-        plan[name] = {
-            "input": {
-                **cleans([s for s, _ in columns]),
-                "tracks": [str(layout.TRACK.path(work, **of(s))) for s, _ in columns],
-                "registered": [registered(s, k)[0] for s, k in columns],
-                **mask,
-            },
-            "params": {
-                "figure": "fig5_22_subject_frames",
-                "subject": subject,
-                "frames": [k for _, k in columns],
-            },
-        }
-    for name, entry in plan.items():
-        entry["params"] = {"figure": name, **entry.get("params", {})}
-    return plan
 
 
 def _mask(mask_obj: PathLike) -> RegistrationMask:
@@ -403,7 +271,7 @@ def _ring_of_faces(surface: TrackFrame, face: int, rings: int) -> tuple[np.ndarr
 def fig5_14_n_ring_neighbourhood(
     clean_qc: PathLike,
     annotation: PathLike,
-    track: Mapping[str, Any],
+    track: TrackSettings,
     landmark: str,
     png: PathLike,
     csv: PathLike,
@@ -416,7 +284,7 @@ def fig5_14_n_ring_neighbourhood(
     pandas.DataFrame
         ``face, ring`` of the neighbourhood's faces.
     """
-    rings = int(track["rings"])
+    rings = track.search.descriptor.rings
     frame, mesh, surface, _, point = _annotated_point(clean_qc, annotation, landmark)
     faces, ring = _ring_of_faces(surface, point.face, rings)
     extent = np.abs(surface.vertices[surface.faces[faces]] - point.xyz).max()
@@ -455,7 +323,7 @@ def fig5_14_n_ring_neighbourhood(
 def fig5_15_descriptor(
     clean_qc: PathLike,
     annotation: PathLike,
-    track: Mapping[str, Any],
+    track: TrackSettings,
     landmark: str,
     png: PathLike,
     csv: PathLike,
@@ -472,7 +340,7 @@ def fig5_15_descriptor(
         (RGB in [0, 1], curvature 1/mm^2; empty where no face covers the pixel).
     """
     frame, mesh, surface, _, point = _annotated_point(clean_qc, annotation, landmark)
-    params = TrackSettings.from_mapping(track).search.descriptor.fixed(surface)
+    params = track.search.descriptor.fixed(surface)
     faces, ring = _ring_of_faces(surface, point.face, params.rings)
     axes = tangent_axes(surface, faces)
     offsets = (surface.vertices[surface.faces[faces]] - point.xyz).reshape(-1, 3) @ axes[:2].T
@@ -527,7 +395,7 @@ def fig5_15_descriptor(
 def fig5_16_local_search(
     clean_qc: PathLike,
     annotation: PathLike,
-    track: Mapping[str, Any],
+    track: TrackSettings,
     landmark: str,
     png: PathLike,
     csv: PathLike,
@@ -548,7 +416,7 @@ def fig5_16_local_search(
     mesh1 = read_obj(paths.iloc[k1])
     surface1 = TrackFrame.from_mesh(mesh1)
     i = LANDMARK_NAMES.index(landmark)
-    tracker = LandmarkTracker(surface, landmarks, TrackSettings.from_mapping(track).search)
+    tracker = LandmarkTracker(surface, landmarks, track.search)
     feature = tracker.params.features[0]
     pattern, axes, p_k = tracker.pattern(i, feature), tracker.axes[i], tracker.points[i]
     result = tracker.step(surface1)[i]

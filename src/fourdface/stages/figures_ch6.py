@@ -1,6 +1,6 @@
-"""File-to-file entry points of ``workflow/rules/figures_ch6.smk``: the thesis's chapter 6
-figures drawn from the workflow's AAMs, b-vectors, registered frames, smile and
-interaction tables (drawing in :mod:`fourdface.figures.ch6`).
+"""File-to-file entry points of the thesis's chapter 6 figures (``workflow/rules/figures.smk``;
+their inputs: :mod:`fourdface.figure_table`), drawn from the workflow's AAMs, b-vectors,
+registered frames, smile and interaction tables (drawing in :mod:`fourdface.figures.ch6`).
 
 Each writes a PNG and, beside it, the CSV of what it shows, and returns that table.
 """

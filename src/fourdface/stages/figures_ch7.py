@@ -1,6 +1,6 @@
-"""File-to-file entry points of the chapter 7 figure rules (``workflow/rules/figures_ch7.smk``):
-each reads workflow outputs, draws with :mod:`fourdface.figures.ch7`, and writes the PNG
-and the CSV of the data it shows."""
+"""File-to-file entry points of the chapter 7 figures (``workflow/rules/figures.smk``; their
+inputs: :mod:`fourdface.figure_table`): each reads workflow outputs, draws with
+:mod:`fourdface.figures.ch7`, and writes the PNG and the CSV of the data it shows."""
 
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ import pandas as pd
 from fourdface.errors import FourDFaceError
 from fourdface.experiments.exp3 import build_coupled_model
 from fourdface.experiments.features import read_bvector_table
+from fourdface.experiments.params import Exp3Params
 from fourdface.experiments.smiles import interaction_smiles, read_smile_table
 from fourdface.experiments.study import (
     analyse_levels,
@@ -119,7 +120,7 @@ def fig7_10_coupled_vectors(
     convo_smiles: PathLike,
     interactions: PathLike,
     convo_bvectors: PathLike,
-    exp3: Mapping,
+    exp3: Exp3Params,
     png: PathLike,
     csv: PathLike,
     *,
@@ -140,8 +141,8 @@ def fig7_10_coupled_vectors(
         interaction_smiles(smiles, pairs),
         pairs,
         read_bvector_table(convo_bvectors),
-        degree=exp3["degree"],
-        n_pcs=exp3["n_pcs"],
+        degree=exp3.degree,
+        n_pcs=exp3.n_pcs,
         source=str(convo_bvectors),
     )
     column, side, pc = missing
@@ -154,7 +155,7 @@ def fig7_10_coupled_vectors(
     query = model.vectors[column].copy()
     query[idx] = np.nan
     keep = ~(model.related[column] | (np.arange(n) == column))
-    imputed = knn_impute(query, model.vectors[keep], exp3["k"])[idx]
+    imputed = knn_impute(query, model.vectors[keep], exp3.k)[idx]
     labels = [f"{a}>{b}" for a, b in zip(pairs["fc_smile"], pairs["bc_smile"], strict=True)]
     fig = coupled_vectors_figure(model.vectors, model.layout, labels, (column, side, pc), imputed)
     block_of = np.empty(model.layout.n_rows, dtype=object)
