@@ -56,7 +56,7 @@ from scipy.sparse import coo_matrix  # noqa: E402
 from scipy.sparse.csgraph import connected_components  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
-from fourdface.config import load_config  # noqa: E402
+from fourdface.config import load_config, synth_config  # noqa: E402
 from fourdface.io.obj import CaptureMesh, read_obj  # noqa: E402
 from fourdface.mesh import clean_frame, count_topology  # noqa: E402
 from fourdface.synth import chart, face, generate  # noqa: E402
@@ -96,14 +96,16 @@ def make_frames(root: Path, n: int, seed: int) -> list[Path]:
     """``n`` thesis-size raw frames spread over the first psych sequence, seed ``seed``."""
     config = load_config(preset="thesis")
     config["seed"] = seed
-    seq = plan_manifest(config).select("psych")[0]
+    seq = plan_manifest(synth_config(config)).select("psych")[0]
     identity = face.identity_for(seq.subject, config["seed"])
-    track = generate.expression_track(config, generate.sequence_scenario(config, seq))
+    track = generate.expression_track(
+        synth_config(config), generate.sequence_scenario(synth_config(config), seq)
+    )
     step = max(1, seq.n_frames // n)
     paths = []
     for i in range(n):
         k = (i * step) % seq.n_frames
-        generate.generate_frame(config, seq, identity, track.at(k), k, root, root)
+        generate.generate_frame(synth_config(config), seq, identity, track.at(k), k, root, root)
         paths.append(root / f"frame_{k:05d}.obj")
     return paths
 

@@ -58,6 +58,7 @@ from typing import Any
 import numpy as np
 from scipy import sparse
 
+from fourdface.config import synth_config
 from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.mesh import clean_frame, count_topology
 from fourdface.synth.defects import DEFECT_KINDS, DefectRates, _Editor
@@ -207,9 +208,11 @@ def synthetic_host(seed: int) -> Host:
     config = copy.deepcopy(thesis_config())
     config["seed"] = seed
     synth = config["synth"]
-    seq = plan_manifest(config).select("psych")[0]
+    seq = plan_manifest(synth_config(config)).select("psych")[0]
     identity = face.identity_for(seq.subject, seed)
-    track = generate.expression_track(config, generate.sequence_scenario(config, seq))
+    track = generate.expression_track(
+        synth_config(config), generate.sequence_scenario(synth_config(config), seq)
+    )
     k = (37 * seed) % seq.n_frames
     expression = track.at(k)
     raw = capture_frame(
@@ -479,15 +482,18 @@ def thesis_frames(seed: int, n: int, indices: list[int] | None = None) -> Iterat
     config = copy.deepcopy(thesis_config())
     config["seed"] = seed
     synth = config["synth"]
-    sequences = plan_manifest(config).select("psych")
+    sequences = plan_manifest(synth_config(config)).select("psych")
     tracks: dict[str, Any] = {}
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(n) if indices is None else indices:
             seq = sequences[i % len(sequences)]
             if seq.sequence not in tracks:
                 identity = face.identity_for(seq.subject, seed)
-                scenario = generate.sequence_scenario(config, seq)
-                tracks[seq.sequence] = (identity, generate.expression_track(config, scenario))
+                scenario = generate.sequence_scenario(synth_config(config), seq)
+                tracks[seq.sequence] = (
+                    identity,
+                    generate.expression_track(synth_config(config), scenario),
+                )
             identity, track = tracks[seq.sequence]
             k = (i // len(sequences) * 7919 + 13 * i) % seq.n_frames
             expression = track.at(k)

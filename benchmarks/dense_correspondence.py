@@ -68,7 +68,7 @@ def dense_frame(path: Path) -> DenseFrame:
 def dense_params(section: dict, overrides: list[str]) -> DenseParams:
     """The preset's :class:`DenseParams` with ``FIELD=VALUE`` overrides (typed as the field's
     default)."""
-    params = DenseParams.from_config(section)
+    params = DenseParams.from_mapping(section)
     for item in overrides:
         name, _, value = item.partition("=")
         if name not in {f.name for f in fields(DenseParams)}:

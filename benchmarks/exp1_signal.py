@@ -38,7 +38,7 @@ import pandas as pd
 from exp1_psych import psych_subjects, score_cells
 from sklearn.decomposition import PCA
 
-from fourdface.config import load_config
+from fourdface.config import load_config, synth_config
 from fourdface.experiments.smiles import read_smile_table
 from fourdface.model.aam import AAM, ArrayFrames
 from fourdface.model.procrustes import generalised_procrustes
@@ -58,14 +58,16 @@ def material_points(n: int, seed: int = 0) -> np.ndarray:
 def validated_smiles(config: dict) -> Iterator[tuple]:
     """``(sequence, smile type, identity, expression track)`` of every validated psych
     smile of the configuration's synthetic data set, in manifest order."""
-    for seq, smile_type, validated in psych_sequences(config):
+    for seq, smile_type, validated in psych_sequences(synth_config(config)):
         if validated:
             identity = face.identity_for(seq.subject, config["seed"])
             yield (
                 seq,
                 smile_type,
                 identity,
-                expression_track(config, sequence_scenario(config, seq)),
+                expression_track(
+                    synth_config(config), sequence_scenario(synth_config(config), seq)
+                ),
             )
 
 

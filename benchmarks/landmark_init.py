@@ -46,6 +46,7 @@ def synthetic_frame(
     Path, numpy.ndarray
         The cleaned OBJ and the frame's true landmarks ``(28, 3)`` mm.
     """
+    from fourdface.config import synth_config
     from fourdface.preprocess import CleanParams, UtmParams
     from fourdface.stages.clean import preprocess_frame
     from fourdface.synth import face
@@ -56,16 +57,18 @@ def synthetic_frame(
         sequence_scenario,
     )
 
-    seq = planned_sequence(config, dataset, sequence)
+    seq = planned_sequence(synth_config(config), dataset, sequence)
     identity = face.identity_for(seq.subject, config["seed"])
-    expression = expression_track(config, sequence_scenario(config, seq)).at(k)
+    expression = expression_track(
+        synth_config(config), sequence_scenario(synth_config(config), seq)
+    ).at(k)
     truth = face.landmarks(identity, expression)
     raw_dir, clean_dir = out / "raw" / sequence, out / "clean" / sequence
     cleaned = clean_dir / f"frame_{k:05d}.obj"
     if not cleaned.is_file():
         raw_dir.mkdir(parents=True, exist_ok=True)
         clean_dir.mkdir(parents=True, exist_ok=True)
-        generate_frame(config, seq, identity, expression, k, raw_dir, raw_dir)
+        generate_frame(synth_config(config), seq, identity, expression, k, raw_dir, raw_dir)
         preprocess_frame(
             raw_dir / f"frame_{k:05d}.obj",
             cleaned,
@@ -77,9 +80,10 @@ def synthetic_frame(
 
 def _pairs(config: dict, count: int) -> list[tuple[str, int]]:
     """(psych sequence, frame) per subject: the first sequence, its middle frame."""
+    from fourdface.config import synth_config
     from fourdface.synth.plan import plan_manifest
 
-    manifest = plan_manifest(config)
+    manifest = plan_manifest(synth_config(config))
     chosen: dict[str, tuple[str, int]] = {}
     for seq in manifest.select("psych"):
         if seq.subject not in chosen:

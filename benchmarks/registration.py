@@ -53,7 +53,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 import trimesh  # noqa: E402
 
-from fourdface.config import load_config  # noqa: E402
+from fourdface.config import load_config, synth_config  # noqa: E402
 from fourdface.io.obj import read_obj  # noqa: E402
 from fourdface.mesh.surface import closest_surface_points  # noqa: E402
 from fourdface.preprocess import CleanParams, UtmParams  # noqa: E402
@@ -72,7 +72,7 @@ from fourdface.synth.plan import plan_manifest  # noqa: E402
 
 def make_frames(config: dict[str, Any], n_frames: int, out: Path) -> list[dict[str, Any]]:
     """The reference frame (first) and ``n_frames`` frames per other subject, cleaned."""
-    manifest = plan_manifest(config)
+    manifest = plan_manifest(synth_config(config))
     subjects = manifest.subjects
     plan = [(manifest.select("psych", subjects[0])[0], None)]
     for subject in subjects[1:]:
@@ -80,7 +80,7 @@ def make_frames(config: dict[str, Any], n_frames: int, out: Path) -> list[dict[s
     frames = []
     for seq, count in plan:
         identity = face.identity_for(seq.subject, config["seed"])
-        track = expression_track(config, sequence_scenario(config, seq))
+        track = expression_track(synth_config(config), sequence_scenario(synth_config(config), seq))
         picks = (
             [seq.annotated_frame]
             if count is None
@@ -90,7 +90,7 @@ def make_frames(config: dict[str, Any], n_frames: int, out: Path) -> list[dict[s
             folder = out / seq.sequence
             folder.mkdir(parents=True, exist_ok=True)
             expression = track.at(k)
-            generate_frame(config, seq, identity, expression, k, folder, folder)
+            generate_frame(synth_config(config), seq, identity, expression, k, folder, folder)
             raw = folder / f"frame_{k:05d}.obj"
             cleaned = folder / f"clean_{k:05d}.obj"
             preprocess_frame(

@@ -50,7 +50,7 @@ from dataclasses import dataclass  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any  # noqa: E402
 
-from fourdface.config import load_config  # noqa: E402
+from fourdface.config import load_config, synth_config  # noqa: E402
 from fourdface.io.manifest import Manifest, Sequence, chunks, frame_name  # noqa: E402
 
 # Frame counts of the thesis's data (3.3, 4.7, 7.1).
@@ -68,7 +68,7 @@ THESIS_EXPERIMENT_FRAMES = 18_255
 def _first_psych(config: Mapping[str, Any]) -> Sequence:
     from fourdface.synth.plan import plan_manifest
 
-    return plan_manifest(config).select("psych")[0]
+    return plan_manifest(synth_config(config)).select("psych")[0]
 
 
 # Per-sequence set-up of the synthetic generator (identity, expression track), done once
@@ -85,11 +85,15 @@ def synth_frame(config: Mapping[str, Any], work: Path, k: int) -> None:
         _SYNTH_SEQUENCE["seq"] = (
             seq,
             face.identity_for(seq.subject, config["seed"]),
-            generate.expression_track(config, generate.sequence_scenario(config, seq)),
+            generate.expression_track(
+                synth_config(config), generate.sequence_scenario(synth_config(config), seq)
+            ),
         )
     seq, identity, track = _SYNTH_SEQUENCE["seq"]
     (work / "raw").mkdir(exist_ok=True)
-    generate.generate_frame(config, seq, identity, track.at(k), k, work / "raw", work / "raw")
+    generate.generate_frame(
+        synth_config(config), seq, identity, track.at(k), k, work / "raw", work / "raw"
+    )
 
 
 def clean_frame(config: Mapping[str, Any], work: Path, k: int) -> None:
@@ -270,7 +274,7 @@ def project(
     from fourdface.synth.plan import plan_manifest
 
     config = load_config(preset=preset)
-    manifest = plan_manifest(config)
+    manifest = plan_manifest(synth_config(config))
     rules: dict[str, dict[str, Any]] = {}
     for name, m in measured.items():
         stage = STAGES[name]

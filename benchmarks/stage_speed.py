@@ -129,7 +129,7 @@ def _registration(config: dict, seq: Any, out: Path) -> Callable[[], object]:
         margin_iod=cfg["mask_margin_iod"],
         texture_size=cfg["texture_size"],
     )
-    chunk, dense = out / "register" / "0000", DenseParams.from_config(config["dense"])
+    chunk, dense = out / "register" / "0000", DenseParams.from_mapping(config["dense"])
     if "mask_obj" in inspect.signature(register_chunk).parameters:  # as the rule's script
         from fourdface.config import RegisterSettings
 

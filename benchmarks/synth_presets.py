@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from fourdface.config import load_config
+from fourdface.config import load_config, synth_config
 from fourdface.synth import face, generate
 from fourdface.synth.plan import plan_manifest
 
@@ -23,17 +23,21 @@ from fourdface.synth.plan import plan_manifest
 def measure(preset: str, frames: int) -> dict[str, float]:
     """Seconds and bytes per frame (raw frame + ground truth) of a preset, projected."""
     config = load_config(preset=preset)
-    manifest = plan_manifest(config)
+    manifest = plan_manifest(synth_config(config))
     seconds = size = count = 0.0
     for dataset in ("psych", "convo"):
         seq = manifest.select(dataset)[0]
         identity = face.identity_for(seq.subject, config["seed"])
-        track = generate.expression_track(config, generate.sequence_scenario(config, seq))
+        track = generate.expression_track(
+            synth_config(config), generate.sequence_scenario(synth_config(config), seq)
+        )
         with tempfile.TemporaryDirectory() as tmp:
             root = Path(tmp)
             start = time.process_time()
             for k in range(min(frames, seq.n_frames)):
-                generate.generate_frame(config, seq, identity, track.at(k), k, root, root)
+                generate.generate_frame(
+                    synth_config(config), seq, identity, track.at(k), k, root, root
+                )
                 count += 1
             seconds += time.process_time() - start
             size += sum(p.stat().st_size for p in root.iterdir())

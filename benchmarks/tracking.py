@@ -38,7 +38,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from fourdface.config import TrackSettings, load_config  # noqa: E402
+from fourdface.config import TrackSettings, load_config, synth_config  # noqa: E402
 from fourdface.errors import FourDFaceError  # noqa: E402
 from fourdface.io.landmarks import inter_ocular_distance  # noqa: E402
 from fourdface.preprocess import CleanParams, UtmParams  # noqa: E402
@@ -57,15 +57,17 @@ def make_sequence(
 ) -> tuple[list[Path], np.ndarray, int]:
     """Generate and clean ``n`` frames from ``start``; a frame that fails cleaning is
     replaced by the previous one (thesis 4.7). Returns paths, truth, failures."""
-    seq = plan_manifest(config).get(dataset, name)
+    seq = plan_manifest(synth_config(config)).get(dataset, name)
     identity = face.identity_for(seq.subject, config["seed"])
-    expression = expression_track(config, sequence_scenario(config, seq))
+    expression = expression_track(
+        synth_config(config), sequence_scenario(synth_config(config), seq)
+    )
     raw, clean = folder / "raw", folder / "clean"
     raw.mkdir(parents=True)
     clean.mkdir()
     paths, truth, failed = [], [], 0
     for k in range(n):
-        generate_frame(config, seq, identity, expression.at(start + k), k, raw, raw)
+        generate_frame(synth_config(config), seq, identity, expression.at(start + k), k, raw, raw)
         out = clean / f"frame_{k:05d}.obj"
         try:
             preprocess_frame(
@@ -114,7 +116,7 @@ def main() -> None:
     default = load_config(None, "default")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        seq = plan_manifest(thesis).get("psych", "A_D_closed_01")
+        seq = plan_manifest(synth_config(thesis)).get("psych", "A_D_closed_01")
         t0 = time.perf_counter()
         paths, truth, failed = make_sequence(
             thesis, "psych", seq.sequence, seq.n_frames // 6, args.frames, Path(tmp) / "smile"
@@ -167,7 +169,7 @@ def main() -> None:
                 },
             }
         )
-        convo = plan_manifest(default).select("convo")[0]
+        convo = plan_manifest(synth_config(default)).select("convo")[0]
         paths, truth, failed = make_sequence(
             default, "convo", convo.sequence, 0, args.convo_frames, Path(tmp) / "convo"
         )

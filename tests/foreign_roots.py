@@ -42,7 +42,7 @@ import pandas as pd
 import yaml
 
 from fourdface.cli import main
-from fourdface.config import DEFAULT_CONFIG, resolve_config
+from fourdface.config import DEFAULT_CONFIG, resolve_config, synth_config
 from fourdface.io.landmarks import write_landmark_track
 from fourdface.io.manifest import (
     MM_PER_UNIT,
@@ -102,7 +102,7 @@ def tiny_config(**synth: Any) -> dict[str, Any]:
 
 def generated_root(config: Mapping[str, Any], root: Path) -> Path:
     """The generator's data root of ``config`` written for real (meshes and textures)."""
-    generate_dataset(config, root)
+    generate_dataset(synth_config(config), root)
     return root
 
 
@@ -128,14 +128,16 @@ def planned_root(config: Mapping[str, Any], root: Path) -> Path:
     labels and ELAN files (the generator's own writers), and per frame the same small face
     (the automatic landmarks' template, 84 vertices, in mm, y up, looking along +z) as an
     OBJ, MTL and 8 x 8 JPEG, annotated with the template's 28 landmarks."""
-    manifest = plan_manifest(config)
+    manifest = plan_manifest(synth_config(config))
     write_manifest(manifest, root)
     (root / "psych").mkdir(parents=True, exist_ok=True)
-    write_labels(config, root / "psych" / "labels.csv")
+    write_labels(synth_config(config), root / "psych" / "labels.csv")
     for conv in sorted({s.conversation for s in manifest.select("convo")}):
         folder = root / "convo" / conv
         folder.mkdir(parents=True, exist_ok=True)
-        write_conversation_eafs(config, conv, folder / f"{conv}_C1.eaf", folder / f"{conv}_C2.eaf")
+        write_conversation_eafs(
+            synth_config(config), conv, folder / f"{conv}_C1.eaf", folder / f"{conv}_C2.eaf"
+        )
     texture = _jpeg()
     vertices, faces, landmarks = template_reference(resolution=12)
     for seq in manifest.sequences:

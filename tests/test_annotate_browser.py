@@ -22,7 +22,7 @@ from browser import headless_chrome
 from synthetic_config import micro_raw
 
 from fourdface.cli import build_parser
-from fourdface.config import resolve_config
+from fourdface.config import resolve_config, synth_config
 from fourdface.errors import FourDFaceError
 from fourdface.io.landmarks import N_LANDMARKS, read_landmark_track, read_landmarks
 from fourdface.io.manifest import Manifest, annotation_path, frame_files, write_manifest
@@ -41,10 +41,10 @@ def data_root(tmp_path_factory) -> Path:
     config = resolve_config(micro_raw(), "micro")
     config["synth"]["vertices"] = 1500
     root = tmp_path_factory.mktemp("root")
-    sequences = [planned_sequence(config, "psych", name) for name in (ANNOTATED, NEW)]
+    sequences = [planned_sequence(synth_config(config), "psych", name) for name in (ANNOTATED, NEW)]
     for seq in sequences:
         generate_sequence(
-            config,
+            synth_config(config),
             seq.dataset,
             seq.sequence,
             root / seq.path,

@@ -13,7 +13,7 @@ import yaml
 from synthetic_config import micro_raw
 
 from fourdface.cli import main
-from fourdface.config import resolve_config
+from fourdface.config import resolve_config, synth_config
 from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track, write_landmark_track
 from fourdface.io.obj import read_obj
 from fourdface.landmarks.server import remote_hint
@@ -41,14 +41,16 @@ def capture(tmp_path_factory) -> dict[str, Path | np.ndarray]:
     configfile = root / "config.yaml"
     configfile.write_text(yaml.safe_dump(raw))
     config = resolve_config(raw, "micro")
-    seq = plan_manifest(config).get("psych", "A_D_closed_01")
+    seq = plan_manifest(synth_config(config)).get("psych", "A_D_closed_01")
     identity = face.identity_for(seq.subject, config["seed"])
-    expressions = expression_track(config, sequence_scenario(config, seq))
+    expressions = expression_track(
+        synth_config(config), sequence_scenario(synth_config(config), seq)
+    )
     frames, truth = root / "raw", root / "truth"
     frames.mkdir()
     truth.mkdir()
     for k in range(N_FRAMES):
-        generate_frame(config, seq, identity, expressions.at(k), k, frames, truth)
+        generate_frame(synth_config(config), seq, identity, expressions.at(k), k, frames, truth)
     points = np.stack([face.landmarks(identity, expressions.at(k)) for k in range(N_FRAMES)])
     write_landmark_track(root / "annotation.csv", [0], points[:1])
     return {"root": root, "raw": frames, "truth": points, "configfile": configfile}

@@ -146,7 +146,15 @@ def test_settings_type_every_section_as_configured(preset: str) -> None:
     assert search.anchor == config["track"]["anchor"]
     assert search.features == tuple(config["track"]["features"])
     assert settings.dense.flow == config["dense"]["flow"]
-    assert settings.synth["synth"] == config["synth"] and settings.synth["seed"] == config["seed"]
+    synth = settings.synth
+    assert synth.seed == config["seed"] and synth.preset == preset
+    assert synth.fps == config["synth"]["fps"] and synth.subjects == list(
+        config["synth"]["psych_validated"]
+    )
+    assert synth.psych_duration_s.max == config["synth"]["psych_duration_s"]["max"]
+    assert synth.duchenne.scale == config["synth"]["duchenne"]["scale"]
+    assert synth.annotator.sequence_pct_iod == config["synth"]["annotator"]["sequence_pct_iod"]
+    assert synth.defects.pinched_holes == config["synth"]["defects"]["pinched_holes"]
     assert settings.register.texture_size == config["register"]["texture_size"]
     assert settings.register.method == config["register"]["method"]
     assert settings.aam.energy == config["aam"]["energy"]
@@ -154,6 +162,8 @@ def test_settings_type_every_section_as_configured(preset: str) -> None:
     assert settings.exp1.nu == tuple(config["exp1"]["nu"])
     assert settings.exp1.selection == config["exp1"]["selection"]
     assert settings.exp2.amplitudes == tuple(config["exp2"]["amplitudes"])
+    assert settings.exp2.durations == tuple(config["exp2"]["durations"])
+    assert settings.curves.bspline_control_points == config["curves"]["bspline_control_points"]
     assert settings.exp3.k == config["exp3"]["k"]
     # experiment 4 imputes as experiment 3 does (the thesis shares the parameter, 7.6)
     assert settings.exp4.imputation == config["exp3"]["imputation"]

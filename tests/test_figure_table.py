@@ -40,7 +40,7 @@ def test_every_figure_once_with_its_caption_and_kind() -> None:
 
 def test_each_job_plans_what_its_drawing_function_takes() -> None:
     settings = load_settings(preset="tiny")
-    manifest = plan_manifest(settings.mapping)
+    manifest = plan_manifest(settings.synth)
     support = data_support(manifest)
     plan = FigurePlan(
         manifest,

@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 from synthetic_config import micro_raw
 
-from fourdface.config import resolve_config
+from fourdface.config import resolve_config, synth_config
 from fourdface.errors import CaptureFormatError
 from fourdface.io.landmarks import N_LANDMARKS, inter_ocular_distance, landmark_groups
 from fourdface.io.obj import read_obj
@@ -35,11 +35,13 @@ def config() -> dict:
 
 def _frame(config: dict, sequence: str, k: int, out: Path):
     """Raw frame ``k`` of a synthetic psych sequence and its true landmarks (28, 3) mm."""
-    seq = planned_sequence(config, "psych", sequence)
+    seq = planned_sequence(synth_config(config), "psych", sequence)
     identity = face.identity_for(seq.subject, config["seed"])
-    expression = expression_track(config, sequence_scenario(config, seq)).at(k)
+    expression = expression_track(
+        synth_config(config), sequence_scenario(synth_config(config), seq)
+    ).at(k)
     out.mkdir(parents=True, exist_ok=True)
-    generate_frame(config, seq, identity, expression, k, out, out)
+    generate_frame(synth_config(config), seq, identity, expression, k, out, out)
     mesh = read_obj(out / f"frame_{k:05d}.obj", load_texture=False)
     return mesh, face.landmarks(identity, expression)
 

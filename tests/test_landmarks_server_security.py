@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 from synthetic_config import micro_raw
 
-from fourdface.config import resolve_config
+from fourdface.config import resolve_config, synth_config
 from fourdface.io.landmarks import read_landmark_track
 from fourdface.io.manifest import Manifest, Sequence, annotation_path, write_manifest
 from fourdface.landmarks.server import TOKEN_HEADER, AnnotationSession, RefusedError
@@ -46,9 +46,9 @@ def data_root(area) -> Path:
     config = resolve_config(micro_raw(), "micro")
     config["synth"]["vertices"] = 600
     root = area / "data"
-    seq = planned_sequence(config, "psych", SEQUENCE)
+    seq = planned_sequence(synth_config(config), "psych", SEQUENCE)
     generate_sequence(
-        config,
+        synth_config(config),
         seq.dataset,
         seq.sequence,
         root / seq.path,

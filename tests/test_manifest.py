@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import yaml
 
-from fourdface.config import load_config
+from fourdface.config import load_config, synth_config
 from fourdface.errors import CaptureFormatError
 from fourdface.io.manifest import (
     chunk_frames_range,
@@ -29,7 +29,7 @@ def test_chunks_cover_every_frame_once() -> None:
 
 
 def test_default_plan_has_the_thesis_sequence_counts() -> None:
-    manifest = plan_manifest(load_config(preset="default"))
+    manifest = plan_manifest(synth_config(load_config(preset="default")))
     psych = manifest.select("psych")
     assert len(psych) == 42  # validated smiles, Table 3.1
     counts = {s: len(manifest.select("psych", s)) for s in "ABCD"}
@@ -40,22 +40,22 @@ def test_default_plan_has_the_thesis_sequence_counts() -> None:
 
 
 def test_thesis_plan_has_all_captures() -> None:
-    manifest = plan_manifest(load_config(preset="thesis"))
+    manifest = plan_manifest(synth_config(load_config(preset="thesis")))
     assert len(manifest.select("psych")) == 107  # Table 3.1, captured
     assert len(manifest.select("convo")) == 34  # 17 one-minute conversations, 3.3.1
 
 
 def test_plan_is_deterministic_and_seeded() -> None:
     config = load_config(preset="tiny")
-    first, again = plan_manifest(config), plan_manifest(config)
+    first, again = plan_manifest(synth_config(config)), plan_manifest(synth_config(config))
     assert first.to_dict() == again.to_dict()
     config["seed"] = 1
-    other = plan_manifest(config)
+    other = plan_manifest(synth_config(config))
     assert [s.n_frames for s in other.sequences] != [s.n_frames for s in first.sequences]
 
 
 def test_manifest_round_trip(tmp_path) -> None:
-    manifest = plan_manifest(load_config(preset="tiny"))
+    manifest = plan_manifest(synth_config(load_config(preset="tiny")))
     path = write_manifest(manifest, tmp_path)
     assert read_manifest(tmp_path).to_dict() == manifest.to_dict()
     assert path.name == "manifest.yaml"

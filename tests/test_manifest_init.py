@@ -11,7 +11,7 @@ import yaml
 from synthetic_config import micro_raw
 
 from fourdface.cli import main
-from fourdface.config import resolve_config
+from fourdface.config import resolve_config, synth_config
 from fourdface.errors import CaptureFormatError
 from fourdface.io.landmarks import write_landmark_track
 from fourdface.io.manifest import (
@@ -189,7 +189,7 @@ def test_synthetic_root_gives_the_generators_manifest(tmp_path) -> None:
     )
     config = resolve_config(raw, "micro")
     root = tmp_path / "synthetic"
-    generated = generate_dataset(config, root)
+    generated = generate_dataset(synth_config(config), root)
     (root / "annotations" / "convo" / "AB_2_C1.csv").unlink()  # placed automatically later
     labels = pd.read_csv(root / "psych" / "labels.csv", dtype=str, keep_default_na=False)
     (root / "manifest.yaml").unlink()

@@ -13,7 +13,7 @@ import pytest
 from synthetic_config import micro_raw
 
 from fourdface.cli import main
-from fourdface.config import Settings, resolve_config
+from fourdface.config import Settings, resolve_config, synth_config
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.manifest import Sequence
 from fourdface.io.obj import read_obj
@@ -39,11 +39,11 @@ def settings(config) -> Settings:
 def raw_frames(config, tmp_path_factory) -> list[Path]:
     """Four raw frames of a synthetic smile, with every defect kind possible."""
     out = tmp_path_factory.mktemp("raw")
-    seq = plan_manifest(config).get("psych", "A_D_closed_01")
+    seq = plan_manifest(synth_config(config)).get("psych", "A_D_closed_01")
     identity = face.identity_for(seq.subject, config["seed"])
-    track = expression_track(config, sequence_scenario(config, seq))
+    track = expression_track(synth_config(config), sequence_scenario(synth_config(config), seq))
     for k in range(4):
-        generate_frame(config, seq, identity, track.at(k), k, out, out)
+        generate_frame(synth_config(config), seq, identity, track.at(k), k, out, out)
     return sorted(out.glob("*.obj"))
 
 

@@ -7,7 +7,7 @@ import pytest
 from synthetic_config import default_size_micro
 
 from fourdface import layout
-from fourdface.config import Settings
+from fourdface.config import Settings, synth_config
 from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track, write_landmark_track
 from fourdface.register.consensus import subject_consensus, trimmed_mean
 from fourdface.register.dense import dense_frame
@@ -26,17 +26,19 @@ def captures(tmp_path_factory) -> dict:
     cleaned, with a simulated annotation (2.49 % IOD off) and the true landmarks."""
     config = default_size_micro([2, 1, 2, 0])
     settings = Settings.from_mapping(config)
-    sequences = plan_manifest(config).select("psych", "A")
+    sequences = plan_manifest(synth_config(config)).select("psych", "A")
     identity = face.identity_for("A", config["seed"])
     out = tmp_path_factory.mktemp("captures")
     qcs, annotations, truth = [], [], []
     for seq in sequences:
-        expression = expression_track(config, sequence_scenario(config, seq)).at(
-            seq.annotated_frame
-        )
+        expression = expression_track(
+            synth_config(config), sequence_scenario(synth_config(config), seq)
+        ).at(seq.annotated_frame)
         raw_dir, clean_dir = out / seq.sequence / "raw", out / seq.sequence / "clean"
         raw_dir.mkdir(parents=True)
-        generate_frame(config, seq, identity, expression, seq.annotated_frame, raw_dir, raw_dir)
+        generate_frame(
+            synth_config(config), seq, identity, expression, seq.annotated_frame, raw_dir, raw_dir
+        )
         raw = raw_dir / f"frame_{seq.annotated_frame:05d}.obj"
         chunk = clean_dir / f"{seq.annotated_frame // 10:04d}"
         preprocess_chunk([raw], seq.annotated_frame, chunk, clean=settings.clean, utm=settings.utm)

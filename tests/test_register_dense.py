@@ -10,7 +10,7 @@ import pytest
 from scipy.spatial import cKDTree
 from synthetic_config import default_size_micro
 
-from fourdface.config import Settings
+from fourdface.config import Settings, synth_config
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.obj import read_obj
 from fourdface.register import auto_mask
@@ -32,16 +32,16 @@ SEQUENCE = "A_D_open_01"
 def smile(tmp_path_factory) -> dict:
     """A cleaned synthetic smile (onset to apex) with its truth and true landmarks."""
     config = default_size_micro([0, 1, 0, 0])
-    seq = plan_manifest(config).get("psych", SEQUENCE)
+    seq = plan_manifest(synth_config(config)).get("psych", SEQUENCE)
     identity = face.identity_for(seq.subject, config["seed"])
-    track = expression_track(config, sequence_scenario(config, seq))
+    track = expression_track(synth_config(config), sequence_scenario(synth_config(config), seq))
     frames = [0, 3, 6, 9, 12]
     out = tmp_path_factory.mktemp("smile")
     raw_dir, truth_dir, clean_dir = out / "raw", out / "truth", out / "clean"
     raw_dir.mkdir()
     truth_dir.mkdir()
     for k in frames:
-        generate_frame(config, seq, identity, track.at(k), k, raw_dir, truth_dir)
+        generate_frame(synth_config(config), seq, identity, track.at(k), k, raw_dir, truth_dir)
     chunk = clean_dir / "0000"
     raw = [raw_dir / f"frame_{k:05d}.obj" for k in frames]
     # cleaned as consecutive frames 0..4 of a sequence

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from synthetic_config import micro_raw
 
-from fourdface.config import Settings, resolve_config
+from fourdface.config import Settings, resolve_config, synth_config
 from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.mesh import count_topology
 from fourdface.register import auto_mask, register_frame
@@ -33,16 +33,18 @@ def captures(tmp_path_factory) -> dict:
     raw_config["presets"]["micro"]["synth"]["vertices"] = VERTICES
     config = resolve_config(raw_config, "micro")
     settings = Settings.from_mapping(config)
-    manifest = plan_manifest(config)
+    manifest = plan_manifest(synth_config(config))
     out = tmp_path_factory.mktemp("captures")
     frames = {}
     for name, k in FRAMES:
         seq = manifest.get("psych", name)
         identity = face.identity_for(seq.subject, config["seed"])
-        expression = expression_track(config, sequence_scenario(config, seq)).at(k)
+        expression = expression_track(
+            synth_config(config), sequence_scenario(synth_config(config), seq)
+        ).at(k)
         folder = out / name
         folder.mkdir(exist_ok=True)
-        generate_frame(config, seq, identity, expression, k, folder, folder)
+        generate_frame(synth_config(config), seq, identity, expression, k, folder, folder)
         raw = folder / f"frame_{k:05d}.obj"
         cleaned = folder / f"clean_{k:05d}.obj"
         preprocess_frame(raw, cleaned, clean=settings.clean, utm=settings.utm)

@@ -10,7 +10,7 @@ import pytest
 from check_roots import face_grid, write_frame
 from test_workflow import dry_run, job_counts
 
-from fourdface.config import load_config
+from fourdface.config import load_config, synth_config
 from fourdface.errors import ConfigError
 from fourdface.io.elan import write_eaf
 from fourdface.io.manifest import Manifest, Sequence, labels_stub, write_manifest
@@ -57,7 +57,7 @@ def make_root(
 
 @pytest.mark.parametrize("preset", ["tiny", "default", "thesis"])
 def test_synthetic_sets_support_everything_with_mask_subject_a(preset: str) -> None:
-    support = data_support(plan_manifest(load_config(preset=preset)))
+    support = data_support(plan_manifest(synth_config(load_config(preset=preset))))
     assert support.mask_subject == "A"  # thesis 7.2
     assert support.used == support.experiment1 == ("psych", "convo")
     assert all(support.supports(p) for p in NEEDS) and support.skipped(NEEDS) == []

@@ -14,7 +14,7 @@ import yaml
 from synthetic_config import MICRO, micro_raw
 
 from fourdface.cli import main
-from fourdface.config import default_values, resolve_config
+from fourdface.config import default_values, resolve_config, synth_config
 from fourdface.io.elan import read_eaf
 from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track
 from fourdface.io.manifest import read_manifest
@@ -43,14 +43,19 @@ def psych_a(micro, tmp_path_factory) -> Path:
     """One generated psych sequence (subject A's Duchenne smile), with truth."""
     out = tmp_path_factory.mktemp("psych")
     generate_sequence(
-        micro, "psych", "A_D_closed_01", out / "frames", out / "annotation.csv", out / "truth"
+        synth_config(micro),
+        "psych",
+        "A_D_closed_01",
+        out / "frames",
+        out / "annotation.csv",
+        out / "truth",
     )
     return out
 
 
 def test_same_seed_gives_byte_identical_files(micro, psych_a, tmp_path) -> None:
     generate_sequence(
-        micro,
+        synth_config(micro),
         "psych",
         "A_D_closed_01",
         tmp_path / "frames",
@@ -108,7 +113,7 @@ def test_raw_frames_look_like_3dmd_captures(psych_a) -> None:
 
 
 def test_ground_truth_files(micro, psych_a) -> None:
-    seq = planned_sequence(micro, "psych", "A_D_closed_01")
+    seq = planned_sequence(synth_config(micro), "psych", "A_D_closed_01")
     frames, points, _ = read_landmark_track(psych_a / "truth" / "landmarks.csv")
     assert frames.tolist() == list(range(seq.n_frames))
     assert points.shape == (seq.n_frames, 28, 3)
@@ -120,7 +125,9 @@ def test_ground_truth_files(micro, psych_a) -> None:
         assert skin.mean() > 0.95
         # the canonical coordinate of a v line names the surface point it was sampled at
         identity = face.identity_for("A", micro["seed"])
-        expression = expression_track(micro, sequence_scenario(micro, seq)).at(k)
+        expression = expression_track(
+            synth_config(micro), sequence_scenario(synth_config(micro), seq)
+        ).at(k)
         true_xyz = face.surface(identity, canonical[skin], expression)
         error = np.linalg.norm(true_xyz - mesh.vertices[skin], axis=1)
         assert np.median(error) < 3 * micro["synth"]["noise_mm"]
@@ -135,19 +142,21 @@ def test_the_annotators_shared_error_is_shared(micro) -> None:
     iod = face.inter_ocular_distance(identity)
     config = copy.deepcopy(micro)
     config["synth"]["annotator"].update(subject_pct_iod=1.0, landmark_pct_iod=2.0)
-    b = shared_annotator_error(config, "B", identity)
-    c = shared_annotator_error(config, "C", identity)
-    assert np.array_equal(b, shared_annotator_error(config, "B", identity))
+    b = shared_annotator_error(synth_config(config), "B", identity)
+    c = shared_annotator_error(synth_config(config), "C", identity)
+    assert np.array_equal(b, shared_annotator_error(synth_config(config), "B", identity))
     config["synth"]["annotator"]["subject_pct_iod"] = 0.0
-    landmark = shared_annotator_error(config, "B", identity)
+    landmark = shared_annotator_error(synth_config(config), "B", identity)
     # per landmark: the same offset for every subject (in % IOD)
     other = face.identity_for("C", 0)
-    scaled = shared_annotator_error(config, "C", other) / face.inter_ocular_distance(other)
+    scaled = shared_annotator_error(synth_config(config), "C", other) / face.inter_ocular_distance(
+        other
+    )
     assert np.allclose(landmark / iod, scaled)
     subject = np.linalg.norm(b - landmark, axis=1).mean() / iod * 100
     assert 0.6 < subject < 1.5 and not np.allclose(b, c)
     config["synth"]["annotator"]["landmark_pct_iod"] = 0.0
-    assert not shared_annotator_error(config, "B", identity).any()
+    assert not shared_annotator_error(synth_config(config), "B", identity).any()
 
 
 def test_annotator_noise_has_the_configured_size(micro) -> None:
@@ -176,8 +185,10 @@ def test_the_planted_difference_scales_and_its_control(micro, scale: float) -> N
     for seed in range(12):
         config["seed"] = seed
         for name in ("A_D_closed_01", "A_ND_closed_01"):
-            seq = planned_sequence(config, "psych", name)
-            track = expression_track(config, sequence_scenario(config, seq))
+            seq = planned_sequence(synth_config(config), "psych", name)
+            track = expression_track(
+                synth_config(config), sequence_scenario(synth_config(config), seq)
+            )
             ratio[name.startswith("A_D_")].append(track.au6.max() / track.au12.max())
     d, nd = np.mean(ratio[True]), np.mean(ratio[False])
     share = config["synth"]["duchenne"]["non_duchenne_share"]
@@ -191,7 +202,7 @@ def test_a_duchenne_apex_moves_the_cheeks_as_configured(micro) -> None:
     """At AU12 = 0.8 a mean Duchenne smile's AU6 moves the mean face's cheeks and lower
     lids by the configured mm (non-Duchenne: the configured share of it)."""
     duchenne = micro["synth"]["duchenne"]
-    dynamics = smile_dynamics(micro, "A")
+    dynamics = smile_dynamics(synth_config(micro), "A")
     raiser = dynamics.cheek_raiser
     identity = face.reference_identity()
     lower = float(chart.eye_margins(np.array([chart.S_EYE]))[2][0])
@@ -214,8 +225,10 @@ def test_every_scale_plays_the_same_smiles_but_for_their_au6(micro) -> None:
     for scale in (0.0, 1.0, 2.0):
         config = copy.deepcopy(micro)
         config["synth"]["duchenne"]["scale"] = scale
-        seq = planned_sequence(config, "psych", "A_D_closed_01")
-        tracks[scale] = expression_track(config, sequence_scenario(config, seq))
+        seq = planned_sequence(synth_config(config), "psych", "A_D_closed_01")
+        tracks[scale] = expression_track(
+            synth_config(config), sequence_scenario(synth_config(config), seq)
+        )
     for scale in (1.0, 2.0):
         assert np.array_equal(tracks[scale].au12, tracks[0.0].au12)
         assert np.array_equal(tracks[scale].au45, tracks[0.0].au45)
@@ -250,7 +263,10 @@ def test_workflow_generates_the_data_root_and_figure(repo, tmp_path) -> None:
     assert result.returncode == 0, result.stdout + result.stderr
     root = tmp_path / "data" / "synthetic" / "micro"
     manifest = read_manifest(root)
-    assert manifest.to_dict() == plan_manifest(resolve_config(micro_raw(), "micro")).to_dict()
+    assert (
+        manifest.to_dict()
+        == plan_manifest(synth_config(resolve_config(micro_raw(), "micro"))).to_dict()
+    )
     for seq in manifest.sequences:
         assert len(list((root / seq.path).glob("*.obj"))) == seq.n_frames
     labels = pd.read_csv(root / "psych" / "labels.csv")

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fourdface.config import load_config
+from fourdface.config import load_config, synth_config
 from fourdface.io.elan import CCDB_TIERS, ms_to_frame, read_eaf
 from fourdface.synth import annotate, plan, scenario
 from fourdface.synth.scenario import Interval, SequenceScenario, SmileEvent
@@ -33,13 +33,16 @@ def _with_seed(preset: str, seed: int) -> dict[str, Any]:
 
 
 def _conversations(config: dict[str, Any]) -> list[str]:
-    return list(dict.fromkeys(s.conversation for s in plan.convo_sequences(config)))
+    return list(dict.fromkeys(s.conversation for s in plan.convo_sequences(synth_config(config))))
 
 
 @cache
 def _scenarios(preset: str) -> list[tuple[SequenceScenario, SequenceScenario]]:
     config = _config(preset)
-    return [scenario.conversation_scenario(config, conv) for conv in _conversations(config)]
+    return [
+        scenario.conversation_scenario(synth_config(config), conv)
+        for conv in _conversations(config)
+    ]
 
 
 def _interaction_keys(
@@ -89,8 +92,8 @@ def test_interval_needs_positive_length() -> None:
 def test_psych_smile_runs_neutral_to_neutral(preset: str) -> None:
     config = _config(preset)
     fps = config["synth"]["fps"]
-    for seq, smile_type, _ in plan.psych_sequences(config):
-        scn = scenario.psych_scenario(config, seq.sequence)
+    for seq, smile_type, _ in plan.psych_sequences(synth_config(config)):
+        scn = scenario.psych_scenario(synth_config(config), seq.sequence)
         assert (scn.dataset, scn.subject, scn.n_frames, scn.fps) == (
             "psych",
             seq.subject,
@@ -108,20 +111,20 @@ def test_psych_smile_runs_neutral_to_neutral(preset: str) -> None:
 
 def test_psych_scenario_is_deterministic_per_sequence() -> None:
     config = _config("default")
-    names = [s.sequence for s, _, _ in plan.psych_sequences(config)][:6]
-    first = [scenario.psych_scenario(config, n) for n in names]
-    again = [scenario.psych_scenario(config, n) for n in reversed(names)][::-1]
+    names = [s.sequence for s, _, _ in plan.psych_sequences(synth_config(config))][:6]
+    first = [scenario.psych_scenario(synth_config(config), n) for n in names]
+    again = [scenario.psych_scenario(synth_config(config), n) for n in reversed(names)][::-1]
     assert first == again
     assert len({s.smiles[0] for s in first}) == len(first)
-    other_seed = [scenario.psych_scenario(_with_seed("default", 1), n) for n in names]
+    other_seed = [scenario.psych_scenario(synth_config(_with_seed("default", 1)), n) for n in names]
     assert [s.smiles for s in other_seed] != [s.smiles for s in first]
 
 
 def test_rejected_psych_smiles_show_the_wrong_duchenne_marker() -> None:
     config = _config("thesis")
-    labels = annotate.psych_labels(config).set_index("sequence")
-    for seq, _, validated in plan.psych_sequences(config):
-        smile = scenario.psych_scenario(config, seq.sequence).smiles[0]
+    labels = annotate.psych_labels(synth_config(config)).set_index("sequence")
+    for seq, _, validated in plan.psych_sequences(synth_config(config)):
+        smile = scenario.psych_scenario(synth_config(config), seq.sequence).smiles[0]
         requested = bool(labels.loc[seq.sequence, "duchenne"])
         assert smile.duchenne == (requested if validated else not requested)
         assert smile.open_mouth == bool(labels.loc[seq.sequence, "open_mouth"])
@@ -129,7 +132,7 @@ def test_rejected_psych_smiles_show_the_wrong_duchenne_marker() -> None:
 
 def test_psych_scenario_unknown_sequence() -> None:
     with pytest.raises(KeyError, match="Z_D_closed_01"):
-        scenario.psych_scenario(_config("tiny"), "Z_D_closed_01")
+        scenario.psych_scenario(synth_config(_config("tiny")), "Z_D_closed_01")
 
 
 # --- labels.csv --------------------------------------------------------------------------
@@ -143,7 +146,9 @@ def _counts(labels: pd.DataFrame) -> dict[str, list[int]]:
 
 
 def test_labels_at_default_preset_match_table_3_1(tmp_path: Path) -> None:
-    path = annotate.write_labels(_config("default"), tmp_path / "psych" / "labels.csv")
+    path = annotate.write_labels(
+        synth_config(_config("default")), tmp_path / "psych" / "labels.csv"
+    )
     labels = pd.read_csv(path)
     assert tuple(labels.columns) == annotate.LABEL_COLUMNS
     assert labels["validated"].all()
@@ -156,7 +161,7 @@ def test_labels_at_default_preset_match_table_3_1(tmp_path: Path) -> None:
 
 
 def test_labels_at_thesis_preset_hold_every_capture() -> None:
-    labels = annotate.psych_labels(_config("thesis"))
+    labels = annotate.psych_labels(synth_config(_config("thesis")))
     assert len(labels) == 107
     assert _counts(labels) == TABLE_3_1_CAPTURED
     assert _counts(labels[labels["validated"]]) == TABLE_3_1_VALIDATED
@@ -168,18 +173,18 @@ def test_labels_at_thesis_preset_hold_every_capture() -> None:
 def test_conversation_scenario_is_deterministic_and_order_independent() -> None:
     config = _config("default")
     first, second = _conversations(config)[:2]
-    a = scenario.conversation_scenario(config, first)
-    scenario.conversation_scenario(config, second)
-    assert scenario.conversation_scenario(config, first) == a
-    assert scenario.conversation_scenario(config, second) != a
-    assert scenario.conversation_scenario(_with_seed("default", 1), first) != a
+    a = scenario.conversation_scenario(synth_config(config), first)
+    scenario.conversation_scenario(synth_config(config), second)
+    assert scenario.conversation_scenario(synth_config(config), first) == a
+    assert scenario.conversation_scenario(synth_config(config), second) != a
+    assert scenario.conversation_scenario(synth_config(_with_seed("default", 1)), first) != a
     assert [s.side for s in a] == ["C1", "C2"]
     assert all(s.conversation == first and s.dataset == "convo" for s in a)
 
 
 def test_conversation_scenario_unknown_conversation() -> None:
     with pytest.raises(KeyError, match="ZZ_9"):
-        scenario.conversation_scenario(_config("tiny"), "ZZ_9")
+        scenario.conversation_scenario(synth_config(_config("tiny")), "ZZ_9")
 
 
 def _check_side(side: SequenceScenario) -> None:
@@ -273,7 +278,7 @@ def test_tiny_preset_has_an_interaction_per_conversation_side(seed: int) -> None
     config = _with_seed("tiny", seed)
     total = 0
     for conv in _conversations(config):
-        c1, c2 = scenario.conversation_scenario(config, conv)
+        c1, c2 = scenario.conversation_scenario(synth_config(config), conv)
         pairs = scenario.interactions(c1, c2, config["synth"]["fps"])
         assert {i.fc_side for i in pairs} == {"C1", "C2"}
         total += len(pairs)
@@ -340,7 +345,10 @@ def test_eaf_round_trip_recovers_smiles_and_interactions(preset: str, tmp_path: 
     fps = config["synth"]["fps"]
     for conv, (c1, c2) in zip(_conversations(config), _scenarios(preset), strict=True):
         paths = annotate.write_conversation_eafs(
-            config, conv, tmp_path / conv / f"{conv}_C1.eaf", tmp_path / conv / f"{conv}_C2.eaf"
+            synth_config(config),
+            conv,
+            tmp_path / conv / f"{conv}_C1.eaf",
+            tmp_path / conv / f"{conv}_C2.eaf",
         )
         recovered = {
             side.side: _recovered(path, fps) for side, path in zip((c1, c2), paths, strict=True)
@@ -358,7 +366,7 @@ def test_eaf_files_hold_every_ccdb_tier(tmp_path: Path) -> None:
     config = _config("tiny")
     conv = _conversations(config)[0]
     c1_path, _ = annotate.write_conversation_eafs(
-        config, conv, tmp_path / f"{conv}_C1.eaf", tmp_path / f"{conv}_C2.eaf"
+        synth_config(config), conv, tmp_path / f"{conv}_C1.eaf", tmp_path / f"{conv}_C2.eaf"
     )
     eaf = read_eaf(c1_path)
     assert eaf.tiers == CCDB_TIERS

@@ -11,7 +11,7 @@ import pytest
 from synthetic_config import micro_raw
 
 from fourdface.cli import main
-from fourdface.config import Settings, TrackSettings, resolve_config
+from fourdface.config import Settings, TrackSettings, resolve_config, synth_config
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track, write_landmarks
 from fourdface.layout import cleaned_frame_paths
@@ -46,13 +46,15 @@ def smile(tmp_path_factory):
     settings = Settings.from_mapping(config)
     raw = tmp_path_factory.mktemp("raw")
     clean = tmp_path_factory.mktemp("clean")
-    seq = plan_manifest(config).get("psych", "A_D_closed_01")
+    seq = plan_manifest(synth_config(config)).get("psych", "A_D_closed_01")
     identity = face.identity_for(seq.subject, config["seed"])
-    expression = expression_track(config, sequence_scenario(config, seq))
+    expression = expression_track(
+        synth_config(config), sequence_scenario(synth_config(config), seq)
+    )
     start = seq.n_frames // 6  # the onset, where the landmarks move most
     truth = []
     for k in range(N_FRAMES):
-        generate_frame(config, seq, identity, expression.at(start + k), k, raw, raw)
+        generate_frame(synth_config(config), seq, identity, expression.at(start + k), k, raw, raw)
         preprocess_frame(
             raw / f"frame_{k:05d}.obj",
             clean / f"frame_{k:05d}.obj",

@@ -11,7 +11,7 @@ from check_roots import make_root
 from synthetic_config import micro_raw
 from tiny_run import run_folder
 
-from fourdface.config import load_config, resolve_config
+from fourdface.config import load_config, resolve_config, synth_config
 from fourdface.io.check import check_data_root, format_report
 from fourdface.io.landmarks import read_landmark_track, write_landmark_track
 from fourdface.io.manifest import chunks
@@ -65,7 +65,7 @@ def test_dry_run_plans_experiment1(repo, tmp_path, preset: str) -> None:
     result = dry_run(repo, tmp_path, target, preset=preset)
     assert result.returncode == 0, result.stdout + result.stderr
     config = load_config(preset=preset)
-    manifest = plan_manifest(config)
+    manifest = plan_manifest(synth_config(config))
     n_chunks = sum(len(chunks(s.n_frames, config["chunk_frames"])) for s in manifest.sequences)
     counts = job_counts(result.stdout)
     assert counts["clean_chunk"] == counts["register_chunk"] == n_chunks
@@ -116,12 +116,12 @@ def _root_in_metres(root: Path) -> np.ndarray:
     """A data root in metres: one psych sequence of one synthetic frame and its annotation
     (frame 0), both stored in metres; returns the frame's vertices in mm."""
     config = resolve_config(micro_raw(), "micro")
-    seq = plan_manifest(config).get("psych", "A_D_closed_01")
+    seq = plan_manifest(synth_config(config)).get("psych", "A_D_closed_01")
     identity = face.identity_for(seq.subject, config["seed"])
-    track = expression_track(config, sequence_scenario(config, seq))
+    track = expression_track(synth_config(config), sequence_scenario(synth_config(config), seq))
     folder = root / "psych" / "A_01"
     folder.mkdir(parents=True)
-    generate_frame(config, seq, identity, track.at(0), 0, folder, folder)
+    generate_frame(synth_config(config), seq, identity, track.at(0), 0, folder, folder)
     mesh = read_obj(folder / "frame_00000.obj")
     mm = mesh.vertices.copy()
     mesh.vertices = mm / 1000.0

@@ -93,10 +93,10 @@ def cmd_manifest(args: argparse.Namespace) -> int:
     if args.data_root is not None:
         manifest = read_manifest(args.data_root)
     else:
-        from fourdface.config import load_config
+        from fourdface.config import load_config, synth_config
         from fourdface.synth import plan_manifest
 
-        manifest = plan_manifest(load_config(args.configfile, args.preset))
+        manifest = plan_manifest(synth_config(load_config(args.configfile, args.preset)))
     if args.json:
         print(json.dumps(manifest.to_dict(), indent=1))
         return 0

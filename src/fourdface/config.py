@@ -39,6 +39,7 @@ from fourdface.experiments.params import (
 from fourdface.preprocess import CleanParams, UtmParams
 from fourdface.register.dense import DenseParams
 from fourdface.runs import RunPaths, run_paths
+from fourdface.synth.params import SynthParams
 from fourdface.track.descriptor import DescriptorParams
 from fourdface.track.search import SearchParams
 
@@ -311,9 +312,9 @@ class Settings:
 
     Build it once (:meth:`from_mapping`, :func:`load_settings`) where the configuration
     enters (a rule script, a CLI command, a benchmark) and pass its sections on.
-    ``synth`` is the generator's configuration as :mod:`fourdface.synth` takes it (the
-    ``synth`` section with ``seed`` and ``preset``); ``mapping`` the whole resolved
-    configuration (read-only), for sections not typed yet.
+    ``synth`` is the generator's configuration (the ``synth`` section with ``seed`` and
+    ``preset``); ``mapping`` the whole resolved configuration (read-only), as it was
+    validated.
     """
 
     preset: str
@@ -321,7 +322,7 @@ class Settings:
     synthetic: bool
     seed: int
     chunk_frames: int
-    synth: Mapping[str, Any]
+    synth: SynthParams
     clean: CleanParams
     utm: UtmParams
     track: TrackSettings
@@ -375,7 +376,7 @@ class Settings:
             clean=CleanParams.from_mapping(config["clean"]),
             utm=UtmParams.from_mapping(config["utm"]),
             track=TrackSettings.from_mapping(config["track"]),
-            dense=DenseParams.from_config(config["dense"]),
+            dense=DenseParams.from_mapping(config["dense"]),
             register=RegisterSettings.from_mapping(config["register"]),
             aam=AamSettings.from_mapping(config["aam"]),
             curves=CurvesSettings.from_mapping(config["curves"]),
@@ -388,14 +389,12 @@ class Settings:
         )
 
 
-def synth_config(config: Mapping[str, Any]) -> dict[str, Any]:
+def synth_config(config: Mapping[str, Any]) -> SynthParams:
     """What the synthetic generator reads of a resolved configuration: the ``synth``
     section, ``seed`` and ``preset`` (its plan, frames and labels depend on nothing else)."""
-    return {
-        "synth": copy.deepcopy(config["synth"]),
-        "seed": config["seed"],
-        "preset": config["preset"],
-    }
+    return SynthParams.from_mapping(
+        config["synth"], seed=int(config["seed"]), preset=str(config["preset"])
+    )
 
 
 def load_settings(

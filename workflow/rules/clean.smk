@@ -24,8 +24,8 @@ rule clean_chunk:
         mm_per_unit=MANIFEST.mm_per_unit,
         chunk=lambda wc: wc.chunk,
         chunk_frames=CHUNK,
-        clean=CFG["clean"],
-        utm=CFG["utm"],
+        clean=SETTINGS.clean,
+        utm=SETTINGS.utm,
     script:
         "../scripts/clean_chunk.py"
 

@@ -5,16 +5,16 @@ import sys
 from pathlib import Path
 
 from fourdface import layout
-from fourdface.config import Settings, default_values, resolve_config, synth_config
+from fourdface.config import Settings, default_values, resolve_config
 from fourdface.io.check import check_data_root, format_report
 from fourdface.io.manifest import ID_PATTERN, chunks, read_manifest
 from fourdface.runs import write_run_record
 from fourdface.supports import data_support, product
 from fourdface.synth import plan_manifest
 
-# Validate the configuration and merge the preset (`--config preset=NAME`) over the base.
-# Rules pass sections of CFG as params (plain values, so Snakemake sees a changed
-# parameter); the scripts type them once (fourdface.config).
+# Validate the configuration and merge the preset (`--config preset=NAME`) over the base,
+# then type it once (fourdface.config.Settings): rules pass its typed sections as params
+# (frozen dataclasses, so Snakemake sees a changed parameter in their repr).
 CFG = resolve_config(config, source="config/config.yaml + --config")
 # The run's folders (fourdface.runs): the default run's top-level ones, or runs/<name>/,
 # named against this working directory's configuration file.
@@ -43,7 +43,7 @@ if not SYNTHETIC and workflow.is_main_process:
     PROBLEMS = check_data_root(DATA)
     if PROBLEMS:
         raise SystemExit(format_report(PROBLEMS, DATA, None))
-MANIFEST = plan_manifest(CFG) if SYNTHETIC else read_manifest(DATA)
+MANIFEST = plan_manifest(SETTINGS.synth) if SYNTHETIC else read_manifest(DATA)
 CHUNK = SETTINGS.chunk_frames
 # The software of every rule: environment.yml, built by `snakemake --use-conda` (without
 # it, rules run in the environment snakemake runs in). The library itself is this

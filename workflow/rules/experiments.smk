@@ -22,7 +22,7 @@ rule smile_table:
         runtime=5,
     params:
         dataset=lambda wc: wc.dataset,
-        interactions=CFG["interactions"],
+        interactions=SETTINGS.interactions,
     script:
         "../scripts/smile_table.py"
 
@@ -44,7 +44,7 @@ rule interactions:
         mem_mb=1000,
         runtime=5,
     params:
-        interactions=CFG["interactions"],
+        interactions=SETTINGS.interactions,
     script:
         "../scripts/interactions.py"
 
@@ -97,7 +97,7 @@ rule experiment1:
         mem_mb=8000,
         runtime=120,
     params:
-        exp1=CFG["exp1"],
+        exp1=SETTINGS.exp1,
     script:
         "../scripts/experiment1.py"
 
@@ -125,8 +125,8 @@ rule experiment3:
         mem_mb=4000,
         runtime=30,
     params:
-        exp1=CFG["exp1"],
-        exp3=CFG["exp3"],
+        exp1=SETTINGS.exp1,
+        exp3=SETTINGS.exp3,
     script:
         "../scripts/experiment3.py"
 
@@ -157,9 +157,8 @@ rule experiment4:
         mem_mb=4000,
         runtime=30,
     params:
-        exp4=CFG["exp4"],
-        # shared with experiment 3 (7.6: both impute PC by PC)
-        imputation=CFG["exp3"]["imputation"],
+        # its imputation is experiment 3's (7.6: both impute PC by PC)
+        exp4=SETTINGS.exp4,
     script:
         "../scripts/experiment4.py"
 
@@ -185,7 +184,7 @@ rule experiment2:
         mem_mb=4000,
         runtime=30,
     params:
-        exp2=CFG["exp2"],
+        exp2=SETTINGS.exp2,
     script:
         "../scripts/experiment2.py"
 
@@ -212,7 +211,7 @@ rule study_design:
         mem_mb=1000,
         runtime=5,
     params:
-        exp2=CFG["exp2"],
-        seed=CFG["seed"],
+        exp2=SETTINGS.exp2,
+        seed=SETTINGS.seed,
     script:
         "../scripts/study_design.py"

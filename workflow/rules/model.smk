@@ -27,8 +27,8 @@ rule aam:
         dataset=lambda wc: wc.dataset,
         model=lambda wc: wc.model,
         scope=lambda wc: wc.scope,
-        aam=CFG["aam"],
-        seed=CFG["seed"],
+        aam=SETTINGS.aam,
+        seed=SETTINGS.seed,
     script:
         "../scripts/aam.py"
 
@@ -45,7 +45,7 @@ rule amplitude_videos:
         registered=result(layout.REGISTERED_VIDEO),
         levels=expand(
             result(layout.AMPLITUDE_VIDEO),
-            level=CFG["exp2"]["amplitudes"],
+            level=SETTINGS.exp2.amplitudes,
             allow_missing=True,
         ),
         stills=result(layout.PEAK_FRAMES),
@@ -60,7 +60,7 @@ rule amplitude_videos:
         mem_mb=4000,
         runtime=30,
     params:
-        exp2=CFG["exp2"],
+        exp2=SETTINGS.exp2,
         fps=MANIFEST.fps,
     script:
         "../scripts/amplitude_videos.py"

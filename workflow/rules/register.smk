@@ -22,7 +22,7 @@ rule subject_annotations:
         runtime=10,
     params:
         sequences=lambda wc: subject_sequences(wc.subject),
-        dense=CFG["dense"],
+        dense=SETTINGS.dense,
     script:
         "../scripts/subject_annotations.py"
 
@@ -46,7 +46,7 @@ rule registration_mask:
         mem_mb=1000,
         runtime=10,
     params:
-        register=CFG["register"],
+        register=SETTINGS.register,
         sequence=mask_sequence(),
         mm_per_unit=MANIFEST.mm_per_unit,
     script:
@@ -78,8 +78,8 @@ rule register_chunk:
         sequence=sequence_of,
         chunk=lambda wc: wc.chunk,
         chunk_frames=CHUNK,
-        register=CFG["register"],
-        dense=CFG["dense"],
+        register=SETTINGS.register,
+        dense=SETTINGS.dense,
     script:
         "../scripts/register_chunk.py"
 

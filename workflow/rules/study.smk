@@ -67,7 +67,7 @@ rule interaction_videos:
         runtime=60,
     params:
         sequences=STUDY_SEQUENCES["convo"],
-        exp2=CFG["exp2"],
+        exp2=SETTINGS.exp2,
         fps=MANIFEST.fps,
     script:
         "../scripts/study_interaction_videos.py"
@@ -120,7 +120,7 @@ rule study_examples:
     params:
         dataset=lambda wc: wc.dataset,
         sequences=lambda wc: STUDY_SEQUENCES[wc.dataset],
-        exp2=CFG["exp2"],
+        exp2=SETTINGS.exp2,
         fps=MANIFEST.fps,
     script:
         "../scripts/study_examples.py"

@@ -1,8 +1,6 @@
 # The synthetic 4D capture data set (thesis 3.2-3.4 simulated): only when config
 # `data_root` is null. Real captures are read from the data root as they are.
 
-SYNTH_PARAMS = synth_config(CFG)
-
 if SYNTHETIC:
 
     rule synth_all:
@@ -25,7 +23,7 @@ if SYNTHETIC:
             mem_mb=500,
             runtime=5,
         params:
-            synth=SYNTH_PARAMS,
+            synth=SETTINGS.synth,
         script:
             "../scripts/synth_manifest.py"
 
@@ -45,7 +43,7 @@ if SYNTHETIC:
             mem_mb=2000,
             runtime=60,
         params:
-            synth=SYNTH_PARAMS,
+            synth=SETTINGS.synth,
             dataset="psych",
             sequence=lambda wc: wc.sequence,
         script:
@@ -66,7 +64,7 @@ if SYNTHETIC:
             mem_mb=500,
             runtime=5,
         params:
-            synth=SYNTH_PARAMS,
+            synth=SETTINGS.synth,
             conv=lambda wc: wc.conv,
         script:
             "../scripts/synth_conversation.py"
@@ -87,7 +85,7 @@ if SYNTHETIC:
             mem_mb=2000,
             runtime=240,
         params:
-            synth=SYNTH_PARAMS,
+            synth=SETTINGS.synth,
             dataset="convo",
             sequence=lambda wc: f"{wc.conv}_{wc.side}",
         script:

@@ -20,8 +20,8 @@ rule track_sequence:
         mem_mb=2000,
         runtime=120,
     params:
-        track=CFG["track"],
-        dense=CFG["dense"],
+        track=SETTINGS.track,
+        dense=SETTINGS.dense,
         frame=lambda wc: sequence_of(wc).annotated_frame,
     script:
         "../scripts/track_sequence.py"

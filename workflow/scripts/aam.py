@@ -1,6 +1,5 @@
 """Rule aam: a 3D AAM of smile frames and the b-vectors of the smiles it concerns."""
 
-from fourdface.config import AamSettings
 from fourdface.stages.model import SmileModel, aam
 from fourdface.workflow import log_to_rule_log
 
@@ -13,6 +12,6 @@ aam(
     SmileModel.from_name(p.dataset, p.model, p.scope),
     o.model,
     o.bvectors,
-    settings=AamSettings.from_mapping(p.aam),
+    settings=p.aam,
     seed=p.seed,
 )

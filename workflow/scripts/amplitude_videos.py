@@ -1,7 +1,6 @@
 """Rule amplitude_videos: a sequence's registered smile and its amplitude-modified smiles
 (experiment 2's stimuli) as MP4, and the peak frame of every level (Fig. 6.12)."""
 
-from fourdface.experiments.params import Exp2Params
 from fourdface.stages.model import amplitude_videos
 from fourdface.workflow import log_to_rule_log
 
@@ -14,7 +13,7 @@ written = amplitude_videos(
     o.registered,
     list(o.levels),
     o.stills,
-    exp2=Exp2Params.from_mapping(snakemake.params.exp2),
+    exp2=snakemake.params.exp2,
     fps=snakemake.params.fps,
 )
 log.info("frames per level: %s", written)

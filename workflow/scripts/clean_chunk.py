@@ -1,6 +1,5 @@
 """Rule clean_chunk: clean a chunk of raw frames and render their Unified Texture Maps."""
 
-from fourdface.preprocess import CleanParams, UtmParams
 from fourdface.stages.clean import clean_chunk
 from fourdface.workflow import log_to_rule_log
 
@@ -12,7 +11,7 @@ clean_chunk(
     p.chunk,
     p.chunk_frames,
     snakemake.output[0],
-    clean=CleanParams.from_mapping(p.clean),
-    utm=UtmParams.from_mapping(p.utm),
+    clean=p.clean,
+    utm=p.utm,
     mm_per_unit=p.mm_per_unit,
 )

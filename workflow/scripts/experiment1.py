@@ -1,6 +1,5 @@
 """Rule experiment1: nu-SVM leave-one-subject-out classification of smiles (7.3)."""
 
-from fourdface.experiments.params import Exp1Params
 from fourdface.stages.experiments import experiment1
 from fourdface.workflow import log_to_rule_log
 
@@ -11,7 +10,7 @@ experiment1(
     {d: i[f"{d}_smiles"] for d in datasets},
     i.get("interactions"),
     {d: list(i[f"{d}_bvectors"]) for d in datasets},
-    Exp1Params.from_mapping(snakemake.params.exp1),
+    snakemake.params.exp1,
     snakemake.output.classification,
     snakemake.output.confusion,
     n_jobs=snakemake.threads,

@@ -1,6 +1,5 @@
 """Rule experiment2: amplitude-modified smiles, measured against the model and original."""
 
-from fourdface.experiments.params import Exp2Params
 from fourdface.stages.experiments import experiment2
 from fourdface.workflow import log_to_rule_log
 
@@ -12,7 +11,7 @@ experiment2(
     i.interactions,
     i.psych_bvectors,
     i.convo_bvectors,
-    Exp2Params.from_mapping(snakemake.params.exp2),
+    snakemake.params.exp2,
     o.measures,
     o.summary,
 )

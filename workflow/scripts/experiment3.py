@@ -1,6 +1,5 @@
 """Rule experiment3: classify coupled-model predictions with an SVM trained on originals."""
 
-from fourdface.experiments.params import Exp1Params, Exp3Params
 from fourdface.stages.experiments import experiment3
 from fourdface.workflow import log_to_rule_log
 
@@ -11,7 +10,7 @@ experiment3(
     i.interactions,
     i.convo_bvectors,
     i.exp1_confusion,
-    Exp3Params.from_mapping(snakemake.params.exp3),
-    Exp1Params.from_mapping(snakemake.params.exp1),
+    snakemake.params.exp3,
+    snakemake.params.exp1,
     snakemake.output[0],
 )

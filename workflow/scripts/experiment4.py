@@ -1,6 +1,5 @@
 """Rule experiment4: predicted vs original sequences, curve measures and Figs 7.11-7.14."""
 
-from fourdface.experiments.params import Exp4Params
 from fourdface.stages.experiments import experiment4
 from fourdface.workflow import log_to_rule_log
 
@@ -12,7 +11,7 @@ experiment4(
     i.interactions,
     i.psych_bvectors,
     i.convo_bvectors,
-    Exp4Params.from_mapping(p.exp4, imputation=p.imputation),
+    p.exp4,
     o.similarity,
     o.curves_csv,
     o.curves_png,

@@ -1,6 +1,5 @@
 """Rule interactions: frontchannel smile -> backchannel smile pairs within the window."""
 
-from fourdface.experiments.params import InteractionParams
 from fourdface.stages.experiments import interactions
 from fourdface.workflow import log_to_rule_log
 
@@ -9,5 +8,5 @@ interactions(
     snakemake.input.manifest,
     snakemake.input.smiles,
     snakemake.output[0],
-    window_s=InteractionParams.from_mapping(snakemake.params.interactions).window_s,
+    window_s=snakemake.params.interactions.window_s,
 )

@@ -1,7 +1,5 @@
 """Rule register_chunk: register a chunk of cleaned frames to the mask (thesis 5.6)."""
 
-from fourdface.config import RegisterSettings
-from fourdface.register.dense import DenseParams
 from fourdface.stages.register import register_chunk
 from fourdface.workflow import log_to_rule_log
 
@@ -16,8 +14,8 @@ register_chunk(
     p.chunk,
     p.chunk_frames,
     snakemake.output[0],
-    register=RegisterSettings.from_mapping(p.register),
-    dense=DenseParams.from_config(p.dense),
+    register=p.register,
+    dense=p.dense,
     smiles=i.get("smiles") or None,
     subject_annotations=i.get("subject_annotations") or None,
 )

@@ -1,6 +1,5 @@
 """Rule registration_mask: cut, flatten and annotate the registration mask (thesis 5.6.1)."""
 
-from fourdface.config import RegisterSettings
 from fourdface.stages.register import registration_mask
 from fourdface.workflow import log_to_rule_log
 
@@ -11,7 +10,7 @@ registration_mask(
     i.annotation,
     o.mask,
     o.landmarks,
-    RegisterSettings.from_mapping(snakemake.params.register),
+    snakemake.params.register,
     truth=i.get("truth"),
     subject_annotations=i.get("subject_annotations"),
     sequence=snakemake.params.sequence,

@@ -1,6 +1,5 @@
 """Rule smile_table: one data set's smiles from psych/labels.csv or the ELAN files."""
 
-from fourdface.experiments.params import InteractionParams
 from fourdface.stages.experiments import smile_table
 from fourdface.workflow import log_to_rule_log
 
@@ -10,5 +9,5 @@ smile_table(
     snakemake.input.manifest,
     list(snakemake.input.annotations),
     snakemake.output[0],
-    validated_only=InteractionParams.from_mapping(snakemake.params.interactions).validated_only,
+    validated_only=snakemake.params.interactions.validated_only,
 )

@@ -16,8 +16,8 @@ study_examples(
     registered,
     snakemake.output.realistic,
     snakemake.output.unrealistic,
-    degree=p.exp2["degree"],
-    n_pcs=p.exp2["n_pcs"],
+    degree=p.exp2.degree,
+    n_pcs=p.exp2.n_pcs,
     fps=p.fps,
     interactions_csv=i.get("interactions"),
 )

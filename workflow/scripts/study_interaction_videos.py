@@ -12,9 +12,9 @@ written = interaction_videos(
     dict(zip(p.sequences, i.models, strict=True)),
     dict(zip(p.sequences, i.bvectors, strict=True)),
     snakemake.output[0],
-    levels=p.exp2["amplitudes"],
-    degree=p.exp2["degree"],
-    n_pcs=p.exp2["n_pcs"],
+    levels=list(p.exp2.amplitudes),
+    degree=p.exp2.degree,
+    n_pcs=p.exp2.n_pcs,
     fps=p.fps,
 )
 log.info("%d interaction videos", len(written))

@@ -1,6 +1,5 @@
 """Rule subject_annotations: a subject's annotations averaged through the dense maps."""
 
-from fourdface.register.dense import DenseParams
 from fourdface.stages.register import subject_annotations
 from fourdface.workflow import log_to_rule_log
 
@@ -11,5 +10,5 @@ subject_annotations(
     i.annotations,
     p.sequences,
     snakemake.output[0],
-    dense=DenseParams.from_config(p.dense),
+    dense=p.dense,
 )

@@ -1,7 +1,5 @@
 """Rule track_sequence: the 28 landmarks through every frame of a sequence (thesis 5.5)."""
 
-from fourdface.config import TrackSettings
-from fourdface.register.dense import DenseParams
 from fourdface.stages.track import track_cleaned_sequence
 from fourdface.workflow import log_to_rule_log
 
@@ -10,7 +8,7 @@ track_cleaned_sequence(
     snakemake.input.qc,
     snakemake.input.annotation,
     snakemake.output[0],
-    TrackSettings.from_mapping(snakemake.params.track),
+    snakemake.params.track,
     frame=snakemake.params.frame,
-    dense=DenseParams.from_config(snakemake.params.dense),
+    dense=snakemake.params.dense,
 )

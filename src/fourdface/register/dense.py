@@ -123,7 +123,7 @@ class DenseParams:
         defaults, 20 and 5, follow texture edges too closely here: measured in
         ``benchmarks/dense_correspondence.py``).
 
-    The defaults of the fields :meth:`from_config` reads are those of ``config/config.yaml``.
+    The defaults of the fields :meth:`from_mapping` reads are those of ``config/config.yaml``.
     """
 
     stride: int = 5
@@ -137,7 +137,7 @@ class DenseParams:
     refinement_iterations: int = 15
 
     @classmethod
-    def from_config(cls, section: Mapping[str, Any]) -> DenseParams:
+    def from_mapping(cls, section: Mapping[str, Any]) -> DenseParams:
         """From the ``dense`` section of the configuration."""
         return cls(
             stride=int(section["stride"]),

@@ -2,18 +2,16 @@
 the synthetic data root, written where :mod:`fourdface.layout` says (``MANIFEST``,
 ``PSYCH_LABELS``, ``CONVERSATION_EAF``, the frame folders, ``ANNOTATION``, ``TRUTH``).
 
-``config`` is the generator's configuration (:func:`fourdface.config.synth_config`: the
-``synth`` section with ``seed`` and ``preset``), as :mod:`fourdface.synth` takes it.
+``config`` is the generator's configuration (:class:`fourdface.synth.params.SynthParams`:
+the ``synth`` section with ``seed`` and ``preset``).
 """
 
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any
 
 import pandas as pd
 
@@ -21,28 +19,27 @@ from fourdface import layout
 from fourdface.io.manifest import Manifest, Sequence, write_manifest
 from fourdface.synth.annotate import write_conversation_eafs, write_labels
 from fourdface.synth.generate import generate_sequence
+from fourdface.synth.params import SynthParams
 from fourdface.synth.plan import plan_manifest
 
 log = logging.getLogger(__name__)
 
 
-def synth_manifest(config: Mapping[str, Any], manifest: str | Path, labels: str | Path) -> None:
+def synth_manifest(config: SynthParams, manifest: str | Path, labels: str | Path) -> None:
     """Rule ``synth_manifest``: the data root's manifest and psych labels."""
     write_manifest(plan_manifest(config), manifest)
     write_labels(config, labels)
     log.info("wrote %s and %s", manifest, labels)
 
 
-def synth_conversation(
-    config: Mapping[str, Any], conv: str, c1: str | Path, c2: str | Path
-) -> None:
+def synth_conversation(config: SynthParams, conv: str, c1: str | Path, c2: str | Path) -> None:
     """Rule ``synth_conversation``: the two ELAN files of conversation ``conv``."""
     write_conversation_eafs(config, conv, c1, c2)
     log.info("wrote %s and %s", c1, c2)
 
 
 def synth_sequence(
-    config: Mapping[str, Any],
+    config: SynthParams,
     dataset: str,
     sequence: str,
     frames: str | Path,
@@ -64,21 +61,20 @@ def _sequence_files(root: Path, seq: Sequence) -> tuple[Path, Path, Path]:
     )
 
 
-def _generate_one(args: tuple[Mapping[str, Any], Path, Sequence]) -> str:
+def _generate_one(args: tuple[SynthParams, Path, Sequence]) -> str:
     config, root, seq = args
     generate_sequence(config, seq.dataset, seq.sequence, *_sequence_files(root, seq))
     return seq.key
 
 
-def generate_dataset(config: Mapping[str, Any], root: str | Path, *, jobs: int = 1) -> Manifest:
+def generate_dataset(config: SynthParams, root: str | Path, *, jobs: int = 1) -> Manifest:
     """Write the whole synthetic data root of a configuration (what the synth rules
     write, for use without Snakemake).
 
     Parameters
     ----------
     config
-        The generator's configuration (:func:`fourdface.config.synth_config`) or a
-        whole resolved configuration.
+        The generator's configuration (:func:`fourdface.config.synth_config`).
     root
         The data root to create.
     jobs

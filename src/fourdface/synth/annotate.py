@@ -30,14 +30,14 @@ Telling frontchannel from backchannel smiles (the rule a later stage relies on)
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
 
 import pandas as pd
 
 from fourdface.io.elan import CCDB_TIERS, frame_to_ms, write_eaf
 from fourdface.synth import plan
+from fourdface.synth.params import SynthParams
 from fourdface.synth.scenario import SequenceScenario, conversation_scenario
 
 #: Columns of ``psych/labels.csv``, one row per psych capture.
@@ -59,7 +59,7 @@ _OTHER_TIERS = {"laugh": "Laugh", "agree": "Agree", "disagree": "Disagree"}
 Span = tuple[int, int, str]
 
 
-def psych_labels(config: Mapping[str, Any]) -> pd.DataFrame:
+def psych_labels(synth: SynthParams) -> pd.DataFrame:
     """The psych label table: one row per capture, columns :data:`LABEL_COLUMNS`.
 
     ``duchenne`` and ``open_mouth`` are those of the requested smile type; ``validated``
@@ -68,18 +68,18 @@ def psych_labels(config: Mapping[str, Any]) -> pd.DataFrame:
     types = {name: (d, o) for name, d, o in plan.SMILE_TYPES}
     rows = [
         (seq.subject, seq.sequence, smile, *types[smile], valid, seq.n_frames)
-        for seq, smile, valid in plan.psych_sequences(config)
+        for seq, smile, valid in plan.psych_sequences(synth)
     ]
     table = pd.DataFrame(rows, columns=list(LABEL_COLUMNS[:-1]))
-    table["fps"] = config["synth"]["fps"]
+    table["fps"] = synth.fps
     return table
 
 
-def write_labels(config: Mapping[str, Any], path: str | Path) -> Path:
+def write_labels(synth: SynthParams, path: str | Path) -> Path:
     """Write ``psych/labels.csv`` (:func:`psych_labels`) to ``path``; returns ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    psych_labels(config).to_csv(path, index=False)
+    psych_labels(synth).to_csv(path, index=False)
     return path
 
 
@@ -156,7 +156,7 @@ fixed date keeps generated files byte-identical from run to run."""
 
 
 def write_conversation_eafs(
-    config: Mapping[str, Any], conv: str, out_c1: str | Path, out_c2: str | Path
+    synth: SynthParams, conv: str, out_c1: str | Path, out_c2: str | Path
 ) -> tuple[Path, Path]:
     """Write the two ELAN files of a conversation (``<conv>_C1.eaf`` and ``_C2.eaf``).
 
@@ -165,8 +165,8 @@ def write_conversation_eafs(
 
     Parameters
     ----------
-    config
-        Resolved configuration (at least ``seed`` and ``synth``).
+    synth
+        The generator's configuration.
     conv
         The conversation (``AB_1``).
     out_c1, out_c2
@@ -178,7 +178,7 @@ def write_conversation_eafs(
         ``out_c1`` and ``out_c2``.
     """
     paths = []
-    for scenario, out in zip(conversation_scenario(config, conv), (out_c1, out_c2), strict=True):
+    for scenario, out in zip(conversation_scenario(synth, conv), (out_c1, out_c2), strict=True):
         out = Path(out)
         out.parent.mkdir(parents=True, exist_ok=True)
         media = f"./{scenario.sequence}/"

@@ -26,7 +26,6 @@ Per sequence ``<dataset>/<sequence>`` of the data root:
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +39,7 @@ from fourdface.io.manifest import Sequence
 from fourdface.io.obj import write_obj
 from fourdface.synth import chart, face, texture
 from fourdface.synth.capture import capture_frame
-from fourdface.synth.defects import DEFECT_KINDS, DefectRates
+from fourdface.synth.defects import DEFECT_KINDS
 from fourdface.synth.expression import (
     ExpressionTrack,
     PosedSmile,
@@ -50,6 +49,7 @@ from fourdface.synth.expression import (
     smile_track,
     speech_track,
 )
+from fourdface.synth.params import SynthParams
 from fourdface.synth.plan import convo_sequences, psych_sequences, stream
 from fourdface.synth.scenario import (
     MEAN_PSYCH_INTENSITY,
@@ -63,12 +63,10 @@ log = logging.getLogger(__name__)
 _HEAD_KINDS = {"nod": "nods", "shake": "shakes", "tilt": "tilt"}
 
 
-def planned_sequence(config: Mapping[str, Any], dataset: str, sequence: str) -> Sequence:
+def planned_sequence(synth: SynthParams, dataset: str, sequence: str) -> Sequence:
     """The manifest entry of one planned synthetic sequence."""
     planned = (
-        [s for s, _, _ in psych_sequences(config)]
-        if dataset == "psych"
-        else convo_sequences(config)
+        [s for s, _, _ in psych_sequences(synth)] if dataset == "psych" else convo_sequences(synth)
     )
     for seq in planned:
         if seq.sequence == sequence:
@@ -76,11 +74,11 @@ def planned_sequence(config: Mapping[str, Any], dataset: str, sequence: str) -> 
     raise KeyError(f"the synthetic data set has no sequence {dataset}/{sequence}")
 
 
-def sequence_scenario(config: Mapping[str, Any], seq: Sequence) -> SequenceScenario:
+def sequence_scenario(synth: SynthParams, seq: Sequence) -> SequenceScenario:
     """What happens in a sequence (smiles, speech, head motion), as events in frames."""
     if seq.dataset == "psych":
-        return psych_scenario(config, seq.sequence)
-    c1, c2 = conversation_scenario(config, seq.conversation)
+        return psych_scenario(synth, seq.sequence)
+    c1, c2 = conversation_scenario(synth, seq.conversation)
     return c1 if seq.side == "C1" else c2
 
 
@@ -89,7 +87,7 @@ AU6_HEADROOM = 4.0
 planted difference up to ~3 keeps AU6 inside ``[0, 1]``."""
 
 
-def smile_dynamics(config: Mapping[str, Any], subject: str) -> SmileDynamics:
+def smile_dynamics(synth: SynthParams, subject: str) -> SmileDynamics:
     """The smiles' AU6 of one subject from ``synth.duchenne`` (see config/config.yaml).
 
     The configured motions are those of a Duchenne apex of mean posed intensity
@@ -97,25 +95,24 @@ def smile_dynamics(config: Mapping[str, Any], subject: str) -> SmileDynamics:
     where AU6 is ``1 / AU6_HEADROOM``; the subject's factor is ``1 + subject_cv * z``,
     ``z`` drawn from the subject's name (clipped at 0).
     """
-    d = config["synth"]["duchenne"]
+    d = synth.duchenne
     gain = 1.0 / (AU6_HEADROOM * MEAN_PSYCH_INTENSITY)
-    z = stream(config["seed"], "au6", subject).standard_normal()
+    z = stream(synth.seed, "au6", subject).standard_normal()
     return SmileDynamics(
         au6_gain=gain,
-        au6_non_duchenne=d["non_duchenne_share"] * gain,
-        au6_smile_cv=d["smile_cv"],
-        au6_lag_s=d["lag_s"],
-        au6_lag_sd_s=d["lag_sd_s"],
-        scale=d["scale"],
-        subject_factor=max(0.0, 1.0 + d["subject_cv"] * float(z)),
+        au6_non_duchenne=d.non_duchenne_share * gain,
+        au6_smile_cv=d.smile_cv,
+        au6_lag_s=d.lag_s,
+        au6_lag_sd_s=d.lag_sd_s,
+        scale=d.scale,
+        subject_factor=max(0.0, 1.0 + d.subject_cv * float(z)),
         cheek_raiser=face.CheekRaiser(
-            *(d[k] for k in ("cheek_up_mm", "cheek_forward_mm", "lower_lid_up_mm")),
-            at_au6=1.0 / AU6_HEADROOM,
+            d.cheek_up_mm, d.cheek_forward_mm, d.lower_lid_up_mm, at_au6=1.0 / AU6_HEADROOM
         ),
     )
 
 
-def expression_track(config: Mapping[str, Any], scenario: SequenceScenario) -> ExpressionTrack:
+def expression_track(synth: SynthParams, scenario: SequenceScenario) -> ExpressionTrack:
     """The per-frame action units and head pose that play a scenario.
 
     Every smile event becomes a :func:`~fourdface.synth.expression.smile_track` (AU12,
@@ -124,9 +121,9 @@ def expression_track(config: Mapping[str, Any], scenario: SequenceScenario) -> E
     postural drift run throughout.
     """
     n, fps = scenario.n_frames, scenario.fps
-    rng = stream(config["seed"], scenario.dataset, scenario.sequence, "expression")
+    rng = stream(synth.seed, scenario.dataset, scenario.sequence, "expression")
     track = ExpressionTrack.neutral(n)
-    dynamics = smile_dynamics(config, scenario.subject)
+    dynamics = smile_dynamics(synth, scenario.subject)
     for event in scenario.smiles:
         track = track.plus(
             smile_track(
@@ -206,20 +203,20 @@ def _sigma_mm(pct_iod: float, identity: face.Identity) -> float:
 
 
 def shared_annotator_error(
-    config: Mapping[str, Any], subject: str, identity: face.Identity
+    synth: SynthParams, subject: str, identity: face.Identity
 ) -> npt.NDArray[np.float64]:
     """The annotator's error shared between annotations, ``(28, 2)`` mm in each landmark's
     tangent plane: one offset per subject and landmark (``synth.annotator.subject_pct_iod``)
     plus one per landmark for every subject (``landmark_pct_iod``), each an isotropic
     Gaussian of that mean distance."""
-    annotator, seed = config["synth"]["annotator"], config["seed"]
+    annotator = synth.annotator
     n = len(chart.LANDMARK_ST)
     out = np.zeros((n, 2))
     for pct, names in (
-        (annotator["subject_pct_iod"], (subject, "annotator")),
-        (annotator["landmark_pct_iod"], ("annotator",)),
+        (annotator.subject_pct_iod, (subject, "annotator")),
+        (annotator.landmark_pct_iod, ("annotator",)),
     ):
-        out += stream(seed, *names).normal(0.0, _sigma_mm(pct, identity), size=(n, 2))
+        out += stream(synth.seed, *names).normal(0.0, _sigma_mm(pct, identity), size=(n, 2))
     return out
 
 
@@ -241,7 +238,7 @@ def _frame_record(k: int, raw: Any, expression: face.Expression) -> dict[str, An
 
 
 def generate_frame(
-    config: Mapping[str, Any],
+    synth: SynthParams,
     seq: Sequence,
     identity: face.Identity,
     expression: face.Expression,
@@ -256,27 +253,26 @@ def generate_frame(
     dict
         The frame's row of ``frames.csv``.
     """
-    synth = config["synth"]
     raw = capture_frame(
         lambda st: face.surface(identity, st, expression),
         lambda st: texture.albedo(identity, st, expression),
         lambda st: face.hole_mask(identity, st, expression),
-        stream(config["seed"], seq.dataset, seq.sequence, "frame", str(k)),
-        n_vertices=synth["vertices"],
-        atlas_size=synth["atlas_size"],
-        views=synth["views"],
-        noise_mm=synth["noise_mm"],
-        defect_rates=DefectRates(**synth["defects"]),
+        stream(synth.seed, seq.dataset, seq.sequence, "frame", str(k)),
+        n_vertices=synth.vertices,
+        atlas_size=synth.atlas_size,
+        views=synth.views,
+        noise_mm=synth.noise_mm,
+        defect_rates=synth.defects,
     )
     write_obj(
-        raw.mesh, layout.frame_file(frames_dir, k, ".obj"), texture_format=synth["texture_format"]
+        raw.mesh, layout.frame_file(frames_dir, k, ".obj"), texture_format=synth.texture_format
     )
     np.savez_compressed(layout.frame_file(truth_dir, k, ".npz"), canonical=raw.canonical)
     return _frame_record(k, raw, expression)
 
 
 def generate_sequence(
-    config: Mapping[str, Any],
+    synth: SynthParams,
     dataset: str,
     sequence: str,
     frames_dir: str | Path,
@@ -287,8 +283,8 @@ def generate_sequence(
 
     Parameters
     ----------
-    config
-        A resolved configuration (only ``seed`` and ``synth`` are used).
+    synth
+        The generator's configuration.
     dataset, sequence
         A sequence of :func:`fourdface.synth.plan.plan_manifest`.
     frames_dir, annotation_file, truth_dir
@@ -300,10 +296,10 @@ def generate_sequence(
     pandas.DataFrame
         The per-frame record written to ``truth_dir/frames.csv``.
     """
-    synth, seed = config["synth"], config["seed"]
-    seq = planned_sequence(config, dataset, sequence)
+    seed = synth.seed
+    seq = planned_sequence(synth, dataset, sequence)
     identity = face.identity_for(seq.subject, seed)
-    track = expression_track(config, sequence_scenario(config, seq))
+    track = expression_track(synth, sequence_scenario(synth, seq))
     frames_dir, truth_dir = Path(frames_dir), Path(truth_dir)
     frames_dir.mkdir(parents=True, exist_ok=True)
     truth_dir.mkdir(parents=True, exist_ok=True)
@@ -312,7 +308,7 @@ def generate_sequence(
     step = max(1, seq.n_frames // 10)
     for k in range(seq.n_frames):
         expression = track.at(k)
-        records.append(generate_frame(config, seq, identity, expression, k, frames_dir, truth_dir))
+        records.append(generate_frame(synth, seq, identity, expression, k, frames_dir, truth_dir))
         truth_points[k] = face.landmarks(identity, expression)
         if (k + 1) % step == 0 or k + 1 == seq.n_frames:
             log.info("%s/%s: %d/%d frames", dataset, sequence, k + 1, seq.n_frames)
@@ -322,8 +318,8 @@ def generate_sequence(
         identity,
         track.at(seq.annotated_frame),
         rng,
-        synth["annotator"]["sequence_pct_iod"],
-        shared_annotator_error(config, seq.subject, identity),
+        synth.annotator.sequence_pct_iod,
+        shared_annotator_error(synth, seq.subject, identity),
     )
     Path(annotation_file).parent.mkdir(parents=True, exist_ok=True)
     write_landmark_track(annotation_file, [seq.annotated_frame], annotated[None])

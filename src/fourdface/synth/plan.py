@@ -10,14 +10,13 @@ from __future__ import annotations
 
 import hashlib
 import itertools
-from collections.abc import Mapping
-from typing import Any
 
 import numpy as np
 
 from fourdface import __version__
 from fourdface.errors import ConfigError
 from fourdface.io.manifest import Manifest, Sequence
+from fourdface.synth.params import Duration, SynthParams
 
 #: The four psych smile types in the order of Table 3.1: (name, Duchenne, open mouth).
 SMILE_TYPES: tuple[tuple[str, bool, bool], ...] = (
@@ -39,23 +38,22 @@ def stream(seed: int, *names: str) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, *words.tolist()]))
 
 
-def truncated_normal(rng: np.random.Generator, spec: Mapping[str, float]) -> float:
+def truncated_normal(rng: np.random.Generator, spec: Duration) -> float:
     """One draw of N(mean, sd) clipped to [min, max] by rejection (clip after 100 tries)."""
     for _ in range(100):
-        x = rng.normal(spec["mean"], spec["sd"])
-        if spec["min"] <= x <= spec["max"]:
+        x = rng.normal(spec.mean, spec.sd)
+        if spec.min <= x <= spec.max:
             return float(x)
-    return float(np.clip(spec["mean"], spec["min"], spec["max"]))
+    return float(np.clip(spec.mean, spec.min, spec.max))
 
 
 def _frames(seconds: float, fps: int) -> int:
     return max(2, round(seconds * fps) + 1)
 
 
-def psych_sequences(config: Mapping[str, Any]) -> list[tuple[Sequence, str, bool]]:
+def psych_sequences(synth: SynthParams) -> list[tuple[Sequence, str, bool]]:
     """The psych smiles: (sequence, smile type, validated) in subject and Table 3.1 order."""
-    synth, seed = config["synth"], config["seed"]
-    validated, rejected = synth["psych_validated"], synth["psych_unvalidated"]
+    validated, rejected = synth.psych_validated, synth.psych_unvalidated
     unknown = sorted(set(rejected) - set(validated))
     if unknown:
         raise ConfigError(
@@ -64,12 +62,12 @@ def psych_sequences(config: Mapping[str, Any]) -> list[tuple[Sequence, str, bool
         )
     out = []
     for subject in validated:
-        n_valid, n_rejected = validated[subject], rejected.get(subject, [0, 0, 0, 0])
+        n_valid, n_rejected = validated[subject], rejected.get(subject, (0, 0, 0, 0))
         for (smile, _, _), nv, nr in zip(SMILE_TYPES, n_valid, n_rejected, strict=True):
             for k in range(nv + nr):
                 name = f"{subject}_{smile}_{k + 1:02d}"
-                rng = stream(seed, "psych", name, "duration")
-                n = _frames(truncated_normal(rng, synth["psych_duration_s"]), synth["fps"])
+                rng = stream(synth.seed, "psych", name, "duration")
+                n = _frames(truncated_normal(rng, synth.psych_duration_s), synth.fps)
                 seq = Sequence("psych", name, subject, n, f"psych/{name}", annotated_frame=0)
                 out.append((seq, smile, k < nv))
     return out
@@ -80,19 +78,17 @@ def conversation_pairs(subjects: list[str]) -> list[tuple[str, str]]:
     return list(itertools.combinations(subjects, 2))
 
 
-def convo_sequences(config: Mapping[str, Any]) -> list[Sequence]:
+def convo_sequences(synth: SynthParams) -> list[Sequence]:
     """Both sides of every conversation capture.
 
     Conversation ``i`` is held by pair ``i mod n_pairs`` (session ``i // n_pairs + 1``);
     the subjects swap systems from one session to the next, as the thesis rotated them
     (3.3). Each side's annotated frame is its middle frame.
     """
-    synth = config["synth"]
-    subjects = list(synth["psych_validated"])
-    pairs = conversation_pairs(subjects)
-    n = _frames(synth["conversation_s"], synth["fps"]) - 1
+    pairs = conversation_pairs(synth.subjects)
+    n = _frames(synth.conversation_s, synth.fps) - 1
     out = []
-    for i in range(synth["conversations"]):
+    for i in range(synth.conversations):
         a, b = pairs[i % len(pairs)]
         session = i // len(pairs) + 1
         conv = f"{a}{b}_{session}"
@@ -114,19 +110,18 @@ def convo_sequences(config: Mapping[str, Any]) -> list[Sequence]:
     return out
 
 
-def plan_manifest(config: Mapping[str, Any]) -> Manifest:
-    """The manifest of the synthetic data set of a resolved configuration."""
-    synth = config["synth"]
-    sequences = [s for s, _, _ in psych_sequences(config)] + convo_sequences(config)
+def plan_manifest(synth: SynthParams) -> Manifest:
+    """The manifest of the synthetic data set of the generator's configuration."""
+    sequences = [s for s, _, _ in psych_sequences(synth)] + convo_sequences(synth)
     return Manifest(
-        fps=synth["fps"],
-        subjects=list(synth["psych_validated"]),
+        fps=synth.fps,
+        subjects=synth.subjects,
         sequences=sequences,
-        name=f"fourdface synthetic ({config['preset']})",
+        name=f"fourdface synthetic ({synth.preset})",
         generator={
             "name": "fourdface.synth",
             "version": __version__,
-            "preset": config["preset"],
-            "seed": config["seed"],
+            "preset": synth.preset,
+            "seed": synth.seed,
         },
     )

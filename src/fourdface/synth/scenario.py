@@ -40,14 +40,14 @@ Convo (3.3, 6.5.2)
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
-from dataclasses import dataclass, field
-from typing import Any
+from collections.abc import Iterator
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from fourdface.io.manifest import Sequence
 from fourdface.synth import plan
+from fourdface.synth.params import Duration, Offset, SynthParams
 
 #: The interaction window of 6.5.2: a BC smile answers an FC smile when it starts within
 #: this many seconds after the FC smile's start.
@@ -64,7 +64,7 @@ _REJECTED_D_INTENSITY = (0.4, 0.75)
 _REJECTED_ND_INTENSITY = (0.85, 1.0)
 
 # Conversation turns, seconds.
-_TURN_S = {"mean": 7.0, "sd": 3.5, "min": 3.0, "max": 15.0}
+_TURN_S = Duration(mean=7.0, sd=3.5, min=3.0, max=15.0)
 _TURN_MAX_SHARE = 0.45  # of the conversation, so that both sides get a turn
 _FIRST_TURN_S = (0.0, 1.0)
 _TURN_GAP_S = (0.2, 1.0)
@@ -299,13 +299,13 @@ def _smile(
 # --- psych -------------------------------------------------------------------------------
 
 
-def psych_scenario(config: Mapping[str, Any], sequence: str) -> SequenceScenario:
+def psych_scenario(synth: SynthParams, sequence: str) -> SequenceScenario:
     """The one posed smile of a psych capture (3.4).
 
     Parameters
     ----------
-    config
-        Resolved configuration (at least ``seed`` and ``synth``).
+    synth
+        The generator's configuration.
     sequence
         A psych sequence name from :func:`~fourdface.synth.plan.psych_sequences`.
 
@@ -322,12 +322,12 @@ def psych_scenario(config: Mapping[str, Any], sequence: str) -> SequenceScenario
     KeyError
         If the configuration has no psych sequence of that name.
     """
-    matches = [(s, t, v) for s, t, v in plan.psych_sequences(config) if s.sequence == sequence]
+    matches = [(s, t, v) for s, t, v in plan.psych_sequences(synth) if s.sequence == sequence]
     if not matches:
         raise KeyError(f"no psych sequence {sequence!r} in this configuration")
     seq, smile_type, validated = matches[0]
     duchenne, open_mouth = {name: (d, o) for name, d, o in plan.SMILE_TYPES}[smile_type]
-    rng = plan.stream(config["seed"], "psych", sequence, "scenario")
+    rng = plan.stream(synth.seed, "psych", sequence, "scenario")
     phases = _split(seq.n_frames, [rng.uniform(lo, hi) for lo, hi in _PSYCH_PHASES_S])
     if validated:
         intensity = rng.uniform(*_PSYCH_INTENSITY)
@@ -347,7 +347,7 @@ def psych_scenario(config: Mapping[str, Any], sequence: str) -> SequenceScenario
         sequence=sequence,
         subject=seq.subject,
         n_frames=seq.n_frames,
-        fps=config["synth"]["fps"],
+        fps=synth.fps,
         smiles=[smile],
         speaking=[],
         head=[],
@@ -434,7 +434,7 @@ def _wait(rng: np.random.Generator, mean_s: float, fps: int) -> int:
 def _turn_spans(rng: np.random.Generator, n: int, fps: int) -> list[tuple[int, int, int]]:
     """Alternating speaker turns as ``(speaker 0/1, start, end)`` drafts, frames."""
     cap = _TURN_MAX_SHARE * n / fps
-    spec = {**_TURN_S, "max": max(_TURN_S["min"], min(_TURN_S["max"], cap))}
+    spec = replace(_TURN_S, max=max(_TURN_S.min, min(_TURN_S.max, cap)))
     speaker = int(rng.integers(2))
     t = _frames(rng.uniform(*_FIRST_TURN_S), fps)
     limit = n - _frames(_END_MARGIN_S, fps)
@@ -481,7 +481,7 @@ def _add_turns(rng: np.random.Generator, sides: tuple[_Side, _Side], fps: int) -
             side.occupy("voice", chunk.start, chunk.end)
 
 
-def _smile_frames(rng: np.random.Generator, spec: Mapping[str, float], fps: int) -> int:
+def _smile_frames(rng: np.random.Generator, spec: Duration, fps: int) -> int:
     return max(_MIN_SMILE_FRAMES, _frames(plan.truncated_normal(rng, spec), fps))
 
 
@@ -538,7 +538,7 @@ def _fc_spaced(side: _Side, start: int, window: int) -> bool:
 
 
 def _add_frontchannel_smiles(
-    rng: np.random.Generator, side: _Side, spec: Mapping[str, float], window: int
+    rng: np.random.Generator, side: _Side, spec: Duration, window: int
 ) -> None:
     """FC smiles starting during the side's turns, each after a random wait.
 
@@ -559,11 +559,9 @@ def _add_frontchannel_smiles(
             start += _wait(rng, _FC_WAIT_S, fps)
 
 
-def _offset_frames(
-    rng: np.random.Generator, spec: Mapping[str, float], fps: int, window: int
-) -> int:
+def _offset_frames(rng: np.random.Generator, spec: Offset, fps: int, window: int) -> int:
     """BC start after FC start, frames at ``fps``: gamma with the 60 fps moments, < window."""
-    mean, sd = spec["mean"] * fps / 60.0, spec["sd"] * fps / 60.0
+    mean, sd = spec.mean * fps / 60.0, spec.sd * fps / 60.0
     for _ in range(100):
         x = mean if mean == 0 or sd == 0 else rng.gamma((mean / sd) ** 2, sd**2 / mean)
         if round(x) < window:
@@ -572,18 +570,18 @@ def _offset_frames(
 
 
 def _draw_answer(
-    rng: np.random.Generator, fc_start: int, synth: Mapping[str, Any], fps: int, window: int
+    rng: np.random.Generator, fc_start: int, synth: SynthParams, fps: int, window: int
 ) -> tuple[int, int]:
     """Start and length (frames) of a BC smile answering an FC smile that starts at ``fc_start``."""
-    offset = _offset_frames(rng, synth["bc_offset_frames_60fps"], fps, window)
-    return fc_start + offset, _smile_frames(rng, synth["bc_duration_s"], fps)
+    offset = _offset_frames(rng, synth.bc_offset_frames_60fps, fps, window)
+    return fc_start + offset, _smile_frames(rng, synth.bc_duration_s, fps)
 
 
 def _answer(
     rng: np.random.Generator,
     fc: SmileEvent,
     listener: _Side,
-    synth: Mapping[str, Any],
+    synth: SynthParams,
     window: int,
 ) -> bool:
     """Try to place the listener's BC smile answering ``fc``; whether it was placed."""
@@ -595,7 +593,7 @@ def _force_interaction(
     rng: np.random.Generator,
     speaker: _Side,
     listener: _Side,
-    synth: Mapping[str, Any],
+    synth: SynthParams,
     window: int,
 ) -> None:
     """Give ``speaker`` one answered FC smile: answer one it has, else plant a new pair."""
@@ -606,7 +604,7 @@ def _force_interaction(
     for _ in range(_FORCE_TRIES * max(1, len(speaker.turns))):
         turn = speaker.turns[int(rng.integers(len(speaker.turns)))]
         fc_start = int(rng.integers(*_fc_start_range(turn, fps)))
-        fc_length = _smile_frames(rng, synth["fc_duration_s"], fps)
+        fc_length = _smile_frames(rng, synth.fc_duration_s, fps)
         bc_start, bc_length = _draw_answer(rng, fc_start, synth, fps, window)
         if (
             _fc_spaced(speaker, fc_start, window)
@@ -619,7 +617,7 @@ def _force_interaction(
 
 
 def _add_backchannel_smiles(
-    rng: np.random.Generator, sides: tuple[_Side, _Side], synth: Mapping[str, Any], window: int
+    rng: np.random.Generator, sides: tuple[_Side, _Side], synth: SynthParams, window: int
 ) -> None:
     """Answer FC smiles (probability ``_P_ANSWER``); make sure each side has an answer.
 
@@ -643,7 +641,7 @@ def _add_isolated_smiles(
     rng: np.random.Generator,
     listener: _Side,
     speaker: _Side,
-    spec: Mapping[str, float],
+    spec: Duration,
     window: int,
 ) -> None:
     """BC-like smiles of the listener outside every interaction window of the speaker."""
@@ -746,22 +744,22 @@ def _add_laughs(rng: np.random.Generator, side: _Side) -> None:
         _try_interval(rng, side, "face", start, _LAUGH[1], "laugh", "laugh", backchannel=listening)
 
 
-def _conversation_sides(config: Mapping[str, Any], conv: str) -> tuple[Sequence, Sequence]:
-    sides = {s.side: s for s in plan.convo_sequences(config) if s.conversation == conv}
+def _conversation_sides(synth: SynthParams, conv: str) -> tuple[Sequence, Sequence]:
+    sides = {s.side: s for s in plan.convo_sequences(synth) if s.conversation == conv}
     if set(sides) != {"C1", "C2"}:
         raise KeyError(f"no conversation {conv!r} in this configuration")
     return sides["C1"], sides["C2"]
 
 
 def conversation_scenario(
-    config: Mapping[str, Any], conv: str
+    synth: SynthParams, conv: str
 ) -> tuple[SequenceScenario, SequenceScenario]:
     """The script of one conversation: what each side does (3.3, 6.5.2).
 
     Parameters
     ----------
-    config
-        Resolved configuration (at least ``seed`` and ``synth``).
+    synth
+        The generator's configuration.
     conv
         A conversation name from :func:`~fourdface.synth.plan.convo_sequences` (``AB_1``).
 
@@ -776,10 +774,9 @@ def conversation_scenario(
     KeyError
         If the configuration has no conversation of that name.
     """
-    synth, seed = config["synth"], config["seed"]
-    fps = synth["fps"]
+    seed, fps = synth.seed, synth.fps
     window = _frames(INTERACTION_WINDOW_S, fps)
-    c1, c2 = _conversation_sides(config, conv)
+    c1, c2 = _conversation_sides(synth, conv)
     sides = (_Side(c1, fps), _Side(c2, fps))
 
     def rng(part: str) -> np.random.Generator:
@@ -788,12 +785,12 @@ def conversation_scenario(
     _add_turns(rng("turns"), sides, fps)
     fc_rng = rng("frontchannel")
     for side in sides:
-        _add_frontchannel_smiles(fc_rng, side, synth["fc_duration_s"], window)
+        _add_frontchannel_smiles(fc_rng, side, synth.fc_duration_s, window)
     _add_backchannel_smiles(rng("backchannel"), sides, synth, window)
     iso_rng, cue_rng, head_rng = rng("isolated"), rng("listener"), rng("speaker")
     tilt_rng, laugh_rng = rng("tilts"), rng("laughs")
     for listener, speaker in (sides, sides[::-1]):
-        _add_isolated_smiles(iso_rng, listener, speaker, synth["bc_duration_s"], window)
+        _add_isolated_smiles(iso_rng, listener, speaker, synth.bc_duration_s, window)
     for side in sides:
         _add_listener_cues(cue_rng, side)
         _add_speaker_head(head_rng, side)
