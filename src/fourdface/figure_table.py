@@ -12,6 +12,7 @@ Usage::
 
     plan = FigurePlan(manifest, used, support, settings, data, work, results, ...)
     plan.job("fig5_3_tracked_frames").input     # {"clean_qc": ..., "registered": [...]}
+    names("thesis_figure")                      # the figures rule thesis_figure draws
 """
 
 from __future__ import annotations
@@ -197,11 +198,6 @@ def names(kind: str, synthetic: bool = True) -> list[str]:
     return [
         f.name for f in FIGURES if (not kind or f.kind == kind) and (synthetic or not f.synthetic)
     ]
-
-
-def figure_file(results: PathLike, name: str) -> Path:
-    """A figure's PNG in the results (:data:`fourdface.layout.FIGURE`)."""
-    return layout.FIGURE.path(results, figure=name)
 
 
 def caption(name: str) -> str:
