@@ -39,6 +39,7 @@ from fourdface.experiments.params import (
 from fourdface.preprocess import CleanParams, UtmParams
 from fourdface.register.dense import DenseParams
 from fourdface.runs import RunPaths, run_paths
+from fourdface.synth.params import SynthParams
 from fourdface.track.descriptor import DescriptorParams
 from fourdface.track.search import SearchParams
 
@@ -293,14 +294,27 @@ class AamSettings:
 
 
 @dataclass(frozen=True)
+class CurvesSettings:
+    """The ``curves`` section (6.4): the B-spline fit's equispaced control points
+    (Figs. 6.5, 6.7)."""
+
+    bspline_control_points: int = 30
+
+    @classmethod
+    def from_mapping(cls, section: Mapping[str, Any]) -> CurvesSettings:
+        """From the resolved ``curves`` section."""
+        return cls(bspline_control_points=int(section["bspline_control_points"]))
+
+
+@dataclass(frozen=True)
 class Settings:
     """A resolved configuration, one typed object per section.
 
     Build it once (:meth:`from_mapping`, :func:`load_settings`) where the configuration
     enters (a rule script, a CLI command, a benchmark) and pass its sections on.
-    ``synth`` is the generator's configuration as :mod:`fourdface.synth` takes it (the
-    ``synth`` section with ``seed`` and ``preset``); ``mapping`` the whole resolved
-    configuration (read-only), for sections not typed yet.
+    ``synth`` is the generator's configuration (the ``synth`` section with ``seed`` and
+    ``preset``); ``mapping`` the whole resolved configuration (read-only), as it was
+    validated.
     """
 
     preset: str
@@ -308,13 +322,14 @@ class Settings:
     synthetic: bool
     seed: int
     chunk_frames: int
-    synth: Mapping[str, Any]
+    synth: SynthParams
     clean: CleanParams
     utm: UtmParams
     track: TrackSettings
     dense: DenseParams
     register: RegisterSettings
     aam: AamSettings
+    curves: CurvesSettings
     interactions: InteractionParams
     exp1: Exp1Params
     exp2: Exp2Params
@@ -361,9 +376,10 @@ class Settings:
             clean=CleanParams.from_mapping(config["clean"]),
             utm=UtmParams.from_mapping(config["utm"]),
             track=TrackSettings.from_mapping(config["track"]),
-            dense=DenseParams.from_config(config["dense"]),
+            dense=DenseParams.from_mapping(config["dense"]),
             register=RegisterSettings.from_mapping(config["register"]),
             aam=AamSettings.from_mapping(config["aam"]),
+            curves=CurvesSettings.from_mapping(config["curves"]),
             interactions=InteractionParams.from_mapping(config["interactions"]),
             exp1=Exp1Params.from_mapping(config["exp1"]),
             exp2=Exp2Params.from_mapping(config["exp2"]),
@@ -373,14 +389,12 @@ class Settings:
         )
 
 
-def synth_config(config: Mapping[str, Any]) -> dict[str, Any]:
+def synth_config(config: Mapping[str, Any]) -> SynthParams:
     """What the synthetic generator reads of a resolved configuration: the ``synth``
     section, ``seed`` and ``preset`` (its plan, frames and labels depend on nothing else)."""
-    return {
-        "synth": copy.deepcopy(config["synth"]),
-        "seed": config["seed"],
-        "preset": config["preset"],
-    }
+    return SynthParams.from_mapping(
+        config["synth"], seed=int(config["seed"]), preset=str(config["preset"])
+    )
 
 
 def load_settings(

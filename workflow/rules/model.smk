@@ -27,8 +27,8 @@ rule aam:
         dataset=lambda wc: wc.dataset,
         model=lambda wc: wc.model,
         scope=lambda wc: wc.scope,
-        aam=CFG["aam"],
-        seed=CFG["seed"],
+        aam=SETTINGS.aam,
+        seed=SETTINGS.seed,
     script:
         "../scripts/aam.py"
 
@@ -45,7 +45,7 @@ rule amplitude_videos:
         registered=result(layout.REGISTERED_VIDEO),
         levels=expand(
             result(layout.AMPLITUDE_VIDEO),
-            level=CFG["exp2"]["amplitudes"],
+            level=SETTINGS.exp2.amplitudes,
             allow_missing=True,
         ),
         stills=result(layout.PEAK_FRAMES),
@@ -60,36 +60,7 @@ rule amplitude_videos:
         mem_mb=4000,
         runtime=30,
     params:
-        exp2=CFG["exp2"],
+        exp2=SETTINGS.exp2,
         fps=MANIFEST.fps,
     script:
         "../scripts/amplitude_videos.py"
-
-
-rule fig6_5_polynomial_fit:
-    input:
-        unpack(fig6_5_inputs),
-    output:
-        png=report(
-            result(layout.FIG6_5),
-            caption="../report/fig6_5_polynomial_fit.rst",
-            category="Modelling",
-        ),
-        csv=result(layout.FIG6_5_DATA),
-        errors=result(layout.FIG6_5_ERRORS),
-    log:
-        LOGS / "fig6_5_polynomial_fit.log",
-    benchmark:
-        BENCH / "fig6_5_polynomial_fit.tsv"
-    conda:
-        CONDA_ENV
-    threads: 1
-    resources:
-        mem_mb=1000,
-        runtime=5,
-    params:
-        degree=CFG["exp2"]["degree"],
-        n_pcs=CFG["exp2"]["n_pcs"],
-        control_points=CFG["curves"]["bspline_control_points"],
-    script:
-        "../scripts/fig6_5_polynomial_fit.py"

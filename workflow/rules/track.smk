@@ -20,8 +20,8 @@ rule track_sequence:
         mem_mb=2000,
         runtime=120,
     params:
-        track=CFG["track"],
-        dense=CFG["dense"],
+        track=SETTINGS.track,
+        dense=SETTINGS.dense,
         frame=lambda wc: sequence_of(wc).annotated_frame,
     script:
         "../scripts/track_sequence.py"
@@ -56,31 +56,6 @@ if SYNTHETIC:
             fps=MANIFEST.fps,
         script:
             "../scripts/track_eval.py"
-
-    rule fig5_17_tracked_smile:
-        input:
-            unpack(tracking_figure_inputs),
-        output:
-            png=report(
-                result(layout.FIG5_17),
-                caption="../report/fig5_17_tracked_smile.rst",
-                category="Tracking",
-            ),
-            csv=result(layout.FIG5_17_DATA),
-        log:
-            LOGS / "fig5_17_tracked_smile.log",
-        benchmark:
-            BENCH / "fig5_17_tracked_smile.tsv"
-        conda:
-            CONDA_ENV
-        threads: 1
-        resources:
-            mem_mb=2000,
-            runtime=30,
-        params:
-            fps=MANIFEST.fps,
-        script:
-            "../scripts/fig5_17_tracked_smile.py"
 
 
 # The 2D baseline the thesis argues against (5.5): the landmarks followed by optical flow
