@@ -21,7 +21,13 @@ Hosts:
 * ``meshmonk4``: the same scan subdivided once (midpoints, 4 faces per face: about
   40,000 positions, 73,000 faces), the size of a thesis frame, re-exported the same way;
 * ``synthetic``: thesis-size synthetic frames (``thesis`` preset, 30,000 vertices, 2048²
-  atlas) captured *without* defects, one per seed, defects then injected per case.
+  atlas) captured *without* defects, one per seed, defects then injected per case;
+* ``scan30k`` (issue #36): the scan subdivided twice (median edge 1.38, the real scans'
+  resolution) and cut to the 60,000 faces nearest the nose tip (about 30,000 positions:
+  a thesis-size real face), re-exported the same way; its kinds are ``scan_x1``,
+  ``scan_x2`` and ``scan_x4``: the defects of a real scan that took a minute to clean
+  (:data:`SCAN_RATES`: fins, bowties, small displaced components, duplicate, degenerate
+  faces and isolated vertices) times 1, 2 or 4.
 
 Every case is cleaned with :func:`fourdface.mesh.clean_frame` and flattened + rendered with
 :func:`fourdface.utm.make_utm` (``clean`` and ``utm`` sections of the ``thesis`` preset) on
@@ -34,8 +40,10 @@ has a flipped or degenerate uv triangle. Run from the repository root::
     python benchmarks/cleaning_corpus.py [--seeds 5] [--hosts meshmonk meshmonk4 synthetic]
 
 It prints one line per case and Markdown tables per host and kind and per host and
-placement. ``--hashes FILE`` writes a hash of every cleaned mesh, of its UTM (uv and
-image) and of the UTM image alone, to compare two versions of the code byte for byte;
+placement. ``--repeats 3`` times every case (ours, and PyMeshLab's repair chain alone and
+followed by its harmonic parametrization) that many times, keeps the medians and prints
+the issue #36 table. ``--hashes FILE`` writes a hash of every cleaned mesh, of its UTM (uv
+and image) and of the UTM image alone, to compare two versions of the code byte for byte;
 ``--utm-dir DIR`` saves every map's uv and image (``.npz``), to measure how far two
 versions' maps differ; ``--no-utm`` times cleaning only.
 """
@@ -63,9 +71,22 @@ from fourdface.mesh import clean_frame, count_topology
 from fourdface.synth.defects import DEFECT_KINDS, DefectRates, _Editor
 
 MESHMONK = Path(__file__).resolve().parents[2] / "shared/data/meshmonk/DemoFace_10K.obj"
-HOSTS = ("meshmonk", "meshmonk4", "synthetic")
+HOSTS = ("meshmonk", "meshmonk4", "synthetic", "scan30k")
 PLACEMENTS = ("random", "holes", "seams")
 KINDS = (*DEFECT_KINDS, "all")
+SCAN_RATES = {
+    "non_manifold_edges": 25.0,
+    "non_manifold_vertices": 20.0,
+    "small_components": 8.0,
+    "duplicate_faces": 10.0,
+    "degenerate_faces": 10.0,
+    "isolated_vertices": 10.0,
+}
+"""Expected defects of the ``scan_x1`` kind: those of the real scan of issue #36."""
+SCAN_KINDS = ("scan_x1", "scan_x2", "scan_x4")
+"""The ``scan30k`` host's kinds: :data:`SCAN_RATES` times 1, 2 and 4."""
+SCAN_FACES = 60_000
+"""Faces of the ``scan30k`` host: those nearest the nose tip."""
 RINGS = 4
 """Rings around a hole or seam vertex that count as next to it."""
 VIEW_YAW_DEG = (-60.0, 0.0, 60.0)
@@ -196,6 +217,24 @@ def meshmonk_host(subdivisions: int = 0) -> Host:
     return reexport_3dmd(vertices, faces, name, np.random.default_rng(subdivisions))
 
 
+def scan_host() -> Host:
+    """The MeshMonk scan at a real scan's resolution and a thesis frame's size.
+
+    Subdivided twice (median edge 1.38, a 3dMD face scan's), cut to the
+    :data:`SCAN_FACES` faces whose centroids are nearest the nose tip (the most frontal
+    vertex), re-exported as a three-view 3dMD frame.
+    """
+    scan = read_obj(MESHMONK, load_texture=False)
+    vertices, faces = scan.vertices, scan.faces
+    for _ in range(2):
+        vertices, faces = subdivide(vertices, faces)
+    tip = vertices[np.argmax(vertices[:, 2])]
+    distance = np.linalg.norm(vertices[faces].mean(axis=1) - tip, axis=1)
+    faces = faces[np.argsort(distance, kind="stable")[:SCAN_FACES]]
+    used, faces = np.unique(faces, return_inverse=True)
+    return reexport_3dmd(vertices[used], faces.reshape(-1, 3), "scan30k", np.random.default_rng(2))
+
+
 def synthetic_host(seed: int) -> Host:
     """A thesis-size synthetic frame of seed ``seed`` captured without defects."""
     import copy
@@ -261,7 +300,10 @@ def inject(
     The placement loop of :func:`fourdface.synth.defects.inject_defects`, with the
     generator's region weight (neck, chest, ears) replaced by the placement's.
     """
-    if kind == "all":
+    if kind in SCAN_KINDS:
+        density = float(kind.removeprefix("scan_x"))
+        rates = {k: density * SCAN_RATES.get(k, 0.0) for k in DEFECT_KINDS}
+    elif kind == "all":
         scale = rng.uniform(*ALL_SCALE)
         defaults = DefectRates()
         rates = {k: scale * getattr(defaults, k) for k in DEFECT_KINDS}
@@ -422,6 +464,9 @@ def run_case(case: Case, *, utm: str = "render", utm_file: Path | None = None) -
             converged=bool(cleaned.qc["converged"]),
             hash=mesh_hash(cleaned),
             error="",
+            candidates=int(cleaned.qc.get("fill_test_candidate_pairs", 0)),
+            pairs_tested=int(cleaned.qc.get("fill_test_pairs_tested", 0)),
+            hole_fill_s=float(cleaned.qc.get("hole_fill_s", 0.0)),
         )
         row["failed"] = bool(
             not row["converged"] or row["nm"] or row["components"] != 1 or row["flips"]
@@ -435,6 +480,21 @@ def run_case(case: Case, *, utm: str = "render", utm_file: Path | None = None) -
 
 def run_pymeshlab(mesh: CaptureMesh, fraction: float = 0.05) -> float | None:
     """CPU seconds of PyMeshLab's repair-only chain on the mesh, or None without it."""
+    times = run_pymeshlab_parametrized(mesh, fraction, parametrize=False)
+    return None if times is None else times[0]
+
+
+def run_pymeshlab_parametrized(
+    mesh: CaptureMesh, fraction: float = 0.05, *, parametrize: bool = True
+) -> tuple[float, float | None] | None:
+    """CPU seconds of PyMeshLab's repair chain and of its harmonic parametrization.
+
+    The repair chain of ``benchmarks/cleaning.py``; then, as there, every hole but the
+    outline closed on a copy (the filter needs a disc), null faces removed and
+    ``compute_texcoord_parametrization_harmonic``, without the texture transfer.
+    Returns ``(repair_s, parametrization_s)`` (the second None without
+    ``parametrize``), or None without ``pymeshlab``.
+    """
     try:
         import pymeshlab
     except ImportError:
@@ -454,7 +514,65 @@ def run_pymeshlab(mesh: CaptureMesh, fraction: float = 0.05) -> float | None:
     )
     ms.meshing_remove_unreferenced_vertices()
     ms.meshing_close_holes(maxholesize=20)
-    return time.process_time() - start
+    repair_s = time.process_time() - start
+    if not parametrize:
+        return repair_s, None
+    from cleaning import boundary_loop_lengths  # benchmarks/cleaning.py, the same chain
+
+    start = time.process_time()
+    ms.generate_copy_of_current_mesh()
+    loops = boundary_loop_lengths(ms.current_mesh().face_matrix())
+    if len(loops) > 1:
+        ms.set_selection_none()
+        ms.meshing_close_holes(maxholesize=loops[-1] - 1, selfintersection=False)
+        ms.meshing_remove_null_faces()
+    ms.compute_texcoord_parametrization_harmonic()
+    return repair_s, time.process_time() - start
+
+
+def run_repeated(case: Case, repeats: int, *, pymeshlab: bool = True) -> dict[str, Any]:
+    """:func:`run_case` (clean + UTM) and PyMeshLab's repair and repair +
+    parametrization, each ``repeats`` times in turn; the row of the first run with the
+    medians of the times (``total_s``, ``pymeshlab_s``, ``pymeshlab_param_s``)."""
+    rows, peer = [], []
+    for _ in range(repeats):
+        rows.append(run_case(case, utm="render"))
+        if pymeshlab:
+            times = run_pymeshlab_parametrized(case.mesh)
+            if times is not None:
+                peer.append(times)
+    row = dict(rows[0])
+    for key in ("total_s", "clean_s"):
+        if all(key in r for r in rows):
+            row[key] = float(np.median([r[key] for r in rows]))
+    row["hash_stable"] = len({r["hash"] for r in rows}) == 1
+    row["pymeshlab_s"] = float(np.median([t[0] for t in peer])) if peer else None
+    row["pymeshlab_param_s"] = float(np.median([t[0] + t[1] for t in peer])) if peer else None
+    return row
+
+
+def issue36_table(rows: list[dict[str, Any]]) -> str:
+    """Markdown table per case: our clean + UTM, PyMeshLab's repair and repair +
+    parametrization (medians), their ratio and the fill tests' work."""
+    lines = [
+        "| case | failed | ours clean + UTM s | PyMeshLab repair s | PyMeshLab repair + param s "
+        "| ours / (repair + param) | fill tests' candidate pairs | pairs tested |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        peer = r.get("pymeshlab_param_s")
+        ratio = f"{r['total_s'] / peer:.2f}" if peer else "–"
+        lines.append(
+            f"| {case_key(r)} | {int(r['failed'])} | {r['total_s']:.3f} "
+            f"| {fmt_or_dash(r.get('pymeshlab_s'))} | {fmt_or_dash(peer)} | {ratio} "
+            f"| {r.get('candidates', 0)} | {r.get('pairs_tested', 0)} |"
+        )
+    return "\n".join(lines)
+
+
+def fmt_or_dash(value: float | None) -> str:
+    """``value`` to 3 decimals, or an en dash."""
+    return "–" if value is None else f"{value:.3f}"
 
 
 # --------------------------------------------------------------------------- thesis frames
@@ -608,6 +726,13 @@ def main() -> None:
     parser.add_argument("--meshmonk4-seeds", type=int, default=2)
     parser.add_argument("--kinds", nargs="+", default=list(KINDS), choices=KINDS)
     parser.add_argument("--no-utm", action="store_true", help="time cleaning only")
+    parser.add_argument(
+        "--repeats",
+        type=int,
+        default=0,
+        help="time each case this many times (clean + UTM, PyMeshLab repair and repair + "
+        "parametrization) and print the issue #36 table of the medians",
+    )
     parser.add_argument("--no-pymeshlab", action="store_true")
     parser.add_argument("--hashes", type=Path, help="write case -> cleaned-mesh and UTM hash JSON")
     parser.add_argument("--rows", type=Path, help="write every row as JSON")
@@ -659,18 +784,24 @@ def main() -> None:
             hosts, seeds = [synthetic_host(s) for s in range(args.synthetic_seeds)], [0]
         elif name == "meshmonk4":
             hosts, seeds = [meshmonk_host(1)], list(range(args.meshmonk4_seeds))
+        elif name == "scan30k":
+            hosts, seeds = [scan_host()], list(range(args.meshmonk4_seeds))
         else:
             hosts, seeds = [meshmonk_host(0)], list(range(args.seeds))
         for i, host in enumerate(hosts):
             host_seeds = seeds if name != "synthetic" else [i]
-            for case in cases([host], host_seeds, args.kinds):
+            kinds = SCAN_KINDS if name == "scan30k" else args.kinds
+            for case in cases([host], host_seeds, kinds):
                 key = f"{case.host}/{case.kind}/{case.placement}/{case.seed}"
-                row = run_case(
-                    case,
-                    utm="none" if args.no_utm else "render",
-                    utm_file=utm_file(args.utm_dir, key),
-                )
-                row["pymeshlab_s"] = None if args.no_pymeshlab else run_pymeshlab(case.mesh)
+                if args.repeats:
+                    row = run_repeated(case, args.repeats, pymeshlab=not args.no_pymeshlab)
+                else:
+                    row = run_case(
+                        case,
+                        utm="none" if args.no_utm else "render",
+                        utm_file=utm_file(args.utm_dir, key),
+                    )
+                    row["pymeshlab_s"] = None if args.no_pymeshlab else run_pymeshlab(case.mesh)
                 rows.append(row)
                 print(
                     f"{row['host']} {row['kind']} {row['placement']} seed {row['seed']}: "
@@ -691,6 +822,9 @@ def main() -> None:
     print(table(rows, ("host", "kind")))
     print()
     print(table(rows, ("host", "placement")))
+    if args.repeats:
+        print()
+        print(issue36_table(rows))
     if args.hashes:
         write_hashes(args.hashes, rows)
     if args.rows:

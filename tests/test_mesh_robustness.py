@@ -215,10 +215,10 @@ def test_the_indexed_test_gives_exactly_the_brute_force_answer() -> None:
         # in one call with the first (each against the mesh, not against the others)
         fills = np.stack([new_faces, faces[[1, 5, 9, 13]], faces[[2, 6, 10, 14]][:, ::-1]])
         expected_each = [brute_force_intersect(positions, faces, fill) for fill in fills]
-        for scan_tests in (0, 1):  # the trees, and the scan of the first tests of a round
+        for scan_tests in (0, 1):  # the tree, and the scan of the first tests of a round
             index = FaceIndex(positions, faces, scan_tests=scan_tests)
             assert bool(fills_intersect(positions, faces, new_faces[None], index)[0]) == expected
-            assert index.classes is None or not scan_tests  # the scan builds no trees
+            assert index.tree is None or not scan_tests  # the scan builds no tree
             index = FaceIndex(positions, faces, scan_tests=3 * scan_tests)
             assert fills_intersect(positions, faces, fills, index).tolist() == expected_each
         answers.append(expected)
@@ -249,7 +249,7 @@ def test_a_fill_test_costs_the_same_next_to_5000_and_50000_faces() -> None:
         positions, faces, loop = bumped_grid(size)
         topology = MeshTopology(faces, len(positions))
         keys = topology.edges[:, 0] * np.int64(len(positions)) + topology.edges[:, 1]
-        index = FaceIndex(positions, faces, scan_tests=0)  # the trees from the first test
+        index = FaceIndex(positions, faces, scan_tests=0)  # the tree from the first test
         new_faces, _ = fill_hole(loop, positions, faces, keys, index=index)
         assert new_faces is not None
         work.append(index.candidates)

@@ -67,7 +67,14 @@ class CleanedFrame:
     new_face
         ``(f,) bool``: faces created by hole filling.
     qc
-        Counts of everything removed and filled, by kind, and ``converged``.
+        Counts of everything removed and filled, by kind, and ``converged``; the time
+        budget of the frame: CPU seconds per phase (``weld_and_face_checks_s``,
+        ``repairs_s`` of which ``hole_fill_s`` triangulating and testing hole fills,
+        ``largest_component_and_orientation_s``) and the work of the fills'
+        self-intersection tests (``fill_tests``, ``fill_test_new_faces``,
+        ``fill_test_candidate_pairs``,
+        ``fill_test_pairs_tested``; see :class:`~fourdface.mesh.repair.Repairer`), so
+        a slow frame says why.
     iterations
         Repair iterations run.
     seconds
@@ -144,6 +151,7 @@ def clean_frame(
     if hole_filling not in HOLE_FILLING:
         raise ValueError(f"hole_filling must be one of {HOLE_FILLING}, got {hole_filling!r}")
     start = time.perf_counter()
+    clock = _PhaseClock()
     structures = KeptDuplicateStructures.from_capture(mesh)
     repairer = Repairer(
         structures,
@@ -155,12 +163,16 @@ def clean_frame(
     repairer.qc["duplicate_vertices_welded"] = len(mesh.vertices) - structures.n_vertices
     repairer.remove_degenerate_and_duplicate_faces()
     repairer.protect_original_boundaries(structures.topology())
+    seconds = {"weld_and_face_checks_s": clock.lap()}
     iterations, converged = _repair_until_clean(repairer, max_iterations)
+    seconds["repairs_s"] = clock.lap()
     if len(structures.faces) == 0:
         raise CleaningError(mesh.source, _nothing_left(mesh, repairer.qc))
     repairer.keep_largest_component(structures.topology())
     orientable = repairer.orient_consistently(structures.topology())
+    seconds["largest_component_and_orientation_s"] = clock.lap()
     qc = dict(repairer.qc)
+    qc.update(seconds)
     qc.update(
         converged=converged,
         orientable=orientable,
@@ -180,6 +192,19 @@ def clean_frame(
         iterations=iterations,
         seconds=time.perf_counter() - start,
     )
+
+
+class _PhaseClock:
+    """CPU seconds of the process between laps."""
+
+    def __init__(self) -> None:
+        self.last = time.process_time()
+
+    def lap(self) -> float:
+        """Seconds since construction or the previous lap."""
+        now = time.process_time()
+        seconds, self.last = now - self.last, now
+        return seconds
 
 
 def _repair_until_clean(repairer: Repairer, max_iterations: int) -> tuple[int, bool]:

@@ -1,33 +1,26 @@
 """Triangle-triangle intersection tests, vectorised, for rejecting hole fills (4.1.4).
 
 A fill's faces are tested against the mesh faces near them only. Which faces are near
-comes from a :class:`FaceIndex`, a k-d tree of the faces' bounding-box centres built once
-per repair round (the faces do not change while one round's holes are filled), so one
-test costs time in the fill's neighbourhood, not in the size of the mesh.
+comes from a :class:`FaceIndex`, a tree of the faces' bounding boxes built once per repair
+round (the faces do not change while one round's holes are filled) and queried with the
+boxes of the fill's triangles, so one test costs time in the fill's neighbourhood, not in
+the size of the mesh.
 """
 
 from __future__ import annotations
 
-from itertools import chain
-
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial import cKDTree
+
+from fourdface.mesh.boxtree import BoxTree
 
 EPSILON = 1e-9
 """Relative tolerance: contacts this close to an edge or corner do not count."""
-SIZE_CLASS_RATIO = 2.0
-"""Faces are indexed in classes of box size (half the longest box side), each class's
-largest this many times its smallest (the first class: up to this many times the median
-face's): a query reaches as far as the largest face of each class, so one long face
-widens the queries of its own class only."""
 SCAN_TESTS = 16
-"""Fills tested per repair round that may scan the vertex array before the trees are
+"""Fills tested per repair round that may scan the vertex array before the tree is
 built."""
 SCAN_PAIRS = 200_000
-"""A scanning test whose new faces times nearby faces exceed this builds the trees."""
-_SLACK = 1e-9
-"""Relative widening of tree queries against rounding; candidates are filtered exactly."""
+"""A scanning test whose new faces times nearby faces exceed this builds the tree."""
 
 
 def triangle_pairs_intersect(
@@ -94,13 +87,14 @@ def _cross3(
 class FaceIndex:
     """The faces of a mesh, indexed by position for :func:`fills_intersect`.
 
-    Each face's axis-aligned bounding box is stored, and the boxes' centres go in k-d
-    trees (maximum norm), one per class of box size (:data:`SIZE_CLASS_RATIO`). Make one
-    per repair round. The trees are built at the first test that needs them: the tests of
-    the first :data:`SCAN_TESTS` fills of a round whose enlarged boxes hold few faces scan the
-    vertex array instead (a millisecond on a thesis frame, less than building the
-    trees), so rounds with a few small holes cost what they did; every later test, and
-    every test near many faces, costs time in the fill's neighbourhood only.
+    A :class:`~fourdface.mesh.boxtree.BoxTree` of the faces' axis-aligned bounding
+    boxes, made once per repair round (the faces do not change while one round's holes
+    are filled) and queried with the boxes of the fills' triangles: a query's work is the
+    number of tree boxes its boxes overlap, so it depends on the fills and their
+    neighbourhood, not on the size of the mesh. The tree is built at the first test that
+    needs it: the tests of the first :data:`SCAN_TESTS` fills of a round whose enlarged
+    boxes hold few faces scan the vertex array instead (a millisecond on a thesis frame,
+    less than building the tree), so rounds with a few small holes cost what they did.
 
     Parameters
     ----------
@@ -109,16 +103,23 @@ class FaceIndex:
     faces
         ``(f, 3)`` the mesh's faces.
     scan_tests
-        Fills tested that may scan the vertex array before the trees are built.
+        Fills tested that may scan the vertex array before the tree is built.
 
     Attributes
     ----------
     candidates
-        Number of (new face, mesh face) candidate pairs examined so far: those the tree
-        queries returned, or those of the scan: the work of the tests, which depends on
-        the fills' neighbourhoods only.
+        Number of (new face, mesh face) candidate pairs whose boxes were compared: the
+        (query box, tree node) and (query box, face) pairs of the tree queries, or the
+        pairs of the scans; the work of the tests, which depends on the fills'
+        neighbourhoods only.
+    tested
+        Number of (new face, face) pairs given to the exact triangle test.
     tests
         Number of fills tested with this index.
+    new_faces
+        Number of their faces (the queries).
+    tree
+        The tree, once built (None before).
     """
 
     def __init__(
@@ -132,70 +133,41 @@ class FaceIndex:
         self.faces = faces
         self.scan_tests = SCAN_TESTS if scan_tests is None else scan_tests
         self.candidates = 0
+        self.tested = 0
         self.tests = 0
-        self.classes: list[tuple[npt.NDArray[np.int64], float, cKDTree]] | None = None
+        self.new_faces = 0
+        self.tree: BoxTree | None = None
 
-    def build(self) -> None:
-        """Build the boxes and trees (done by the first query that needs them)."""
-        if self.classes is not None:
-            return
-        corners = self.positions[self.faces]
-        self.low = corners.min(axis=1)
-        self.high = corners.max(axis=1)
-        centre = 0.5 * (self.low + self.high)
-        half = 0.5 * (self.high - self.low).max(axis=1)
-        self.classes = []
-        if not len(self.faces):
-            return
-        order = np.argsort(half, kind="stable")
-        size = half[order]
-        bound = max(float(size[len(size) // 2]), 1e-300) * SIZE_CLASS_RATIO
-        start = 0
-        while start < len(order):
-            stop = int(np.searchsorted(size, bound, side="right"))
-            if stop == start:  # no face in this class: the next starts at the next face
-                bound = float(size[start]) * SIZE_CLASS_RATIO
-                continue
-            members = order[start:stop]
-            tree = cKDTree(centre[members], balanced_tree=False, compact_nodes=False)
-            self.classes.append((members, float(size[stop - 1]), tree))
-            start, bound = stop, bound * SIZE_CLASS_RATIO
+    def build(self) -> BoxTree:
+        """The tree of the faces' boxes (built by the first query that needs it)."""
+        if self.tree is None:
+            self.tree = BoxTree(*corners_box(self.positions, self.faces))
+        return self.tree
 
     def near(
-        self, low: npt.NDArray[np.float64], high: npt.NDArray[np.float64]
+        self,
+        low: npt.NDArray[np.float64],
+        high: npt.NDArray[np.float64],
+        planes: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = None,
     ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64]]:
-        """Pairs (query box, face) whose boxes overlap.
+        """Pairs (query box, face) whose boxes overlap (and reach the query's plane).
 
         Parameters
         ----------
         low, high
             ``(q, 3)`` corners of the query boxes.
+        planes
+            ``(normal (q, 3), offset (q,))`` of the query triangles, or None
+            (:meth:`~fourdface.mesh.boxtree.BoxTree.overlapping`).
 
         Returns
         -------
         query, face
             ``(p,)`` each: box ``query[i]`` overlaps the box of mesh face ``face[i]``.
         """
-        self.build()
-        assert self.classes is not None
-        q = len(low)
-        queries, found = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
-        centre = 0.5 * (low + high)
-        half = 0.5 * (high - low).max(axis=1)
-        slack = _SLACK * (1.0 + np.abs(centre).max(axis=1, initial=0.0))
-        for members, reach, tree in self.classes if q else ():
-            radius = (half + reach) * (1.0 + _SLACK) + slack
-            hits = tree.query_ball_point(centre, radius, p=np.inf)
-            counts = np.fromiter(map(len, hits), dtype=np.int64, count=q)
-            total = int(counts.sum())
-            if total:
-                queries.append(np.repeat(np.arange(q), counts))
-                flat = np.fromiter(chain.from_iterable(hits), dtype=np.int64, count=total)
-                found.append(members[flat])
-        query, face = np.concatenate(queries), np.concatenate(found)
-        self.candidates += len(face)
-        overlap = np.all((low[query] <= self.high[face]) & (self.low[face] <= high[query]), axis=1)
-        return query[overlap], face[overlap]
+        query, face, visited = self.build().overlapping(low, high, planes)
+        self.candidates += visited
+        return query, face
 
 
 def fills_intersect(
@@ -234,6 +206,7 @@ def fills_intersect(
         index = FaceIndex(positions, faces)
     c, q = fills.shape[:2]
     index.tests += c
+    index.new_faces += c * q
     new_faces = fills.reshape(-1, 3)
     owner = np.repeat(np.arange(c), q)
     corners = positions[new_faces]
@@ -251,14 +224,14 @@ def fills_intersect(
     )
     f, a, b = np.nonzero(overlap)
     a, b = f * q + a, f * q + b
-    hit[owner[a[_cross(positions, new_faces, a, new_faces[b])]]] = True
+    hit[owner[a[_cross(positions, new_faces, a, new_faces[b])[0]]]] = True
     # each fill against the mesh: faces with a vertex in its enlarged box, boxes overlapping
     scanned = None
-    if index.classes is None and index.tests <= index.scan_tests:
+    if index.tree is None and index.tests <= index.scan_tests:
         inside = np.all((positions >= lo.min(axis=0)) & (positions <= hi.max(axis=0)), axis=1)
         scanned = np.flatnonzero(inside[faces].any(axis=1))
         if len(scanned) * len(new_faces) > SCAN_PAIRS:
-            scanned = None  # many faces near: the trees pay for themselves
+            scanned = None  # many faces near: the tree pays for itself
     if scanned is not None:
         index.candidates += len(scanned) * len(new_faces)
         near_low, near_high = corners_box(positions, faces[scanned])
@@ -268,12 +241,17 @@ def fills_intersect(
         i, j = np.nonzero(overlap)
         j = scanned[j]
     else:
-        i, j = index.near(low, high)
+        # a face box wholly on one side of a new face's plane holds no face crossing it
+        normal = _cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+        offset = np.einsum("ij,ij->i", normal, corners[:, 0])
+        i, j = index.near(low, high, (normal, offset))
     near = positions[faces[j]]
     box = owner[i]
     keep = np.all((near >= lo[box][:, None]) & (near <= hi[box][:, None]), axis=2).any(axis=1)
     i, j = i[keep], j[keep]
-    hit[owner[i[_cross(positions, new_faces, i, faces[j])]]] = True
+    crosses, tested = _cross(positions, new_faces, i, faces[j])
+    index.tested += tested
+    hit[owner[i[crosses]]] = True
     return hit
 
 
@@ -282,15 +260,15 @@ def _cross(
     new_faces: npt.NDArray[np.int64],
     i: npt.NDArray[np.int64],
     others: npt.NDArray[np.int64],
-) -> npt.NDArray[np.bool_]:
+) -> tuple[npt.NDArray[np.bool_], int]:
     """``(p,) bool``: new face ``i[p]`` crosses face ``others[p]`` (``(p, 3)``) and
-    shares no vertex with it."""
+    shares no vertex with it; and the number of pairs given to the exact test."""
     crosses = ~(new_faces[i][:, :, None] == others[:, None, :]).any(axis=(1, 2))
     tested = np.flatnonzero(crosses)
     crosses[tested] = triangle_pairs_intersect(
         positions[new_faces[i[tested]]], positions[others[tested]]
     )
-    return crosses
+    return crosses, len(tested)
 
 
 def corners_box(

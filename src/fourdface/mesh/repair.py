@@ -13,6 +13,7 @@ their non-manifold vertex reaches them.
 
 from __future__ import annotations
 
+import time
 from collections import Counter
 
 import numpy as np
@@ -56,7 +57,13 @@ class Repairer:
     Attributes
     ----------
     qc
-        Counts of everything removed and filled, by kind.
+        Counts of everything removed and filled, by kind, and the work of the hole fills'
+        self-intersection tests: ``fill_tests`` (fills tested), ``fill_test_new_faces``
+        (their faces),
+        ``fill_test_candidate_pairs`` (box pairs the face trees or scans compared, see
+        :class:`~fourdface.mesh.intersect.FaceIndex`), ``fill_test_pairs_tested``
+        (triangle pairs given to the exact test) and ``hole_fill_s`` (CPU seconds
+        triangulating holes and testing the fills).
     """
 
     def __init__(
@@ -337,6 +344,7 @@ class Repairer:
         edge_keys = topology.edges[:, 0] * np.int64(s.n_vertices) + topology.edges[:, 1]
         index: FaceIndex | None = None
         new = []
+        start = time.process_time()
         for label in np.unique(component).tolist():
             loop = trace_loop(half_edges[component == label])
             if loop is None:  # not one closed loop: left for a later round to reach
@@ -359,6 +367,12 @@ class Repairer:
             self.qc["holes_filled"] += 1
             self.qc[f"holes_filled_{method}"] += 1
             new.append(faces)
+        self.qc["hole_fill_s"] += time.process_time() - start
+        if index is not None:
+            self.qc["fill_tests"] += index.tests
+            self.qc["fill_test_new_faces"] += index.new_faces
+            self.qc["fill_test_candidate_pairs"] += index.candidates
+            self.qc["fill_test_pairs_tested"] += index.tested
         if new:
             faces = np.concatenate(new)
             corner_uv, corner_line, scaled = choose_new_face_uv(s, faces, self.uv_threshold)

@@ -1,0 +1,171 @@
+"""A bounding-box tree over a mesh's faces, queried with boxes (numpy, vectorised).
+
+The faces are sorted along a Morton (Z-order) curve of their box centres and grouped into
+leaves of :data:`LEAF_SIZE` consecutive faces; each level above joins pairs of nodes, up to
+one root. A query walks all its boxes down the levels at once, keeping the (box, node)
+pairs whose boxes overlap, so its cost grows with the number of face boxes the query boxes
+overlap (times the tree's depth), never with the size of the mesh, whatever the shape of
+the query boxes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+LEAF_SIZE = 8
+"""Faces per leaf."""
+PLANE_RTOL = 1e-9
+"""Relative margin of the plane test: a box this close to a plane (relative to the
+coordinates' size) reaches it."""
+_MORTON_BITS = 10
+"""Bits per axis of the Morton code (a 1024³ grid over the faces' bounding box)."""
+
+
+def _spread_table() -> npt.NDArray[np.int64]:
+    """``(1024,)``: the 10 bits of each index moved to every third bit (bit ``k`` to
+    bit ``3k``)."""
+    index = np.arange(1 << _MORTON_BITS, dtype=np.int64)
+    spread = np.zeros_like(index)
+    for k in range(_MORTON_BITS):
+        spread |= ((index >> k) & 1) << (3 * k)
+    return spread
+
+
+_SPREAD = _spread_table()
+
+
+def morton_order(points: npt.NDArray[np.float64]) -> npt.NDArray[np.int64]:
+    """``(n,)`` an order of ``points (n, 3)`` along the Z-order curve of a 1024³ grid
+    spanning them."""
+    if not len(points):
+        return np.zeros(0, dtype=np.int64)
+    low = points.min(axis=0)
+    top = (1 << _MORTON_BITS) - 1
+    scale = top / np.maximum(points.max(axis=0) - low, 1e-300)
+    cell = np.clip(((points - low) * scale).astype(np.int64), 0, top)
+    code = (_SPREAD[cell[:, 0]] << 2) | (_SPREAD[cell[:, 1]] << 1) | _SPREAD[cell[:, 2]]
+    return np.argsort(code)
+
+
+class BoxTree:
+    """A tree of axis-aligned boxes for box-overlap queries.
+
+    Parameters
+    ----------
+    low, high
+        ``(f, 3)`` lower and upper corners of the items' boxes (mm).
+
+    Attributes
+    ----------
+    order
+        ``(f,)`` the items in leaf order.
+    levels
+        ``[(low, high), ...]``: the node boxes of each level, leaves first, root last;
+        node ``j`` of a level has children ``2j`` and ``2j + 1`` of the level below.
+    """
+
+    def __init__(self, low: npt.NDArray[np.float64], high: npt.NDArray[np.float64]) -> None:
+        self.low, self.high = low, high
+        self.order = morton_order(0.5 * (low + high))
+        n = len(self.order)
+        self.levels: list[tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]] = []
+        if not n:
+            return
+        starts = np.arange(0, n, LEAF_SIZE)
+        level = (
+            np.minimum.reduceat(low[self.order], starts, axis=0),
+            np.maximum.reduceat(high[self.order], starts, axis=0),
+        )
+        self.levels.append(level)
+        while len(level[0]) > 1:
+            lo, hi = level
+            if len(lo) % 2:  # an empty box pairs with the last node
+                lo = np.vstack([lo, np.full((1, 3), np.inf)])
+                hi = np.vstack([hi, np.full((1, 3), -np.inf)])
+            level = (
+                np.minimum(lo[0::2], lo[1::2]),
+                np.maximum(hi[0::2], hi[1::2]),
+            )
+            self.levels.append(level)
+
+    def overlapping(
+        self,
+        low: npt.NDArray[np.float64],
+        high: npt.NDArray[np.float64],
+        planes: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = None,
+    ) -> tuple[npt.NDArray[np.int64], npt.NDArray[np.int64], int]:
+        """Pairs (query box, item) whose boxes overlap (touching counts).
+
+        Parameters
+        ----------
+        low, high
+            ``(q, 3)`` corners of the query boxes.
+        planes
+            ``(normal (q, 3), offset (q,))``, or None: also keep only the boxes that
+            reach plane ``normal[i] . x = offset[i]`` of their query box, give or take
+            :data:`PLANE_RTOL` (a box wholly on one side cannot hold a triangle crossing
+            a triangle of that plane).
+
+        Returns
+        -------
+        query, item
+            ``(p,)`` each: box ``query[i]`` overlaps the box of item ``item[i]``.
+        visited
+            (query, node) and (query, item) pairs whose boxes were compared: the work
+            of the query.
+        """
+        empty = np.zeros(0, dtype=np.int64)
+        if not self.levels or not len(low):
+            return empty, empty, 0
+        query = np.arange(len(low))
+        node = np.zeros(len(low), dtype=np.int64)
+        visited = 0
+        for depth, (level_low, level_high) in enumerate(reversed(self.levels)):
+            if depth:  # the children of the nodes kept on the level above
+                query, node = np.repeat(query, 2), np.repeat(2 * node, 2)
+                node[1::2] += 1
+                inside = node < len(level_low)
+                query, node = query[inside], node[inside]
+            visited += len(query)
+            hit = _overlap(low[query], high[query], level_low[node], level_high[node])
+            if planes is not None:
+                hit &= _reaches(planes, query, level_low[node], level_high[node])
+            query, node = query[hit], node[hit]
+        # leaves to items
+        n = len(self.order)
+        first = node * LEAF_SIZE
+        count = np.minimum(first + LEAF_SIZE, n) - first
+        query = np.repeat(query, count)
+        slot = np.repeat(first - np.cumsum(count) + count, count) + np.arange(len(query))
+        item = self.order[slot]
+        visited += len(query)
+        hit = _overlap(low[query], high[query], self.low[item], self.high[item])
+        if planes is not None:
+            hit &= _reaches(planes, query, self.low[item], self.high[item])
+        return query[hit], item[hit], visited
+
+
+def _overlap(
+    low_a: npt.NDArray[np.float64],
+    high_a: npt.NDArray[np.float64],
+    low_b: npt.NDArray[np.float64],
+    high_b: npt.NDArray[np.float64],
+) -> npt.NDArray[np.bool_]:
+    """``(p,) bool``: boxes ``a[i]`` and ``b[i]`` (corners ``(p, 3)``) overlap."""
+    return np.all((low_a <= high_b) & (low_b <= high_a), axis=1)
+
+
+def _reaches(
+    planes: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]],
+    query: npt.NDArray[np.int64],
+    low: npt.NDArray[np.float64],
+    high: npt.NDArray[np.float64],
+) -> npt.NDArray[np.bool_]:
+    """``(p,) bool``: box ``i`` (corners ``(p, 3)``) reaches the plane of ``query[i]``."""
+    normal, offset = planes[0][query], planes[1][query]
+    centre, half = 0.5 * (low + high), 0.5 * (high - low)
+    distance = np.abs(np.einsum("ij,ij->i", normal, centre) - offset)
+    reach = np.einsum("ij,ij->i", np.abs(normal), half)
+    size = np.abs(normal).sum(axis=1) * (np.abs(centre).max(axis=1) + half.max(axis=1))
+    return distance <= reach + PLANE_RTOL * size
