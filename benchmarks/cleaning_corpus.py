@@ -27,7 +27,8 @@ Hosts:
   a thesis-size real face), re-exported the same way; its kinds are ``scan_x1``,
   ``scan_x2`` and ``scan_x4``: the defects of a real scan that took a minute to clean
   (:data:`SCAN_RATES`: fins, bowties, small displaced components, duplicate, degenerate
-  faces and isolated vertices) times 1, 2 or 4.
+  faces and isolated vertices) times 1, 2 or 4; ``scan_x1_tail`` and ``scan_x4_tail`` add
+  a stray point as the last ``v`` line (the case that took 40 s before issue #36's fix).
 
 Every case is cleaned with :func:`fourdface.mesh.clean_frame` and flattened + rendered with
 :func:`fourdface.utm.make_utm` (``clean`` and ``utm`` sections of the ``thesis`` preset) on
@@ -51,6 +52,7 @@ versions' maps differ; ``--no-utm`` times cleaning only.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import datetime
 import hashlib
 import json
@@ -83,8 +85,14 @@ SCAN_RATES = {
     "isolated_vertices": 10.0,
 }
 """Expected defects of the ``scan_x1`` kind: those of the real scan of issue #36."""
-SCAN_KINDS = ("scan_x1", "scan_x2", "scan_x4")
-"""The ``scan30k`` host's kinds: :data:`SCAN_RATES` times 1, 2 and 4."""
+SCAN_KINDS = ("scan_x1", "scan_x2", "scan_x4", "scan_x1_tail", "scan_x4_tail")
+"""The ``scan30k`` host's kinds: :data:`SCAN_RATES` times 1, 2 and 4; ``_tail``: with a
+stray point (an isolated vertex) as the file's last ``v`` line, as a scanner writes the
+points it could not mesh after the surface. Deleting the vertex of the last line changed
+the keys of the protected boundary edges before issue #36's fix, so every repair near
+the outline tried to fill it (tens of seconds)."""
+STRAY_POINT_MM = 5.0
+"""How far in front of a vertex (along its normal) the stray last ``v`` line lies."""
 SCAN_FACES = 60_000
 """Faces of the ``scan30k`` host: those nearest the nose tip."""
 RINGS = 4
@@ -301,7 +309,7 @@ def inject(
     generator's region weight (neck, chest, ears) replaced by the placement's.
     """
     if kind in SCAN_KINDS:
-        density = float(kind.removeprefix("scan_x"))
+        density = float(kind.removeprefix("scan_x").removesuffix("_tail"))
         rates = {k: density * SCAN_RATES.get(k, 0.0) for k in DEFECT_KINDS}
     elif kind == "all":
         scale = rng.uniform(*ALL_SCALE)
@@ -327,7 +335,23 @@ def inject(
         for _ in range(int(rng.poisson(rates[name]))):
             report[name] += bool(any(make(rng) for _ in range(30)))
     mesh, _ = editor.build(rng)
+    if kind.endswith("_tail"):
+        mesh = with_stray_last_line(mesh, rng)
+        report["isolated_vertices"] += 1
     return mesh, report
+
+
+def with_stray_last_line(mesh: CaptureMesh, rng: np.random.Generator) -> CaptureMesh:
+    """``mesh`` with one more ``v`` line, last, that no face uses: a point
+    :data:`STRAY_POINT_MM` in front of a random vertex (its ``vt`` and ``vn`` copied)."""
+    v = int(rng.integers(len(mesh.vertices)))
+    normal = mesh.normals[v] / np.linalg.norm(mesh.normals[v])
+    return dataclasses.replace(
+        mesh,
+        vertices=np.vstack([mesh.vertices, mesh.vertices[v] + STRAY_POINT_MM * normal]),
+        texcoords=np.vstack([mesh.texcoords, mesh.texcoords[v]]),
+        normals=np.vstack([mesh.normals, mesh.normals[v]]),
+    )
 
 
 @dataclass

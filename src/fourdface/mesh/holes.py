@@ -30,6 +30,8 @@ edge), no zero-area face, and, when asked, no face crossing the mesh near the ho
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 import numpy.typing as npt
 
@@ -152,28 +154,126 @@ def fill_hole(
     method
         The method that gave the fill, or ``"none"``.
     """
-    forbidden = _existing_diagonals(loop, edge_keys, len(positions))
+    return fill_holes(
+        [loop],
+        positions,
+        faces,
+        edge_keys,
+        method=method,
+        reject_self_intersecting=reject_self_intersecting,
+        index=index,
+    )[0]
+
+
+def fill_holes(
+    loops: list[npt.NDArray[np.int64]],
+    positions: npt.NDArray[np.float64],
+    faces: npt.NDArray[np.int64],
+    edge_keys: npt.NDArray[np.int64],
+    *,
+    method: str = "anchor",
+    reject_self_intersecting: bool = True,
+    index: FaceIndex | None = None,
+) -> list[tuple[npt.NDArray[np.int64] | None, str]]:
+    """:func:`fill_hole` of each of several holes, each tested against the mesh alone.
+
+    Each hole's candidates are tried in the order of :func:`fill_hole`: ``method``'s
+    first candidate alone (it usually passes), then its other candidates in one test,
+    then the other method's. The holes are tested together, one such step of every hole
+    not yet filled per :func:`~fourdface.mesh.intersect.fills_intersect` call (fills of
+    similar size in one call), so a round of many small holes costs a few vectorised
+    tests, not one per hole; each hole gets the fill :func:`fill_hole` gives it alone.
+
+    Returns
+    -------
+    list
+        ``(new_faces or None, method)`` per loop, as :func:`fill_hole`.
+    """
     order = (method, *(m for m in HOLE_FILLING if m != method))
+    results: list[tuple[npt.NDArray[np.int64] | None, str]] = [(None, "none")] * len(loops)
+    steps = [_fill_steps(loop, positions, edge_keys, order) for loop in loops]
+    pending = list(range(len(loops)))
+    while pending:
+        batch = []
+        for hole in pending:
+            step = next(steps[hole], None)
+            if step is None:
+                continue  # no candidate left: not filled
+            if not reject_self_intersecting:
+                results[hole] = (step[1][0], step[0])
+            else:
+                batch.append((hole, *step))
+        if not batch:
+            break
+        if index is None:
+            index = FaceIndex(positions, faces)
+        crosses = _test_groups(positions, faces, [group for _, _, group in batch], index)
+        pending = []
+        for (hole, name, group), crossing in zip(batch, crosses, strict=True):
+            if crossing.all():
+                pending.append(hole)
+            else:
+                results[hole] = (group[int(np.argmin(crossing))], name)
+    return results
+
+
+def _fill_steps(
+    loop: npt.NDArray[np.int64],
+    positions: npt.NDArray[np.float64],
+    edge_keys: npt.NDArray[np.int64],
+    order: tuple[str, ...],
+) -> Iterator[tuple[str, list[npt.NDArray[np.int64]]]]:
+    """The groups of candidate fills of a hole, in the order they are tested: per method
+    of ``order``, its first candidate, then the others (each method's candidates made
+    only once the previous groups have failed)."""
+    forbidden = _existing_diagonals(loop, edge_keys, len(positions))
     for name in order:
         if name == "anchor":
             candidates = _anchor_fills(loop, positions, forbidden)
         else:
             fill = min_area_fill(loop, positions, forbidden)
             candidates = [] if fill is None else [fill]
-        if not reject_self_intersecting:
-            if candidates:
-                return candidates[0], name
-            continue
-        # the first candidate alone (it usually passes), then all the others in one test
         for group in (candidates[:1], candidates[1:]):
-            if not group:
-                continue
-            if index is None:
-                index = FaceIndex(positions, faces)
-            crosses = fills_intersect(positions, faces, np.stack(group), index)
-            if not crosses.all():
-                return group[int(np.argmin(crosses))], name
-    return None, "none"
+            if group:
+                yield name, group
+
+
+def _test_groups(
+    positions: npt.NDArray[np.float64],
+    faces: npt.NDArray[np.int64],
+    groups: list[list[npt.NDArray[np.int64]]],
+    index: FaceIndex,
+) -> list[npt.NDArray[np.bool_]]:
+    """``fills_intersect`` of every fill of ``groups`` (lists of ``(q, 3)`` fills),
+    per group.
+
+    While the index may still scan instead of building its tree (the first
+    :data:`~fourdface.mesh.intersect.SCAN_TESTS` fills of a round), each group is one
+    call, so each scan covers one hole's neighbourhood. Otherwise the tree is built and
+    fills of up to twice each other's faces go in one call, the shorter padded with
+    copies of their first face (which change no answer: a copy shares its vertices with
+    the face it copies and crosses what it crosses).
+    """
+    fills = [fill for group in groups for fill in group]
+    if index.tree is None and index.tests + len(fills) <= index.scan_tests:
+        return [fills_intersect(positions, faces, np.stack(group), index) for group in groups]
+    index.build()
+    owner = np.repeat(np.arange(len(groups)), [len(group) for group in groups])
+    size = np.array([len(fill) for fill in fills])
+    bucket = np.ceil(np.log2(np.maximum(size, 1))).astype(np.int64)
+    crosses = np.zeros(len(fills), dtype=bool)
+    for b in np.unique(bucket).tolist():
+        members = np.flatnonzero(bucket == b)
+        width = int(size[members].max())
+        stacked = np.stack(
+            [
+                np.concatenate([fills[m], np.repeat(fills[m][:1], width - size[m], axis=0)])
+                for m in members.tolist()
+            ]
+        )
+        crosses[members] = fills_intersect(positions, faces, stacked, index)
+        index.new_faces -= width * len(members) - int(size[members].sum())  # the copies
+    return [crosses[owner == g] for g in range(len(groups))]
 
 
 def anchor_vertex_fill(loop: npt.NDArray[np.int64], anchor: int) -> npt.NDArray[np.int64]:
@@ -360,16 +460,35 @@ def choose_new_face_uv(
         ``(q,) bool``: faces whose uv triangle was scaled to the threshold.
     """
     q = len(new_faces)
-    corner_uv = np.zeros((q, 3, 2))
-    corner_line = np.zeros((q, 3), dtype=np.int64)
-    for f, face in enumerate(new_faces.tolist()):
-        options = [structures.uv_options_of(v) for v in face]
-        grids = np.meshgrid(*(np.arange(len(uv)) for uv, _ in options), indexing="ij")
-        combos = np.stack([g.ravel() for g in grids], axis=1)
-        uv = np.stack([options[c][0][combos[:, c]] for c in range(3)], axis=1)
-        best = int(np.argmin(uv_perimeter(uv)))
-        corner_uv[f] = uv[best]
-        corner_line[f] = [options[c][1][combos[best, c]] for c in range(3)]
+    s = structures
+    # every corner's options (:meth:`KeptDuplicateStructures.uv_options_of`), padded
+    corner = np.asarray(new_faces, dtype=np.int64).reshape(-1)
+    first = np.searchsorted(s.uv_owner, corner)
+    count = np.searchsorted(s.uv_owner, corner + 1) - first
+    width = int(max(count.max(initial=1), 1))
+    slot = first[:, None] + np.arange(width)
+    valid = np.arange(width) < np.maximum(count, 1)[:, None]
+    take = np.clip(slot, 0, max(len(s.uv_line) - 1, 0))
+    option_uv = np.where(
+        (count > 0)[:, None, None], s.uv_options[take] if len(s.uv_line) else 0.0, 0.0
+    )
+    option_line = np.where(
+        (count > 0)[:, None],
+        s.uv_line[take] if len(s.uv_line) else 0,
+        s.source_vertex[corner][:, None],
+    )
+    option_uv = option_uv.reshape(q, 3, width, 2)
+    option_line, valid = option_line.reshape(q, 3, width), valid.reshape(q, 3, width)
+    # the combinations in the order of the per-face meshgrid ("ij"), the first least kept
+    pick = np.stack(np.meshgrid(*[np.arange(width)] * 3, indexing="ij"), axis=-1).reshape(-1, 3)
+    corners = np.arange(3)
+    uv = option_uv[:, corners, pick]  # (q, width**3, 3, 2)
+    perimeter = uv_perimeter(uv)
+    perimeter[~valid[:, corners, pick].all(axis=2)] = np.inf
+    best = np.argmin(perimeter, axis=1)
+    rows = np.arange(q)
+    corner_uv = uv[rows, best]
+    corner_line = option_line[rows[:, None], corners, pick[best]]
     scaled = uv_perimeter(corner_uv) > threshold
     corner_uv[scaled] = scale_to_perimeter(corner_uv[scaled], threshold)
     return corner_uv, corner_line, scaled

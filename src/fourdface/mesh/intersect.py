@@ -21,6 +21,9 @@ SCAN_TESTS = 16
 built."""
 SCAN_PAIRS = 200_000
 """A scanning test whose new faces times nearby faces exceed this builds the tree."""
+FIRST_ROUND = 16
+"""Faces of each fill tested against the mesh in the first round; each later round tests
+twice as many, of the fills not found crossing yet."""
 
 
 def triangle_pairs_intersect(
@@ -216,14 +219,17 @@ def fills_intersect(
     lo = low.reshape(c, q, 3).min(axis=1) - pad
     hi = high.reshape(c, q, 3).max(axis=1) + pad
     hit = np.zeros(c, dtype=bool)
-    # each fill against itself
-    box_low, box_high = low.reshape(c, q, 3), high.reshape(c, q, 3)
+    # each fill against itself: pairs of its faces sharing no vertex (the test is
+    # symmetric: each pair once); in a fan every face has the anchor, so none
+    fan = (fills == fills[:, :1, :1]).any(axis=2).all(axis=1)
+    own = np.flatnonzero(~fan)
+    box_low, box_high = low.reshape(c, q, 3)[own], high.reshape(c, q, 3)[own]
     overlap = np.all(
         (box_low[:, :, None] <= box_high[:, None]) & (box_low[:, None] <= box_high[:, :, None]),
         axis=3,
     )
-    f, a, b = np.nonzero(overlap)
-    a, b = f * q + a, f * q + b
+    f, a, b = np.nonzero(overlap & np.triu(np.ones((q, q), dtype=bool), 1))
+    a, b = own[f] * q + a, own[f] * q + b
     hit[owner[a[_cross(positions, new_faces, a, new_faces[b])[0]]]] = True
     # each fill against the mesh: faces with a vertex in its enlarged box, boxes overlapping
     scanned = None
@@ -233,25 +239,40 @@ def fills_intersect(
         if len(scanned) * len(new_faces) > SCAN_PAIRS:
             scanned = None  # many faces near: the tree pays for itself
     if scanned is not None:
-        index.candidates += len(scanned) * len(new_faces)
         near_low, near_high = corners_box(positions, faces[scanned])
-        overlap = np.all(
-            (low[:, None] <= near_high[None]) & (near_low[None] <= high[:, None]), axis=2
-        )
-        i, j = np.nonzero(overlap)
-        j = scanned[j]
     else:
         # a face box wholly on one side of a new face's plane holds no face crossing it
         normal = _cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
         offset = np.einsum("ij,ij->i", normal, corners[:, 0])
-        i, j = index.near(low, high, (normal, offset))
-    near = positions[faces[j]]
-    box = owner[i]
-    keep = np.all((near >= lo[box][:, None]) & (near <= hi[box][:, None]), axis=2).any(axis=1)
-    i, j = i[keep], j[keep]
-    crosses, tested = _cross(positions, new_faces, i, faces[j])
-    index.tested += tested
-    hit[owner[i[crosses]]] = True
+    # in rounds of growing size, each fill's largest faces first, only fills not yet hit:
+    # a fill that crosses the mesh usually does so at a long face, and is then done
+    size = (high - low).max(axis=1).reshape(c, q)
+    order = np.argsort(-size, axis=1, kind="stable")
+    start, chunk = 0, FIRST_ROUND
+    while start < q:
+        alive = np.flatnonzero(~hit)
+        if not len(alive):
+            break
+        rows = (alive[:, None] * q + order[alive, start : start + chunk]).ravel()
+        start, chunk = start + chunk, 2 * chunk
+        if scanned is not None:
+            index.candidates += len(scanned) * len(rows)
+            overlap = np.all(
+                (low[rows, None] <= near_high[None]) & (near_low[None] <= high[rows, None]),
+                axis=2,
+            )
+            i, j = np.nonzero(overlap)
+            i, j = rows[i], scanned[j]
+        else:
+            i, j = index.near(low[rows], high[rows], (normal[rows], offset[rows]))
+            i = rows[i]
+        near = positions[faces[j]]
+        box = owner[i]
+        keep = np.all((near >= lo[box][:, None]) & (near <= hi[box][:, None]), axis=2).any(axis=1)
+        i, j = i[keep], j[keep]
+        crosses, tested = _cross(positions, new_faces, i, faces[j])
+        index.tested += tested
+        hit[owner[i[crosses]]] = True
     return hit
 
 

@@ -26,7 +26,7 @@ from fourdface.mesh.holes import (
     choose_new_face_uv,
     dangling_vertices,
     faces_on_hole,
-    fill_hole,
+    fill_holes,
     pinch_vertices,
     trace_loop,
 )
@@ -83,6 +83,10 @@ class Repairer:
         self.qc: Counter[str] = Counter()
         self.protected = np.zeros(0, dtype=np.int64)
         """Sorted keys of protected boundary edges, in input ``v`` line numbers."""
+        self.n_lines = np.int64(structures.source_vertex.max(initial=0) + 1)
+        """The base of the edge keys: more than any ``v`` line the structures hold, now or
+        after any deletion (a base from the lines left would change every key once the
+        last line's vertex is deleted, and unprotect every boundary: issue #36)."""
 
     # --- simple removals (4.3.1 and the face checks) --------------------------------------
 
@@ -185,8 +189,7 @@ class Repairer:
     def _line_keys(self, edges: npt.NDArray[np.int64]) -> npt.NDArray[np.int64]:
         """Keys of undirected edges in input ``v`` line numbers (stable under shifting)."""
         lines = np.sort(self.s.source_vertex[edges], axis=1)
-        n_lines = np.int64(self.s.source_vertex.max(initial=0) + 1)
-        return lines[:, 0] * n_lines + lines[:, 1]
+        return lines[:, 0] * self.n_lines + lines[:, 1]
 
     # --- non-manifold repairs (4.3.2-4.3.4) -----------------------------------------------
 
@@ -236,7 +239,7 @@ class Repairer:
         claimed = np.zeros(self.s.n_vertices, dtype=bool)
         chosen = []
         for issue in issues:
-            near = ring[ring[issue].indices].indices
+            near = _neighbours(ring, _neighbours(ring, np.asarray(issue)))
             if claimed[near].any() or claimed[issue].any():
                 continue
             claimed[near] = True
@@ -338,29 +341,32 @@ class Repairer:
         The loops belong to repairs apart from each other, so each fill is tested for
         self-intersection against the mesh without the other loops' new faces: the mesh
         does not change until every loop is filled, so one spatial index of its faces
-        (built at the first test) serves the whole round.
+        (built at the first test that needs it) serves the whole round, and the loops
+        are tested together (:func:`~fourdface.mesh.holes.fill_holes`).
         """
         s = self.s
         edge_keys = topology.edges[:, 0] * np.int64(s.n_vertices) + topology.edges[:, 1]
-        index: FaceIndex | None = None
-        new = []
+        index = FaceIndex(s.vertices, s.faces) if self.reject_self_intersecting else None
         start = time.process_time()
-        for label in np.unique(component).tolist():
-            loop = trace_loop(half_edges[component == label])
+        order = np.argsort(component, kind="stable")
+        labels, first = np.unique(component[order], return_index=True)
+        loops = []
+        for sides in np.split(half_edges[order], first[1:]) if len(labels) else []:
+            loop = trace_loop(sides)
             if loop is None:  # not one closed loop: left for a later round to reach
                 self.qc["holes_left_open"] += 1
-                continue
-            if index is None and self.reject_self_intersecting:
-                index = FaceIndex(s.vertices, s.faces)
-            faces, method = fill_hole(
-                loop,
-                s.vertices,
-                s.faces,
-                edge_keys,
-                method=self.hole_filling,
-                reject_self_intersecting=self.reject_self_intersecting,
-                index=index,
-            )
+            else:
+                loops.append(loop)
+        new = []
+        for faces, method in fill_holes(
+            loops,
+            s.vertices,
+            s.faces,
+            edge_keys,
+            method=self.hole_filling,
+            reject_self_intersecting=self.reject_self_intersecting,
+            index=index,
+        ):
             if faces is None:
                 self.qc["holes_left_open"] += 1
                 continue
@@ -368,7 +374,7 @@ class Repairer:
             self.qc[f"holes_filled_{method}"] += 1
             new.append(faces)
         self.qc["hole_fill_s"] += time.process_time() - start
-        if index is not None:
+        if index is not None and index.tests:
             self.qc["fill_tests"] += index.tests
             self.qc["fill_test_new_faces"] += index.new_faces
             self.qc["fill_test_candidate_pairs"] += index.candidates
@@ -414,6 +420,15 @@ class Repairer:
         self.qc["faces_flipped"] += int(flip.sum())
         s.flip(flip)
         return bool(orientable.all())
+
+
+def _neighbours(ring: sparse.csr_matrix, rows: npt.NDArray[np.int64]) -> npt.NDArray[np.int32]:
+    """The column indices stored in ``rows`` of CSR matrix ``ring``, row after row (what
+    ``ring[rows].indices`` holds, without building that sub-matrix)."""
+    start, stop = ring.indptr[rows], ring.indptr[rows + 1]
+    count = stop - start
+    offset = np.repeat(start - np.cumsum(count) + count, count)
+    return ring.indices[offset + np.arange(int(count.sum()))]
 
 
 def _shift_mask(
