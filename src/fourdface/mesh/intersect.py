@@ -186,7 +186,10 @@ def fills_intersect(
     farther away would need a longer side), only pairs whose bounding boxes overlap can
     cross, and pairs sharing a vertex are skipped (they meet there by construction). The
     fills are tested independently (each against the mesh, not against the others), all
-    in the same vectorised calls: the candidate fills of one hole cost one test.
+    in the same vectorised calls: the candidate fills of one hole cost one test. A fill
+    is tested against the mesh in rounds (:data:`FIRST_ROUND` faces, then twice as many
+    each round), its largest faces first, until one crosses: a fill rejected at its
+    first long face costs that round only (issue #36).
 
     Parameters
     ----------
