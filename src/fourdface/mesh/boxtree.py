@@ -88,6 +88,15 @@ class BoxTree:
                 np.maximum(hi[0::2], hi[1::2]),
             )
             self.levels.append(level)
+        self._shapes: list[_Shape] | None = None
+
+    def _plane_shapes(self) -> list[_Shape]:
+        """:func:`_shape` of every level's boxes, root first, then of the items (made
+        at the first query with planes)."""
+        if self._shapes is None:
+            self._shapes = [_shape(lo, hi) for lo, hi in reversed(self.levels)]
+            self._shapes.append(_shape(self.low, self.high))
+        return self._shapes
 
     def overlapping(
         self,
@@ -121,6 +130,9 @@ class BoxTree:
         query = np.arange(len(low))
         node = np.zeros(len(low), dtype=np.int64)
         visited = 0
+        shapes = self._plane_shapes() if planes is not None else None
+        if planes is not None:
+            planes = _query_planes(planes)
         for depth, (level_low, level_high) in enumerate(reversed(self.levels)):
             if depth:  # the children of the nodes kept on the level above
                 query, node = np.repeat(query, 2), np.repeat(2 * node, 2)
@@ -129,8 +141,8 @@ class BoxTree:
                 query, node = query[inside], node[inside]
             visited += len(query)
             hit = _overlap(low[query], high[query], level_low[node], level_high[node])
-            if planes is not None:
-                hit &= _reaches(planes, query, level_low[node], level_high[node])
+            if planes is not None and shapes is not None:
+                hit &= _reaches(planes, query, shapes[depth], node)
             query, node = query[hit], node[hit]
         # leaves to items
         n = len(self.order)
@@ -141,8 +153,8 @@ class BoxTree:
         item = self.order[slot]
         visited += len(query)
         hit = _overlap(low[query], high[query], self.low[item], self.high[item])
-        if planes is not None:
-            hit &= _reaches(planes, query, self.low[item], self.high[item])
+        if planes is not None and shapes is not None:
+            hit &= _reaches(planes, query, shapes[-1], item)
         return query[hit], item[hit], visited
 
 
@@ -153,19 +165,46 @@ def _overlap(
     high_b: npt.NDArray[np.float64],
 ) -> npt.NDArray[np.bool_]:
     """``(p,) bool``: boxes ``a[i]`` and ``b[i]`` (corners ``(p, 3)``) overlap."""
-    return np.all((low_a <= high_b) & (low_b <= high_a), axis=1)
+    hit = (low_a[:, 0] <= high_b[:, 0]) & (low_b[:, 0] <= high_a[:, 0])
+    for axis in (1, 2):  # column by column: the reduction over 3 is what costs
+        hit &= (low_a[:, axis] <= high_b[:, axis]) & (low_b[:, axis] <= high_a[:, axis])
+    return hit
+
+
+_Shape = tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]
+_Planes = tuple[
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+    npt.NDArray[np.float64],
+]
+
+
+def _shape(low: npt.NDArray[np.float64], high: npt.NDArray[np.float64]) -> _Shape:
+    """``centre, half, extent`` of boxes ``low, high (p, 3)``, for :func:`_reaches`:
+    the centres and half sizes, and the largest absolute centre coordinate plus the
+    largest half size."""
+    centre, half = 0.5 * (low + high), 0.5 * (high - low)
+    return centre, half, np.abs(centre).max(axis=1) + half.max(axis=1)
+
+
+def _query_planes(
+    planes: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]],
+) -> _Planes:
+    """``normal, offset, |normal|, sum |normal|`` of the query planes."""
+    normal, offset = planes
+    magnitude = np.abs(normal)
+    return normal, offset, magnitude, magnitude.sum(axis=1)
 
 
 def _reaches(
-    planes: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]],
-    query: npt.NDArray[np.int64],
-    low: npt.NDArray[np.float64],
-    high: npt.NDArray[np.float64],
+    planes: _Planes, query: npt.NDArray[np.int64], shape: _Shape, box: npt.NDArray[np.int64]
 ) -> npt.NDArray[np.bool_]:
-    """``(p,) bool``: box ``i`` (corners ``(p, 3)``) reaches the plane of ``query[i]``."""
-    normal, offset = planes[0][query], planes[1][query]
-    centre, half = 0.5 * (low + high), 0.5 * (high - low)
+    """``(p,) bool``: box ``box[i]`` of ``shape`` (:func:`_shape`) reaches the plane of
+    ``query[i]`` (:func:`_query_planes`), give or take :data:`PLANE_RTOL` times the
+    coordinates' size (the same operations, and bits, as on the boxes' corners)."""
+    normal, offset, magnitude, total = (x[query] for x in planes)
+    centre, half, extent = shape[0][box], shape[1][box], shape[2][box]
     distance = np.abs(np.einsum("ij,ij->i", normal, centre) - offset)
-    reach = np.einsum("ij,ij->i", np.abs(normal), half)
-    size = np.abs(normal).sum(axis=1) * (np.abs(centre).max(axis=1) + half.max(axis=1))
-    return distance <= reach + PLANE_RTOL * size
+    reach = np.einsum("ij,ij->i", magnitude, half)
+    return distance <= reach + PLANE_RTOL * (total * extent)

@@ -312,6 +312,6 @@ class MeshTopology:
 
     def boundary_half_edges(self) -> IntArray:
         """``(b, 2)`` boundary sides (a, b), oriented as in their one face."""
-        on_boundary = self.edge_face_count[self.edge_of_side] == 1
-        sides = np.stack([self.faces, np.roll(self.faces, -1, axis=1)], axis=2)
-        return sides[on_boundary]
+        face, corner = np.nonzero(self.edge_face_count[self.edge_of_side] == 1)
+        following = np.array([1, 2, 0])[corner]
+        return np.stack([self.faces[face, corner], self.faces[face, following]], axis=1)

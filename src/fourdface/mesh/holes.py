@@ -48,8 +48,24 @@ _SCALE_STEPS = 60
 
 
 def boundary_components(half_edges: npt.NDArray[np.int64], n: int) -> npt.NDArray[np.int64]:
-    """``(b,)`` boundary component of each boundary half-edge ``(b, 2)`` (``n`` vertices)."""
-    return vertex_components(half_edges, n)[half_edges[:, 0]]
+    """``(b,)`` boundary component of each boundary half-edge ``(b, 2)`` (``n`` vertices).
+
+    The labels of :func:`~fourdface.mesh.geometry.vertex_components` over all ``n``
+    vertices (numbered in the order of each component's first vertex, every vertex off
+    the boundary a component of its own), found on the boundary vertices alone: a
+    component whose first vertex is the ``i``-th boundary vertex ``u[i]`` has below it the
+    ``u[i] - i`` vertices off the boundary, each a component, and the boundary components
+    found before it.
+    """
+    if len(half_edges) == 0:
+        return vertex_components(half_edges, n)[:0]
+    used, local = np.unique(half_edges, return_inverse=True)
+    local = local.reshape(-1, 2)
+    label = vertex_components(local, len(used))
+    first = np.full(label.max() + 1, len(used))
+    np.minimum.at(first, label, np.arange(len(used)))
+    full = (used[first] - first + np.arange(len(first))).astype(label.dtype)
+    return full[label[local[:, 0]]]
 
 
 def pinch_vertices(half_edges: npt.NDArray[np.int64], n: int) -> npt.NDArray[np.int64]:
@@ -73,7 +89,7 @@ def faces_on_hole(
     faces: npt.NDArray[np.int64], hole_vertices: npt.NDArray[np.bool_]
 ) -> npt.NDArray[np.bool_]:
     """``(f,) bool``: faces whose three vertices all lie on a hole (4.4.2)."""
-    return hole_vertices[faces].all(axis=1)
+    return hole_vertices[faces[:, 0]] & hole_vertices[faces[:, 1]] & hole_vertices[faces[:, 2]]
 
 
 def trace_loop(half_edges: npt.NDArray[np.int64]) -> npt.NDArray[np.int64] | None:
@@ -323,7 +339,7 @@ def min_area_fill(
         return None
     if forbidden is None:
         forbidden = np.zeros((k, k), dtype=bool)
-    area = _triangle_areas(positions[loop])
+    areas, start = _gap_areas(positions[loop])
     cost = np.full((k, k), np.inf)
     cost[np.arange(k - 1), np.arange(1, k)] = 0.0
     split = np.zeros((k, k), dtype=np.int64)
@@ -331,7 +347,8 @@ def min_area_fill(
         i = np.arange(k - gap)
         j = i + gap
         m = i[:, None] + np.arange(1, gap)[None, :]
-        total = cost[i[:, None], m] + cost[m, j[:, None]] + area[i[:, None], m, j[:, None]]
+        area = areas[start[gap] : start[gap + 1]].reshape(k - gap, gap - 1)
+        total = cost[i[:, None], m] + cost[m, j[:, None]] + area
         inner = (gap < k - 1) & forbidden[i, j]
         best = np.argmin(total, axis=1)
         cost[i, j] = np.where(inner, np.inf, total[np.arange(len(i)), best])
@@ -390,14 +407,47 @@ def _existing_diagonals(
     return exists & ~side
 
 
-def _triangle_areas(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-    """``(k, k, k)`` areas of the triangles of loop points ``(k, 3)``; inf at zero area."""
-    d = points[None, :, :] - points[:, None, :]
-    cross = np.cross(d[:, :, None, :], d[:, None, :, :])
-    doubled = np.linalg.norm(cross, axis=3)
-    sq = np.sum(d**2, axis=2)
-    longest = np.maximum(np.maximum(sq[:, :, None], sq[:, None, :]), sq[None, :, :])
-    return np.where(doubled <= ZERO_AREA_RTOL * longest, np.inf, 0.5 * doubled)
+def _gap_areas(
+    points: npt.NDArray[np.float64],
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.int64]]:
+    """The areas the dynamic programme of :func:`min_area_fill` reads, and only those
+    (a sixth of all the triples; before, all ``k³`` were computed): triangle
+    ``(i, m, j)`` of loop points ``(k, 3)`` for ``i < m < j``, inf at zero area
+    (:data:`~fourdface.mesh.topology.ZERO_AREA_RTOL`), ordered by the gap ``j - i``, then
+    ``i``, then ``m``; ``start``: gap ``g``'s are ``areas[start[g]:start[g + 1]]``,
+    a ``(k - g, g - 1)`` block.
+    """
+    k = len(points)
+    gaps = np.arange(k + 1)
+    count = np.where(gaps >= 2, (k - gaps) * (gaps - 1), 0)
+    start = np.concatenate([[0], np.cumsum(count)])
+    i = np.concatenate([np.repeat(np.arange(k - g), g - 1) for g in range(2, k)] or [[]])
+    m = np.concatenate(
+        [(np.arange(k - g)[:, None] + np.arange(1, g)).ravel() for g in range(2, k)] or [[]]
+    )
+    j = i + np.repeat(np.arange(2, k), count[2:k]) if k > 2 else i
+    i, m, j = (np.asarray(x, dtype=np.int64) for x in (i, m, j))
+    d = points[None, :, :] - points[:, None, :]  # d[a, b] = points[b] - points[a]
+    sq = np.sum(d**2, axis=2).ravel()
+    d = d.reshape(-1, 3)
+    im, ij = i * k + m, i * k + j
+    c = _cross_rows(d[im], d[ij])
+    doubled = np.sqrt(c[:, 0] * c[:, 0] + c[:, 1] * c[:, 1] + c[:, 2] * c[:, 2])
+    longest = np.maximum(np.maximum(sq[im], sq[ij]), sq[m * k + j])
+    return np.where(doubled <= ZERO_AREA_RTOL * longest, np.inf, 0.5 * doubled), start
+
+
+def _cross_rows(
+    first: npt.NDArray[np.float64], second: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """``(p, 3)`` row-wise cross products, the operations of :func:`numpy.cross`."""
+    x0, x1, x2 = first[:, 0], first[:, 1], first[:, 2]
+    y0, y1, y2 = second[:, 0], second[:, 1], second[:, 2]
+    out = np.empty(first.shape)
+    out[:, 0] = x1 * y2 - x2 * y1
+    out[:, 1] = x2 * y0 - x0 * y2
+    out[:, 2] = x0 * y1 - x1 * y0
+    return out
 
 
 def _zero_area(

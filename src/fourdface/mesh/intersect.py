@@ -131,20 +131,28 @@ class FaceIndex:
         faces: npt.NDArray[np.int64],
         *,
         scan_tests: int | None = None,
+        regions: tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None = None,
     ) -> None:
         self.positions = positions
         self.faces = faces
         self.scan_tests = SCAN_TESTS if scan_tests is None else scan_tests
+        self.regions = regions
         self.candidates = 0
         self.tested = 0
         self.tests = 0
         self.new_faces = 0
         self.tree: BoxTree | None = None
+        self._items: npt.NDArray[np.int64] | None = None
 
     def build(self) -> BoxTree:
-        """The tree of the faces' boxes (built by the first query that needs it)."""
+        """The tree of the faces' boxes (built by the first query that needs it); with
+        ``regions``, of the faces with a vertex in one of them only."""
         if self.tree is None:
-            self.tree = BoxTree(*corners_box(self.positions, self.faces))
+            faces = self.faces
+            if self.regions is not None:
+                self._items = _faces_in_regions(self.positions, faces, *self.regions)
+                faces = faces[self._items]
+            self.tree = BoxTree(*corners_box(self.positions, faces))
         return self.tree
 
     def near(
@@ -170,7 +178,7 @@ class FaceIndex:
         """
         query, face, visited = self.build().overlapping(low, high, planes)
         self.candidates += visited
-        return query, face
+        return query, (face if self._items is None else self._items[face])
 
 
 def fills_intersect(
@@ -237,8 +245,8 @@ def fills_intersect(
     # each fill against the mesh: faces with a vertex in its enlarged box, boxes overlapping
     scanned = None
     if index.tree is None and index.tests <= index.scan_tests:
-        inside = np.all((positions >= lo.min(axis=0)) & (positions <= hi.max(axis=0)), axis=1)
-        scanned = np.flatnonzero(inside[faces].any(axis=1))
+        inside = _in_box(positions, lo.min(axis=0), hi.max(axis=0))
+        scanned = np.flatnonzero(_any_corner(inside, faces))
         if len(scanned) * len(new_faces) > SCAN_PAIRS:
             scanned = None  # many faces near: the tree pays for itself
     if scanned is not None:
@@ -271,7 +279,12 @@ def fills_intersect(
             i = rows[i]
         near = positions[faces[j]]
         box = owner[i]
-        keep = np.all((near >= lo[box][:, None]) & (near <= hi[box][:, None]), axis=2).any(axis=1)
+        box_lo, box_hi = lo[box], hi[box]
+        keep = (
+            _in_box(near[:, 0], box_lo, box_hi)
+            | _in_box(near[:, 1], box_lo, box_hi)
+            | _in_box(near[:, 2], box_lo, box_hi)
+        )
         i, j = i[keep], j[keep]
         crosses, tested = _cross(positions, new_faces, i, faces[j])
         index.tested += tested
@@ -287,12 +300,73 @@ def _cross(
 ) -> tuple[npt.NDArray[np.bool_], int]:
     """``(p,) bool``: new face ``i[p]`` crosses face ``others[p]`` (``(p, 3)``) and
     shares no vertex with it; and the number of pairs given to the exact test."""
-    crosses = ~(new_faces[i][:, :, None] == others[:, None, :]).any(axis=(1, 2))
+    mine = new_faces[i]
+    shared = np.zeros(len(i), dtype=bool)
+    for a in range(3):  # 9 column comparisons: faster than one reduction over (p, 3, 3)
+        for b in range(3):
+            shared |= mine[:, a] == others[:, b]
+    crosses = ~shared
     tested = np.flatnonzero(crosses)
     crosses[tested] = triangle_pairs_intersect(
         positions[new_faces[i[tested]]], positions[others[tested]]
     )
     return crosses, len(tested)
+
+
+def loop_regions(
+    positions: npt.NDArray[np.float64], loops: list[npt.NDArray[np.int64]]
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """``(l, 3)`` lower and upper corners of the region each loop's fills are tested in.
+
+    A fill of a loop has only the loop's vertices, so its bounding box lies in the
+    loop's, and its longest side (the enlargement of :func:`fills_intersect`) is at most
+    the diagonal of that box: the loop's box enlarged by a little more than its diagonal
+    holds every fill's enlarged box, so every mesh face a fill of the loop is tested
+    against has a vertex in it.
+    """
+    low = np.array([positions[loop].min(axis=0) for loop in loops]).reshape(-1, 3)
+    high = np.array([positions[loop].max(axis=0) for loop in loops]).reshape(-1, 3)
+    pad = (1.01 * np.linalg.norm(high - low, axis=1))[:, None]
+    return low - pad, high + pad
+
+
+def _faces_in_regions(
+    positions: npt.NDArray[np.float64],
+    faces: npt.NDArray[np.int64],
+    low: npt.NDArray[np.float64],
+    high: npt.NDArray[np.float64],
+) -> npt.NDArray[np.int64]:
+    """Increasing indices of the faces with a vertex in one of the boxes ``low, high``
+    ``(l, 3)`` (each box tested on the vertices of its slab along x only)."""
+    by_x = np.argsort(positions[:, 0], kind="stable")
+    x = positions[by_x, 0]
+    inside = np.zeros(len(positions), dtype=bool)
+    first = np.searchsorted(x, low[:, 0], side="left")
+    last = np.searchsorted(x, high[:, 0], side="right")
+    for box in range(len(low)):
+        slab = by_x[first[box] : last[box]]
+        p = positions[slab]
+        inside[slab[_in_box(p, low[box], high[box])]] = True
+    return np.flatnonzero(_any_corner(inside, faces))
+
+
+def _in_box(
+    points: npt.NDArray[np.float64], low: npt.NDArray[np.float64], high: npt.NDArray[np.float64]
+) -> npt.NDArray[np.bool_]:
+    """``(p,) bool``: ``low <= points <= high`` on every axis (``low``, ``high``: ``(3,)``
+    or ``(p, 3)``), column by column (the reduction over 3 is what costs)."""
+    low, high = np.broadcast_to(low, points.shape), np.broadcast_to(high, points.shape)
+    inside = (points[:, 0] >= low[:, 0]) & (points[:, 0] <= high[:, 0])
+    for axis in (1, 2):
+        inside &= (points[:, axis] >= low[:, axis]) & (points[:, axis] <= high[:, axis])
+    return inside
+
+
+def _any_corner(
+    vertex: npt.NDArray[np.bool_], faces: npt.NDArray[np.int64]
+) -> npt.NDArray[np.bool_]:
+    """``(f,) bool``: a corner of the face is a ``vertex`` (``(n,) bool``)."""
+    return vertex[faces[:, 0]] | vertex[faces[:, 1]] | vertex[faces[:, 2]]
 
 
 def corners_box(

@@ -30,7 +30,7 @@ from fourdface.mesh.holes import (
     pinch_vertices,
     trace_loop,
 )
-from fourdface.mesh.intersect import FaceIndex
+from fourdface.mesh.intersect import FaceIndex, loop_regions
 from fourdface.mesh.structures import KeptDuplicateStructures
 from fourdface.mesh.topology import degenerate_faces, duplicate_faces
 
@@ -259,7 +259,8 @@ class Repairer:
         at = np.zeros(s.n_vertices, dtype=bool)
         at[vertices] = True
         touched = np.zeros(s.n_vertices, dtype=bool)
-        touched[s.faces[at[s.faces].any(axis=1)].ravel()] = True
+        faces = s.faces
+        touched[faces[at[faces[:, 0]] | at[faces[:, 1]] | at[faces[:, 2]]].ravel()] = True
         return touched
 
     # --- holes (4.4) ----------------------------------------------------------------------
@@ -346,7 +347,6 @@ class Repairer:
         """
         s = self.s
         edge_keys = topology.edges[:, 0] * np.int64(s.n_vertices) + topology.edges[:, 1]
-        index = FaceIndex(s.vertices, s.faces) if self.reject_self_intersecting else None
         start = time.process_time()
         order = np.argsort(component, kind="stable")
         labels, first = np.unique(component[order], return_index=True)
@@ -357,6 +357,9 @@ class Repairer:
                 self.qc["holes_left_open"] += 1
             else:
                 loops.append(loop)
+        index = None
+        if self.reject_self_intersecting and loops:
+            index = FaceIndex(s.vertices, s.faces, regions=loop_regions(s.vertices, loops))
         new = []
         for faces, method in fill_holes(
             loops,

@@ -175,7 +175,9 @@ class KeptDuplicateStructures:
         drop_face = _as_mask(faces, len(self.faces))
         any_vertex = bool(drop_vertex.any())
         if any_vertex:
-            drop_face |= drop_vertex[self.faces].any(axis=1)
+            faces = self.faces  # column by column: the reduction over 3 is what costs
+            drop_face |= drop_vertex[faces[:, 0]] | drop_vertex[faces[:, 1]]
+            drop_face |= drop_vertex[faces[:, 2]]
         if drop_face.any():  # nothing to copy when nothing goes
             keep_face = np.flatnonzero(~drop_face)  # take by index: faster than a mask
             self.faces = self.faces.take(keep_face, axis=0)
