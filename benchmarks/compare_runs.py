@@ -22,8 +22,8 @@ from pathlib import Path
 import pandas as pd
 
 TIMING = frozenset(
-    {"seconds", "total_s", "clean_s", "s", "h:m:s", "cpu_time", "max_rss", "max_vms"}
-    | {"max_uss", "max_pss", "io_in", "io_out", "mean_load"}
+    {"seconds", "seconds_mean", "total_s", "clean_s", "s", "h:m:s", "cpu_time", "max_rss"}
+    | {"max_vms", "max_uss", "max_pss", "io_in", "io_out", "mean_load"}
 )
 """Column names of the workflow's tables that hold how long a step took (the QC tables'
 seconds, Snakemake's benchmark columns); ``--timing`` adds more. Durations of the data
