@@ -332,7 +332,8 @@ def report(out: Path, permutations: int, cores: int) -> None:
         print("|---|---|---|---|---|---|")
         for r in tests.sort_values(["scale", "seed"]).itertuples():
             print(
-                f"| {r.scale:g} | {r.seed} | {r.nested_auc:.3f} | {r.p:.3f} ({int(r.permutations)}) "
+                f"| {r.scale:g} | {r.seed} | {r.nested_auc:.3f} "
+                f"| {r.p:.3f} ({int(r.permutations)}) "
                 f"| {r.null_mean:.3f}, {r.null_p95:.3f} | {r.per_subject_auc:.3f} |"
             )
     figure(curve, out / "exp1_sensitivity.png")
