@@ -26,6 +26,19 @@ FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
 
+def cross_rows(first: FloatArray, second: FloatArray) -> FloatArray:
+    """``(p, 3)`` row-wise cross products of ``(p, 3)`` vectors: the products and
+    differences of :func:`numpy.cross`, in its order (the same bits), without its axis
+    handling, which dominates on the few rows of one hole or one fill test."""
+    x0, x1, x2 = first[:, 0], first[:, 1], first[:, 2]
+    y0, y1, y2 = second[:, 0], second[:, 1], second[:, 2]
+    out = np.empty(first.shape)
+    out[:, 0] = x1 * y2 - x2 * y1
+    out[:, 1] = x2 * y0 - x0 * y2
+    out[:, 2] = x0 * y1 - x1 * y0
+    return out
+
+
 def triangle_cross(triangles: npt.ArrayLike) -> FloatArray:
     """``(m, 3)`` cross products ``(c1 - c0) x (c2 - c0)`` of triangles' corners.
 

@@ -35,7 +35,7 @@ from collections.abc import Iterator
 import numpy as np
 import numpy.typing as npt
 
-from fourdface.mesh.geometry import vertex_components
+from fourdface.mesh.geometry import cross_rows, vertex_components
 from fourdface.mesh.intersect import FaceIndex, fills_intersect
 from fourdface.mesh.structures import KeptDuplicateStructures
 from fourdface.mesh.topology import ZERO_AREA_RTOL
@@ -431,23 +431,10 @@ def _gap_areas(
     sq = np.sum(d**2, axis=2).ravel()
     d = d.reshape(-1, 3)
     im, ij = i * k + m, i * k + j
-    c = _cross_rows(d[im], d[ij])
+    c = cross_rows(d[im], d[ij])
     doubled = np.sqrt(c[:, 0] * c[:, 0] + c[:, 1] * c[:, 1] + c[:, 2] * c[:, 2])
     longest = np.maximum(np.maximum(sq[im], sq[ij]), sq[m * k + j])
     return np.where(doubled <= ZERO_AREA_RTOL * longest, np.inf, 0.5 * doubled), start
-
-
-def _cross_rows(
-    first: npt.NDArray[np.float64], second: npt.NDArray[np.float64]
-) -> npt.NDArray[np.float64]:
-    """``(p, 3)`` row-wise cross products, the operations of :func:`numpy.cross`."""
-    x0, x1, x2 = first[:, 0], first[:, 1], first[:, 2]
-    y0, y1, y2 = second[:, 0], second[:, 1], second[:, 2]
-    out = np.empty(first.shape)
-    out[:, 0] = x1 * y2 - x2 * y1
-    out[:, 1] = x2 * y0 - x0 * y2
-    out[:, 2] = x0 * y1 - x1 * y0
-    return out
 
 
 def _zero_area(

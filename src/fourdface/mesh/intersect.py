@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fourdface.mesh.boxtree import BoxTree
+from fourdface.mesh.geometry import cross_rows
 
 EPSILON = 1e-9
 """Relative tolerance: contacts this close to an edge or corner do not count."""
@@ -57,34 +58,19 @@ def _edges_pierce(
     for k in range(3):
         origin = edges_of[:, k]
         direction = edges_of[:, (k + 1) % 3] - origin
-        p = _cross3(direction, e2)
+        p = cross_rows(direction, e2)
         det = np.einsum("ij,ij->i", e1, p)
         scale = e1_length * np.linalg.norm(p, axis=1)
         ok = np.abs(det) > EPSILON * np.maximum(scale, 1e-300)
         inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
         s = origin - a
         u = np.einsum("ij,ij->i", s, p) * inv
-        q = _cross3(s, e1)
+        q = cross_rows(s, e1)
         v = np.einsum("ij,ij->i", direction, q) * inv
         t = np.einsum("ij,ij->i", e2, q) * inv
         lo, hi = EPSILON, 1.0 - EPSILON
         hit |= ok & (u > lo) & (v > lo) & (u + v < hi) & (t > lo) & (t < hi)
     return hit
-
-
-def _cross3(
-    first: npt.NDArray[np.float64], second: npt.NDArray[np.float64]
-) -> npt.NDArray[np.float64]:
-    """``(p, 3)`` row-wise cross products of ``(p, 3)`` vectors: the products and
-    differences of :func:`numpy.cross`, in its order (the same bits), without its
-    axis handling, which dominates on the few rows of one test."""
-    x0, x1, x2 = first[:, 0], first[:, 1], first[:, 2]
-    y0, y1, y2 = second[:, 0], second[:, 1], second[:, 2]
-    out = np.empty(first.shape)
-    out[:, 0] = x1 * y2 - x2 * y1
-    out[:, 1] = x2 * y0 - x0 * y2
-    out[:, 2] = x0 * y1 - x1 * y0
-    return out
 
 
 class FaceIndex:
@@ -253,7 +239,7 @@ def fills_intersect(
         near_low, near_high = corners_box(positions, faces[scanned])
     else:
         # a face box wholly on one side of a new face's plane holds no face crossing it
-        normal = _cross3(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+        normal = cross_rows(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
         offset = np.einsum("ij,ij->i", normal, corners[:, 0])
     # in rounds of growing size, each fill's largest faces first, only fills not yet hit:
     # a fill that crosses the mesh usually does so at a long face, and is then done
