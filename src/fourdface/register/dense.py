@@ -43,7 +43,7 @@ from scipy.spatial import cKDTree
 
 from fourdface.io.landmarks import LANDMARK_NAMES, inter_ocular_distance
 from fourdface.io.obj import read_obj
-from fourdface.mesh.geometry import face_normals
+from fourdface.mesh.geometry import face_normals, uv_to_pixel
 from fourdface.mesh.surface import (
     SurfacePoints,
     aabb_tree,
@@ -243,12 +243,6 @@ def dense_frame(path: str | Path) -> DenseFrame:
     return DenseFrame(mesh.vertices, mesh.faces, *cleaned_frame_maps(mesh))
 
 
-def uv_to_pixel(uv: npt.ArrayLike, size: int) -> FloatArray:
-    """``(n, 2)`` (col, row) pixel coordinates, centres at integers, of uv (v up)."""
-    uv = np.asarray(uv, dtype=np.float64)
-    return np.stack([uv[..., 0] * size - 0.5, (1.0 - uv[..., 1]) * size - 0.5], axis=-1)
-
-
 def rasterize_uv(
     uv: npt.ArrayLike, faces: npt.ArrayLike, size: int, stride: int = 1
 ) -> tuple[IntArray, FloatArray]:
@@ -273,7 +267,7 @@ def rasterize_uv(
     """
     f = np.asarray(faces, dtype=np.int64)
     g = size // stride
-    pix = (uv_to_pixel(uv, size) - (stride - 1) / 2.0) / stride  # grid units
+    pix = (uv_to_pixel(uv, (size, size)) - (stride - 1) / 2.0) / stride  # grid units
     col, row = pix[f, 0], pix[f, 1]  # (F, 3)
     out_face = np.full((g, g), -1, dtype=np.int64)
     out_bary = np.zeros((g, g, 3))
@@ -449,7 +443,7 @@ class DenseReference:
         self.texel_face = fill_nearest(texel_face, self.valid)
         """``(S, S)`` the face under each texel (a hole's texel: the nearest face's)."""
         self.image = _filled_u8(frame.gray, self.valid)
-        self._pixel = uv_to_pixel(frame.uv, s)
+        self._pixel = uv_to_pixel(frame.uv, (s, s))
         self._dis = params.optical_flow() if params.flow != "none" else None
 
     def _jaw_motion(
@@ -560,7 +554,9 @@ class DenseReference:
         pixels = (slice(g0[0] * stride, g1[0] * stride), slice(g0[1] * stride, g1[1] * stride))
         size = ((g1[1] - g0[1]) * stride, (g1[0] - g0[0]) * stride)  # (width, height)
         pixel = cv2.resize(
-            uv_to_pixel(uv_grid[box], s).astype(np.float32), size, interpolation=cv2.INTER_LINEAR
+            uv_to_pixel(uv_grid[box], (s, s)).astype(np.float32),
+            size,
+            interpolation=cv2.INTER_LINEAR,
         )
         pulled = cv2.remap(
             target.gray, pixel[..., 0], pixel[..., 1], cv2.INTER_LINEAR, cv2.BORDER_REPLICATE
@@ -613,7 +609,7 @@ class DenseMap:
             distance from each mapped point to the target's surface where it was put, mm.
         """
         ref = self.reference
-        x = uv_to_pixel(np.atleast_2d(uv), ref.frame.size)
+        x = uv_to_pixel(np.atleast_2d(uv), (ref.frame.size, ref.frame.size))
         if self.flow is not None:
             x = x + bilinear(self.flow, x)
         on_reference = ref.locate(x).xyz(ref.frame.vertices, ref.frame.faces)
