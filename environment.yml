@@ -11,6 +11,7 @@ dependencies:
   - python>=3.11
   - pip
   - numpy>=1.26
+  - numba>=0.60
   - scipy>=1.11
   - pandas>=2.1
   - pyyaml>=6.0

@@ -12,7 +12,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from fourdface.mesh.boxtree import BoxTree
+from fourdface.mesh import _fill_kernel
+from fourdface.mesh.boxtree import LEAF_SIZE, PLANE_RTOL, BoxTree
 from fourdface.mesh.geometry import cross_rows
 
 EPSILON = 1e-9
@@ -129,6 +130,7 @@ class FaceIndex:
         self.new_faces = 0
         self.tree: BoxTree | None = None
         self._items: npt.NDArray[np.int64] | None = None
+        self._flat: tuple[npt.NDArray, ...] | None = None
 
     def build(self) -> BoxTree:
         """The tree of the faces' boxes (built by the first query that needs it); with
@@ -140,6 +142,34 @@ class FaceIndex:
                 faces = faces[self._items]
             self.tree = BoxTree(*corners_box(self.positions, faces))
         return self.tree
+
+    def flat(self) -> tuple[npt.NDArray, ...]:
+        """The tree (built if need be) as the arrays of
+        :func:`~fourdface.mesh._fill_kernel.fills_cross`: its nodes root first (boxes,
+        centres, half sizes, extents of :func:`~fourdface.mesh.boxtree._shape`), each
+        level's first row, the items' leaf order, boxes and shapes, and the face of each
+        item (made once per tree)."""
+        if self._flat is None:
+            tree = self.build()
+            if not tree.levels:
+                self._flat = _EMPTY_TREE
+            else:
+                shapes = tree._plane_shapes()
+                levels = list(reversed(tree.levels))
+                sizes = [len(level[0]) for level in levels]
+                items = np.arange(len(tree.order)) if self._items is None else self._items
+                self._flat = (
+                    np.concatenate([level[0] for level in levels]),
+                    np.concatenate([level[1] for level in levels]),
+                    *(np.concatenate([shape[k] for shape in shapes[:-1]]) for k in range(3)),
+                    np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64),
+                    tree.order.astype(np.int64),
+                    tree.low,
+                    tree.high,
+                    *shapes[-1],
+                    items.astype(np.int64),
+                )
+        return self._flat
 
     def near(
         self,
@@ -207,75 +237,65 @@ def fills_intersect(
     c, q = fills.shape[:2]
     index.tests += c
     index.new_faces += c * q
-    new_faces = fills.reshape(-1, 3)
-    owner = np.repeat(np.arange(c), q)
-    corners = positions[new_faces]
-    side = np.linalg.norm(corners - np.roll(corners, 1, axis=1), axis=2).reshape(c, -1)
-    pad = side.max(axis=1)[:, None]
-    low, high = corners.min(axis=1), corners.max(axis=1)
-    lo = low.reshape(c, q, 3).min(axis=1) - pad
-    hi = high.reshape(c, q, 3).max(axis=1) + pad
-    hit = np.zeros(c, dtype=bool)
-    # each fill against itself: pairs of its faces sharing no vertex (the test is
-    # symmetric: each pair once); in a fan every face has the anchor, so none
-    fan = (fills == fills[:, :1, :1]).any(axis=2).all(axis=1)
-    own = np.flatnonzero(~fan)
-    box_low, box_high = low.reshape(c, q, 3)[own], high.reshape(c, q, 3)[own]
-    overlap = np.all(
-        (box_low[:, :, None] <= box_high[:, None]) & (box_low[:, None] <= box_high[:, :, None]),
-        axis=3,
-    )
-    f, a, b = np.nonzero(overlap & np.triu(np.ones((q, q), dtype=bool), 1))
-    a, b = own[f] * q + a, own[f] * q + b
-    hit[owner[a[_cross(positions, new_faces, a, new_faces[b])[0]]]] = True
+    if c == 0 or q == 0:
+        return np.zeros(c, dtype=bool)
+    positions = np.ascontiguousarray(positions, dtype=np.float64)
+    faces = np.ascontiguousarray(faces, dtype=np.int64)
+    fills = np.ascontiguousarray(fills, dtype=np.int64)
+    low, high, lo, hi, order, fan = _fill_kernel.fill_boxes(positions, fills)
     # each fill against the mesh: faces with a vertex in its enlarged box, boxes overlapping
     scanned = None
     if index.tree is None and index.tests <= index.scan_tests:
         inside = _in_box(positions, lo.min(axis=0), hi.max(axis=0))
         scanned = np.flatnonzero(_any_corner(inside, faces))
-        if len(scanned) * len(new_faces) > SCAN_PAIRS:
+        if len(scanned) * c * q > SCAN_PAIRS:
             scanned = None  # many faces near: the tree pays for itself
-    if scanned is not None:
+    if scanned is not None:  # the scanned faces' boxes in the place of the items'
         near_low, near_high = corners_box(positions, faces[scanned])
+        tree = (*_EMPTY_TREE[:7], near_low, near_high, *_EMPTY_TREE[9:])
     else:
-        # a face box wholly on one side of a new face's plane holds no face crossing it
-        normal = cross_rows(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-        offset = np.einsum("ij,ij->i", normal, corners[:, 0])
-    # in rounds of growing size, each fill's largest faces first, only fills not yet hit:
-    # a fill that crosses the mesh usually does so at a long face, and is then done
-    size = (high - low).max(axis=1).reshape(c, q)
-    order = np.argsort(-size, axis=1, kind="stable")
-    start, chunk = 0, FIRST_ROUND
-    while start < q:
-        alive = np.flatnonzero(~hit)
-        if not len(alive):
-            break
-        rows = (alive[:, None] * q + order[alive, start : start + chunk]).ravel()
-        start, chunk = start + chunk, 2 * chunk
-        if scanned is not None:
-            index.candidates += len(scanned) * len(rows)
-            overlap = np.all(
-                (low[rows, None] <= near_high[None]) & (near_low[None] <= high[rows, None]),
-                axis=2,
-            )
-            i, j = np.nonzero(overlap)
-            i, j = rows[i], scanned[j]
-        else:
-            i, j = index.near(low[rows], high[rows], (normal[rows], offset[rows]))
-            i = rows[i]
-        near = positions[faces[j]]
-        box = owner[i]
-        box_lo, box_hi = lo[box], hi[box]
-        keep = (
-            _in_box(near[:, 0], box_lo, box_hi)
-            | _in_box(near[:, 1], box_lo, box_hi)
-            | _in_box(near[:, 2], box_lo, box_hi)
-        )
-        i, j = i[keep], j[keep]
-        crosses, tested = _cross(positions, new_faces, i, faces[j])
-        index.tested += tested
-        hit[owner[i[crosses]]] = True
+        tree = index.flat()
+    hit, candidates, tested = _fill_kernel.fills_cross(
+        positions,
+        faces,
+        fills,
+        low,
+        high,
+        lo,
+        hi,
+        order,
+        fan,
+        _EMPTY_INDEX if scanned is None else scanned,
+        scanned is not None,
+        *tree,
+        LEAF_SIZE,
+        FIRST_ROUND,
+        EPSILON,
+        PLANE_RTOL,
+    )
+    index.candidates += candidates
+    index.tested += tested
     return hit
+
+
+_EMPTY_INDEX = np.zeros(0, dtype=np.int64)
+_EMPTY_BOXES = np.zeros((0, 3))
+_EMPTY_TREE = (
+    _EMPTY_BOXES,
+    _EMPTY_BOXES,
+    _EMPTY_BOXES,
+    _EMPTY_BOXES,
+    np.zeros(0),
+    np.zeros(1, dtype=np.int64),
+    _EMPTY_INDEX,
+    _EMPTY_BOXES,
+    _EMPTY_BOXES,
+    _EMPTY_BOXES,
+    _EMPTY_BOXES,
+    np.zeros(0),
+    _EMPTY_INDEX,
+)
+"""A tree of no item, as :meth:`FaceIndex.flat`'s arrays."""
 
 
 def _cross(
