@@ -6,7 +6,8 @@ stage (cleaning, flattening, tracking, registration, rendering, the generator an
 landmarking server). The face normals and areas also take the faces' corners directly,
 ``triangles (m, 3, 3)`` mm (:func:`triangle_cross` and the ``triangle_*`` helpers), for
 callers that hold those; :func:`uv_to_pixel` is the one conversion of OBJ texture
-coordinates to image pixels. The module depends on numpy and scipy only, so that any
+coordinates to image pixels. The module depends on numpy and scipy, and on the compiled
+union-find of :mod:`fourdface.mesh._graph_kernel` (numba) for components, so that any
 package of the library can import it.
 
 Conventions: side ``k`` of a face runs from corner ``k`` to corner ``k + 1`` (mod 3); an
@@ -21,6 +22,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy import sparse
 from scipy.sparse.csgraph import connected_components
+
+from fourdface.mesh import _graph_kernel
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -185,10 +188,13 @@ def vertex_adjacency(edges: npt.ArrayLike, n: int, *, itself: bool = False) -> s
 
 
 def vertex_components(edges: npt.ArrayLike, n: int) -> IntArray:
-    """``(n,)`` component label of each of ``n`` vertices joined by ``edges (E, 2)``."""
+    """``(n,)`` component label of each of ``n`` vertices joined by ``edges (E, 2)``
+    (``int32``, :func:`~scipy.sparse.csgraph.connected_components`' labels, from a
+    compiled union-find: :func:`fourdface.mesh._graph_kernel.component_labels`)."""
     e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
-    graph = sparse.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
-    return connected_components(graph, directed=False)[1]
+    return _graph_kernel.component_labels(
+        int(n), np.ascontiguousarray(e[:, 0]), np.ascontiguousarray(e[:, 1])
+    )[1]
 
 
 def face_components(faces: npt.ArrayLike, n: int) -> IntArray:
@@ -324,10 +330,8 @@ class MeshTopology:
 
     def face_components(self) -> IntArray:
         """``(f,)`` component label of each face, faces joined through shared edges."""
-        m = len(self.faces)
         a, b = self.pair_sides
-        graph = sparse.coo_matrix((np.ones(len(a)), (a // 3, b // 3)), shape=(m, m))
-        return connected_components(graph, directed=False)[1]
+        return _graph_kernel.component_labels(len(self.faces), a // 3, b // 3)[1]
 
     def vertex_components(self) -> IntArray:
         """``(n,)`` component label of each vertex, vertices joined through edges."""
@@ -336,10 +340,9 @@ class MeshTopology:
     def fan_count(self) -> IntArray:
         """``(n,)`` number of fans around each vertex (0 for unused vertices), see
         :meth:`corner_fans`."""
-        count, label = self.corner_fans()
-        vertex_of_fan = np.empty(count, dtype=np.int64)
-        vertex_of_fan[label] = self.faces.ravel()  # a fan's corners are at one vertex
-        return np.bincount(vertex_of_fan, minlength=self.n)
+        a, b = self.pair_sides  # the fans of corner_fans, by a compiled union-find
+        faces = np.ascontiguousarray(self.faces, dtype=np.int64)
+        return _graph_kernel.fan_count(faces, a, b, self.n)
 
     def corner_fans(self) -> tuple[int, IntArray]:
         """The fans of face corners: their number and the ``(3f,)`` fan of each corner
