@@ -207,8 +207,15 @@ def split_holes(
     f = np.asarray(faces, dtype=np.int64)
     bad = np.asarray(bad, dtype=bool)
     n = np.int64(len(v))
-    sides = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-    edge_keys = np.unique(np.sort(sides, axis=1) @ np.array([n, 1]))
+    # the keys of the edges at a bad vertex (a bridge starts at one), sorted: a bridge is
+    # an edge already exactly when its key is among them (the isin of every edge's key
+    # sorted all the edges once per hole)
+    at = bad[f]
+    sides = np.concatenate(
+        [f[at[:, k] | at[:, (k + 1) % 3]][:, [k, (k + 1) % 3]] for k in range(3)]
+    )
+    low, high = np.minimum(sides[:, 0], sides[:, 1]), np.maximum(sides[:, 0], sides[:, 1])
+    edge_keys = np.sort(low * n + high)
     out: list[IntArray] = []
     for loop in holes:
         k = len(loop)
@@ -227,7 +234,8 @@ def split_holes(
             continue
         a, b = loop[at_bad[i]], loop[j]
         keys = np.minimum(a, b) * n + np.maximum(a, b)
-        new = ~np.isin(keys, edge_keys)
+        where = np.minimum(np.searchsorted(edge_keys, keys), max(len(edge_keys) - 1, 0))
+        new = edge_keys[where] != keys if len(edge_keys) else np.ones(len(keys), dtype=bool)
         if not new.any():
             out.append(loop)
             continue
