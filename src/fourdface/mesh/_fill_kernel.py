@@ -395,3 +395,139 @@ def fills_cross(
                                 hit[f] = True
             start, chunk = stop, 2 * chunk
     return hit, candidates, tested
+
+
+# --- the face tree of a repair round -------------------------------------------------------
+
+
+@njit(cache=_CACHE)
+def faces_in_boxes(
+    positions: np.ndarray,
+    faces: np.ndarray,
+    by_x: np.ndarray,
+    first: np.ndarray,
+    last: np.ndarray,
+    low: np.ndarray,
+    high: np.ndarray,
+) -> np.ndarray:
+    """Increasing indices of the faces with a vertex in one of the boxes ``low, high``
+    ``(l, 3)``; box ``b`` is tested on the vertices ``by_x[first[b]:last[b]]`` (its slab
+    along x) only (:func:`fourdface.mesh.intersect._faces_in_regions`)."""
+    inside = np.zeros(len(positions), dtype=np.bool_)
+    for b in range(len(low)):
+        for s in range(first[b], last[b]):
+            v = by_x[s]
+            if (
+                positions[v, 0] >= low[b, 0]
+                and positions[v, 0] <= high[b, 0]
+                and positions[v, 1] >= low[b, 1]
+                and positions[v, 1] <= high[b, 1]
+                and positions[v, 2] >= low[b, 2]
+                and positions[v, 2] <= high[b, 2]
+            ):
+                inside[v] = True
+    count = 0
+    for f in range(len(faces)):
+        if inside[faces[f, 0]] or inside[faces[f, 1]] or inside[faces[f, 2]]:
+            count += 1
+    out = np.empty(count, dtype=np.int64)
+    count = 0
+    for f in range(len(faces)):
+        if inside[faces[f, 0]] or inside[faces[f, 1]] or inside[faces[f, 2]]:
+            out[count] = f
+            count += 1
+    return out
+
+
+@njit(cache=_CACHE)
+def face_boxes(positions: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(f, 3)`` lower and upper corners of the faces' boxes
+    (:func:`fourdface.mesh.intersect.corners_box`)."""
+    low = np.empty((len(faces), 3))
+    high = np.empty((len(faces), 3))
+    for f in range(len(faces)):
+        a, b, c = faces[f, 0], faces[f, 1], faces[f, 2]
+        for x in range(3):
+            low[f, x] = min(min(positions[a, x], positions[b, x]), positions[c, x])
+            high[f, x] = max(max(positions[a, x], positions[b, x]), positions[c, x])
+    return low, high
+
+
+@njit(cache=_CACHE)
+def box_shapes(low: np.ndarray, high: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centres, half sizes and extents of boxes (:func:`fourdface.mesh.boxtree._shape`:
+    the same operations)."""
+    n = len(low)
+    centre = np.empty((n, 3))
+    half = np.empty((n, 3))
+    extent = np.empty(n)
+    for i in range(n):
+        top_centre, top_half = 0.0, 0.0
+        for x in range(3):
+            centre[i, x] = 0.5 * (low[i, x] + high[i, x])
+            half[i, x] = 0.5 * (high[i, x] - low[i, x])
+            a = np.abs(centre[i, x])
+            if x == 0 or a > top_centre:
+                top_centre = a
+            if x == 0 or half[i, x] > top_half:
+                top_half = half[i, x]
+        extent[i] = top_centre + top_half
+    return centre, half, extent
+
+
+@njit(cache=_CACHE)
+def tree_levels(
+    low: np.ndarray, high: np.ndarray, order: np.ndarray, leaf_size: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The node boxes of a :class:`~fourdface.mesh.boxtree.BoxTree`, leaves first, every
+    level in one array: leaf ``j`` bounds items ``order[j leaf_size:(j + 1) leaf_size]``,
+    node ``j`` of a level above bounds nodes ``2 j`` and ``2 j + 1`` of the level below.
+
+    Returns
+    -------
+    node_low, node_high
+        ``(N, 3)`` the levels one after the other, leaves first.
+    level_start
+        ``(L + 1,)`` first row of each level (leaves first) and the total.
+    """
+    n = len(order)
+    leaves = (n + leaf_size - 1) // leaf_size
+    total, width, levels = 0, leaves, 0
+    while True:
+        total += width
+        levels += 1
+        if width <= 1:
+            break
+        width = (width + 1) // 2
+    node_low = np.empty((total, 3))
+    node_high = np.empty((total, 3))
+    level_start = np.empty(levels + 1, dtype=np.int64)
+    level_start[0] = 0
+    for j in range(leaves):
+        for x in range(3):
+            item = order[j * leaf_size]
+            lo, hi = low[item, x], high[item, x]
+            for s in range(j * leaf_size + 1, min((j + 1) * leaf_size, n)):
+                item = order[s]
+                lo = min(lo, low[item, x])
+                hi = max(hi, high[item, x])
+            node_low[j, x] = lo
+            node_high[j, x] = hi
+    start, width = 0, leaves
+    for level in range(1, levels):
+        above = start + width
+        level_start[level] = above
+        parents = (width + 1) // 2
+        for j in range(parents):
+            a = start + 2 * j
+            for x in range(3):
+                if 2 * j + 1 < width:
+                    b = a + 1
+                    node_low[above + j, x] = min(node_low[a, x], node_low[b, x])
+                    node_high[above + j, x] = max(node_high[a, x], node_high[b, x])
+                else:  # the odd node pairs with an empty box
+                    node_low[above + j, x] = min(node_low[a, x], np.inf)
+                    node_high[above + j, x] = max(node_high[a, x], -np.inf)
+        start, width = above, parents
+    level_start[levels] = total
+    return node_low, node_high, level_start

@@ -10,8 +10,12 @@ the query boxes.
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 import numpy.typing as npt
+
+from fourdface.mesh import _fill_kernel
 
 LEAF_SIZE = 8
 """Faces per leaf."""
@@ -72,22 +76,15 @@ class BoxTree:
         self.levels: list[tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]] = []
         if not n:
             return
-        starts = np.arange(0, n, LEAF_SIZE)
-        level = (
-            np.minimum.reduceat(low[self.order], starts, axis=0),
-            np.maximum.reduceat(high[self.order], starts, axis=0),
+        # every level's boxes in one compiled pass (the same minima and maxima as
+        # reduceat over the leaves and pairwise above, an empty box with an odd last node)
+        node_low, node_high, start = _fill_kernel.tree_levels(
+            np.ascontiguousarray(low, dtype=np.float64),
+            np.ascontiguousarray(high, dtype=np.float64),
+            self.order.astype(np.int64),
+            LEAF_SIZE,
         )
-        self.levels.append(level)
-        while len(level[0]) > 1:
-            lo, hi = level
-            if len(lo) % 2:  # an empty box pairs with the last node
-                lo = np.vstack([lo, np.full((1, 3), np.inf)])
-                hi = np.vstack([hi, np.full((1, 3), -np.inf)])
-            level = (
-                np.minimum(lo[0::2], lo[1::2]),
-                np.maximum(hi[0::2], hi[1::2]),
-            )
-            self.levels.append(level)
+        self.levels = [(node_low[a:b], node_high[a:b]) for a, b in pairwise(start.tolist())]
         self._shapes: list[_Shape] | None = None
 
     def _plane_shapes(self) -> list[_Shape]:
@@ -97,6 +94,26 @@ class BoxTree:
             self._shapes = [_shape(lo, hi) for lo, hi in reversed(self.levels)]
             self._shapes.append(_shape(self.low, self.high))
         return self._shapes
+
+    def flat(self) -> tuple[npt.NDArray[np.float64], ...]:
+        """The nodes root first, one array each: boxes ``low, high (N, 3)``, their
+        :func:`_shape` (centres, half sizes, extents), each level's first row ``(L + 1,)``
+        (root first), and the items' :func:`_shape`, for a compiled walk."""
+        levels = self.levels[::-1]
+        node_low = np.concatenate([lo for lo, _ in levels]).reshape(-1, 3)
+        node_high = np.concatenate([hi for _, hi in levels]).reshape(-1, 3)
+        sizes = [len(lo) for lo, _ in levels]
+        start = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        return (
+            node_low,
+            node_high,
+            *_fill_kernel.box_shapes(node_low, node_high),
+            start,
+            *_fill_kernel.box_shapes(
+                np.ascontiguousarray(self.low, dtype=np.float64),
+                np.ascontiguousarray(self.high, dtype=np.float64),
+            ),
+        )
 
     def overlapping(
         self,

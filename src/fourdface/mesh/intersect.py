@@ -136,11 +136,12 @@ class FaceIndex:
         """The tree of the faces' boxes (built by the first query that needs it); with
         ``regions``, of the faces with a vertex in one of them only."""
         if self.tree is None:
-            faces = self.faces
+            positions = np.ascontiguousarray(self.positions, dtype=np.float64)
+            faces = np.ascontiguousarray(self.faces, dtype=np.int64)
             if self.regions is not None:
-                self._items = _faces_in_regions(self.positions, faces, *self.regions)
+                self._items = _faces_in_regions(positions, faces, *self.regions)
                 faces = faces[self._items]
-            self.tree = BoxTree(*corners_box(self.positions, faces))
+            self.tree = BoxTree(*_fill_kernel.face_boxes(positions, faces))
         return self.tree
 
     def flat(self) -> tuple[npt.NDArray, ...]:
@@ -154,20 +155,20 @@ class FaceIndex:
             if not tree.levels:
                 self._flat = _EMPTY_TREE
             else:
-                shapes = tree._plane_shapes()
-                levels = list(reversed(tree.levels))
-                sizes = [len(level[0]) for level in levels]
-                items = np.arange(len(tree.order)) if self._items is None else self._items
+                node_low, node_high, centre, half, extent, start, *items = tree.flat()
+                face = np.arange(len(tree.order)) if self._items is None else self._items
                 self._flat = (
-                    np.concatenate([level[0] for level in levels]),
-                    np.concatenate([level[1] for level in levels]),
-                    *(np.concatenate([shape[k] for shape in shapes[:-1]]) for k in range(3)),
-                    np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64),
+                    node_low,
+                    node_high,
+                    centre,
+                    half,
+                    extent,
+                    start,
                     tree.order.astype(np.int64),
                     tree.low,
                     tree.high,
-                    *shapes[-1],
-                    items.astype(np.int64),
+                    *items,
+                    face.astype(np.int64),
                 )
         return self._flat
 
@@ -346,14 +347,17 @@ def _faces_in_regions(
     ``(l, 3)`` (each box tested on the vertices of its slab along x only)."""
     by_x = np.argsort(positions[:, 0], kind="stable")
     x = positions[by_x, 0]
-    inside = np.zeros(len(positions), dtype=bool)
     first = np.searchsorted(x, low[:, 0], side="left")
     last = np.searchsorted(x, high[:, 0], side="right")
-    for box in range(len(low)):
-        slab = by_x[first[box] : last[box]]
-        p = positions[slab]
-        inside[slab[_in_box(p, low[box], high[box])]] = True
-    return np.flatnonzero(_any_corner(inside, faces))
+    return _fill_kernel.faces_in_boxes(
+        np.ascontiguousarray(positions, dtype=np.float64),
+        np.ascontiguousarray(faces, dtype=np.int64),
+        by_x,
+        first.astype(np.int64),
+        last.astype(np.int64),
+        np.ascontiguousarray(low, dtype=np.float64),
+        np.ascontiguousarray(high, dtype=np.float64),
+    )
 
 
 def _in_box(
