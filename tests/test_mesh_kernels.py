@@ -189,3 +189,27 @@ def test_union_find_components_are_scipys() -> None:
         np.testing.assert_array_equal(
             topology.face_components(), connected_components(graph, directed=False)[1]
         )
+
+
+def test_independent_issues_are_the_greedy_choice_over_two_rings() -> None:
+    from fourdface.mesh._graph_kernel import independent_issues
+    from fourdface.mesh.geometry import vertex_adjacency
+
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        vertices, faces = grid(int(rng.integers(3, 12)))
+        faces = faces[rng.random(len(faces)) < 0.8]
+        n = len(vertices)
+        edges = MeshTopology(faces, n).edges
+        width = int(rng.integers(1, 3))
+        issues = [rng.choice(n, width, replace=False).tolist() for _ in range(rng.integers(1, 15))]
+        ring = vertex_adjacency(edges, n, itself=True).tolil().rows
+        claimed, expected = set(), []
+        for issue in issues:  # the set-based reading of Repairer._independent
+            near = {w for v in issue for u in ring[v] for w in ring[u]} | set(issue)
+            if near & claimed:
+                continue
+            claimed |= near
+            expected.append(issue)
+        taken = independent_issues(edges, n, np.array(issues, dtype=np.int64))
+        assert [i for i, t in zip(issues, taken, strict=True) if t] == expected

@@ -202,6 +202,8 @@ def face_components(faces: npt.ArrayLike, n: int) -> IntArray:
     return MeshTopology(np.asarray(faces, dtype=np.int64), n).face_components()
 
 
+_NO_REMAP = np.zeros(0, dtype=np.int64)
+
 RADIX_VERTICES = 1 << 16
 """Meshes of at most this many vertices sort their sides by two 16-bit radix passes."""
 
@@ -262,17 +264,13 @@ class MeshTopology:
         the sorted pairs ``low, high (3f,)``."""
         self.faces = faces
         self.n = n
+        order, low, high = (np.ascontiguousarray(x, dtype=np.int64) for x in (order, low, high))
         self._order, self._low, self._high = order, low, high
-        first = np.ones(len(order), dtype=bool)
-        first[1:] = (low[1:] != low[:-1]) | (high[1:] != high[:-1])
-        start = np.flatnonzero(first)  # indices, not the mask: several times faster to take
-        self.edges = np.stack([low[start], high[start]], axis=1)
-        self.edge_face_count = np.diff(np.append(start, len(order)))
-        side = np.empty(len(order), dtype=np.int64)
-        side[order] = np.repeat(np.arange(len(start)), self.edge_face_count)
+        edges, count, side, pair_a, pair_b = _graph_kernel.index_sides(order, low, high)
+        self.edges = edges
+        self.edge_face_count = count
         self.edge_of_side = side.reshape(-1, 3)
-        pair = np.flatnonzero(~first[1:])
-        self.pair_sides = (order[pair], order[pair + 1])
+        self.pair_sides = (pair_a, pair_b)
 
     def without(
         self,
@@ -296,14 +294,16 @@ class MeshTopology:
             ``(n,)`` new index of every vertex (-1: deleted; increasing over the kept
             ones, so that the sides' order is kept), or None when no vertex went.
         """
-        keep_side = np.repeat(keep_face, 3)
-        new_side = np.cumsum(keep_side) - 1
-        kept = np.flatnonzero(keep_side[self._order])
-        low, high = self._low[kept], self._high[kept]
-        if remap is not None:
-            low, high = remap[low], remap[high]
+        order, low, high = _graph_kernel.kept_sides(
+            self._order,
+            self._low,
+            self._high,
+            np.ascontiguousarray(keep_face, dtype=np.bool_),
+            _NO_REMAP if remap is None else np.ascontiguousarray(remap, dtype=np.int64),
+            remap is not None,
+        )
         topology = MeshTopology.__new__(MeshTopology)
-        topology._index(faces, n, new_side[self._order[kept]], low, high)
+        topology._index(faces, n, order, low, high)
         return topology
 
     def with_faces(self, faces: npt.NDArray[np.int64]) -> MeshTopology:

@@ -20,7 +20,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy import sparse
 
-from fourdface.mesh.geometry import MeshTopology, doubled_areas, vertex_adjacency
+from fourdface.mesh import _graph_kernel
+from fourdface.mesh.geometry import MeshTopology, doubled_areas
 from fourdface.mesh.holes import (
     boundary_components,
     choose_new_face_uv,
@@ -234,18 +235,17 @@ class Repairer:
         return len(chosen)
 
     def _independent(self, issues: list[list[int]], topology: MeshTopology) -> list[list[int]]:
-        """A subset of issues (vertex lists) whose two-ring neighbourhoods are disjoint."""
-        ring = vertex_adjacency(topology.edges, self.s.n_vertices, itself=True)
-        claimed = np.zeros(self.s.n_vertices, dtype=bool)
-        chosen = []
-        for issue in issues:
-            near = _neighbours(ring, _neighbours(ring, np.asarray(issue)))
-            if claimed[near].any() or claimed[issue].any():
-                continue
-            claimed[near] = True
-            claimed[issue] = True
-            chosen.append(issue)
-        return chosen
+        """A subset of issues (vertex lists) whose two-ring neighbourhoods are disjoint:
+        each in turn, taken when its neighbourhood meets none taken before (a compiled
+        pass: :func:`fourdface.mesh._graph_kernel.independent_issues`)."""
+        if not issues:
+            return []
+        taken = _graph_kernel.independent_issues(
+            np.ascontiguousarray(topology.edges, dtype=np.int64),
+            self.s.n_vertices,
+            np.array(issues, dtype=np.int64).reshape(len(issues), -1),
+        )
+        return [issue for issue, take in zip(issues, taken.tolist(), strict=True) if take]
 
     def _remove_and_fill(self, vertices: npt.NDArray[np.int64]) -> None:
         """Delete vertices and their faces; fill the holes reached by the neighbour list."""
@@ -423,15 +423,6 @@ class Repairer:
         self.qc["faces_flipped"] += int(flip.sum())
         s.flip(flip)
         return bool(orientable.all())
-
-
-def _neighbours(ring: sparse.csr_matrix, rows: npt.NDArray[np.int64]) -> npt.NDArray[np.int32]:
-    """The column indices stored in ``rows`` of CSR matrix ``ring``, row after row (what
-    ``ring[rows].indices`` holds, without building that sub-matrix)."""
-    start, stop = ring.indptr[rows], ring.indptr[rows + 1]
-    count = stop - start
-    offset = np.repeat(start - np.cumsum(count) + count, count)
-    return ring.indices[offset + np.arange(int(count.sum()))]
 
 
 def _shift_mask(
