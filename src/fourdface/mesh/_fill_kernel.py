@@ -6,11 +6,12 @@ tests), not in the work: the same test, fill by fill and face by face, in one co
 call. Every floating-point operation is numpy's, in numpy's order, so every answer and
 count is the vectorised test's: :func:`numpy.linalg.norm` over 3 coordinates sums
 ``(x0² + x1²) + x2²``, and ``einsum("ij,ij->i")`` over 3 sums ``(p0 + p2) + p1``
-(checked bit for bit in ``tests/test_mesh_fill_fast.py``); numba does not contract
+(checked bit for bit in ``tests/test_mesh_kernels.py``); numba does not contract
 products and sums into fused multiply-adds unless asked (``fastmath``), and is not asked.
 
 The kernels are compiled once per machine (``cache=True``: numba keeps the machine code
-beside this file) and loaded in a few milliseconds by a later process.
+beside this file, about 7 CPU s in all) and loaded by a later process at its first call
+(about 0.3 s for all the cleaning's kernels).
 """
 
 from __future__ import annotations
