@@ -241,6 +241,13 @@ dense:
   # iterations: 0.005 mm less accurate than 20, a quarter of the refinement's time less).
   refinement_alpha: 80.0
   refinement_iterations: 15
+  # The lip corners' own flow (their 5-6 mm slide along the mouth opening, which the
+  # face's smooth flow holds back): its refinement weight (0: none), warping passes, and
+  # where it counts, in IODs from a lip corner (alone within the first, blended out to
+  # the second).
+  corner_alpha: 10.0
+  corner_passes: 2
+  corner_iod: [0.1, 0.3]
 
 aam:
   # Share of the eigen-energy kept by each PCA (6.3, 7.3: 95 %).

@@ -13,6 +13,7 @@ from synthetic_config import default_size_micro
 from fourdface.config import Settings, synth_config
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.obj import read_obj
+from fourdface.model.procrustes import similarity_to
 from fourdface.register import auto_mask
 from fourdface.register.dense import DenseParams, DenseReference, dense_frame, rigid_icp
 from fourdface.register.evaluate import ChartPositions, canonical_of
@@ -184,3 +185,31 @@ def test_landmarks_through_the_dense_map(smile) -> None:
     assert error[:, lids].max() < 2.0
     assert error.mean() < 2.5
     assert (tracks.source_frame == np.arange(len(smile["frames"]))).all()
+
+
+def _expression(points: np.ndarray) -> np.ndarray:
+    """``(F, 28, 3)`` each frame's displacement from frame 0 once its similarity onto frame
+    0 is applied: the expression without the head's motion, mm."""
+    return np.stack([similarity_to(p, points[0]).apply(p) for p in points]) - points[0]
+
+
+def test_lip_corners_follow_the_smile(smile) -> None:
+    truth = smile["landmarks"]
+    corners = [LANDMARK_NAMES.index(n) for n in ("lip_corner_r", "lip_corner_l")]
+    true = _expression(truth)[:, corners]
+    results = {}
+    for name, params in (
+        ("corner flow", DenseParams()),
+        ("face flow", DenseParams(corner_alpha=0)),
+    ):
+        got = _expression(track_sequence_dense(smile["clean"], 0, truth[0], params).points)
+        got = got[:, corners]
+        gain = float((got * true).sum() / (true * true).sum())
+        r2 = 1.0 - float(((got - true) ** 2).sum() / (true * true).sum())
+        results[name] = gain, r2
+    assert np.linalg.norm(true, axis=2).max() > 3.0  # the smile moves them
+    # measured: gain 0.61, r^2 0.58 with the lip-corner flow; 0.02, -0.11 with the face's
+    # flow alone, whose smoothness holds the corners to the still cheeks
+    gain, r2 = results["corner flow"]
+    assert gain > 0.5 and r2 > 0.45
+    assert gain > results["face flow"][0] + 0.3 and r2 > results["face flow"][1] + 0.3

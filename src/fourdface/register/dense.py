@@ -4,7 +4,7 @@ The thesis registers every frame by a thin-plate spline from its 28 tracked land
 (5.6); their frame-to-frame error moves the whole registered mesh and its texture. This
 module maps the annotated frame's surface onto frame ``t`` of the same capture directly,
 with no landmarks and no other frame involved (frames are independent: no drift, and a
-failed frame costs only itself), in two steps:
+failed frame costs only itself), in three steps:
 
 1. **Geometric prior.** The annotated frame's face region is aligned to frame ``t``:
    the head rigidly (trimmed point-to-plane ICP from the identity), then the jaw opened
@@ -17,6 +17,11 @@ failed frame costs only itself), in two steps:
    over the face: cheeks up, lids narrowing) shows as a small residual displacement
    between the annotated UTM and the pulled-back image, which OpenCV's DIS optical flow
    measures. The dense map is the prior composed with that flow.
+3. **The lip corners.** A smile slides them 5-6 mm along the mouth opening (20-30 texels
+   of a 512² UTM), where the lips' texture runs along the motion and the smooth flow of
+   step 2 follows the still cheeks instead: around each lip corner a second, less
+   regularised flow is computed in a few warping passes and blended in
+   (:attr:`DenseParams.corner_alpha`).
 
 A point given by its uv in the annotated UTM (a landmark, a mask vertex registered once
 to the annotated frame) is then carried to ``t`` as ``prior(x + flow(x))`` and put on
@@ -63,6 +68,10 @@ HOLE_DISTANCE_MM = 3.0
 over a hole of the target (an eye or the mouth opened wider): no flow is measured there."""
 CROP_MARGIN = 4
 """Grid steps of margin around the face region where the flow is computed."""
+CORNER_MARGIN = 8
+"""Texels of margin around the lip corners' weight where their flow is computed."""
+CORNER_LANDMARKS = [LANDMARK_NAMES.index("lip_corner_r"), LANDMARK_NAMES.index("lip_corner_l")]
+"""The landmarks the lip-corner flow is centred on."""
 
 _HEAD_LANDMARKS = [
     k
@@ -75,7 +84,7 @@ _JAW_LANDMARKS = [
     if n.startswith(("lip_lower", "lip_inner_lower", "chin"))
 ]
 JAW_ICP_WEIGHT = 0.8
-"""Vertices whose jaw weight exceeds this align the jaw's rigid motion."""
+"""Points of the face region whose jaw weight exceeds this align the jaw's rigid motion."""
 JAW_ANGLES = np.arange(-6.0, 30.5, 1.0)
 """Jaw opening angles searched, degrees (positive opens the mouth)."""
 JAW_COARSE = 3
@@ -122,6 +131,14 @@ class DenseParams:
         Smoothness weight and iterations of DIS's variational refinement (OpenCV's
         defaults, 20 and 5, follow texture edges too closely here: measured in
         ``benchmarks/dense_correspondence.py``).
+    corner_alpha, corner_passes
+        The lip-corner flow: its refinement's smoothness weight (0: no lip-corner flow)
+        and its warping passes (each pass measures the flow left after warping by the
+        flow so far; DIS's smoothness then holds back only what is left).
+    corner_iod
+        ``(inner, outer)``: the lip-corner flow is used alone within ``inner`` IODs of a
+        lip corner (on the annotated frame's surface) and blended linearly into the
+        face's flow out to ``outer``.
 
     The defaults of the fields :meth:`from_mapping` reads are those of ``config/config.yaml``.
     """
@@ -135,6 +152,9 @@ class DenseParams:
     patch_stride: int = 4
     refinement_alpha: float = 80.0
     refinement_iterations: int = 15
+    corner_alpha: float = 10.0
+    corner_passes: int = 2
+    corner_iod: tuple[float, float] = (0.1, 0.3)
 
     @classmethod
     def from_mapping(cls, section: Mapping[str, Any]) -> DenseParams:
@@ -146,13 +166,16 @@ class DenseParams:
             patch_stride=int(section["patch_stride"]),
             refinement_alpha=float(section["refinement_alpha"]),
             refinement_iterations=int(section["refinement_iterations"]),
+            corner_alpha=float(section["corner_alpha"]),
+            corner_passes=int(section["corner_passes"]),
+            corner_iod=(float(section["corner_iod"][0]), float(section["corner_iod"][1])),
         )
 
-    def optical_flow(self) -> cv2.DISOpticalFlow:
-        """The configured DIS optical flow."""
+    def optical_flow(self, alpha: float | None = None) -> cv2.DISOpticalFlow:
+        """The configured DIS optical flow (refinement weight ``alpha``, default the face's)."""
         dis = cv2.DISOpticalFlow_create(FLOW_PRESETS[self.flow])
         dis.setPatchStride(self.patch_stride)
-        dis.setVariationalRefinementAlpha(self.refinement_alpha)
+        dis.setVariationalRefinementAlpha(self.refinement_alpha if alpha is None else alpha)
         dis.setVariationalRefinementIterations(self.refinement_iterations)
         return dis
 
@@ -163,6 +186,12 @@ class DenseParams:
             raise ValueError(f"stride must be >= 1, got {self.stride}")
         if self.patch_stride < 1:
             raise ValueError(f"patch_stride must be >= 1, got {self.patch_stride}")
+        if self.corner_passes < 1:
+            raise ValueError(f"corner_passes must be >= 1, got {self.corner_passes}")
+        if not 0 <= self.corner_iod[0] < self.corner_iod[1]:
+            raise ValueError(
+                f"corner_iod must be (inner, outer), 0 <= inner < outer: {self.corner_iod}"
+            )
 
 
 @dataclass
@@ -425,9 +454,13 @@ class DenseReference:
         weight = self.jaw_weight(inside)
         self.icp_head = _subsample(inside[weight < 0.5], params.icp_points)
         """Vertices of the face region that move with the head (ICP), mm."""
-        self.icp_jaw = _subsample(inside[weight > JAW_ICP_WEIGHT], params.icp_points // 2)
-        """Vertices of the face region that move with the jaw (chin, lower lip), mm."""
         self.point_weight = self.jaw_weight(points[near]) if near.any() else np.zeros(0)
+        jaw_points = points[near][self.point_weight > JAW_ICP_WEIGHT]
+        self.icp_jaw = _subsample(jaw_points, params.icp_points // 2)
+        """Grid points of the face region that move with the jaw (chin, lower lip), mm: the
+        UTM grid samples the surface evenly whatever the mesh's resolution (the 50-odd
+        vertices of a ``default`` frame's chin gave the jaw search a false minimum at its
+        largest angle in open smiles, ``benchmarks/README.md``)."""
         axes = face_axes(landmarks)
         iod = float(inter_ocular_distance(landmarks))
         mouth = landmarks[
@@ -445,6 +478,31 @@ class DenseReference:
         self.image = _filled_u8(frame.gray, self.valid)
         self._pixel = uv_to_pixel(frame.uv, (s, s))
         self._dis = params.optical_flow() if params.flow != "none" else None
+        self.corner_weight = self._corner_weight(landmarks, iod, covered)
+        """``(S, S) float32`` how much the lip-corner flow counts at each texel, or None."""
+        self._corner_dis = (
+            params.optical_flow(params.corner_alpha) if self.corner_weight is not None else None
+        )
+
+    def _corner_weight(
+        self, landmarks: FloatArray, iod: float, covered: npt.NDArray[np.bool_]
+    ) -> npt.NDArray[np.float32] | None:
+        """The lip-corner flow's weight per UTM texel, from each grid texel's distance (mm,
+        on the annotated frame's surface points) to the nearest lip corner."""
+        params = self.params
+        if params.flow == "none" or params.corner_alpha <= 0 or not covered.any():
+            return None
+        inner, outer = params.corner_iod
+        distance = np.full(covered.shape, np.inf)
+        distance[covered] = cKDTree(landmarks[CORNER_LANDMARKS]).query(self.points[covered])[0]
+        weight = np.clip((outer - distance / iod) / (outer - inner), 0.0, 1.0)
+        s = self.frame.size
+        size = (self.grid * params.stride, self.grid * params.stride)
+        full = np.zeros((s, s), dtype=np.float32)
+        full[: size[1], : size[0]] = cv2.resize(
+            weight.astype(np.float32), size, interpolation=cv2.INTER_LINEAR
+        )
+        return full
 
     def _jaw_motion(
         self, target: DenseFrame, rotation: FloatArray, translation: FloatArray
@@ -565,9 +623,27 @@ class DenseReference:
         use = use.astype(bool) & self.valid[pixels]
         # outside the face region and over the target's holes the pulled-back image is the
         # annotated one, so the flow there is zero, not the streaks of a fill
-        reference = self.image[pixels]
+        reference = np.ascontiguousarray(self.image[pixels])
         image = np.where(use, np.clip(np.rint(pulled), 0, 255), reference).astype(np.uint8)
-        flow[pixels] = self._dis.calc(np.ascontiguousarray(reference), image, None)
+        face = self._dis.calc(reference, image, None)
+        if self.corner_weight is not None:
+            weight = self.corner_weight[pixels]
+            rows, cols = np.nonzero(weight)
+            if len(rows):
+                m = CORNER_MARGIN
+                box = (
+                    slice(max(rows.min() - m, 0), rows.max() + m + 1),
+                    slice(max(cols.min() - m, 0), cols.max() + m + 1),
+                )
+                corner = warped_flow(
+                    self._corner_dis,
+                    np.ascontiguousarray(reference[box]),
+                    np.ascontiguousarray(image[box]),
+                    self.params.corner_passes,
+                )
+                w = weight[box][..., None]
+                face[box] = w * corner + (1.0 - w) * face[box]
+        flow[pixels] = face
         return flow
 
 
@@ -615,6 +691,32 @@ class DenseMap:
         on_reference = ref.locate(x).xyz(ref.frame.vertices, ref.frame.faces)
         moved = self.motion.apply(on_reference, ref.jaw_weight(on_reference))
         return self.target.closest(moved)
+
+
+def warped_flow(
+    dis: cv2.DISOpticalFlow,
+    reference: npt.NDArray[np.uint8],
+    image: npt.NDArray[np.uint8],
+    passes: int,
+) -> npt.NDArray[np.float32]:
+    """``(H, W, 2)`` the flow from ``reference`` to ``image`` (both ``(H, W) uint8``) in
+    ``passes`` warping passes: each pass measures the flow ``step`` from ``reference`` to
+    ``image`` warped by the flow so far ``f``, and the flow becomes
+    ``step(x) + f(x + step(x))``; the flow's smoothness then holds back only what is left."""
+    flow = dis.calc(reference, image, None)
+    if passes == 1:
+        return flow
+    h, w = reference.shape
+    grid = np.dstack(np.meshgrid(np.arange(w, dtype=np.float32), np.arange(h, dtype=np.float32)))
+    for _ in range(passes - 1):
+        at = grid + flow
+        warped = cv2.remap(image, at[..., 0], at[..., 1], cv2.INTER_LINEAR, cv2.BORDER_REPLICATE)
+        step = dis.calc(reference, warped, None)
+        at = grid + step
+        flow = step + cv2.remap(
+            flow, at[..., 0], at[..., 1], cv2.INTER_LINEAR, cv2.BORDER_REPLICATE
+        )
+    return flow
 
 
 def _subsample(points: FloatArray, most: int) -> FloatArray:

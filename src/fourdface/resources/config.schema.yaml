@@ -209,7 +209,16 @@ properties:
   dense:
     type: object
     additionalProperties: false
-    required: [stride, region_iod, flow, patch_stride, refinement_alpha, refinement_iterations]
+    required:
+      - stride
+      - region_iod
+      - flow
+      - patch_stride
+      - refinement_alpha
+      - refinement_iterations
+      - corner_alpha
+      - corner_passes
+      - corner_iod
     properties:
       stride: {$ref: "#/$defs/positive_int"}
       region_iod: {type: number, exclusiveMinimum: 0}
@@ -217,6 +226,13 @@ properties:
       patch_stride: {$ref: "#/$defs/positive_int"}
       refinement_alpha: {type: number, minimum: 0}
       refinement_iterations: {type: integer, minimum: 0}
+      corner_alpha: {type: number, minimum: 0}
+      corner_passes: {$ref: "#/$defs/positive_int"}
+      corner_iod:
+        type: array
+        items: {type: number, minimum: 0}
+        minItems: 2
+        maxItems: 2
   aam:
     type: object
     additionalProperties: false
