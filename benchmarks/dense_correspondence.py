@@ -39,7 +39,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
-from fourdface.config import load_config  # noqa: E402
+from fourdface.config import load_config, synth_config  # noqa: E402
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track  # noqa: E402
 from fourdface.io.manifest import frame_name  # noqa: E402
 from fourdface.io.obj import read_obj  # noqa: E402
@@ -110,7 +110,7 @@ def main() -> None:
     args = parser.parse_args()
 
     config = load_config(preset=args.preset)
-    manifest = plan_manifest(config)
+    manifest = plan_manifest(synth_config(config))
     names = args.sequences or [s.sequence for s in manifest.select(args.dataset)][:3]
     params = dense_params(config["dense"], args.set)
     rows = []
