@@ -13,9 +13,9 @@ import pandas as pd
 from fourdface.config import load_config
 from fourdface.experiments.exp1 import PermutationTest, classify_dataset, permutation_test
 from fourdface.experiments.params import Exp1Params
-from fourdface.experiments.smiles import interaction_smiles, read_smile_table
-from fourdface.model.bvectors import read_bvectors
-from fourdface.stages.experiments import read_interactions
+from fourdface.experiments.smiles import interaction_smiles
+from fourdface.io.bvectors import read_bvectors
+from fourdface.io.smiles import read_interactions, read_smile_table
 
 
 def load_run(work: Path, dataset: str = "psych") -> tuple[dict, pd.DataFrame, dict]:

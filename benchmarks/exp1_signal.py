@@ -39,7 +39,7 @@ from exp1_psych import psych_subjects, score_cells
 from sklearn.decomposition import PCA
 
 from fourdface.config import load_config
-from fourdface.experiments.smiles import read_smile_table
+from fourdface.io.smiles import read_smile_table
 from fourdface.model.aam import AAM, ArrayFrames
 from fourdface.model.procrustes import generalised_procrustes
 from fourdface.stages.model import read_shape, smile_frame_paths

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from fourdface.experiments.smiles import psych_smiles
+from fourdface.io.labels import read_labels
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track
 from fourdface.io.manifest import read_manifest
 from fourdface.model.procrustes import similarity_to
@@ -62,7 +63,9 @@ def main() -> None:
     manifest = read_manifest(data)
     track_dir = args.tracks or args.run / "work" / data.name / "track" / args.dataset
     if args.dataset == "psych":
-        labels = psych_smiles(data / "psych" / "labels.csv", manifest, validated_only=False)
+        labels = psych_smiles(
+            read_labels(data / "psych" / "labels.csv"), manifest, validated_only=False
+        )
         kind_of = dict(
             zip(labels["sequence"], labels["duchenne"].map({True: "D", False: "ND"}), strict=True)
         )

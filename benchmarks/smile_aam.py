@@ -24,7 +24,7 @@ import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import fourdface  # noqa: E402
-from fourdface.experiments.smiles import read_smile_table  # noqa: E402
+from fourdface.io.smiles import read_smile_table  # noqa: E402
 from fourdface.stages.model import build_smile_aam  # noqa: E402
 
 

@@ -43,6 +43,7 @@ import yaml
 
 from fourdface.cli import main
 from fourdface.config import DEFAULT_CONFIG, resolve_config
+from fourdface.io.labels import write_labels
 from fourdface.io.landmarks import write_landmark_track
 from fourdface.io.manifest import (
     MM_PER_UNIT,
@@ -53,9 +54,9 @@ from fourdface.io.manifest import (
     write_manifest,
 )
 from fourdface.landmarks.init import template_reference
-from fourdface.stages.synth import generate_dataset
+from fourdface.stages.synth import generate_dataset, synth_conversation
 from fourdface.synth import plan_manifest
-from fourdface.synth.annotate import write_conversation_eafs, write_labels
+from fourdface.synth.annotate import psych_labels
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -131,11 +132,11 @@ def planned_root(config: Mapping[str, Any], root: Path) -> Path:
     manifest = plan_manifest(config)
     write_manifest(manifest, root)
     (root / "psych").mkdir(parents=True, exist_ok=True)
-    write_labels(config, root / "psych" / "labels.csv")
+    write_labels(root / "psych" / "labels.csv", psych_labels(config))
     for conv in sorted({s.conversation for s in manifest.select("convo")}):
         folder = root / "convo" / conv
         folder.mkdir(parents=True, exist_ok=True)
-        write_conversation_eafs(config, conv, folder / f"{conv}_C1.eaf", folder / f"{conv}_C2.eaf")
+        synth_conversation(config, conv, folder / f"{conv}_C1.eaf", folder / f"{conv}_C2.eaf")
     texture = _jpeg()
     vertices, faces, landmarks = template_reference(resolution=12)
     for seq in manifest.sequences:

@@ -16,8 +16,8 @@ from fourdface.experiments.exp3 import (
     experiment3,
 )
 from fourdface.experiments.exp4 import curve_figure_data, plot_curves, predicted_vs_original
-from fourdface.experiments.smiles import SMILE_COLUMNS
 from fourdface.experiments.tables import TABLE7_1_COLUMNS, table7_1
+from fourdface.io.smiles import SMILE_COLUMNS
 
 DEGREE, N_PCS = 4, 3
 PARAMS = [(0.3, 0.1), (0.5, 0.05)]

@@ -16,8 +16,8 @@ from fourdface.experiments.exp1 import (
     smile_labels,
 )
 from fourdface.experiments.params import Exp1Params
-from fourdface.experiments.smiles import SMILE_COLUMNS
-from fourdface.model.bvectors import read_bvectors, write_bvectors
+from fourdface.io.bvectors import read_bvectors, write_bvectors
+from fourdface.io.smiles import SMILE_COLUMNS
 
 GRID = Exp1Params(
     degrees=(3,), n_pcs=(2, 3), use_mu=(True,), use_frames=(False,), nu=(0.3, 0.5), gamma=(0.1,)

@@ -8,9 +8,9 @@ import pandas as pd
 import pytest
 
 from fourdface.experiments.params import Exp1Params, Exp2Params, Exp3Params, Exp4Params
+from fourdface.io.bvectors import write_bvectors
 from fourdface.io.elan import CCDB_TIERS, frame_to_ms, write_eaf
 from fourdface.io.manifest import Manifest, Sequence, write_manifest
-from fourdface.model.bvectors import write_bvectors
 from fourdface.stages import experiments as stage
 
 FPS, N = 10, 200

@@ -6,16 +6,11 @@ import pandas as pd
 import pytest
 
 from fourdface.errors import CaptureFormatError
-from fourdface.experiments.smiles import (
-    SMILE_COLUMNS,
-    interaction_smiles,
-    interactions,
-    read_smile_table,
-    smile_table,
-    write_smile_table,
-)
-from fourdface.io.elan import CCDB_TIERS, frame_to_ms, write_eaf
+from fourdface.experiments.smiles import interaction_smiles, interactions, smile_table
+from fourdface.io.elan import CCDB_TIERS, frame_to_ms, read_eaf, write_eaf
+from fourdface.io.labels import read_labels
 from fourdface.io.manifest import Manifest, Sequence
+from fourdface.io.smiles import SMILE_COLUMNS, read_smile_table, write_smile_table
 
 FPS = 10
 
@@ -79,8 +74,11 @@ def root(tmp_path):
 
 
 def _table(root, **kw) -> pd.DataFrame:
-    eafs = sorted((root / "convo").glob("*/*.eaf"))
-    return smile_table(_manifest(), labels=root / "psych" / "labels.csv", eaf_paths=eafs, **kw)
+    eafs = {p: read_eaf(p) for p in sorted((root / "convo").glob("*/*.eaf"))}
+    labels = root / "psych" / "labels.csv"
+    return smile_table(
+        _manifest(), labels=read_labels(labels), eafs=eafs, labels_source=labels, **kw
+    )
 
 
 def test_psych_smiles_are_whole_sequences_validated_only(root) -> None:

@@ -23,9 +23,9 @@ from fourdface.figures.ch6 import (
     render_meshes,
     smile_sign,
 )
+from fourdface.io.bvectors import write_bvectors
 from fourdface.io.manifest import frame_name
 from fourdface.model.aam import AAM, ArrayFrames
-from fourdface.model.bvectors import write_bvectors
 from fourdface.model.curves import bspline_fit
 from fourdface.stages import figures_ch6
 

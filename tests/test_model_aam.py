@@ -8,8 +8,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.bvectors import read_bvectors, write_bvectors
 from fourdface.model.aam import AAM, ArrayFrames
-from fourdface.model.bvectors import read_bvectors, write_bvectors
 from fourdface.model.pca import streamed_pca
 from fourdface.model.procrustes import generalised_procrustes, similarity_to
 from fourdface.register.texture import mask_coverage

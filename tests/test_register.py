@@ -335,8 +335,8 @@ def test_register_chunk_writes_frames_and_records_failures(grid_mask, tmp_path) 
 
 def test_register_chunk_registers_only_the_smiles_frames(grid_mask, tmp_path) -> None:
     from fourdface.config import RegisterSettings
-    from fourdface.experiments.smiles import write_smile_table
     from fourdface.io.manifest import Sequence
+    from fourdface.io.smiles import write_smile_table
     from fourdface.register.dense import DenseParams
     from fourdface.stages.register import register_chunk
 

@@ -14,6 +14,8 @@ import pytest
 
 from fourdface.config import load_config
 from fourdface.io.elan import CCDB_TIERS, ms_to_frame, read_eaf
+from fourdface.io.labels import LABEL_COLUMNS, write_labels
+from fourdface.stages.synth import synth_conversation
 from fourdface.synth import annotate, plan, scenario
 from fourdface.synth.scenario import Interval, SequenceScenario, SmileEvent
 
@@ -143,9 +145,11 @@ def _counts(labels: pd.DataFrame) -> dict[str, list[int]]:
 
 
 def test_labels_at_default_preset_match_table_3_1(tmp_path: Path) -> None:
-    path = annotate.write_labels(_config("default"), tmp_path / "psych" / "labels.csv")
+    path = write_labels(
+        tmp_path / "psych" / "labels.csv", annotate.psych_labels(_config("default"))
+    )
     labels = pd.read_csv(path)
-    assert tuple(labels.columns) == annotate.LABEL_COLUMNS
+    assert tuple(labels.columns) == LABEL_COLUMNS
     assert labels["validated"].all()
     assert _counts(labels) == TABLE_3_1_VALIDATED
     assert (labels["fps"] == _config("default")["synth"]["fps"]).all()
@@ -339,7 +343,7 @@ def test_eaf_round_trip_recovers_smiles_and_interactions(preset: str, tmp_path: 
     config = _config(preset)
     fps = config["synth"]["fps"]
     for conv, (c1, c2) in zip(_conversations(config), _scenarios(preset), strict=True):
-        paths = annotate.write_conversation_eafs(
+        paths = synth_conversation(
             config, conv, tmp_path / conv / f"{conv}_C1.eaf", tmp_path / conv / f"{conv}_C2.eaf"
         )
         recovered = {
@@ -357,7 +361,7 @@ def test_eaf_round_trip_recovers_smiles_and_interactions(preset: str, tmp_path: 
 def test_eaf_files_hold_every_ccdb_tier(tmp_path: Path) -> None:
     config = _config("tiny")
     conv = _conversations(config)[0]
-    c1_path, _ = annotate.write_conversation_eafs(
+    c1_path, _ = synth_conversation(
         config, conv, tmp_path / f"{conv}_C1.eaf", tmp_path / f"{conv}_C2.eaf"
     )
     eaf = read_eaf(c1_path)

@@ -382,7 +382,7 @@ def cmd_register(args: argparse.Namespace) -> int:
 def cmd_aam(args: argparse.Namespace) -> int:
     """Build a 3D AAM of registered frames and write their b-vectors (thesis 6.3)."""
     from fourdface.config import load_settings
-    from fourdface.model.bvectors import write_bvectors
+    from fourdface.io.bvectors import write_bvectors
     from fourdface.stages.model import build_registered_aam
 
     energy = args.energy or load_settings(args.configfile, args.preset).aam.energy

@@ -10,14 +10,12 @@ function), so the experiments can be tested on any stand-in of the same signatur
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
 from fourdface.errors import CaptureFormatError
-from fourdface.model.bvectors import read_bvectors
 from fourdface.model.curves import polynomial_features
 
 Featuriser = Callable[..., npt.NDArray[np.float64]]
@@ -32,19 +30,6 @@ def default_featuriser() -> Featuriser:
     return polynomial_features
 
 
-def read_bvector_table(path: str | Path) -> dict[tuple[str, str], tuple[np.ndarray, np.ndarray]]:
-    """Read a wide b-vector CSV (``dataset, sequence, frame, b1..bk``, issue #7's contract).
-
-    Delegates to :func:`fourdface.model.bvectors.read_bvectors`.
-
-    Returns
-    -------
-    dict
-        ``(dataset, sequence) -> (frames (n,) int64 ascending, B (n, k) float64)``.
-    """
-    return read_bvectors(path)
-
-
 def smile_curves(smiles: pd.DataFrame, bvectors: BVectors, *, source: str = "b-vectors") -> list:
     """Each smile's ``B``: the b-vector rows of frames ``start <= frame < stop``.
 
@@ -53,7 +38,7 @@ def smile_curves(smiles: pd.DataFrame, bvectors: BVectors, *, source: str = "b-v
     smiles
         Smile table rows.
     bvectors
-        :func:`read_bvector_table` output.
+        :func:`fourdface.io.bvectors.read_bvectors` output.
     source
         Names the b-vector file in errors.
 

@@ -22,99 +22,56 @@ the frontchannel smile's start to the backchannel smile's start (6.6).
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from fourdface.errors import CaptureFormatError
-from fourdface.io.elan import EXPERIMENT_TIERS, ms_to_frame, read_eaf
+from fourdface.io.elan import EXPERIMENT_TIERS, EafAnnotations, ms_to_frame
 from fourdface.io.manifest import Manifest
+from fourdface.io.smiles import INTERACTION_COLUMNS, SMILE_COLUMNS
 
 logger = logging.getLogger(__name__)
 
-SMILE_COLUMNS: tuple[str, ...] = (
-    "dataset",
-    "sequence",
-    "subject",
-    "smile",
-    "start",
-    "stop",
-    "duchenne",
-    "role",
-    "validated",
-)
-"""Columns of the smile table, in file order."""
 
-INTERACTION_COLUMNS: tuple[str, ...] = (
-    "interaction",
-    "conversation",
-    "fc_smile",
-    "fc_sequence",
-    "fc_subject",
-    "bc_smile",
-    "bc_sequence",
-    "bc_subject",
-    "offset",
-)
-"""Columns of the interaction table (:func:`interactions`); ``offset`` in frames."""
-
-ROLES: tuple[str, ...] = ("psych", "FC", "BC")
-_LABEL_COLUMNS = ("subject", "sequence", "duchenne", "validated")
-
-
-def _as_bool(path: Path, column: str, values: pd.Series) -> pd.Series:
-    """A labels.csv column of True/False words (any case, or 1/0) as booleans."""
-    words = values.astype(str).str.strip().str.lower()
-    mapping = {"true": True, "false": False, "1": True, "0": False}
-    bad = ~words.isin(list(mapping))
-    if bad.any():
-        row = int(np.flatnonzero(bad.to_numpy())[0])
-        raise CaptureFormatError(
-            path,
-            f"column {column!r} must be True or False, got {values.iloc[row]!r}",
-            line=row + 2,
-            element=column,
-        )
-    return words.map(mapping).astype(bool)
-
-
-def psych_smiles(labels: str | Path, manifest: Manifest, *, validated_only: bool) -> pd.DataFrame:
+def psych_smiles(
+    labels: pd.DataFrame,
+    manifest: Manifest,
+    *,
+    validated_only: bool,
+    source: str | Path = "psych/labels.csv",
+) -> pd.DataFrame:
     """The psych smiles: one per capture listed in ``psych/labels.csv`` (3.4).
 
     Parameters
     ----------
     labels
-        The labels file (columns at least ``subject, sequence, duchenne, validated``).
+        The labels table (:func:`fourdface.io.labels.read_labels`: ``subject, sequence``
+        text, ``duchenne, validated`` booleans).
     manifest
         The data root's manifest; gives each sequence's frame count.
     validated_only
         Keep only the captures the FACS coder validated (the thesis's 42).
+    source
+        The labels file, named in errors.
 
     Returns
     -------
     pandas.DataFrame
-        The smile table rows (:data:`SMILE_COLUMNS`) of role ``psych``.
+        The smile table rows (:data:`~fourdface.io.smiles.SMILE_COLUMNS`) of role
+        ``psych``.
 
     Raises
     ------
     CaptureFormatError
-        If the file lacks a column, has a non-boolean flag, or names a sequence the
-        manifest does not hold, or one whose subject disagrees with the manifest.
+        If the table names a sequence the manifest does not hold, or one whose subject
+        disagrees with the manifest.
     """
-    path = Path(labels)
-    try:
-        table = pd.read_csv(path, dtype=str, keep_default_na=False)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise CaptureFormatError(path, f"cannot read the labels table ({exc})") from exc
-    missing = [c for c in _LABEL_COLUMNS if c not in table.columns]
-    if missing:
-        raise CaptureFormatError(
-            path, f"missing column(s) {', '.join(missing)}", element=missing[0]
-        )
-    duchenne = _as_bool(path, "duchenne", table["duchenne"])
-    validated = _as_bool(path, "validated", table["validated"])
+    path = Path(source)
+    table = labels
+    duchenne, validated = table["duchenne"], table["validated"]
     rows = []
     for i, (subject, sequence) in enumerate(zip(table["subject"], table["sequence"], strict=True)):
         try:
@@ -151,14 +108,15 @@ def _overlaps(start: int, end: int, spans: Iterable[tuple[int, int]]) -> bool:
     return any(s < end and start < e for s, e in spans)
 
 
-def convo_smiles(eaf_paths: Iterable[str | Path], manifest: Manifest) -> pd.DataFrame:
+def convo_smiles(eafs: Mapping[Path, EafAnnotations], manifest: Manifest) -> pd.DataFrame:
     """The conversation smiles of the ELAN files, with their roles (3.3.2).
 
     Parameters
     ----------
-    eaf_paths
-        ELAN files named ``<conv>_<side>.eaf`` (the CCDb layout); each belongs to the
-        manifest's convo sequence of that conversation and side.
+    eafs
+        ELAN files named ``<conv>_<side>.eaf`` (the CCDb layout; the name says which
+        convo sequence of the manifest each belongs to) -> their annotations
+        (:func:`fourdface.io.elan.read_eaf`).
     manifest
         The data root's manifest (capture rate, sequences).
 
@@ -177,15 +135,14 @@ def convo_smiles(eaf_paths: Iterable[str | Path], manifest: Manifest) -> pd.Data
     """
     by_side = {(s.conversation, s.side): s for s in manifest.select("convo")}
     rows = []
-    for eaf_path in eaf_paths:
-        path = Path(eaf_path)
+    for path, eaf in eafs.items():
+        path = Path(path)
         conv, _, side = path.stem.rpartition("_")
         seq = by_side.get((conv, side))
         if seq is None:
             raise CaptureFormatError(
                 path, f"no convo sequence of conversation {conv!r}, side {side!r} in the manifest"
             )
-        eaf = read_eaf(path)
         eaf.require_tiers(*EXPERIMENT_TIERS)
         fc = [(a.start_ms, a.end_ms) for a in eaf.annotations("Frontchannel")]
         bc = [(a.start_ms, a.end_ms) for a in eaf.annotations("Backchannel")]
@@ -222,9 +179,10 @@ def convo_smiles(eaf_paths: Iterable[str | Path], manifest: Manifest) -> pd.Data
 def smile_table(
     manifest: Manifest,
     *,
-    labels: str | Path | None = None,
-    eaf_paths: Iterable[str | Path] = (),
+    labels: pd.DataFrame | None = None,
+    eafs: Mapping[Path, EafAnnotations] | None = None,
     validated_only: bool = True,
+    labels_source: str | Path = "psych/labels.csv",
 ) -> pd.DataFrame:
     """The smile table of a data root: psych smiles from labels, convo smiles from ELAN.
 
@@ -233,21 +191,28 @@ def smile_table(
     manifest
         The data root's manifest.
     labels
-        ``psych/labels.csv``, or ``None`` for no psych rows.
-    eaf_paths
-        The conversations' ELAN files (none: no convo rows).
+        ``psych/labels.csv`` read (:func:`fourdface.io.labels.read_labels`), or ``None``
+        for no psych rows.
+    eafs
+        The conversations' ELAN files and their annotations, as :func:`convo_smiles`
+        takes them (None: no convo rows).
     validated_only
         Keep only validated psych smiles (config ``interactions.validated_only``).
+    labels_source
+        The labels file, named in errors.
 
     Returns
     -------
     pandas.DataFrame
-        Columns :data:`SMILE_COLUMNS`; psych rows first, each data set in input order.
+        Columns :data:`~fourdface.io.smiles.SMILE_COLUMNS`; psych rows first, each data
+        set in input order.
     """
     parts = []
     if labels is not None:
-        parts.append(psych_smiles(labels, manifest, validated_only=validated_only))
-    parts.append(convo_smiles(eaf_paths, manifest))
+        parts.append(
+            psych_smiles(labels, manifest, validated_only=validated_only, source=labels_source)
+        )
+    parts.append(convo_smiles(eafs or {}, manifest))
     return _frame([row for part in parts for row in part.to_dict("records")])
 
 
@@ -256,67 +221,6 @@ def _frame(rows: list[dict]) -> pd.DataFrame:
     table = table.astype({"start": np.int64, "stop": np.int64})
     table["duchenne"] = table["duchenne"].astype(object)
     return table
-
-
-def write_smile_table(path: str | Path, table: pd.DataFrame) -> Path:
-    """Write a smile table as CSV (``duchenne`` empty where unknown)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    table.loc[:, list(SMILE_COLUMNS)].to_csv(path, index=False)
-    return path
-
-
-def read_smile_table(path: str | Path) -> pd.DataFrame:
-    """Read a smile table written by :func:`write_smile_table`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Columns :data:`SMILE_COLUMNS`; ``start``/``stop`` int64, ``validated`` bool,
-        ``duchenne`` True/False or ``None`` where unknown.
-
-    Raises
-    ------
-    CaptureFormatError
-        If a column is missing, a role is unknown, or a smile has ``stop <= start``.
-    """
-    path = Path(path)
-    try:
-        table = pd.read_csv(path, dtype=str, keep_default_na=False)
-    except (OSError, pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
-        raise CaptureFormatError(path, f"cannot read the smile table ({exc})") from exc
-    missing = [c for c in SMILE_COLUMNS if c not in table.columns]
-    if missing:
-        raise CaptureFormatError(
-            path, f"missing column(s) {', '.join(missing)}", element=missing[0]
-        )
-    bad_role = ~table["role"].isin(ROLES)
-    if bad_role.any():
-        row = int(np.flatnonzero(bad_role.to_numpy())[0])
-        raise CaptureFormatError(
-            path,
-            f"role {table['role'].iloc[row]!r} is not one of {', '.join(ROLES)}",
-            line=row + 2,
-            element="role",
-        )
-    try:
-        start = table["start"].astype(np.int64)
-        stop = table["stop"].astype(np.int64)
-    except ValueError as exc:
-        raise CaptureFormatError(path, f"start/stop must be integers ({exc})") from exc
-    empty = stop <= start
-    if empty.any():
-        row = int(np.flatnonzero(empty.to_numpy())[0])
-        raise CaptureFormatError(path, "smile has stop <= start", line=row + 2, element="stop")
-    out = table.loc[:, list(SMILE_COLUMNS)].copy()
-    out["start"], out["stop"] = start, stop
-    out["validated"] = _as_bool(path, "validated", table["validated"])
-    known = table["duchenne"].str.strip() != ""
-    duchenne = pd.Series([None] * len(table), dtype=object, index=table.index)
-    if known.any():
-        duchenne[known] = _as_bool(path, "duchenne", table.loc[known, "duchenne"]).to_numpy()
-    out["duchenne"] = duchenne
-    return out
 
 
 def interactions(smiles: pd.DataFrame, manifest: Manifest, *, window_s: float) -> pd.DataFrame:
@@ -336,8 +240,9 @@ def interactions(smiles: pd.DataFrame, manifest: Manifest, *, window_s: float) -
     Returns
     -------
     pandas.DataFrame
-        Columns :data:`INTERACTION_COLUMNS`, one row per (FC, BC) pair, in FC order;
-        ``offset`` in frames. An FC smile answered by several BC smiles gives several rows.
+        Columns :data:`~fourdface.io.smiles.INTERACTION_COLUMNS`, one row per (FC, BC)
+        pair, in FC order; ``offset`` in frames. An FC smile answered by several BC
+        smiles gives several rows.
     """
     window = window_s * manifest.fps
     convo = smiles[smiles["dataset"] == "convo"]

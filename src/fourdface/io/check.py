@@ -55,6 +55,7 @@ import pandas as pd
 from fourdface import layout
 from fourdface.errors import CaptureFormatError
 from fourdface.io.elan import CCDB_SIDES, EXPERIMENT_TIERS, read_eaf
+from fourdface.io.labels import LABEL_COLUMNS
 from fourdface.io.landmarks import LANDMARK_NAMES, landmark_groups, read_landmark_track
 from fourdface.io.manifest import (
     DATASETS,
@@ -67,7 +68,6 @@ from fourdface.io.manifest import (
     guess_units,
     read_manifest,
 )
-from fourdface.synth.annotate import LABEL_COLUMNS
 
 SMILE_TYPES: dict[str, tuple[bool, bool]] = {
     "D_closed": (True, False),

@@ -40,6 +40,7 @@ import yaml
 
 from fourdface.errors import CaptureFormatError
 from fourdface.io.elan import CCDB_SIDES
+from fourdface.io.labels import LABEL_COLUMNS, write_labels
 
 FORMAT = "fourdface-manifest/1"
 DATASETS = ("psych", "convo")
@@ -675,8 +676,6 @@ def labels_stub(manifest: Manifest) -> pd.DataFrame:
     ``_``-separated parts (``D_closed``, ``D_open``, ``ND_closed``, ``ND_open``), and empty
     otherwise; ``validated`` (the FACS coder's verdict) is always empty.
     """
-    from fourdface.synth.annotate import LABEL_COLUMNS
-
     rows = []
     for seq in manifest.select("psych"):
         hit = _SMILE_TYPE.search(seq.sequence[len(seq.subject) :])
@@ -707,5 +706,4 @@ def write_manifest_stubs(
     path = write_manifest(manifest, targets[0])
     if len(targets) == 1:
         return path, None
-    labels_stub(manifest).to_csv(targets[1], index=False)
-    return path, targets[1]
+    return path, write_labels(targets[1], labels_stub(manifest))

@@ -2,7 +2,6 @@
 and their manipulation."""
 
 from fourdface.model.aam import AAM, ArrayFrames
-from fourdface.model.bvectors import read_bvectors, write_bvectors
 from fourdface.model.pca import PCA, streamed_pca
 
-__all__ = ["AAM", "PCA", "ArrayFrames", "read_bvectors", "streamed_pca", "write_bvectors"]
+__all__ = ["AAM", "PCA", "ArrayFrames", "streamed_pca"]

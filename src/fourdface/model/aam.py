@@ -23,7 +23,7 @@ in a temporary folder (:func:`fourdface.model.pca.cache_rows`), and every later 
 those rows back a block at a time.
 
 Files: :meth:`AAM.save` / :meth:`AAM.load` (``.npz``); b-vectors in
-:mod:`fourdface.model.bvectors`.
+:mod:`fourdface.io.bvectors`.
 """
 
 from __future__ import annotations

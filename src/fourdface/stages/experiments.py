@@ -24,37 +24,28 @@ from fourdface.experiments.exp3 import (
 )
 from fourdface.experiments.exp3 import experiment3 as classify_predictions
 from fourdface.experiments.exp4 import curve_figure_data, plot_curves, predicted_vs_original
-from fourdface.experiments.features import read_bvector_table
 from fourdface.experiments.params import Exp1Params, Exp2Params, Exp3Params, Exp4Params
-from fourdface.experiments.smiles import (
-    INTERACTION_COLUMNS,
-    interaction_smiles,
-    read_smile_table,
-    write_smile_table,
-)
+from fourdface.experiments.smiles import interaction_smiles
 from fourdface.experiments.smiles import interactions as find_interactions
 from fourdface.experiments.smiles import smile_table as build_smile_table
 from fourdface.experiments.study import stimulus_design
 from fourdface.experiments.tables import table7_1 as sequence_details
+from fourdface.io.bvectors import read_bvectors
+from fourdface.io.elan import read_eaf
+from fourdface.io.labels import read_labels
 from fourdface.io.manifest import read_manifest
+from fourdface.io.smiles import (
+    read_interactions,
+    read_smile_table,
+    write_interactions,
+    write_smile_table,
+)
+from fourdface.io.tables import write_table
 from fourdface.model.coupled import IMPUTATIONS
 
 logger = logging.getLogger(__name__)
 
 PathLike = str | Path
-
-
-def _write(table: pd.DataFrame, path: PathLike) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    table.to_csv(path, index=False)
-    return path
-
-
-def read_interactions(path: PathLike) -> pd.DataFrame:
-    """Read an interaction table written by :func:`interactions`."""
-    table = pd.read_csv(path, dtype={c: str for c in INTERACTION_COLUMNS if c != "offset"})
-    return table.loc[:, list(INTERACTION_COLUMNS)]
 
 
 def smile_table(
@@ -72,9 +63,11 @@ def smile_table(
     m = read_manifest(manifest)
     if dataset == "psych":
         (labels,) = annotations
-        table = build_smile_table(m, labels=labels, validated_only=validated_only)
+        table = build_smile_table(
+            m, labels=read_labels(labels), validated_only=validated_only, labels_source=labels
+        )
     else:
-        table = build_smile_table(m, eaf_paths=annotations)
+        table = build_smile_table(m, eafs={Path(p): read_eaf(p) for p in annotations})
     write_smile_table(output, table)
     logger.info("%s: %d smiles", dataset, len(table))
     return table
@@ -85,7 +78,7 @@ def interactions(
 ) -> pd.DataFrame:
     """Write the FC -> BC interactions of the convo smile table (6.5.2)."""
     pairs = find_interactions(read_smile_table(smiles), read_manifest(manifest), window_s=window_s)
-    _write(pairs, output)
+    write_interactions(output, pairs)
     logger.info("%d interactions within %.2f s", len(pairs), window_s)
     return pairs
 
@@ -108,7 +101,7 @@ def table7_1(
     psych = None if psych_smiles is None else read_smile_table(psych_smiles)
     convo = None if convo_smiles is None else _convo_smiles(convo_smiles, pairs)[0]
     table = sequence_details(psych, convo, read_manifest(manifest).fps)
-    _write(table, output)
+    write_table(output, table)
     return table
 
 
@@ -143,14 +136,14 @@ def experiment1(
     if not by_dataset:
         raise ValueError("experiment 1 needs the smiles of psych or convo")
     bvector_tables = {
-        d: {Path(p).stem.removeprefix("bvectors_without_"): read_bvector_table(p) for p in paths}
+        d: {Path(p).stem.removeprefix("bvectors_without_"): read_bvectors(p) for p in paths}
         for d, paths in bvectors.items()
     }
     table, counts = classify_smiles(
         by_dataset, bvector_tables, grid, selection=grid.selection, n_jobs=n_jobs
     )
-    _write(table, classification)
-    _write(counts, confusion)
+    write_table(classification, table)
+    write_table(confusion, counts)
     return table, counts
 
 
@@ -172,7 +165,7 @@ def experiment3(
     model = build_coupled_model(
         convo,
         interaction_table,
-        read_bvector_table(bvectors_all),
+        read_bvectors(bvectors_all),
         degree=exp3.degree,
         n_pcs=exp3.n_pcs,
         source=str(bvectors_all),
@@ -181,7 +174,7 @@ def experiment3(
     predicted = classify_predictions(model, svm_params(grid), k=exp3.k, imputations=order)
     original = exp1_combined_confusion(pd.read_csv(exp1_confusion))
     table = pd.concat([predicted, original], ignore_index=True)
-    _write(table, output)
+    write_table(output, table)
     return table
 
 
@@ -204,7 +197,7 @@ def experiment4(
     and BC (BC given FC), PCs 1 and 3.
     """
     psych = read_smile_table(psych_smiles)
-    psych_bv = read_bvector_table(psych_bvectors)
+    psych_bv = read_bvectors(psych_bvectors)
     one_sided = build_one_sided_model(
         psych,
         psych_bv,
@@ -217,7 +210,7 @@ def experiment4(
         one_sided, "psych", psych, k=k, imputation=imputation, dataset="psych"
     )
     convo, interaction_table = _convo_smiles(convo_smiles, pairs)
-    convo_bv = read_bvector_table(convo_bvectors)
+    convo_bv = read_bvectors(convo_bvectors)
     coupled = build_coupled_model(
         convo,
         interaction_table,
@@ -232,9 +225,9 @@ def experiment4(
         tables.append(table)
         curves.append(curve_figure_data(coupled, side, predicted, convo, convo_bv, 0))
     out = pd.concat(tables, ignore_index=True)
-    _write(out, similarity)
+    write_table(similarity, out)
     data = pd.concat(curves, ignore_index=True)
-    _write(data, curves_csv)
+    write_table(curves_csv, data)
     pcs = tuple(p for p in (1, 3) if p <= exp4.n_pcs) or (1,)
     plot_curves(data, pcs=pcs).savefig(curves_png, dpi=100)
     return out
@@ -259,7 +252,7 @@ def experiment2(
     parts = [
         amplitude_measures(
             table,
-            read_bvector_table(path),
+            read_bvectors(path),
             degree=exp2.degree,
             n_pcs=exp2.n_pcs,
             amplitudes=list(exp2.amplitudes),
@@ -270,8 +263,8 @@ def experiment2(
         )
     ]
     out = pd.concat(parts, ignore_index=True)
-    _write(out, measures)
-    _write(summarise_levels(out), summary)
+    write_table(measures, out)
+    write_table(summary, summarise_levels(out))
     return out
 
 
@@ -314,5 +307,5 @@ def study_design(
         ],
         ignore_index=True,
     )
-    _write(design, output)
+    write_table(output, design)
     return design

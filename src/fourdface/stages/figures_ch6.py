@@ -14,7 +14,6 @@ import numpy as np
 import pandas as pd
 
 from fourdface.errors import FourDFaceError
-from fourdface.experiments.smiles import read_smile_table
 from fourdface.figures import save_figure
 from fourdface.figures.ch6 import (
     bspline_curves,
@@ -32,8 +31,9 @@ from fourdface.figures.ch6 import (
     render_meshes,
     smile_sign,
 )
+from fourdface.io.bvectors import read_bvectors
+from fourdface.io.smiles import read_interactions, read_smile_table
 from fourdface.model.aam import AAM
-from fourdface.model.bvectors import read_bvectors
 from fourdface.model.curves import bspline_fit, compare_fits
 from fourdface.model.manipulate import amplitude_levels
 from fourdface.model.procrustes import similarity_to
@@ -296,7 +296,6 @@ def fig6_8_interactions(
 ) -> pd.DataFrame:
     """Fig. 6.8: PC 1's b-vectors of the frontchannel and the backchannel smile of the
     first ``n`` smile interactions (:func:`~fourdface.figures.ch6.interaction_curves`)."""
-    from fourdface.stages.experiments import read_interactions  # scikit-learn: only here
 
     pairs = read_interactions(interactions)
     if pairs.empty:

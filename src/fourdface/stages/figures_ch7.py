@@ -14,8 +14,7 @@ import pandas as pd
 
 from fourdface.errors import FourDFaceError
 from fourdface.experiments.exp3 import build_coupled_model
-from fourdface.experiments.features import read_bvector_table
-from fourdface.experiments.smiles import interaction_smiles, read_smile_table
+from fourdface.experiments.smiles import interaction_smiles
 from fourdface.experiments.study import (
     analyse_levels,
     complete_participants,
@@ -34,14 +33,15 @@ from fourdface.figures.ch7 import (
     trial_page_figure,
     trial_questions,
 )
+from fourdface.io.bvectors import read_bvectors
 from fourdface.io.landmarks import LANDMARK_NAMES, inter_ocular_distance, read_landmark_track
 from fourdface.io.obj import read_obj
+from fourdface.io.smiles import read_interactions, read_smile_table
 from fourdface.layout import cleaned_frame_sources
 from fourdface.mesh.geometry import doubled_areas
 from fourdface.mesh.surface import closest_surface_points
 from fourdface.model.coupled import knn_impute
 from fourdface.render.offscreen import OrthoCamera, render_view
-from fourdface.stages.experiments import read_interactions
 from fourdface.stages.register import read_mask
 from fourdface.stages.study import stimulus_sources
 
@@ -139,7 +139,7 @@ def fig7_10_coupled_vectors(
     model = build_coupled_model(
         interaction_smiles(smiles, pairs),
         pairs,
-        read_bvector_table(convo_bvectors),
+        read_bvectors(convo_bvectors),
         degree=exp3["degree"],
         n_pcs=exp3["n_pcs"],
         source=str(convo_bvectors),

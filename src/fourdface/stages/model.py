@@ -18,11 +18,11 @@ import pandas as pd
 from fourdface.config import AamSettings
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.experiments.params import Exp2Params
-from fourdface.experiments.smiles import read_smile_table
+from fourdface.io.bvectors import read_bvectors, write_bvectors
 from fourdface.io.obj import read_obj
+from fourdface.io.smiles import read_smile_table
 from fourdface.io.texture import write_texture
 from fourdface.model.aam import AAM, BLOCK
-from fourdface.model.bvectors import read_bvectors, write_bvectors
 from fourdface.model.manipulate import amplitude_levels
 from fourdface.model.procrustes import similarity_to
 from fourdface.register.texture import mask_coverage
@@ -278,7 +278,7 @@ def aam(
 ) -> AAM:
     """Rule ``aam``: the AAM ``which`` of the smile frames (:func:`build_smile_aam`) and the
     b-vectors of the smiles it concerns, written to ``model_out`` (:meth:`AAM.save`) and
-    ``bvectors_out`` (:func:`~fourdface.model.bvectors.write_bvectors`)."""
+    ``bvectors_out`` (:func:`~fourdface.io.bvectors.write_bvectors`)."""
     model, table, n_train = build_smile_aam(
         registered,
         which.smiles(read_smile_table(smiles_csv)),

@@ -43,7 +43,6 @@ import pandas as pd
 from fourdface import layout
 from fourdface.config import RegisterSettings
 from fourdface.errors import CaptureFormatError, FourDFaceError
-from fourdface.experiments.smiles import read_smile_table
 from fourdface.io.landmarks import (
     check_landmark_array,
     inter_ocular_distance,
@@ -55,6 +54,7 @@ from fourdface.io.landmarks import (
 from fourdface.io.manifest import Sequence as ManifestSequence
 from fourdface.io.manifest import chunk_frames_range, chunks, frame_files
 from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.smiles import read_smile_table
 from fourdface.io.texture import read_texture, write_texture
 from fourdface.register.consensus import subject_consensus
 from fourdface.register.dense import DenseFrame, DenseParams, DenseReference, dense_frame

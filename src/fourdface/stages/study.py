@@ -46,8 +46,8 @@ from fourdface import __version__
 from fourdface.errors import FourDFaceError
 from fourdface.experiments.exp3 import build_coupled_model, build_one_sided_model
 from fourdface.experiments.exp4 import predicted_vs_original
-from fourdface.experiments.features import read_bvector_table, smile_curves
-from fourdface.experiments.smiles import interaction_smiles, read_smile_table
+from fourdface.experiments.features import smile_curves
+from fourdface.experiments.smiles import interaction_smiles
 from fourdface.experiments.study import (
     AGE_RANGES,
     GENDERS,
@@ -59,13 +59,14 @@ from fourdface.experiments.study import (
     questions_of,
     study_trials,
 )
+from fourdface.io.bvectors import read_bvectors
+from fourdface.io.smiles import read_interactions, read_smile_table
 from fourdface.model.aam import AAM
 from fourdface.model.curves import unfeature
 from fourdface.model.manipulate import amplitude_levels
 from fourdface.model.procrustes import similarity_to
 from fourdface.render.scene import Camera, SceneRenderer
 from fourdface.render.video import render_frames, side_by_side, write_video
-from fourdface.stages.experiments import read_interactions
 from fourdface.stages.model import RegisteredFrames
 from fourdface.stages.register import registered_frame_paths
 from fourdface.utm.render import dilate
@@ -168,7 +169,7 @@ def _sequence_aam(
 ) -> tuple[AAM, dict]:
     if sequence not in models or sequence not in bvectors:
         raise FourDFaceError(f"no per-sequence AAM of sequence {sequence} among the inputs")
-    return AAM.load(models[sequence]), read_bvector_table(bvectors[sequence])
+    return AAM.load(models[sequence]), read_bvectors(bvectors[sequence])
 
 
 def interaction_videos(
@@ -268,7 +269,7 @@ def predicted_videos(
     """
     smiles = read_smile_table(smiles_csv)
     smiles = smiles[smiles["dataset"] == dataset]
-    table = read_bvector_table(bvectors_path)
+    table = read_bvectors(bvectors_path)
     model = AAM.load(model_path)
     n_pcs, k = int(exp4["n_pcs"]), int(exp4["k"])
     out = Path(out_dir)

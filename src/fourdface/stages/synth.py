@@ -18,8 +18,10 @@ from typing import Any
 import pandas as pd
 
 from fourdface import layout
+from fourdface.io.elan import write_eaf
+from fourdface.io.labels import write_labels
 from fourdface.io.manifest import Manifest, Sequence, write_manifest
-from fourdface.synth.annotate import write_conversation_eafs, write_labels
+from fourdface.synth.annotate import ANNOTATION_DATE, conversation_tiers, psych_labels
 from fourdface.synth.generate import generate_sequence
 from fourdface.synth.plan import plan_manifest
 
@@ -29,16 +31,22 @@ log = logging.getLogger(__name__)
 def synth_manifest(config: Mapping[str, Any], manifest: str | Path, labels: str | Path) -> None:
     """Rule ``synth_manifest``: the data root's manifest and psych labels."""
     write_manifest(plan_manifest(config), manifest)
-    write_labels(config, labels)
+    write_labels(labels, psych_labels(config))
     log.info("wrote %s and %s", manifest, labels)
 
 
 def synth_conversation(
     config: Mapping[str, Any], conv: str, c1: str | Path, c2: str | Path
-) -> None:
-    """Rule ``synth_conversation``: the two ELAN files of conversation ``conv``."""
-    write_conversation_eafs(config, conv, c1, c2)
+) -> tuple[Path, Path]:
+    """Rule ``synth_conversation``: the two ELAN files of conversation ``conv``
+    (:func:`fourdface.synth.annotate.conversation_tiers`); returns ``c1, c2``."""
+    paths = []
+    for (sequence, tiers), out in zip(conversation_tiers(config, conv), (c1, c2), strict=True):
+        out = Path(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        paths.append(write_eaf(out, tiers, media_url=f"./{sequence}/", date=ANNOTATION_DATE))
     log.info("wrote %s and %s", c1, c2)
+    return paths[0], paths[1]
 
 
 def synth_sequence(
@@ -92,9 +100,9 @@ def generate_dataset(config: Mapping[str, Any], root: str | Path, *, jobs: int =
     root = Path(root)
     manifest = plan_manifest(config)
     write_manifest(manifest, layout.MANIFEST.path(root))
-    write_labels(config, layout.PSYCH_LABELS.path(root))
+    write_labels(layout.PSYCH_LABELS.path(root), psych_labels(config))
     for conv in sorted({s.conversation for s in manifest.select("convo")}):
-        write_conversation_eafs(
+        synth_conversation(
             config,
             conv,
             layout.CONVERSATION_EAF.path(root, conv=conv, side="C1"),

@@ -31,26 +31,14 @@ Telling frontchannel from backchannel smiles (the rule a later stage relies on)
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from fourdface.io.elan import CCDB_TIERS, frame_to_ms, write_eaf
+from fourdface.io.elan import CCDB_TIERS, frame_to_ms
+from fourdface.io.labels import LABEL_COLUMNS
 from fourdface.synth import plan
 from fourdface.synth.scenario import SequenceScenario, conversation_scenario
-
-#: Columns of ``psych/labels.csv``, one row per psych capture.
-LABEL_COLUMNS: tuple[str, ...] = (
-    "subject",
-    "sequence",
-    "smile_type",
-    "duchenne",
-    "open_mouth",
-    "validated",
-    "n_frames",
-    "fps",
-)
 
 _HEAD_TIERS = {"nod": "Head Nodding", "shake": "Head Shake", "tilt": "Head Tilt"}
 _SPEECH_TIERS = {"speech": "Verbal", "utterance_nonverbal": "Non-Verbal"}
@@ -60,7 +48,9 @@ Span = tuple[int, int, str]
 
 
 def psych_labels(config: Mapping[str, Any]) -> pd.DataFrame:
-    """The psych label table: one row per capture, columns :data:`LABEL_COLUMNS`.
+    """The psych label table: one row per capture, columns
+    :data:`~fourdface.io.labels.LABEL_COLUMNS` (written by
+    :func:`fourdface.io.labels.write_labels`).
 
     ``duchenne`` and ``open_mouth`` are those of the requested smile type; ``validated``
     says whether the FACS coder accepted the capture as that type (3.4, Table 3.1).
@@ -73,14 +63,6 @@ def psych_labels(config: Mapping[str, Any]) -> pd.DataFrame:
     table = pd.DataFrame(rows, columns=list(LABEL_COLUMNS[:-1]))
     table["fps"] = config["synth"]["fps"]
     return table
-
-
-def write_labels(config: Mapping[str, Any], path: str | Path) -> Path:
-    """Write ``psych/labels.csv`` (:func:`psych_labels`) to ``path``; returns ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    psych_labels(config).to_csv(path, index=False)
-    return path
 
 
 def _merged(spans: Iterable[Span]) -> list[Span]:
@@ -155,13 +137,10 @@ ANNOTATION_DATE = "2014-05-20T12:00:00+01:00"
 fixed date keeps generated files byte-identical from run to run."""
 
 
-def write_conversation_eafs(
-    config: Mapping[str, Any], conv: str, out_c1: str | Path, out_c2: str | Path
-) -> tuple[Path, Path]:
-    """Write the two ELAN files of a conversation (``<conv>_C1.eaf`` and ``_C2.eaf``).
-
-    Each links, as its media, the side's frame folder relative to the file
-    (``./<conv>_C1/``, the CCDb layout of the data root).
+def conversation_tiers(
+    config: Mapping[str, Any], conv: str
+) -> list[tuple[str, dict[str, list[tuple[int, int, str]]]]]:
+    """The ELAN tiers of a conversation's two sides (C1, then C2).
 
     Parameters
     ----------
@@ -169,20 +148,13 @@ def write_conversation_eafs(
         Resolved configuration (at least ``seed`` and ``synth``).
     conv
         The conversation (``AB_1``).
-    out_c1, out_c2
-        The files to write.
 
     Returns
     -------
-    tuple of Path
-        ``out_c1`` and ``out_c2``.
+    list
+        Per side: its sequence (``AB_1_C1``; its ``<conv>_C1.eaf`` links ``./AB_1_C1/``,
+        the side's frame folder relative to the file, as its media) and its tiers
+        (:func:`scenario_tiers`), for :func:`fourdface.io.elan.write_eaf` with
+        :data:`ANNOTATION_DATE`.
     """
-    paths = []
-    for scenario, out in zip(conversation_scenario(config, conv), (out_c1, out_c2), strict=True):
-        out = Path(out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        media = f"./{scenario.sequence}/"
-        paths.append(
-            write_eaf(out, scenario_tiers(scenario), media_url=media, date=ANNOTATION_DATE)
-        )
-    return paths[0], paths[1]
+    return [(s.sequence, scenario_tiers(s)) for s in conversation_scenario(config, conv)]
