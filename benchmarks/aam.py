@@ -60,8 +60,8 @@ def write_frames(folder: Path, n: int, side: int, size: int, rank: int, seed: in
 
 
 def build(paths: list, held_out: list, energy: float, out: Path, queue) -> None:
+    from fourdface.io.registered import RegisteredFrames
     from fourdface.model.aam import AAM
-    from fourdface.stages.model import RegisteredFrames
 
     start = time.perf_counter()
     model, _ = AAM.build(RegisteredFrames(paths), energy=energy)

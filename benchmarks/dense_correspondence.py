@@ -43,12 +43,12 @@ from fourdface.config import load_config  # noqa: E402
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track  # noqa: E402
 from fourdface.io.manifest import frame_name  # noqa: E402
 from fourdface.io.obj import read_obj  # noqa: E402
+from fourdface.io.truth import read_canonical  # noqa: E402
 from fourdface.layout import cleaned_frame_sources  # noqa: E402
 from fourdface.register.dense import DenseFrame, DenseParams, DenseReference  # noqa: E402
 from fourdface.register.evaluate import ChartPositions, canonical_of  # noqa: E402
 from fourdface.register.snap import SurfaceSnapper  # noqa: E402
 from fourdface.register.tps import fit_tps  # noqa: E402
-from fourdface.stages.register import read_canonical  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
 
 REGIONS = {

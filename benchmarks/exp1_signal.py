@@ -39,10 +39,11 @@ from exp1_psych import psych_subjects, score_cells
 from sklearn.decomposition import PCA
 
 from fourdface.config import load_config
+from fourdface.io.registered import read_shape
 from fourdface.io.smiles import read_smile_table
 from fourdface.model.aam import AAM, ArrayFrames
 from fourdface.model.procrustes import generalised_procrustes
-from fourdface.stages.model import read_shape, smile_frame_paths
+from fourdface.stages.model import smile_frame_paths
 from fourdface.synth import chart, face, texture
 from fourdface.synth.generate import expression_track, sequence_scenario
 from fourdface.synth.plan import SMILE_TYPES, psych_sequences

@@ -55,12 +55,12 @@ import trimesh  # noqa: E402
 
 from fourdface.config import load_config  # noqa: E402
 from fourdface.io.obj import read_obj  # noqa: E402
+from fourdface.io.truth import read_canonical  # noqa: E402
 from fourdface.mesh.surface import closest_surface_points  # noqa: E402
 from fourdface.preprocess import CleanParams, UtmParams  # noqa: E402
 from fourdface.register import auto_mask, register_frame  # noqa: E402
 from fourdface.register.evaluate import canonical_of, frame_errors  # noqa: E402
 from fourdface.stages.clean import preprocess_frame  # noqa: E402
-from fourdface.stages.register import read_canonical  # noqa: E402
 from fourdface.synth import face  # noqa: E402
 from fourdface.synth.generate import (  # noqa: E402
     expression_track,

@@ -110,7 +110,8 @@ def _registration(config: dict, seq: Any, out: Path) -> Callable[[], object]:
     from fourdface.register.dense import DenseParams
 
     try:  # the stage layer
-        from fourdface.stages.register import make_registration_mask, read_mask, register_chunk
+        from fourdface.io.mask import read_mask
+        from fourdface.stages.register import make_registration_mask, register_chunk
     except ImportError:  # f5b95b2 and earlier
         from fourdface.register import read_mask, register_chunk
         from fourdface.register.mask import make_registration_mask

@@ -16,10 +16,10 @@ from fourdface.cli import main
 from fourdface.config import resolve_config
 from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track, write_landmark_track
 from fourdface.io.obj import read_obj
+from fourdface.io.registered import read_registered_frame, registered_frame_paths
 from fourdface.landmarks.server import remote_hint
 from fourdface.mesh import count_topology
 from fourdface.mesh.surface import closest_surface_points
-from fourdface.stages.register import read_registered_frame, registered_frame_paths
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest

@@ -210,7 +210,7 @@ def test_ratings_command_reads_many_files_and_discards(tmp_path, capsys) -> None
 
 def test_ratings_reader_names_the_bad_file(tmp_path) -> None:
     from fourdface.errors import FourDFaceError
-    from fourdface.stages.study import read_ratings
+    from fourdface.io.study import read_ratings
 
     pd.DataFrame({"participant": ["a"], "rating": [3]}).to_csv(tmp_path / "x.csv", index=False)
     with pytest.raises(FourDFaceError, match=r"x\.csv.*no column group"):

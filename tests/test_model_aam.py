@@ -9,11 +9,12 @@ from scipy.spatial.transform import Rotation
 
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.bvectors import read_bvectors, write_bvectors
+from fourdface.io.registered import RegisteredFrames
 from fourdface.model.aam import AAM, ArrayFrames
 from fourdface.model.pca import streamed_pca
 from fourdface.model.procrustes import generalised_procrustes, similarity_to
 from fourdface.register.texture import mask_coverage
-from fourdface.stages.model import RegisteredFrames, build_smile_aam
+from fourdface.stages.model import build_smile_aam
 
 
 def low_rank_frames(n_frames=40, n_vertices=150, side=24, seed=0, pose=True):

@@ -10,7 +10,9 @@ from scipy.interpolate import LinearNDInterpolator
 
 from fourdface.errors import CaptureFormatError
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track, write_landmarks
+from fourdface.io.mask import mask_from_obj, read_mask, write_mask
 from fourdface.io.obj import CaptureMesh, write_obj
+from fourdface.io.registered import read_registered_frame, registered_frame_paths
 from fourdface.mesh import count_topology
 from fourdface.register import (
     auto_mask,
@@ -22,14 +24,7 @@ from fourdface.register import (
 )
 from fourdface.register.snap import CASE_EDGE, CASE_FACE, CASE_VERTEX, vertex_face_table
 from fourdface.register.texture import psnr
-from fourdface.stages.register import (
-    mask_from_obj,
-    read_mask,
-    read_registered_frame,
-    register_frames,
-    registered_frame_paths,
-    write_mask,
-)
+from fourdface.stages.register import register_frames
 from fourdface.utm.flatten import count_bad_triangles
 
 

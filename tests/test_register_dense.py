@@ -13,11 +13,13 @@ from synthetic_config import default_size_micro
 from fourdface.config import Settings
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.obj import read_obj
+from fourdface.io.registered import read_registered_frame
+from fourdface.io.truth import read_canonical
 from fourdface.register import auto_mask
 from fourdface.register.dense import DenseParams, DenseReference, dense_frame, rigid_icp
 from fourdface.register.evaluate import ChartPositions, canonical_of
 from fourdface.stages.clean import preprocess_chunk, sequence_qc
-from fourdface.stages.register import read_canonical, read_registered_frame, register_frames
+from fourdface.stages.register import register_frames
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest

@@ -10,11 +10,11 @@ from synthetic_config import micro_raw
 
 from fourdface.config import Settings, resolve_config
 from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.io.truth import read_canonical
 from fourdface.mesh import count_topology
 from fourdface.register import auto_mask, register_frame
 from fourdface.register.evaluate import canonical_of, frame_errors
 from fourdface.stages.clean import preprocess_frame
-from fourdface.stages.register import read_canonical
 from fourdface.synth import chart, face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest

@@ -26,8 +26,9 @@ import pytest
 from browser import headless_chrome
 
 from fourdface.experiments.study import STUDY_COLUMNS, stimulus_design, study_trials
+from fourdface.io.study import stimulus_sources
 from fourdface.render.video import write_video
-from fourdface.stages.study import stimulus_sources, study_folder
+from fourdface.stages.study import study_folder
 
 SCREENSHOT = Path("/tmp/study_trial.png")
 LEVELS = [30, 70, 100, 130, 170]

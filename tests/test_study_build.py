@@ -11,12 +11,9 @@ import pytest
 
 from fourdface.errors import FourDFaceError
 from fourdface.experiments.study import stimulus_design, study_trials
-from fourdface.stages.study import (
-    install_libraries,
-    pinned_packages,
-    stimulus_sources,
-    study_folder,
-)
+from fourdface.io.jspsych import install_libraries, pinned_packages
+from fourdface.io.study import stimulus_sources
+from fourdface.stages.study import study_folder
 
 LEVELS = [30, 70, 100, 130, 170]
 

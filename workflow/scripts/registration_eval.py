@@ -1,6 +1,6 @@
 """Rule registration_eval: registration errors against the synthetic ground truth."""
 
-from fourdface.stages.register import registration_eval
+from fourdface.stages.register_eval import registration_eval
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)

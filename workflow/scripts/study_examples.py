@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from fourdface.stages.study import study_examples
+from fourdface.stages.stimuli import study_examples
 from fourdface.workflow import log_to_rule_log
 
 log_to_rule_log(snakemake)

@@ -1,7 +1,7 @@
 """Rule interaction_videos: experiment 2's convo stimuli, the frontchannel beside each
 amplitude-modified backchannel (7.5)."""
 
-from fourdface.stages.study import interaction_videos
+from fourdface.stages.stimuli import interaction_videos
 from fourdface.workflow import log_to_rule_log
 
 log = log_to_rule_log(snakemake)

@@ -1,6 +1,6 @@
 """Rule predicted_videos: experiment 4's stimuli, each original beside its prediction (7.8)."""
 
-from fourdface.stages.study import predicted_videos
+from fourdface.stages.stimuli import predicted_videos
 from fourdface.workflow import log_to_rule_log
 
 log = log_to_rule_log(snakemake)

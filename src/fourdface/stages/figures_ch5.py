@@ -39,13 +39,14 @@ from fourdface.figures.ch5 import (
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track, read_landmarks
 from fourdface.io.manifest import Manifest, chunks
 from fourdface.io.manifest import Sequence as ManifestSequence
+from fourdface.io.mask import read_mask
 from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.io.registered import read_registered_frame, registered_frame_paths
 from fourdface.layout import cleaned_frame_paths, cleaned_frame_sources
 from fourdface.register.frames import register_frame
 from fourdface.register.mask import RegistrationMask
 from fourdface.register.snap import CASE_NAMES
 from fourdface.render.offscreen import OrthoCamera, render_view
-from fourdface.stages.register import read_mask, read_registered_frame, registered_frame_paths
 from fourdface.track.descriptor import (
     TrackFrame,
     descriptor_raster,

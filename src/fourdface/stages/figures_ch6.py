@@ -32,13 +32,12 @@ from fourdface.figures.ch6 import (
     smile_sign,
 )
 from fourdface.io.bvectors import read_bvectors
+from fourdface.io.registered import read_map, read_shape, registered_frame_paths
 from fourdface.io.smiles import read_interactions, read_smile_table
 from fourdface.model.aam import AAM
 from fourdface.model.curves import bspline_fit, compare_fits
 from fourdface.model.manipulate import amplitude_levels
 from fourdface.model.procrustes import similarity_to
-from fourdface.stages.model import read_map, read_shape
-from fourdface.stages.register import registered_frame_paths
 
 PathLike = str | Path
 

@@ -35,15 +35,15 @@ from fourdface.figures.ch7 import (
 )
 from fourdface.io.bvectors import read_bvectors
 from fourdface.io.landmarks import LANDMARK_NAMES, inter_ocular_distance, read_landmark_track
+from fourdface.io.mask import read_mask
 from fourdface.io.obj import read_obj
 from fourdface.io.smiles import read_interactions, read_smile_table
+from fourdface.io.study import stimulus_sources
 from fourdface.layout import cleaned_frame_sources
 from fourdface.mesh.geometry import doubled_areas
 from fourdface.mesh.surface import closest_surface_points
 from fourdface.model.coupled import knn_impute
 from fourdface.render.offscreen import OrthoCamera, render_view
-from fourdface.stages.register import read_mask
-from fourdface.stages.study import stimulus_sources
 
 PathLike = str | Path
 MASK_VIEW_PX = (420, 520)
@@ -345,7 +345,7 @@ def fig7_study_trial(
 ) -> pd.DataFrame:
     """Figs. 7.2, 7.8, 7.15, 7.16: a trial page as a rater sees it: the trial's video
     (:func:`study_trial`; under ``videos``, ``results/videos``, where
-    :func:`fourdface.stages.study.stimulus_sources` says) still at the frame farthest
+    :func:`fourdface.io.study.stimulus_sources` says) still at the frame farthest
     from its first (the smile's peak), above the experiment's questions.
 
     Returns

@@ -6,11 +6,10 @@ of a registered chunk folder), the b-vectors of the frames of some smiles, and e
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 import numpy.typing as npt
 import pandas as pd
@@ -19,65 +18,20 @@ from fourdface.config import AamSettings
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.experiments.params import Exp2Params
 from fourdface.io.bvectors import read_bvectors, write_bvectors
+from fourdface.io.mask import read_coverage
 from fourdface.io.obj import read_obj
+from fourdface.io.registered import RegisteredFrames, read_map, registered_frame_paths
 from fourdface.io.smiles import read_smile_table
 from fourdface.io.texture import write_texture
-from fourdface.model.aam import AAM, BLOCK
+from fourdface.model.aam import AAM
 from fourdface.model.manipulate import amplitude_levels
 from fourdface.model.procrustes import similarity_to
 from fourdface.register.texture import mask_coverage
 from fourdface.render.scene import Camera, SceneRenderer
 from fourdface.render.video import render_frames, write_video
-from fourdface.stages.register import coverage_path, registered_frame_paths
 from fourdface.utm.render import dilate
 
 log = logging.getLogger("fourdface.stages.model")
-
-
-class RegisteredFrames:
-    """Registered frames on disk: ``frame_NNNNN.npz`` (key ``vertices``) + ``frame_NNNNN.png``.
-
-    Parameters
-    ----------
-    paths
-        ``(npz, png)`` per frame, in the order the model lists them.
-    """
-
-    def __init__(self, paths: Sequence[tuple[str | Path, str | Path]]) -> None:
-        self.paths = [(Path(a), Path(b)) for a, b in paths]
-
-    def __len__(self) -> int:
-        return len(self.paths)
-
-    def shapes(self, block: int = BLOCK) -> Iterator[npt.NDArray[np.float32]]:
-        for i in range(0, len(self), block):
-            yield np.stack([read_shape(p) for p, _ in self.paths[i : i + block]])
-
-    def textures(self, block: int = BLOCK) -> Iterator[npt.NDArray[np.uint8]]:
-        for i in range(0, len(self), block):
-            yield np.stack([read_map(p) for _, p in self.paths[i : i + block]])
-
-
-def read_shape(path: Path) -> npt.NDArray[np.float32]:
-    """The ``(n, 3) float32`` vertices of a registered frame's NPZ file."""
-    try:
-        with np.load(path) as data:
-            vertices = np.asarray(data["vertices"], dtype=np.float32)
-    except (OSError, ValueError, KeyError) as exc:
-        raise CaptureFormatError(
-            path, f"not a registered frame NPZ with 'vertices' ({exc})"
-        ) from exc
-    if vertices.ndim != 2 or vertices.shape[1] != 3:
-        raise CaptureFormatError(path, f"'vertices' must be (n, 3), got {vertices.shape}")
-    return vertices
-
-
-def read_map(path: Path) -> npt.NDArray[np.uint8]:
-    """The ``(s, s, 3) uint8`` RGB registered texture map of a PNG file."""
-    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-    if image is None:
-        raise CaptureFormatError(path, "cannot be read as an image")
-    return image[..., ::-1]
 
 
 def _chunk_key(folder: Path) -> tuple[str, str]:
@@ -132,14 +86,9 @@ def mask_texture_coverage(mask_obj: str | Path, size: int) -> npt.NDArray[np.boo
     """Valid texels of the registered texture maps: the mask's ``<stem>_coverage.png`` saved
     by registration when present, else the texels the registration's warp covers
     (:func:`~fourdface.register.texture.mask_coverage`)."""
-    mask_obj = Path(mask_obj)
-    saved = coverage_path(mask_obj)
-    if saved.is_file():
-        image = cv2.imread(str(saved), cv2.IMREAD_GRAYSCALE)
-        if image is None:
-            raise CaptureFormatError(saved, "cannot be read as an image")
-        if image.shape == (size, size):
-            return image > 0
+    saved = read_coverage(mask_obj, size)
+    if saved is not None:
+        return saved
     mesh = read_obj(mask_obj, load_texture=False)
     uv = mesh.vertex_uv()
     if uv is None:

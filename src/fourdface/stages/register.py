@@ -1,29 +1,14 @@
-"""File-to-file entry points of ``workflow/rules/register.smk`` (thesis 5.6, 5.7.2): the
-registration mask, the registration of a chunk of cleaned frames, the files of registered
-chunks, and the registration's accuracy against the synthetic ground truth.
+"""File-to-file entry points of ``workflow/rules/register.smk`` (thesis 5.6): the
+registration mask, the subject's averaged annotations and the registration of a chunk of
+cleaned frames. The registration's accuracy against the synthetic ground truth is
+:mod:`fourdface.stages.register_eval`'s.
 
 The registration itself (:mod:`fourdface.register`) takes and returns arrays; this module
-reads the work tree's cleaned frames, tracks and masks and writes:
-
-``register/mask.obj`` (:func:`make_registration_mask`)
-    The mask (one ``vt`` per ``v``), with ``mask_landmarks.csv``, the valid-texel image
-    ``mask_coverage.png`` (:func:`coverage_path`) and ``mask_source.npy``, the reference
-    vertex of each mask vertex (:func:`source_path`; -1 for a hand-made mask).
-
-and per chunk folder ``register/{dataset}/{sequence}/{chunk}/``:
-
-``frame_NNNNN.npz``
-    ``vertices (n_mask, 3) float32`` mm, in the mask's topology; also ``face (n_mask,)
-    int32`` and ``bary (n_mask, 3) float32`` (where each vertex lies on the cleaned frame
-    it was snapped to) and ``uv (n_mask, 2) float32`` (its position in that frame's UTM).
-``frame_NNNNN.png``
-    The registered texture map, ``(s, s, 3)`` RGB, in the mask's uv layout (row 0 is
-    v = 1), black outside the mask (see :func:`~.texture.mask_coverage`).
-``qc.csv``
-    One row per frame of the chunk: ``frame, ok, error, source_frame, source_chunk,
-    replaced``, the snap case counts ``snap_face, snap_edge, snap_vertex``, the TPS
-    residual to the surface (``snap_mean_mm, snap_max_mm``) and ``seconds``. A frame
-    that fails is recorded with its error and has no npz/png.
+reads the work tree's cleaned frames, tracks and masks and writes ``register/mask.obj``
+and the files beside it (:mod:`fourdface.io.mask`, :func:`make_registration_mask`) and
+per chunk folder ``register/{dataset}/{sequence}/{chunk}/`` the registered frames and the
+chunk's ``qc.csv`` (:mod:`fourdface.io.registered`). A frame that fails is recorded with
+its error and has no files.
 """
 
 from __future__ import annotations
@@ -31,7 +16,6 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import replace
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -49,23 +33,28 @@ from fourdface.io.landmarks import (
     read_landmark_track,
     read_landmarks,
     write_landmark_track,
-    write_landmarks,
 )
 from fourdface.io.manifest import Sequence as ManifestSequence
-from fourdface.io.manifest import chunk_frames_range, chunks, frame_files
-from fourdface.io.obj import CaptureMesh, read_obj, write_obj
+from fourdface.io.manifest import chunk_frames_range, chunks
+from fourdface.io.mask import (
+    mask_from_obj,
+    mask_landmarks_path,
+    read_mask,
+    write_coverage,
+    write_mask,
+)
+from fourdface.io.obj import read_obj
+from fourdface.io.registered import write_register_qc, write_registered_frame
 from fourdface.io.smiles import read_smile_table
-from fourdface.io.texture import read_texture, write_texture
 from fourdface.register.consensus import subject_consensus
 from fourdface.register.dense import DenseFrame, DenseParams, DenseReference, dense_frame
-from fourdface.register.evaluate import canonical_of, frame_errors, summarise
 from fourdface.register.frames import (
     RegisteredFrame,
     RegistrationError,
     register_frame,
     register_from_reference,
 )
-from fourdface.register.mask import MaskError, RegistrationMask, auto_mask, mask_from_mesh
+from fourdface.register.mask import MaskError, RegistrationMask, auto_mask
 from fourdface.register.texture import mask_coverage
 
 log = logging.getLogger(__name__)
@@ -73,7 +62,6 @@ log = logging.getLogger(__name__)
 FloatArray = npt.NDArray[np.float64]
 
 
-# ---------------------------------------------------------------- the registration mask
 def mask_from_reference(
     reference_obj: str | Path, landmarks_path: str | Path, margin_iod: float, *, frame: int
 ) -> RegistrationMask:
@@ -98,95 +86,6 @@ def mask_from_reference(
         raise MaskError(f"{reference_obj}: {exc}") from exc
 
 
-def mask_from_obj(
-    path: str | Path,
-    landmarks_path: str | Path,
-    *,
-    frame: int | None = None,
-    mm_per_unit: float = 1.0,
-    landmarks_mm_per_unit: float = 1.0,
-) -> RegistrationMask:
-    """A hand-made registration mask (or one this module wrote).
-
-    Parameters
-    ----------
-    path
-        The mask OBJ; its per-vertex uv is kept if it has one (else it is flattened).
-    landmarks_path
-        Its 28 landmarks, or the reference frame's annotation (they are snapped onto the
-        mask either way).
-    frame
-        Frame to read from a track-style landmark file; None for a one-frame table.
-    mm_per_unit, landmarks_mm_per_unit
-        Millimetres per unit of the OBJ's and of the landmark file's coordinates: a
-        hand-made mask and its own landmarks are in the data root's units; the mask
-        returned is in mm.
-
-    Raises
-    ------
-    CaptureFormatError
-        A file is missing or malformed, or the OBJ's uv is not one per vertex.
-    """
-    path = Path(path)
-    if not path.is_file():
-        raise CaptureFormatError(path, "the registration mask OBJ does not exist")
-    mesh = read_obj(path, load_texture=False, mm_per_unit=mm_per_unit)
-    uv = None
-    if mesh.face_texcoords is not None:
-        uv = mesh.vertex_uv()
-        if uv is None or np.isnan(uv).any():
-            raise CaptureFormatError(path, "the mask needs one uv per vertex (3dMD style)")
-    landmarks = read_landmarks(landmarks_path, frame=frame) * landmarks_mm_per_unit
-    return mask_from_mesh(mesh.vertices, mesh.faces, landmarks, None, uv)
-
-
-def write_mask(mask: RegistrationMask, obj_path: str | Path, landmarks_path: str | Path) -> None:
-    """Write the mask OBJ (one ``vt`` per ``v``) and its landmark table.
-
-    The reference-frame vertex of each mask vertex (-1 for a hand-made mask) goes to
-    :func:`source_path` beside the OBJ (used only to evaluate against ground truth).
-    """
-    obj_path = Path(obj_path)
-    obj_path.parent.mkdir(parents=True, exist_ok=True)
-    mesh = CaptureMesh(mask.vertices, mask.faces, texcoords=mask.uv, face_texcoords=mask.faces)
-    write_obj(mesh, obj_path)
-    write_landmarks(landmarks_path, mask.landmarks)
-    source = mask.source_vertices
-    np.save(source_path(obj_path), np.full(len(mask), -1) if source is None else source)
-
-
-def read_mask(obj_path: str | Path, landmarks_path: str | Path | None = None) -> RegistrationMask:
-    """Read a mask written by :func:`write_mask` (landmarks taken as stored; default
-    :func:`mask_landmarks_path`)."""
-    obj_path = Path(obj_path)
-    landmarks_path = mask_landmarks_path(obj_path) if landmarks_path is None else landmarks_path
-    mask = mask_from_obj(obj_path, landmarks_path)
-    stored = read_landmarks(landmarks_path)
-    source = source_path(obj_path)
-    vertices = np.load(source) if source.is_file() else None
-    if vertices is not None and (len(vertices) != len(mask) or (vertices < 0).any()):
-        vertices = None
-    return replace(mask, landmarks=stored, source_vertices=vertices)
-
-
-def mask_landmarks_path(obj_path: str | Path) -> Path:
-    """The mask's landmark table beside its OBJ: ``<stem>_landmarks.csv``."""
-    obj_path = Path(obj_path)
-    return obj_path.with_name(f"{obj_path.stem}_landmarks.csv")
-
-
-def source_path(obj_path: str | Path) -> Path:
-    """Where :func:`write_mask` puts each mask vertex's reference vertex: ``<stem>_source.npy``."""
-    obj_path = Path(obj_path)
-    return obj_path.with_name(f"{obj_path.stem}_source.npy")
-
-
-def coverage_path(obj_path: str | Path) -> Path:
-    """The valid-texel image saved beside a mask OBJ: ``<stem>_coverage.png``."""
-    obj_path = Path(obj_path)
-    return obj_path.with_name(f"{obj_path.stem}_coverage.png")
-
-
 def make_registration_mask(
     clean_qc: str | Path,
     annotation: str | Path,
@@ -209,8 +108,9 @@ def make_registration_mask(
         The reference sequence's annotated frame (28 landmarks, one frame).
     obj_path, landmarks_path
         The mask OBJ and landmark table to write; the valid-texel image
-        (:func:`coverage_path`, side ``texture_size``) and the reference vertex of each
-        mask vertex (:func:`source_path`) go beside the OBJ.
+        (:func:`~fourdface.io.mask.coverage_path`, side ``texture_size``) and the
+        reference vertex of each mask vertex (:func:`~fourdface.io.mask.source_path`) go
+        beside the OBJ.
     mask
         ``"auto"`` or the path of a hand-made mask OBJ (its landmarks: a
         ``<stem>_landmarks.csv`` beside it if there is one, else the annotation snapped
@@ -244,10 +144,7 @@ def make_registration_mask(
             else mask_from_obj(mask, annotation, frame=int(frames[0]), mm_per_unit=mm_per_unit)
         )
     write_mask(result, obj_path, landmarks_path)
-    covered = mask_coverage(result.uv, result.faces, texture_size)
-    write_texture(
-        coverage_path(obj_path), np.repeat(covered[..., None], 3, axis=2).astype(np.uint8) * 255
-    )
+    write_coverage(obj_path, mask_coverage(result.uv, result.faces, texture_size))
     return result
 
 
@@ -362,90 +259,6 @@ def subject_annotations(
 
 
 # ------------------------------------------------------- registered chunks
-def write_registered_frame(chunk_dir: str | Path, frame: int, registered: RegisteredFrame) -> Path:
-    """Write ``frame_NNNNN.npz`` (+ ``.png`` when textured) into ``chunk_dir``; returns the npz."""
-    chunk_dir = Path(chunk_dir)
-    chunk_dir.mkdir(parents=True, exist_ok=True)
-    npz = layout.frame_file(chunk_dir, frame, ".npz")
-    arrays: dict[str, np.ndarray] = {
-        "vertices": registered.vertices.astype(np.float32),
-        "face": registered.snapped.surface.face.astype(np.int32),
-        "bary": registered.snapped.surface.bary.astype(np.float32),
-    }
-    if registered.uv is not None:
-        arrays["uv"] = registered.uv.astype(np.float32)
-    np.savez_compressed(npz, **arrays)
-    if registered.texture is not None:
-        write_texture(layout.frame_file(chunk_dir, frame, ".png"), registered.texture)
-    return npz
-
-
-def read_registered_frame(
-    chunk_dir: str | Path, frame: int
-) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.uint8]]:
-    """The registered vertices and texture map of one frame.
-
-    Parameters
-    ----------
-    chunk_dir
-        A chunk folder ``register/{dataset}/{sequence}/{chunk}``.
-    frame
-        Frame index in its sequence.
-
-    Returns
-    -------
-    vertices : numpy.ndarray
-        ``(n_mask, 3) float32``, mm.
-    texture : numpy.ndarray
-        ``(s, s, 3) uint8`` in the mask's layout.
-
-    Raises
-    ------
-    CaptureFormatError
-        A file is missing or lacks ``vertices``.
-    """
-    chunk_dir = Path(chunk_dir)
-    npz = layout.frame_file(chunk_dir, frame, ".npz")
-    png = npz.with_suffix(".png")
-    for path in (npz, png):
-        if not path.is_file():
-            raise CaptureFormatError(path, f"registered frame {frame} is missing this file")
-    with np.load(npz) as data:
-        if "vertices" not in data:
-            raise CaptureFormatError(npz, "has no 'vertices' array", element="vertices")
-        vertices = data["vertices"].astype(np.float32)
-    return vertices, read_texture(png)
-
-
-def registered_frame_paths(chunk_dirs: Iterable[str | Path]) -> list[tuple[int, Path, Path]]:
-    """``(frame, npz, png)`` of every registered frame of some chunk folders, by frame.
-
-    Frames come from each folder's ``qc.csv`` (rows with ``ok``); failed frames have no
-    files and are left out (their ``qc.csv`` row says why).
-
-    Raises
-    ------
-    CaptureFormatError
-        A folder has no ``qc.csv``, or a frame its QC lists as registered has no files.
-    """
-    out = []
-    for folder in map(Path, chunk_dirs):
-        qc_path = layout.qc_file(folder)
-        if not qc_path.is_file():
-            raise CaptureFormatError(qc_path, "the registered chunk has no qc.csv")
-        qc = pd.read_csv(qc_path, keep_default_na=False)
-        for frame in qc.loc[qc["ok"].astype(str) == "True", "frame"].astype(int):
-            npz = layout.frame_file(folder, frame, ".npz")
-            png = npz.with_suffix(".png")
-            for path in (npz, png):
-                if not path.is_file():
-                    raise CaptureFormatError(
-                        path, f"qc.csv lists frame {frame} as registered but this file is missing"
-                    )
-            out.append((int(frame), npz, png))
-    return sorted(out, key=lambda row: row[0])
-
-
 def register_chunk(
     mask_obj: str | Path,
     mask_landmarks: str | Path,
@@ -516,7 +329,8 @@ def register_folder(
 
     ``out_dir`` gets what the ``register_chunk`` jobs write for a sequence
     (:data:`fourdface.layout.REGISTER_CHUNK`): one chunk folder ``NNNN/`` of
-    ``chunk_frames`` frames each (:func:`register_frames`), which :func:`registered_frame_paths`
+    ``chunk_frames`` frames each (:func:`register_frames`), which
+    :func:`~fourdface.io.registered.registered_frame_paths`
     and ``fourdface aam`` read. The other parameters are :func:`register_frames`'.
 
     Returns
@@ -634,25 +448,7 @@ def register_frames(
         row["seconds"] = round(time.perf_counter() - start, 4)
         rows.append(row)
         log.info("frame %d: %s", k, "ok" if row["ok"] else "FAILED")
-    table = pd.DataFrame(rows, columns=_QC_COLUMNS)
-    table.to_csv(layout.qc_file(out_dir), index=False)
-    return table
-
-
-_QC_COLUMNS = [
-    "frame",
-    "ok",
-    "error",
-    "source_frame",
-    "source_chunk",
-    "replaced",
-    "snap_face",
-    "snap_edge",
-    "snap_vertex",
-    "snap_mean_mm",
-    "snap_max_mm",
-    "seconds",
-]
+    return write_register_qc(out_dir, rows)
 
 
 def _register_one(
@@ -749,186 +545,3 @@ def _write(out_dir: Path, k: int, source: pd.Series, registered: RegisteredFrame
         "snap_mean_mm": round(float(registered.snapped.distance.mean()), 5),
         "snap_max_mm": round(float(registered.snapped.distance.max()), 5),
     }
-
-
-# ------------------------------------------------- accuracy against the ground truth
-def read_canonical(truth_npz: str | Path) -> FloatArray:
-    """``(n_v_lines, 2)`` canonical ``st`` of every raw vertex of a synthetic frame."""
-    path = Path(truth_npz)
-    if not path.is_file():
-        raise CaptureFormatError(path, "the ground-truth file does not exist")
-    with np.load(path) as data:
-        if "canonical" not in data:
-            raise CaptureFormatError(path, "has no 'canonical' array", element="canonical")
-        return np.asarray(data["canonical"], dtype=np.float64)
-
-
-def mask_canonical(
-    mask_source: npt.ArrayLike,
-    reference_obj: str | Path,
-    raw_obj: str | Path,
-    truth_npz: str | Path,
-) -> FloatArray:
-    """``(n_mask, 2)`` canonical ``st`` of the mask's vertices.
-
-    Parameters
-    ----------
-    mask_source
-        ``(n_mask,)`` reference-frame vertex of each mask vertex.
-    reference_obj
-        The cleaned reference frame the mask was cut from.
-    raw_obj, truth_npz
-        Its raw frame and that frame's ground truth.
-    """
-    reference = read_obj(reference_obj, load_texture=False)
-    raw = read_obj(raw_obj, load_texture=False)
-    st = canonical_of(reference.vertices, raw.vertices, read_canonical(truth_npz))
-    return st[np.asarray(mask_source, dtype=np.int64)]
-
-
-def evaluate_sequence(
-    chunk_dirs: list[str | Path],
-    mask_faces: npt.ArrayLike,
-    mask_st: npt.ArrayLike,
-    clean_qc: str | Path,
-    raw_frames: list[Path],
-    truth_dir: str | Path,
-) -> pd.DataFrame:
-    """Per-frame errors of one registered sequence (rows of :meth:`FrameErrors.summary`).
-
-    Parameters
-    ----------
-    chunk_dirs
-        The sequence's registered chunk folders.
-    mask_faces, mask_st
-        The mask's triangles and its vertices' canonical coordinates.
-    clean_qc
-        The sequence's cleaning ``qc.csv`` (which cleaned file each frame used).
-    raw_frames
-        The sequence's raw OBJ files, by frame.
-    truth_dir
-        ``truth/<dataset>/<sequence>``: ``frame_NNNNN.npz`` and ``landmarks.csv``.
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per registered frame: ``frame, source_frame``, the errors, ``seconds``.
-    """
-    truth_dir = Path(truth_dir)
-    sources = layout.cleaned_frame_sources(clean_qc)
-    true_frames, true_points, _ = read_landmark_track(truth_dir / layout.TRUTH_LANDMARKS_NAME)
-    landmarks_of = dict(zip(true_frames.tolist(), true_points, strict=True))
-    seconds = pd.concat(
-        [pd.read_csv(layout.qc_file(d), keep_default_na=False) for d in chunk_dirs]
-    ).set_index("frame")["seconds"]
-    rows = []
-    for k, npz, _ in registered_frame_paths(chunk_dirs):
-        source = int(sources.loc[k, "source_frame"])
-        cleaned = read_obj(sources.loc[k, "path"], load_texture=False)
-        raw = read_obj(raw_frames[source], load_texture=False)
-        with np.load(npz) as data:
-            registered = data["vertices"].astype(np.float64)
-        errors = frame_errors(
-            registered,
-            mask_faces,
-            mask_st,
-            cleaned.vertices,
-            cleaned.faces,
-            raw.vertices,
-            read_canonical(layout.frame_file(truth_dir, source, ".npz")),
-            landmarks_of[source],
-        )
-        rows.append({"frame": k, "source_frame": source, **errors.summary(), "seconds": seconds[k]})
-    return pd.DataFrame(rows)
-
-
-def evaluate_dataset(
-    sequences: list[tuple[str, list[Path], Path, list[Path], Path]],
-    mask_obj: str | Path,
-    reference: tuple[Path, int, list[Path], Path],
-) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Per-frame errors of registered sequences and their summary per sequence and overall.
-
-    Parameters
-    ----------
-    sequences
-        Per sequence: ``(name, registered chunk folders, cleaning qc.csv, raw frame OBJs,
-        truth folder)``.
-    mask_obj
-        The mask OBJ (its ``<stem>_source.npy`` says which reference vertex each mask
-        vertex is).
-    reference
-        ``(cleaning qc.csv, annotated frame, raw frame OBJs, truth folder)`` of the
-        reference sequence the mask was cut from.
-
-    Returns
-    -------
-    frames, summary : pandas.DataFrame
-        One row per registered frame (``sequence, frame, ...``); the mean of every error
-        column per sequence and over all frames (``sequence == "all"``).
-    """
-    mask_obj = Path(mask_obj)
-    mask = read_mask(mask_obj)
-    if mask.source_vertices is None:
-        raise CaptureFormatError(mask_obj, "a hand-made mask has no ground-truth correspondence")
-    ref_qc, ref_frame, ref_raw, ref_truth = reference
-    ref_source = layout.cleaned_frame_sources(ref_qc).loc[ref_frame]
-    source = int(ref_source["source_frame"])
-    st = mask_canonical(
-        mask.source_vertices,
-        ref_source["path"],
-        ref_raw[source],
-        layout.frame_file(Path(ref_truth), source, ".npz"),
-    )
-    tables = []
-    for name, chunk_dirs, clean_qc, raw, truth in sequences:
-        table = evaluate_sequence(chunk_dirs, mask.faces, st, clean_qc, raw, truth)
-        table.insert(0, "sequence", name)
-        tables.append(table)
-    frames = pd.concat(tables, ignore_index=True)
-    per_sequence = summarise(frames, ["sequence"])
-    overall = summarise(frames)
-    overall.insert(0, "sequence", "all")
-    return frames, pd.concat([per_sequence, overall], ignore_index=True)
-
-
-def registration_eval(
-    data_root: str | Path,
-    sequences: Sequence[ManifestSequence],
-    registered: Iterable[str | Path],
-    clean_qc: Sequence[str | Path],
-    truth: Sequence[str | Path],
-    mask_obj: str | Path,
-    reference: ManifestSequence,
-    reference_qc: str | Path,
-    reference_truth: str | Path,
-    frames_out: str | Path,
-    summary_out: str | Path,
-) -> pd.DataFrame:
-    """Rule ``registration_eval``: :func:`evaluate_dataset` of a data set's ``sequences``
-    (their registered chunk folders among ``registered``, their cleaning ``qc.csv`` and
-    truth folders in the same order), the mask cut from ``reference``'s annotated frame.
-    Writes the per-frame errors and their summary; returns the summary."""
-    root = Path(data_root)
-    folders = [Path(p) for p in registered]
-    table = [
-        (
-            s.sequence,
-            [p for p in folders if p.parent.name == s.sequence],
-            Path(qc),
-            frame_files(root, s),
-            Path(t),
-        )
-        for s, qc, t in zip(sequences, clean_qc, truth, strict=True)
-    ]
-    ref = (
-        Path(reference_qc),
-        reference.annotated_frame,
-        frame_files(root, reference),
-        Path(reference_truth),
-    )
-    frames, summary = evaluate_dataset(table, mask_obj, ref)
-    frames.to_csv(frames_out, index=False)
-    summary.to_csv(summary_out, index=False)
-    log.info("registration errors:\n%s", summary.to_string(index=False))
-    return summary
