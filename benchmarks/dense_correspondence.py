@@ -45,7 +45,8 @@ from fourdface.io.manifest import frame_name  # noqa: E402
 from fourdface.io.obj import read_obj  # noqa: E402
 from fourdface.io.truth import read_canonical  # noqa: E402
 from fourdface.layout import cleaned_frame_sources  # noqa: E402
-from fourdface.register.dense import DenseFrame, DenseParams, DenseReference  # noqa: E402
+from fourdface.mesh.frame import FrameSurface  # noqa: E402
+from fourdface.register.dense import DenseParams, DenseReference  # noqa: E402
 from fourdface.register.evaluate import ChartPositions, canonical_of  # noqa: E402
 from fourdface.register.snap import SurfaceSnapper  # noqa: E402
 from fourdface.register.tps import fit_tps  # noqa: E402
@@ -60,9 +61,9 @@ REGIONS = {
 }
 
 
-def dense_frame(path: Path) -> DenseFrame:
+def dense_frame(path: Path) -> FrameSurface:
     mesh = read_obj(path)
-    return DenseFrame(mesh.vertices, mesh.faces, mesh.vertex_uv(), mesh.texture)
+    return FrameSurface(mesh.vertices, mesh.faces, mesh.vertex_uv(), mesh.texture)
 
 
 def dense_params(section: dict, overrides: list[str]) -> DenseParams:
@@ -131,7 +132,7 @@ def main() -> None:
         distance, _ = cKDTree(true_points[a]).query(ref_mesh.vertices)
         chosen = np.flatnonzero((distance <= args.radius) & np.isfinite(st_a).all(axis=1))
         region = region_of(ref_mesh.vertices[chosen], true_points[a])
-        ref_frame = DenseFrame(
+        ref_frame = FrameSurface(
             ref_mesh.vertices, ref_mesh.faces, ref_mesh.vertex_uv(), ref_mesh.texture
         )
         start = time.process_time()

@@ -40,13 +40,13 @@ import pandas as pd  # noqa: E402
 
 from fourdface.config import TrackSettings, load_config  # noqa: E402
 from fourdface.errors import FourDFaceError  # noqa: E402
+from fourdface.io.cleaned import CleanedFrames, read_frame_surface  # noqa: E402
 from fourdface.io.landmarks import inter_ocular_distance  # noqa: E402
 from fourdface.preprocess import CleanParams, UtmParams  # noqa: E402
 from fourdface.stages.clean import preprocess_frame  # noqa: E402
 from fourdface.synth import face  # noqa: E402
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
-from fourdface.track import TrackFrame  # noqa: E402
 from fourdface.track.evaluate import drift_per_s, summarise, tracking_errors  # noqa: E402
 from fourdface.track.flow import track_sequence_flow  # noqa: E402
 from fourdface.track.sequence import track_sequence  # noqa: E402
@@ -124,7 +124,7 @@ def main() -> None:
             f"{time.perf_counter() - t0:.0f} s, {failed} failed (replaced)"
         )
         t0 = time.perf_counter()
-        frames = [TrackFrame.read(p) for p in paths]
+        frames = [read_frame_surface(p) for p in paths]
         read_s = (time.perf_counter() - t0) / len(frames)
         faces = np.mean([len(f.faces) for f in frames])
         mid = args.frames // 2
@@ -146,7 +146,7 @@ def main() -> None:
                     )
                 )
         cpu = time.process_time()
-        flow = track_sequence_flow(paths, mid, truth[mid])
+        flow = track_sequence_flow(CleanedFrames(paths), mid, truth[mid])
         cpu = time.process_time() - cpu
         rows.append(
             report(
@@ -174,11 +174,16 @@ def main() -> None:
         mid = args.convo_frames // 2
         cpu = time.process_time()
         tracks = track_sequence(
-            paths, mid, truth[mid], TrackSettings.from_mapping(default["track"]).search
+            CleanedFrames(paths),
+            mid,
+            truth[mid],
+            TrackSettings.from_mapping(default["track"]).search,
         )
         cpu = time.process_time() - cpu
         e = tracking_errors(tracks.points, truth)
-        flow_e = tracking_errors(track_sequence_flow(paths, mid, truth[mid]).points, truth)
+        flow_e = tracking_errors(
+            track_sequence_flow(CleanedFrames(paths), mid, truth[mid]).points, truth
+        )
         fps = default["synth"]["fps"]
         rows.append(
             {

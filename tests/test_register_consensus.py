@@ -8,9 +8,9 @@ from synthetic_config import default_size_micro
 
 from fourdface import layout
 from fourdface.config import Settings
+from fourdface.io.cleaned import read_frame_surface
 from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track, write_landmark_track
 from fourdface.register.consensus import subject_consensus, trimmed_mean
-from fourdface.register.dense import dense_frame
 from fourdface.stages.clean import preprocess_chunk, sequence_qc
 from fourdface.stages.register import subject_annotations
 from fourdface.synth import face
@@ -64,7 +64,7 @@ def test_the_subject_consensus_halves_the_annotation_error(captures) -> None:
         captures["qc"], captures["annotations"], captures["sequences"], strict=True
     ):
         frames.append(
-            dense_frame(layout.cleaned_frame_sources(qc).loc[seq.annotated_frame, "path"])
+            read_frame_surface(layout.cleaned_frame_sources(qc).loc[seq.annotated_frame, "path"])
         )
         own.append(read_landmark_track(annotation)[1][0])
     found = subject_consensus(frames, own)

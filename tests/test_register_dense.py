@@ -11,12 +11,13 @@ from scipy.spatial import cKDTree
 from synthetic_config import default_size_micro
 
 from fourdface.config import Settings
+from fourdface.io.cleaned import CleanedFrames, read_frame_surface
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.obj import read_obj
 from fourdface.io.registered import read_registered_frame
 from fourdface.io.truth import read_canonical
 from fourdface.register import auto_mask
-from fourdface.register.dense import DenseParams, DenseReference, dense_frame, rigid_icp
+from fourdface.register.dense import DenseParams, DenseReference, rigid_icp
 from fourdface.register.evaluate import ChartPositions, canonical_of
 from fourdface.stages.clean import preprocess_chunk, sequence_qc
 from fourdface.stages.register import register_frames
@@ -76,12 +77,12 @@ def _truth(smile: dict, i: int, st: np.ndarray) -> np.ndarray:
 
 def test_dense_map_follows_the_skin(smile) -> None:
     chosen, st = _face_points(smile)
-    annotated = dense_frame(smile["clean"][0])
+    annotated = read_frame_surface(smile["clean"][0])
     reference = DenseReference(annotated, smile["landmarks"][0])
     prior_only = DenseReference(annotated, smile["landmarks"][0], DenseParams(flow="none"))
     dense_means, prior_means = [], []
     for i in range(1, len(smile["frames"])):
-        target = dense_frame(smile["clean"][i])
+        target = read_frame_surface(smile["clean"][i])
         truth = _truth(smile, i, st)
         ok = np.isfinite(truth).all(axis=1)
         found, distance = reference.map_to(target).surface_points(annotated.uv[chosen])
@@ -102,15 +103,15 @@ def test_dense_map_follows_the_skin(smile) -> None:
 
 
 def test_each_frame_is_mapped_on_its_own(smile) -> None:
-    annotated = dense_frame(smile["clean"][0])
+    annotated = read_frame_surface(smile["clean"][0])
     uv = annotated.uv[::7]
     busy = DenseReference(annotated, smile["landmarks"][0])
     for i in (1, 2, 4):
-        busy.map_to(dense_frame(smile["clean"][i]))
-    fresh = DenseReference(dense_frame(smile["clean"][0]), smile["landmarks"][0])
-    target = dense_frame(smile["clean"][3])
+        busy.map_to(read_frame_surface(smile["clean"][i]))
+    fresh = DenseReference(read_frame_surface(smile["clean"][0]), smile["landmarks"][0])
+    target = read_frame_surface(smile["clean"][3])
     a, _ = busy.map_to(target).surface_points(uv)
-    b, _ = fresh.map_to(dense_frame(smile["clean"][3])).surface_points(uv)
+    b, _ = fresh.map_to(read_frame_surface(smile["clean"][3])).surface_points(uv)
     assert np.array_equal(a.face, b.face) and np.array_equal(a.bary, b.bary)
     # the annotated frame onto itself: the identity
     found, _ = fresh.map_to(annotated).surface_points(uv)
@@ -119,13 +120,13 @@ def test_each_frame_is_mapped_on_its_own(smile) -> None:
 
 
 def test_icp_recovers_a_rigid_motion(smile) -> None:
-    frame = dense_frame(smile["clean"][0])
+    frame = read_frame_surface(smile["clean"][0])
     angle = np.radians(6.0)
     turn = np.array(
         [[np.cos(angle), 0.0, np.sin(angle)], [0.0, 1.0, 0.0], [-np.sin(angle), 0.0, np.cos(angle)]]
     )
     moved = frame.vertices @ turn.T + np.array([3.0, -2.0, 1.5])
-    target = dense_frame(smile["clean"][0])
+    target = read_frame_surface(smile["clean"][0])
     target.vertices = moved
     distance, _ = cKDTree(smile["landmarks"][0]).query(frame.vertices)
     source = frame.vertices[distance < 40.0][::3]
@@ -174,7 +175,8 @@ def test_register_chunk_dense_against_tps(smile, tmp_path: Path) -> None:
 
 def test_landmarks_through_the_dense_map(smile) -> None:
     truth = smile["landmarks"]
-    tracks = track_sequence_dense(smile["clean"], 0, truth[0])
+    frames = CleanedFrames(smile["clean"])
+    tracks = track_sequence_dense(frames, 0, truth[0], source_frame=frames.source_frames)
     assert tracks.points.shape == (len(smile["frames"]), 28, 3)
     error = np.linalg.norm(tracks.points - truth, axis=2)
     # the annotated frame: the true points put on its (noisy) cleaned surface

@@ -13,18 +13,26 @@ from synthetic_config import micro_raw
 from fourdface.cli import main
 from fourdface.config import Settings, TrackSettings, resolve_config
 from fourdface.errors import CaptureFormatError, FourDFaceError
-from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track, write_landmarks
+from fourdface.io.cleaned import CleanedFrames, read_frame_surface
+from fourdface.io.landmarks import (
+    LANDMARK_NAMES,
+    read_annotation,
+    read_landmark_track,
+    write_landmarks,
+)
+from fourdface.io.tracks import write_tracks
 from fourdface.layout import cleaned_frame_paths
+from fourdface.mesh.frame import FrameSurface
 from fourdface.stages.clean import preprocess_frame
 from fourdface.synth import face
 from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
 from fourdface.synth.plan import plan_manifest
-from fourdface.track import DescriptorParams, LandmarkTracker, SearchParams, TrackFrame
+from fourdface.track import DescriptorParams, LandmarkTracker, SearchParams
 from fourdface.track.descriptor import rasterize_many, ring_faces
 from fourdface.track.evaluate import summarise, tracking_errors
 from fourdface.track.flow import track_sequence_flow
 from fourdface.track.search import combine, lincomb_weights, ssd_map
-from fourdface.track.sequence import read_annotation, track_sequence
+from fourdface.track.sequence import track_sequence
 
 N_FRAMES = 7
 MIDDLE = 3
@@ -78,7 +86,7 @@ def test_ssd_map_is_the_masked_mean_squared_difference() -> None:
     assert np.argmin(ssd_map(space[2:7, 3:8], space)) == np.ravel_multi_index((2, 3), (5, 5))
 
 
-def _grid_frame(n: int = 6) -> TrackFrame:
+def _grid_frame(n: int = 6) -> FrameSurface:
     """A flat ``n`` x ``n`` grid of unit squares split into triangles, in the z = 0 plane."""
     i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
     vertices = np.stack([j.ravel(), i.ravel(), np.zeros(i.size)], axis=1).astype(float)
@@ -86,7 +94,7 @@ def _grid_frame(n: int = 6) -> TrackFrame:
     faces = np.concatenate(
         [np.stack([k, k + 1, k + n + 2], 1), np.stack([k, k + n + 2, k + n + 1], 1)]
     )
-    return TrackFrame(vertices, faces, vertices[:, :2] / n, np.zeros((4, 4, 3), np.float32))
+    return FrameSurface(vertices, faces, vertices[:, :2] / n, np.zeros((4, 4, 3), np.float32))
 
 
 def test_ring_faces_grow_by_shared_vertices() -> None:
@@ -105,7 +113,7 @@ def test_rasterize_many_takes_the_front_most_face() -> None:
     frame = _grid_frame(2)
     lower = frame.faces
     # the same grid 1 mm higher along the plane's normal, listed after the lower one
-    frame = TrackFrame(
+    frame = FrameSurface(
         np.concatenate([frame.vertices, frame.vertices + np.array([0.0, 0.0, 1.0])]),
         np.concatenate([lower, lower + len(frame.vertices)]),
         np.concatenate([frame.uv, frame.uv]),
@@ -137,7 +145,7 @@ def test_lincomb_weights_decrease_quadratically() -> None:
 )
 def test_every_measure_finds_a_point_in_its_own_frame(smile, measure, features) -> None:
     _config, clean, truth = smile
-    frame = TrackFrame.read(clean / "frame_00000.obj")
+    frame = read_frame_surface(clean / "frame_00000.obj")
     params = SearchParams(descriptor=DescriptorParams(rings=6), measure=measure, features=features)
     tracker = LandmarkTracker(frame, truth[0], params)
     start = np.array([q.xyz for q in tracker.points])
@@ -150,8 +158,13 @@ def test_every_measure_finds_a_point_in_its_own_frame(smile, measure, features) 
 def test_tracks_forwards_and_backwards_from_a_middle_frame(smile, tmp_path) -> None:
     config, clean, truth = smile
     paths = cleaned_frame_paths(clean)
+    frames = CleanedFrames(paths)
     tracks = track_sequence(
-        paths, MIDDLE, truth[MIDDLE], TrackSettings.from_mapping(config["track"]).search
+        frames,
+        MIDDLE,
+        truth[MIDDLE],
+        TrackSettings.from_mapping(config["track"]).search,
+        source_frame=frames.source_frames,
     )
     errors = tracking_errors(tracks.points, truth)
     summary = summarise(errors).set_index("group")
@@ -165,11 +178,11 @@ def test_tracks_forwards_and_backwards_from_a_middle_frame(smile, tmp_path) -> N
     assert tracked[0] < 0.95 * motion[0]  # better than not tracking
     assert {0, N_FRAMES - 1} <= set(tracked.index)
     # every tracked point lies on its frame's surface, its uv in the frame's UTM (5.2.1)
-    last = TrackFrame.read(paths[0])
+    last = read_frame_surface(paths[0])
     on_surface = last.closest_points(tracks.points[0])
     assert np.allclose([p.xyz for p in on_surface], tracks.points[0], atol=1e-6)
     assert np.allclose([p.uv for p in on_surface], tracks.uv[0], atol=1e-6)
-    out = tracks.write(tmp_path / "tracks.csv")
+    out = write_tracks(tmp_path / "tracks.csv", tracks)
     frames, points, extras = read_landmark_track(out)
     assert np.array_equal(frames, np.arange(N_FRAMES)) and np.allclose(points, tracks.points)
     assert {"u", "v", "score", "source_frame"} <= set(extras.columns)
@@ -178,7 +191,7 @@ def test_tracks_forwards_and_backwards_from_a_middle_frame(smile, tmp_path) -> N
 
 def test_the_anchor_blends_the_annotated_frames_descriptor_into_the_pattern(smile) -> None:
     _config, clean, truth = smile
-    frames = [TrackFrame.read(clean / f"frame_{k:05d}.obj") for k in range(3)]
+    frames = [read_frame_surface(clean / f"frame_{k:05d}.obj") for k in range(3)]
     plain = LandmarkTracker(frames[0], truth[0], SearchParams(anchor=0.0))
     anchored = LandmarkTracker(frames[0], truth[0], SearchParams(anchor=0.25))
     first = anchored.history[0]["texture"][0]
@@ -207,7 +220,7 @@ def test_the_anchor_limits_drift_over_a_long_track(smile) -> None:
     errors = {}
     for anchor in (0.0, 0.5):
         params = replace(TrackSettings.from_mapping(config["track"]).search, anchor=anchor)
-        tracks = track_sequence(paths, 0, truth[0], params)
+        tracks = track_sequence(CleanedFrames(paths), 0, truth[0], params)
         errors[anchor] = tracking_errors(tracks.points, truth[order])
     mean = {a: e["error_pct_iod"].mean() for a, e in errors.items()}
     end = len(order) - 1
@@ -236,7 +249,9 @@ def test_the_motion_error_cancels_the_annotations_own_error() -> None:
 
 def test_optical_flow_baseline_tracks_the_same_sequence(smile) -> None:
     _config, clean, truth = smile
-    tracks = track_sequence_flow(cleaned_frame_paths(clean), MIDDLE, truth[MIDDLE], size=384)
+    tracks = track_sequence_flow(
+        CleanedFrames(cleaned_frame_paths(clean)), MIDDLE, truth[MIDDLE], size=384
+    )
     summary = summarise(tracking_errors(tracks.points, truth)).set_index("group")
     assert summary.loc["all", "mean_pct_iod"] < 3.0  # measured: 2.0 % IOD
 
@@ -283,9 +298,9 @@ def test_bad_landmark_files_and_frames_are_clear_errors(smile, tmp_path) -> None
     with pytest.raises(CaptureFormatError):
         read_annotation(unnamed_path)
     with pytest.raises(FourDFaceError, match="outside the sequence"):
-        track_sequence(cleaned_frame_paths(clean), N_FRAMES, truth[0])
+        track_sequence(CleanedFrames(cleaned_frame_paths(clean)), N_FRAMES, truth[0])
     with pytest.raises(CaptureFormatError):
-        track_sequence(cleaned_frame_paths(clean), 0, truth[0, :27])
+        track_sequence(CleanedFrames(cleaned_frame_paths(clean)), 0, truth[0, :27])
 
 
 def test_track_command_writes_the_named_table(smile, tmp_path, capsys) -> None:

@@ -307,9 +307,9 @@ def cmd_register(args: argparse.Namespace) -> int:
     from fourdface import layout
     from fourdface.config import load_settings
     from fourdface.errors import CaptureFormatError
+    from fourdface.io.landmarks import read_annotation
     from fourdface.io.mask import mask_landmarks_path, read_mask
     from fourdface.stages.register import make_registration_mask, register_folder, register_frames
-    from fourdface.track.sequence import read_annotation
 
     settings = load_settings(args.configfile, args.preset)
     size = args.texture_size or settings.register.texture_size

@@ -198,6 +198,37 @@ def read_landmark_track(
     return _parse_track(path, _read_table(path, TRACK_COLUMNS), has_frames=True)
 
 
+def read_annotation(path: str | Path, frame: int | None = None) -> tuple[int, np.ndarray]:
+    """The annotated frame index and its ``(28, 3)`` landmarks from a landmark file.
+
+    A file with a ``frame`` column names its frame (it must hold exactly one unless
+    ``frame`` picks one); a file without one needs ``frame``.
+
+    Raises
+    ------
+    CaptureFormatError
+        If the file is malformed (missing, extra, unnamed or duplicated landmarks, bad
+        coordinates), holds several frames and none is chosen, or has no frame index.
+    """
+    path = Path(path)
+    header = pd.read_csv(path, nrows=0).columns if path.is_file() else []
+    if "frame" not in header:
+        if frame is None:
+            raise CaptureFormatError(path, "has no frame column; say which frame it annotates")
+        return int(frame), read_landmarks(path)
+    frames, points, _ = read_landmark_track(path)
+    if frame is None:
+        if len(frames) != 1:
+            raise CaptureFormatError(
+                path, f"holds {len(frames)} frames ({frames[0]}..{frames[-1]}); choose one"
+            )
+        return int(frames[0]), points[0]
+    hit = np.flatnonzero(frames == frame)
+    if hit.size == 0:
+        raise CaptureFormatError(path, f"has no landmarks for frame {frame}")
+    return int(frame), points[hit[0]]
+
+
 def write_landmarks(path: str | Path, points: npt.ArrayLike) -> Path:
     """Write one frame's landmarks as a table ``landmark, x, y, z`` in scheme order.
 

@@ -35,8 +35,9 @@ from scipy.spatial import cKDTree
 
 from fourdface.errors import FourDFaceError
 from fourdface.io.landmarks import LANDMARK_NAMES, N_LANDMARKS, check_landmark_array
+from fourdface.mesh.frame import FrameSurface
 from fourdface.mesh.geometry import boundary_edges
-from fourdface.mesh.surface import SurfacePoints, aabb_tree, closest_surface_points
+from fourdface.mesh.surface import SurfacePoints, closest_surface_points
 from fourdface.synth import chart, face
 
 FloatArray = npt.NDArray[np.float64]
@@ -213,30 +214,9 @@ def _icp_vertices(
     return transform, float(np.sqrt((dist[_trimmed(dist, keep)] ** 2).mean()))
 
 
-class TargetSurface:
-    """Closest-point queries on one mesh through a libigl AABB tree built once.
-
-    Parameters
-    ----------
-    vertices, faces
-        ``(n, 3)`` mm and ``(m, 3)`` triangles.
-    """
-
-    def __init__(self, vertices: FloatArray, faces: npt.NDArray[np.int64]) -> None:
-        self.vertices = np.ascontiguousarray(vertices, dtype=np.float64)
-        self.faces = np.ascontiguousarray(faces, dtype=np.int64)
-        self.tree = aabb_tree(self.vertices, self.faces)
-
-    def closest(self, points: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int64]]:
-        """Closest surface points ``(n, 3)``, distances ``(n,)`` mm and faces ``(n,)``."""
-        p = np.ascontiguousarray(points, dtype=np.float64)
-        sq, face, closest = self.tree.squared_distance(self.vertices, self.faces, p)
-        return closest, np.sqrt(np.maximum(sq, 0.0)), np.asarray(face, dtype=np.int64)
-
-
 def icp_scaled(
     points: FloatArray,
-    target: TargetSurface,
+    target: FrameSurface,
     start: Similarity,
     *,
     iterations: int = 30,
@@ -260,7 +240,7 @@ def icp_scaled(
     rms = np.inf
     for _ in range(iterations):
         moved = transform.apply(points)
-        closest, dist, face = target.closest(moved)
+        face, closest, dist = target.nearest(moved)
         good = _trimmed(dist, keep)
         rms = float(np.sqrt((dist[good] ** 2).mean()))
         if boundary is not None:
@@ -270,7 +250,7 @@ def icp_scaled(
         if previous - rms < tolerance_mm:
             break
         previous = rms
-    _, dist, _ = target.closest(transform.apply(points))
+    dist = target.distance(transform.apply(points))
     return transform, float(np.sqrt((dist[_trimmed(dist, keep)] ** 2).mean()))
 
 
@@ -370,7 +350,7 @@ def initialise_landmarks(
             best = (rms, name, transform)
     assert best is not None
     _, start_name, transform = best
-    surface_tree = TargetSurface(tgt_v, tgt_f)
+    surface_tree = FrameSurface(tgt_v, tgt_f)
     transform, rigid_rms = icp_scaled(ref_points, surface_tree, transform, keep=keep)
     if face_margin is not None:  # refine on the face alone
         transform, rigid_rms = icp_scaled(
@@ -384,7 +364,7 @@ def initialise_landmarks(
     control = _sample(len(moved), control_points, rng)
     nonrigid_rms = rigid_rms
     for level in smoothing:
-        closest, dist, face = surface_tree.closest(moved)
+        face, closest, dist = surface_tree.nearest(moved)
         good = _trimmed(dist, keep) & ~rim[face]
         fit = control[good[control]]
         tps = RBFInterpolator(
@@ -396,7 +376,7 @@ def initialise_landmarks(
         )
         moved = moved + tps(moved)
         landmarks = landmarks + tps(landmarks)
-        _, dist, _ = surface_tree.closest(moved)
+        dist = surface_tree.distance(moved)
         nonrigid_rms = float(np.sqrt((dist[_trimmed(dist, keep)] ** 2).mean()))
     timings["nonrigid_s"] = time.perf_counter() - start_time - timings["rigid_s"]
 

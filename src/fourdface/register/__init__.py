@@ -6,7 +6,7 @@ mesh, the *registration mask* (:mod:`.mask`), nearly identical in shape to the f
 texture map in the mask's layout (:mod:`.texture`). :mod:`.frames` registers one frame,
 :mod:`.evaluate` measures a registered frame against the synthetic ground truth. The
 package takes and returns arrays; the files of the work tree (the mask, the registered
-chunks) are :mod:`fourdface.stages.register`'s.
+chunks) are :mod:`fourdface.io.mask`'s and :mod:`fourdface.io.registered`'s.
 """
 
 from fourdface.register.frames import (

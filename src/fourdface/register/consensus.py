@@ -26,7 +26,8 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial.transform import Rotation
 
-from fourdface.register.dense import DenseFrame, DenseParams, DenseReference
+from fourdface.mesh.frame import FrameSurface
+from fourdface.register.dense import DenseParams, DenseReference
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -71,15 +72,15 @@ def _rigid(source: FloatArray, target: FloatArray) -> tuple[FloatArray, FloatArr
     return r, ct - cs @ r.T
 
 
-def _on_surface(frame: DenseFrame, points: FloatArray) -> FloatArray:
+def _on_surface(frame: FrameSurface, points: FloatArray) -> FloatArray:
     found, _ = frame.closest(points)
     return found.xyz(frame.vertices, frame.faces)
 
 
 def _carry(
-    source: DenseFrame,
+    source: FrameSurface,
     landmarks: FloatArray,
-    target: DenseFrame,
+    target: FrameSurface,
     target_landmarks: FloatArray,
     params: DenseParams,
 ) -> tuple[FloatArray, float]:
@@ -107,7 +108,7 @@ def trimmed_mean(points: npt.ArrayLike) -> FloatArray:
 
 
 def subject_consensus(
-    frames: Sequence[DenseFrame],
+    frames: Sequence[FrameSurface],
     annotations: Sequence[npt.ArrayLike],
     params: DenseParams | None = None,
     *,

@@ -29,27 +29,20 @@ Images are row 0 at the top; texel ``(row, col)`` covers uv ``((col + 0.5) / S,
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
-from functools import cached_property
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
 import cv2
-import igl
 import numpy as np
 import numpy.typing as npt
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from fourdface.io.landmarks import LANDMARK_NAMES, inter_ocular_distance
-from fourdface.io.obj import read_obj
-from fourdface.mesh.geometry import face_normals
+from fourdface.mesh.frame import FrameSurface
 from fourdface.mesh.surface import (
     SurfacePoints,
-    aabb_tree,
     barycentric,
-    cleaned_frame_maps,
-    closest_surface_points,
     interpolate,
     scan_triangles,
 )
@@ -165,84 +158,6 @@ class DenseParams:
             raise ValueError(f"patch_stride must be >= 1, got {self.patch_stride}")
 
 
-@dataclass
-class DenseFrame:
-    """One cleaned frame: mesh, per-vertex UTM uv and the UTM itself.
-
-    Attributes
-    ----------
-    vertices, faces
-        ``(V, 3)`` mm and ``(F, 3)`` triangles.
-    uv
-        ``(V, 2)`` per-vertex uv in ``[0, 1]^2`` (v up).
-    utm
-        ``(S, S, 3)`` uint8 or float UTM, row 0 at the top.
-    """
-
-    vertices: FloatArray
-    faces: IntArray
-    uv: FloatArray
-    utm: npt.NDArray
-    gray: npt.NDArray[np.float32] = field(init=False)
-
-    def __post_init__(self) -> None:
-        self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float64)
-        self.faces = np.ascontiguousarray(self.faces, dtype=np.int64)
-        self.uv = np.asarray(self.uv, dtype=np.float64)
-        image = np.asarray(self.utm)
-        if image.ndim != 3 or image.shape[0] != image.shape[1]:
-            raise ValueError(f"the UTM must be a square (S, S, 3) image, got {image.shape}")
-        scale = 255.0 if image.dtype != np.uint8 and image.max(initial=0) <= 1.0 else 1.0
-        rgb = np.asarray(image[..., :3], dtype=np.float32) * np.float32(scale)
-        self.gray = cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY)
-
-    @property
-    def size(self) -> int:
-        return int(self.gray.shape[0])
-
-    @cached_property
-    def face_normals(self) -> FloatArray:
-        """``(F, 3)`` unit face normals."""
-        return face_normals(self.vertices, self.faces)
-
-    @cached_property
-    def tree(self) -> igl.AABB:
-        return aabb_tree(self.vertices, self.faces)
-
-    def closest(self, points: npt.ArrayLike) -> tuple[SurfacePoints, FloatArray]:
-        """Closest surface points of ``points (n, 3)`` and their distances (mm)."""
-        return closest_surface_points(points, self.vertices, self.faces, self.tree)
-
-    def nearest(self, points: npt.ArrayLike) -> tuple[IntArray, FloatArray, FloatArray]:
-        """:meth:`closest` without the barycentric coordinates: for ``points (n, 3)`` the
-        ``(n,)`` face, ``(n, 3)`` position (mm) and ``(n,)`` distance (mm) of the closest
-        surface point."""
-        p = np.ascontiguousarray(np.atleast_2d(points), dtype=np.float64)
-        squared, face, xyz = self.tree.squared_distance(self.vertices, self.faces, p)
-        return (
-            np.asarray(face, dtype=np.int64),
-            np.asarray(xyz, dtype=np.float64),
-            np.sqrt(np.asarray(squared, dtype=np.float64)),
-        )
-
-    def distance(self, points: npt.ArrayLike) -> FloatArray:
-        """``(n,)`` distances of ``points (n, 3)`` to the surface, mm (:meth:`nearest`'s)."""
-        return self.nearest(points)[2]
-
-
-def dense_frame(path: str | Path) -> DenseFrame:
-    """Read a cleaned frame (one uv per vertex, its UTM) for the dense map.
-
-    Raises
-    ------
-    CaptureFormatError
-        The frame has no per-vertex uv or no UTM texture
-        (:func:`~fourdface.mesh.surface.cleaned_frame_maps`).
-    """
-    mesh = read_obj(path)
-    return DenseFrame(mesh.vertices, mesh.faces, *cleaned_frame_maps(mesh))
-
-
 def uv_to_pixel(uv: npt.ArrayLike, size: int) -> FloatArray:
     """``(n, 2)`` (col, row) pixel coordinates, centres at integers, of uv (v up)."""
     uv = np.asarray(uv, dtype=np.float64)
@@ -313,7 +228,7 @@ def bilinear(image: npt.NDArray, points: npt.ArrayLike) -> FloatArray:
 
 def rigid_icp(
     source: FloatArray,
-    target: DenseFrame,
+    target: FrameSurface,
     iterations: int,
     start: tuple[FloatArray, FloatArray] | None = None,
     tolerance: float = 1e-3,
@@ -402,7 +317,7 @@ class DenseReference:
     """
 
     def __init__(
-        self, frame: DenseFrame, landmarks: npt.ArrayLike, params: DenseParams | None = None
+        self, frame: FrameSurface, landmarks: npt.ArrayLike, params: DenseParams | None = None
     ) -> None:
         self.frame = frame
         self.params = params = params or DenseParams()
@@ -453,7 +368,7 @@ class DenseReference:
         self._dis = params.optical_flow() if params.flow != "none" else None
 
     def _jaw_motion(
-        self, target: DenseFrame, rotation: FloatArray, translation: FloatArray
+        self, target: FrameSurface, rotation: FloatArray, translation: FloatArray
     ) -> tuple[FloatArray, FloatArray]:
         """The jaw's rigid motion: the head's, then the jaw opened about its hinge.
 
@@ -519,7 +434,7 @@ class DenseReference:
         bary = np.clip(barycentric(np.c_[p, np.zeros(len(p))], lifted), 0.0, 1.0)
         return SurfacePoints(face, bary / bary.sum(axis=1, keepdims=True))
 
-    def map_to(self, target: DenseFrame) -> DenseMap:
+    def map_to(self, target: FrameSurface) -> DenseMap:
         """The dense map from the annotated frame onto ``target`` (a frame of the capture)."""
         if target.size != self.frame.size:
             raise ValueError(
@@ -538,7 +453,7 @@ class DenseReference:
             flow = self._residual_flow(target, motion)
         return DenseMap(self, target, flow, motion, residual)
 
-    def _residual_flow(self, target: DenseFrame, motion: FaceMotion) -> npt.NDArray[np.float32]:
+    def _residual_flow(self, target: FrameSurface, motion: FaceMotion) -> npt.NDArray[np.float32]:
         """``(S, S, 2)`` the flow from the annotated UTM to the target's pulled back through
         the geometric prior, over the face region's bounding box (zero elsewhere)."""
         s, stride = self.frame.size, self.params.stride
@@ -593,7 +508,7 @@ class DenseMap:
     """
 
     reference: DenseReference
-    target: DenseFrame
+    target: FrameSurface
     flow: npt.NDArray[np.float32] | None
     motion: FaceMotion
     icp_residual: float

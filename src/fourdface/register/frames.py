@@ -13,7 +13,7 @@ Two methods (``register.method``):
 Either way the frame's UTM is then warped into the mask's texture layout
 (:mod:`.texture`).
 
-The files of registered chunks are :mod:`fourdface.stages.register`'s.
+The files of registered chunks are :mod:`fourdface.io.registered`'s.
 """
 
 from __future__ import annotations
@@ -24,8 +24,9 @@ import numpy as np
 import numpy.typing as npt
 
 from fourdface.errors import FourDFaceError
+from fourdface.mesh.frame import FrameSurface
 from fourdface.mesh.surface import SurfacePoints
-from fourdface.register.dense import DenseFrame, DenseReference
+from fourdface.register.dense import DenseReference
 from fourdface.register.mask import RegistrationMask
 from fourdface.register.snap import CASE_FACE, Snapped, SurfaceSnapper
 from fourdface.register.texture import warp_texture
@@ -112,7 +113,7 @@ def register_from_reference(
     mask: RegistrationMask,
     reference: DenseReference,
     on_reference: SurfacePoints,
-    frame: DenseFrame,
+    frame: FrameSurface,
     *,
     texture_size: int = 512,
 ) -> RegisteredFrame:

@@ -24,7 +24,7 @@ The mask keeps its own uv, the flattening of :func:`fourdface.utm.flatten.parame
 Its 28 landmarks are the annotated points snapped onto the mask's surface.
 
 A hand-made mask OBJ (one uv per vertex, or none: then it is flattened here) can be used
-instead (:func:`fourdface.stages.register.mask_from_obj`), with its own landmark file or
+instead (:func:`fourdface.io.mask.mask_from_obj`), with its own landmark file or
 with the reference annotation snapped onto it; :func:`mask_from_mesh` is its array part.
 """
 

@@ -36,19 +36,24 @@ from fourdface.figures.ch5 import (
     tracked_smile_figure,
     uv_pixels,
 )
-from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track, read_landmarks
+from fourdface.io.landmarks import (
+    LANDMARK_NAMES,
+    read_annotation,
+    read_landmark_track,
+    read_landmarks,
+)
 from fourdface.io.manifest import Manifest, chunks
 from fourdface.io.manifest import Sequence as ManifestSequence
 from fourdface.io.mask import read_mask
 from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.io.registered import read_registered_frame, registered_frame_paths
 from fourdface.layout import cleaned_frame_paths, cleaned_frame_sources
+from fourdface.mesh.frame import FrameSurface
 from fourdface.register.frames import register_frame
 from fourdface.register.mask import RegistrationMask
 from fourdface.register.snap import CASE_NAMES
 from fourdface.render.offscreen import OrthoCamera, render_view
 from fourdface.track.descriptor import (
-    TrackFrame,
     descriptor_raster,
     raster_feature,
     ring_faces,
@@ -56,7 +61,6 @@ from fourdface.track.descriptor import (
 )
 from fourdface.track.evaluate import tracking_errors
 from fourdface.track.search import LandmarkTracker
-from fourdface.track.sequence import read_annotation
 
 PathLike = str | Path
 FloatArray = npt.NDArray[np.float64]
@@ -366,13 +370,13 @@ def fig5_8_tracked_mesh(
 
 
 def _annotated_point(clean_qc: PathLike, annotation: PathLike, landmark: str):
-    """The annotated frame (its mesh and :class:`TrackFrame`), the annotation, and the
+    """The annotated frame (its mesh and :class:`FrameSurface`), the annotation, and the
     surface point of ``landmark`` on it."""
     if landmark not in LANDMARK_NAMES:
         raise ValueError(f"unknown landmark {landmark!r}; expected one of {LANDMARK_NAMES}")
     frame, landmarks = read_annotation(annotation)
     mesh = _cleaned(clean_qc, frame)
-    surface = TrackFrame.from_mesh(mesh)
+    surface = FrameSurface.from_mesh(mesh)
     point = surface.closest_point(landmarks[LANDMARK_NAMES.index(landmark)])
     return frame, mesh, surface, landmarks, point
 
@@ -391,7 +395,7 @@ def _square(
     return camera.project(np.asarray(centre) + half * signs @ np.asarray(axes)[:2])
 
 
-def _ring_of_faces(surface: TrackFrame, face: int, rings: int) -> tuple[np.ndarray, np.ndarray]:
+def _ring_of_faces(surface: FrameSurface, face: int, rings: int) -> tuple[np.ndarray, np.ndarray]:
     """``(faces, ring)``: the n-ring neighbourhood of ``face`` and each face's ring."""
     within = [ring_faces(surface, [face], k)[0] for k in range(rings + 1)]
     faces = within[-1]
@@ -547,7 +551,7 @@ def fig5_16_local_search(
     paths = cleaned_frame_sources(clean_qc)["path"]
     k1 = k + 1 if k + 1 < len(paths) else k - 1
     mesh1 = read_obj(paths.iloc[k1])
-    surface1 = TrackFrame.from_mesh(mesh1)
+    surface1 = FrameSurface.from_mesh(mesh1)
     i = LANDMARK_NAMES.index(landmark)
     tracker = LandmarkTracker(surface, landmarks, TrackSettings.from_mapping(track).search)
     feature = tracker.params.features[0]

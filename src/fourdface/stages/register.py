@@ -27,6 +27,7 @@ import pandas as pd
 from fourdface import layout
 from fourdface.config import RegisterSettings
 from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.cleaned import read_frame_surface
 from fourdface.io.landmarks import (
     check_landmark_array,
     inter_ocular_distance,
@@ -46,8 +47,9 @@ from fourdface.io.mask import (
 from fourdface.io.obj import read_obj
 from fourdface.io.registered import write_register_qc, write_registered_frame
 from fourdface.io.smiles import read_smile_table
+from fourdface.mesh.frame import FrameSurface
 from fourdface.register.consensus import subject_consensus
-from fourdface.register.dense import DenseFrame, DenseParams, DenseReference, dense_frame
+from fourdface.register.dense import DenseParams, DenseReference
 from fourdface.register.frames import (
     RegisteredFrame,
     RegistrationError,
@@ -228,7 +230,7 @@ def subject_annotations(
         sources = layout.cleaned_frame_sources(qc)
         if seq.annotated_frame not in sources.index:
             raise CaptureFormatError(qc, f"has no frame {seq.annotated_frame}")
-        frames.append(dense_frame(sources.loc[seq.annotated_frame, "path"]))
+        frames.append(read_frame_surface(sources.loc[seq.annotated_frame, "path"]))
     found = subject_consensus(frames, own, dense)
     out_dir = Path(out_dir)
     rows = []
@@ -464,7 +466,7 @@ def _register_one(
     if k not in landmark_of:
         raise RegistrationError(f"frame {k} has no tracked landmarks")
     source = sources.loc[k]
-    frame = dense_frame(source["path"])
+    frame = read_frame_surface(source["path"])
     # the landmarks of the surface registered to: a failed frame is its replacement (4.7)
     on = int(source["source_frame"]) if int(source["source_frame"]) in landmark_of else k
     landmarks = check_landmark_array(landmark_of[on], f"track, frame {on}")
@@ -490,7 +492,7 @@ def _register_dense(
             mask,
             reference,
             on_reference.snapped.surface,
-            dense_frame(source["path"]),
+            read_frame_surface(source["path"]),
             texture_size=texture_size,
         )
     return _write(out_dir, k, source, registered)
@@ -510,14 +512,14 @@ def _annotated(
     if a not in landmark_of:
         raise RegistrationError(f"the annotated frame {a} has no landmarks")
     path = Path(sources.loc[a, "path"])
-    frame = dense_frame(path)
+    frame = read_frame_surface(path)
     landmarks = check_landmark_array(landmark_of[a], f"annotated frame {a}")
     registered = _register_tps(mask, frame, landmarks, texture_size)
     return path, DenseReference(frame, landmarks, params), registered
 
 
 def _register_tps(
-    mask: RegistrationMask, frame: DenseFrame, landmarks: FloatArray, texture_size: int
+    mask: RegistrationMask, frame: FrameSurface, landmarks: FloatArray, texture_size: int
 ) -> RegisteredFrame:
     """:func:`register_frame` of a cleaned frame read for the dense map."""
     return register_frame(

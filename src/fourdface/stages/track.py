@@ -22,24 +22,22 @@ import pandas as pd
 from fourdface import layout
 from fourdface.config import TrackSettings
 from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.cleaned import CleanedFrames
 from fourdface.io.landmarks import (
     LANDMARK_NAMES,
     inter_ocular_distance,
+    read_annotation,
     read_landmark_track,
     read_landmarks,
     write_landmark_track,
 )
 from fourdface.io.obj import read_obj
+from fourdface.io.tracks import write_tracks
 from fourdface.landmarks.init import initialise_landmarks, template_reference
 from fourdface.register.dense import DenseParams
 from fourdface.track.evaluate import evaluate_tracks, tracking_summary
 from fourdface.track.flow import track_sequence_flow
-from fourdface.track.sequence import (
-    Tracks,
-    read_annotation,
-    track_sequence,
-    track_sequence_dense,
-)
+from fourdface.track.sequence import Tracks, track_sequence, track_sequence_dense
 
 log = logging.getLogger(__name__)
 
@@ -129,7 +127,7 @@ def track_cleaned_sequence(
     annotation
         The annotated frame's landmark file.
     output
-        The track table to write (:meth:`fourdface.track.sequence.Tracks.write`).
+        The track table to write (:func:`fourdface.io.tracks.write_tracks`).
     track
         The ``track`` section: ``method`` ``descriptor`` (the thesis's tracker, its
         ``search``) or ``dense`` (:func:`~fourdface.track.sequence.track_sequence_dense`
@@ -139,19 +137,28 @@ def track_cleaned_sequence(
 
     Progress is logged every 10 %.
     """
-    paths = layout.cleaned_frame_paths(clean)
+    frames = CleanedFrames(layout.cleaned_frame_paths(clean))
     annotated, landmarks = read_annotation(annotation, frame)
-    step = max(1, len(paths) // 10)
+    step = max(1, len(frames) // 10)
 
     def report(done: int, total: int) -> None:
         if done % step == 0 or done == total:
             log.info("%s: tracked %d/%d frames", clean, done, total)
 
     if track.method == "dense":
-        tracks = track_sequence_dense(paths, annotated, landmarks, dense, progress=report)
+        tracks = track_sequence_dense(
+            frames, annotated, landmarks, dense, progress=report, source_frame=frames.source_frames
+        )
     else:
-        tracks = track_sequence(paths, annotated, landmarks, track.search, progress=report)
-    tracks.write(output)
+        tracks = track_sequence(
+            frames,
+            annotated,
+            landmarks,
+            track.search,
+            progress=report,
+            source_frame=frames.source_frames,
+        )
+    write_tracks(output, tracks)
     log.info(
         "%s: %d frames in %.1f s (%.1f frames/s) from frame %d",
         clean,
@@ -307,7 +314,10 @@ def track_flow(clean: str | Path, annotation: str | Path, output: str | Path) ->
 
     Parameters are those of :func:`track_cleaned_sequence`.
     """
-    tracks = track_sequence_flow(layout.cleaned_frame_paths(clean), *read_annotation(annotation))
-    tracks.write(output)
+    frames = CleanedFrames(layout.cleaned_frame_paths(clean))
+    tracks = track_sequence_flow(
+        frames, *read_annotation(annotation), source_frame=frames.source_frames
+    )
+    write_tracks(output, tracks)
     log.info("%s: optical flow through %d frames in %.1f s", clean, tracks.n_frames, tracks.seconds)
     return tracks

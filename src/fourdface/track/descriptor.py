@@ -24,143 +24,26 @@ turn the best-matching pixel back into a point on the surface.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from functools import cached_property
-from pathlib import Path
+from dataclasses import dataclass
 
-import igl
 import numpy as np
 import numpy.typing as npt
-from scipy import sparse
 from scipy.sparse import csgraph
 
-from fourdface.io.obj import CaptureMesh, read_obj
-from fourdface.mesh.geometry import doubled_areas, face_normals, vertex_sharing
-from fourdface.mesh.surface import (
-    aabb_tree,
-    cleaned_frame_maps,
-    closest_surface_points,
-    scan_triangles,
-)
+from fourdface.mesh.frame import FrameSurface, SurfacePoint
+from fourdface.mesh.surface import scan_triangles
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
 
-@dataclass(frozen=True)
-class SurfacePoint:
-    """A point on a frame's surface: its face, barycentric coordinates, position and uv."""
-
-    face: int
-    bary: FloatArray
-    xyz: FloatArray
-    uv: FloatArray
-
-
-@dataclass
-class TrackFrame:
-    """One cleaned frame prepared for tracking.
-
-    Attributes
-    ----------
-    vertices, faces
-        The cleaned mesh, mm and 0-based triangle indices.
-    uv
-        ``(n, 2)`` per-vertex UTM coordinates (OBJ convention, v up).
-    texture
-        ``(H, W, 3) float32`` UTM in [0, 1].
-    triangles
-        ``(m, 3, 3)`` corner positions of each face, mm.
-    face_normals, face_areas
-        Unit normals and areas of the faces.
-    median_edge
-        Median edge length, mm (sets the default descriptor size).
-    """
-
-    vertices: FloatArray
-    faces: IntArray
-    uv: FloatArray
-    texture: npt.NDArray[np.float32]
-    triangles: FloatArray = field(init=False)
-    face_normals: FloatArray = field(init=False)
-    face_areas: FloatArray = field(init=False)
-    median_edge: float = field(init=False)
-
-    def __post_init__(self) -> None:
-        self.vertices = np.ascontiguousarray(self.vertices, dtype=np.float64)
-        self.faces = np.ascontiguousarray(self.faces, dtype=np.int64)
-        self.uv = np.ascontiguousarray(self.uv, dtype=np.float64)
-        if self.uv.shape != (len(self.vertices), 2):
-            raise ValueError(f"uv must have shape ({len(self.vertices)}, 2), got {self.uv.shape}")
-        self.triangles = tri = self.vertices[self.faces]
-        self.face_areas = 0.5 * doubled_areas(self.vertices, self.faces)
-        self.face_normals = face_normals(self.vertices, self.faces)
-        edges = np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2)
-        self.median_edge = float(np.median(edges))
-
-    @classmethod
-    def from_mesh(cls, mesh: CaptureMesh) -> TrackFrame:
-        """From a cleaned mesh (one uv per vertex, texture = its UTM).
-
-        Raises
-        ------
-        CaptureFormatError
-            The mesh is no cleaned frame (:func:`~fourdface.mesh.surface.cleaned_frame_maps`).
-        """
-        uv, image = cleaned_frame_maps(mesh)
-        texture = np.asarray(image, dtype=np.float32)[..., :3] / 255.0
-        return cls(mesh.vertices, mesh.faces, uv, texture)
-
-    @classmethod
-    def read(cls, path: str | Path) -> TrackFrame:
-        """Read a cleaned OBJ written by :func:`fourdface.stages.clean.preprocess_frame`."""
-        return cls.from_mesh(read_obj(path))
-
-    def surface_point(self, face: int, bary: npt.ArrayLike) -> SurfacePoint:
-        """The point of ``face`` at barycentric coordinates ``bary``, with its uv (5.2.1)."""
-        b = np.asarray(bary, dtype=np.float64)
-        corners = self.faces[face]
-        return SurfacePoint(
-            face=int(face),
-            bary=b,
-            xyz=b @ self.vertices[corners],
-            uv=b @ self.uv[corners],
-        )
-
-    @cached_property
-    def _aabb(self) -> igl.AABB:
-        return aabb_tree(self.vertices, self.faces)
-
-    @cached_property
-    def face_adjacency(self) -> sparse.csr_matrix:
-        """``(n_faces, n_faces)`` graph of faces that share at least one vertex (entries:
-        how many; the diagonal is each face itself)."""
-        return vertex_sharing(self.faces, len(self.vertices))
-
-    @cached_property
-    def gaussian_curvature(self) -> FloatArray:
-        """``(n,)`` Gaussian curvature κ_min κ_max per vertex, 1/mm² (5.5.5, eq. 5.3), from
-        libigl's quadric-fitting principal curvature estimate."""
-        _, _, k1, k2 = igl.principal_curvature(self.vertices, self.faces)[:4]
-        return np.nan_to_num(np.asarray(k1) * np.asarray(k2))
-
-    def closest_points(self, points: npt.ArrayLike) -> list[SurfacePoint]:
-        """The closest surface point to each of ``points`` (shape (k, 3))."""
-        found, _ = closest_surface_points(points, self.vertices, self.faces, self._aabb)
-        return [self.surface_point(int(f), b) for f, b in zip(found.face, found.bary, strict=True)]
-
-    def closest_point(self, point: npt.ArrayLike) -> SurfacePoint:
-        """The closest surface point to ``point`` (shape (3,))."""
-        return self.closest_points(np.asarray(point, dtype=np.float64)[None])[0]
-
-
-def ring_faces(frame: TrackFrame, seed_faces: npt.ArrayLike, rings: int) -> list[IntArray]:
+def ring_faces(frame: FrameSurface, seed_faces: npt.ArrayLike, rings: int) -> list[IntArray]:
     """The n-ring face neighbourhood of each of ``seed_faces`` (Fig. 5.14): ring i+1 adds
     every face sharing a vertex with rings 0..i; ``rings=0`` is the seed face itself.
 
     That is every face at most ``rings`` steps from the seed in the graph of faces that
-    share a vertex (:attr:`TrackFrame.face_adjacency`), found by one breadth-first search
-    per seed that stops at ``rings`` steps.
+    share a vertex (:attr:`fourdface.mesh.frame.FrameSurface.face_adjacency`), found by
+    one breadth-first search per seed that stops at ``rings`` steps.
 
     Returns
     -------
@@ -174,7 +57,7 @@ def ring_faces(frame: TrackFrame, seed_faces: npt.ArrayLike, rings: int) -> list
     return [np.flatnonzero(row <= rings) for row in steps.reshape(len(seeds), -1)]
 
 
-def tangent_axes(frame: TrackFrame, faces: npt.ArrayLike) -> FloatArray:
+def tangent_axes(frame: FrameSurface, faces: npt.ArrayLike) -> FloatArray:
     """Rows (e1, e2, n): the tangent plane of a neighbourhood (area-weighted mean face
     normal ``n``) with ``e1`` the global x axis projected into it and ``e2 = n x e1``."""
     f = np.asarray(faces, dtype=np.int64)
@@ -215,7 +98,7 @@ class Raster:
 
 
 def rasterize_many(
-    frame: TrackFrame,
+    frame: FrameSurface,
     face_sets: list[IntArray],
     origins: npt.ArrayLike,
     axes: npt.ArrayLike,
@@ -277,12 +160,12 @@ def sample_texture(texture: npt.NDArray[np.float32], uv: FloatArray) -> FloatArr
     return np.asarray(top * (1 - fy) + bottom * fy, dtype=np.float64)
 
 
-def raster_feature(frame: TrackFrame, raster: Raster, feature: str) -> FloatArray:
+def raster_feature(frame: FrameSurface, raster: Raster, feature: str) -> FloatArray:
     """The ``texture`` (r, r, 3) or ``curvature`` (r, r, 1) under a raster's pixels."""
     return raster_features(frame, [raster], feature)[0]
 
 
-def raster_features(frame: TrackFrame, rasters: list[Raster], feature: str) -> list[FloatArray]:
+def raster_features(frame: FrameSurface, rasters: list[Raster], feature: str) -> list[FloatArray]:
     """:func:`raster_feature` of several rasters of one frame in one pass."""
     if feature not in ("texture", "curvature"):
         raise ValueError(f"unknown feature {feature!r}; expected 'texture' or 'curvature'")
@@ -314,22 +197,22 @@ class DescriptorParams:
     half_width_mm: float | None = None
     half_width_rings: float = 0.45
 
-    def half_width(self, frame: TrackFrame) -> float:
+    def half_width(self, frame: FrameSurface) -> float:
         if self.half_width_mm is not None:
             return float(self.half_width_mm)
         return self.half_width_rings * self.rings * frame.median_edge
 
-    def pixel(self, frame: TrackFrame) -> float:
+    def pixel(self, frame: FrameSurface) -> float:
         return 2.0 * self.half_width(frame) / self.resolution
 
-    def fixed(self, frame: TrackFrame) -> DescriptorParams:
+    def fixed(self, frame: FrameSurface) -> DescriptorParams:
         """The same parameters with the square's size resolved on ``frame`` (fixed for a
         whole track, so every descriptor of a point has the same pixel size)."""
         return DescriptorParams(self.rings, self.resolution, self.half_width(frame))
 
 
 def descriptor_rasters(
-    frame: TrackFrame,
+    frame: FrameSurface,
     points: list[SurfacePoint],
     rings: int,
     pixel: float,
@@ -345,7 +228,7 @@ def descriptor_rasters(
 
 
 def descriptor_raster(
-    frame: TrackFrame,
+    frame: FrameSurface,
     point: SurfacePoint,
     rings: int,
     pixel: float,

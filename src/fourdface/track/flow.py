@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from pathlib import Path
 
 import cv2
 import numpy as np
@@ -20,9 +19,8 @@ import numpy.typing as npt
 
 from fourdface.errors import FourDFaceError
 from fourdface.io.landmarks import check_landmark_array
-from fourdface.io.obj import CaptureMesh, read_obj
+from fourdface.mesh.frame import FrameSurface
 from fourdface.render.offscreen import OrthoCamera, render_view
-from fourdface.track.descriptor import TrackFrame
 from fourdface.track.sequence import Tracks, source_frames
 
 _LK = {
@@ -32,10 +30,11 @@ _LK = {
 }
 
 
-def _view(mesh: CaptureMesh, camera: OrthoCamera) -> tuple[np.ndarray, np.ndarray, TrackFrame]:
-    frame = TrackFrame.from_mesh(mesh)
-    rgb, depth = render_view(mesh.vertices, mesh.faces, mesh.corner_uv, mesh.texture, camera)
-    return cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), depth, frame
+def _view(frame: FrameSurface, camera: OrthoCamera) -> tuple[np.ndarray, np.ndarray]:
+    """The gray render of a cleaned frame and its depth buffer."""
+    corner_uv = frame.uv[frame.faces]
+    rgb, depth = render_view(frame.vertices, frame.faces, corner_uv, frame.utm, camera)
+    return cv2.cvtColor(rgb, cv2.COLOR_RGB2GRAY), depth
 
 
 def _lift(xy: np.ndarray, depth: np.ndarray, camera: OrthoCamera) -> tuple[np.ndarray, np.ndarray]:
@@ -48,28 +47,29 @@ def _lift(xy: np.ndarray, depth: np.ndarray, camera: OrthoCamera) -> tuple[np.nd
 
 
 def track_sequence_flow(
-    paths: Sequence[str | Path],
+    frames: Sequence[FrameSurface],
     annotated_frame: int,
     landmarks: npt.ArrayLike,
     *,
     size: int = 512,
+    source_frame: npt.ArrayLike | None = None,
 ) -> Tracks:
     """Track 28 landmarks by optical flow on fixed-camera renders of cleaned frames.
 
     Parameters are those of :func:`fourdface.track.sequence.track_sequence`; ``size`` is
     the side of the rendered views, pixels. Scores are the LK tracking errors.
     """
-    paths = [Path(p) for p in paths]
-    n = len(paths)
+    n = len(frames)
+    source = source_frames(source_frame, n)
     if not 0 <= annotated_frame < n:
         raise FourDFaceError(
             f"annotated frame {annotated_frame} lies outside the sequence's {n} frames (0..{n - 1})"
         )
     landmarks = check_landmark_array(landmarks, "annotated landmarks")
     start = time.perf_counter()
-    anchor_mesh = read_obj(paths[annotated_frame])
-    camera = OrthoCamera.framing(anchor_mesh.vertices, (size, size))
-    gray0, _, anchor = _view(anchor_mesh, camera)
+    anchor = frames[annotated_frame]
+    camera = OrthoCamera.framing(anchor.vertices, (size, size))
+    gray0, _ = _view(anchor, camera)
     snapped = anchor.closest_points(landmarks)
     points = np.empty((n, len(landmarks), 3))
     uv = np.empty((n, len(landmarks), 2))
@@ -81,7 +81,8 @@ def track_sequence_flow(
         xy = camera.project(points[annotated_frame]).astype(np.float32)
         last = points[annotated_frame].copy()
         for k in direction:
-            gray, depth, frame = _view(read_obj(paths[k]), camera)
+            frame = frames[k]
+            gray, depth = _view(frame, camera)
             moved, status, err = cv2.calcOpticalFlowPyrLK(
                 previous, gray, xy.reshape(-1, 1, 2), None, **_LK
             )
@@ -96,4 +97,4 @@ def track_sequence_flow(
             xy = np.where(ok[:, None], moved, camera.project(points[k])).astype(np.float32)
             last, previous = points[k], gray
     seconds = time.perf_counter() - start
-    return Tracks(points, uv, score, source_frames(paths), annotated_frame, seconds)
+    return Tracks(points, uv, score, source, annotated_frame, seconds)

@@ -34,12 +34,11 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from fourdface.mesh.frame import FrameSurface, SurfacePoint
 from fourdface.track.descriptor import (
     DescriptorParams,
     FloatArray,
     Raster,
-    SurfacePoint,
-    TrackFrame,
     descriptor_rasters,
     raster_features,
 )
@@ -151,7 +150,7 @@ def _parabola(m: float, c: float, p: float) -> float:
     return float(np.clip(0.5 * (m - p) / den, -0.5, 0.5))
 
 
-def locate(frame: TrackFrame, raster: Raster, row: float, col: float) -> SurfacePoint | None:
+def locate(frame: FrameSurface, raster: Raster, row: float, col: float) -> SurfacePoint | None:
     """The surface point under fractional pixel (row, col) of a raster: located in the
     projected faces around the nearest pixel's face (front-most along the normal)."""
     size = raster.size
@@ -250,7 +249,7 @@ class LandmarkTracker:
     """
 
     def __init__(
-        self, frame: TrackFrame, points: npt.ArrayLike, params: SearchParams | None = None
+        self, frame: FrameSurface, points: npt.ArrayLike, params: SearchParams | None = None
     ):
         params = params or SearchParams()
         self.params = replace(params, descriptor=params.descriptor.fixed(frame))
@@ -260,7 +259,7 @@ class LandmarkTracker:
         self._describe(frame)
         self.anchors = [{f: h[f][0] for f in self.params.features} for h in self.history]
 
-    def _describe(self, frame: TrackFrame) -> None:
+    def _describe(self, frame: FrameSurface) -> None:
         dp = self.params.descriptor
         rasters = descriptor_rasters(frame, self.points, dp.rings, dp.pixel(frame), dp.resolution)
         self.axes = [r.axes for r in rasters]
@@ -300,7 +299,7 @@ class LandmarkTracker:
             return pca_distance_map(list(history), space)
         return ssd_map(self.pattern(point, feature), space, p.min_overlap)
 
-    def step(self, frame: TrackFrame) -> list[SearchResult]:
+    def step(self, frame: FrameSurface) -> list[SearchResult]:
         """Track every point into ``frame`` and update the buffers."""
         p, dp = self.params, self.params.descriptor
         r, s = dp.resolution, p.radius
