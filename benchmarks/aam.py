@@ -60,13 +60,16 @@ def write_frames(folder: Path, n: int, side: int, size: int, rank: int, seed: in
 
 
 def build(paths: list, held_out: list, energy: float, out: Path, queue) -> None:
+    from fourdface.io.aam import write_aam
     from fourdface.io.registered import RegisteredFrames
+    from fourdface.io.rows import RowFiles
     from fourdface.model.aam import AAM
 
     start = time.perf_counter()
-    model, _ = AAM.build(RegisteredFrames(paths), energy=energy)
+    with tempfile.TemporaryDirectory(prefix="fourdface-aam-") as tmp:
+        model, _ = AAM.build(RegisteredFrames(paths), energy=energy, cache=RowFiles(tmp))
     seconds = time.perf_counter() - start
-    model.save(out)
+    write_aam(out, model)
     test = RegisteredFrames(held_out)
     shapes = np.concatenate(list(test.shapes()))
     maps = np.concatenate(list(test.textures()))
@@ -95,10 +98,10 @@ def build(paths: list, held_out: list, energy: float, out: Path, queue) -> None:
 
 
 def render_speed(model_path: Path, side: int, frames: int, size: int) -> float:
-    from fourdface.model.aam import AAM
+    from fourdface.io.aam import read_aam
     from fourdface.render.scene import Camera, SceneRenderer
 
-    model = AAM.load(model_path)
+    model = read_aam(model_path)
     _, faces, uv = grid(side)
     rng = np.random.default_rng(1)
     b = rng.normal(size=(frames, model.n_params)) * model.standard_deviations

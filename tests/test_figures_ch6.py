@@ -23,6 +23,7 @@ from fourdface.figures.ch6 import (
     render_meshes,
     smile_sign,
 )
+from fourdface.io.aam import write_aam
 from fourdface.io.bvectors import write_bvectors
 from fourdface.io.manifest import frame_name
 from fourdface.model.aam import AAM, ArrayFrames
@@ -65,7 +66,7 @@ def smile(tmp_path_factory):
     shapes, maps, uv, faces, intensity = smile_frames()
     model, b = AAM.build(ArrayFrames(shapes, maps), energy=0.99, faces=faces, uv=uv)
     root = tmp_path_factory.mktemp("smile")
-    model_path = model.save(root / "aam.npz")
+    model_path = write_aam(root / "aam.npz", model)
     frames = np.arange(len(shapes))
     bvectors = write_bvectors(root / "bvectors.csv", {("psych", "s01"): (frames, b)})
     chunk = root / "register" / "psych" / "s01" / "0000"

@@ -8,8 +8,10 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.aam import read_aam, write_aam
 from fourdface.io.bvectors import read_bvectors, write_bvectors
 from fourdface.io.registered import RegisteredFrames
+from fourdface.io.rows import RowFiles
 from fourdface.model.aam import AAM, ArrayFrames
 from fourdface.model.pca import streamed_pca
 from fourdface.model.procrustes import generalised_procrustes, similarity_to
@@ -159,7 +161,14 @@ def test_streaming_from_disk_equals_in_memory(trained, tmp_path):
         np.savez(npz, vertices=v)
         cv2.imwrite(str(png), t[..., ::-1])
         paths.append((npz, png))
-    disk, b_disk = AAM.build(RegisteredFrames(paths), energy=0.95, block=7)
+    (tmp_path / "rows").mkdir()
+    cache = RowFiles(tmp_path / "rows")
+    disk, b_disk = AAM.build(RegisteredFrames(paths), energy=0.95, block=7, cache=cache)
+    assert sorted(p.name for p in (tmp_path / "rows").iterdir()) == [
+        "aligned.f4",
+        "shapes.f4",
+        "textures.f4",
+    ]
     assert disk.n_params == model.n_params
     assert np.allclose(disk.combined.variances, model.combined.variances, rtol=1e-4)
     signs = np.sign((b_disk * b).sum(axis=0))  # a mode's sign is arbitrary
@@ -169,12 +178,12 @@ def test_streaming_from_disk_equals_in_memory(trained, tmp_path):
 
 def test_save_load_round_trip(trained, tmp_path):
     _, _, model, b = trained
-    loaded = AAM.load(model.save(tmp_path / "aam.npz"))
+    loaded = read_aam(write_aam(tmp_path / "aam.npz", model))
     for got, want in zip(loaded.unproject(b[:3]), model.unproject(b[:3]), strict=False):
         assert np.array_equal(got, want)
     (tmp_path / "bad.npz").write_bytes(b"not a model")
     with pytest.raises(CaptureFormatError, match=r"bad.npz"):
-        AAM.load(tmp_path / "bad.npz")
+        read_aam(tmp_path / "bad.npz")
 
 
 def test_coverage_mask_limits_the_texture_vector():

@@ -377,12 +377,13 @@ def cmd_register(args: argparse.Namespace) -> int:
 def cmd_aam(args: argparse.Namespace) -> int:
     """Build a 3D AAM of registered frames and write their b-vectors (thesis 6.3)."""
     from fourdface.config import load_settings
+    from fourdface.io.aam import write_aam
     from fourdface.io.bvectors import write_bvectors
     from fourdface.stages.model import build_registered_aam
 
     energy = args.energy or load_settings(args.configfile, args.preset).aam.energy
     model, table = build_registered_aam(args.chunk_dirs, args.mask, energy=energy)
-    model.save(args.output)
+    write_aam(args.output, model)
     if args.bvectors:
         write_bvectors(args.bvectors, table)
     print(

@@ -17,13 +17,13 @@ A registered frame is a shape (the mask's ``n`` vertices, mm) and a registered t
    **b-vector** of a frame is its combined parameter vector.
 
 Frames come from any :class:`FrameSource`: arrays (:class:`ArrayFrames`) or files
-(:class:`fourdface.stages.model.RegisteredFrames`). The build reads each frame once,
+(:class:`fourdface.io.registered.RegisteredFrames`). The build reads each frame once,
 caching the frames' float32 rows (raw shapes, normalised texture vectors, aligned shapes)
-in a temporary folder (:func:`fourdface.model.pca.cache_rows`), and every later pass reads
-those rows back a block at a time.
+in a :class:`~fourdface.model.pca.RowCache` (in memory, or on disk with
+:class:`fourdface.io.rows.RowFiles`), and every later pass reads those rows back a block
+at a time.
 
-Files: :meth:`AAM.save` / :meth:`AAM.load` (``.npz``); b-vectors in
-:mod:`fourdface.io.bvectors`.
+Files: :mod:`fourdface.io.aam` (the model, ``.npz``) and :mod:`fourdface.io.bvectors`.
 """
 
 from __future__ import annotations
@@ -31,18 +31,16 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
-import tempfile
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
-from fourdface.errors import CaptureFormatError, FourDFaceError
-from fourdface.model.pca import PCA, cache_rows, row_blocks, streamed_pca
+from fourdface.errors import FourDFaceError
+from fourdface.model.pca import PCA, MemoryRows, RowCache, row_blocks, streamed_pca
 from fourdface.model.procrustes import generalised_procrustes, similarity_to
 
 log = logging.getLogger("fourdface.model.aam")
@@ -154,7 +152,7 @@ class AAM:
         uv: npt.ArrayLike | None = None,
         block: int = BLOCK,
         seed: int = 0,
-        cache_dir: str | Path | None = None,
+        cache: RowCache | None = None,
     ) -> tuple[AAM, npt.NDArray[np.float64]]:
         """Build the AAM of ``frames``.
 
@@ -173,10 +171,10 @@ class AAM:
             Frames per streamed block.
         seed
             Seed of the randomized SVDs.
-        cache_dir
-            Where the float32 rows of the frames are cached during the build (a temporary
-            folder inside it, removed after; default the system's temporary folder). It
-            needs ``4 N (3 n + 3 n_valid) * 1.5`` bytes of disk space.
+        cache
+            Where the float32 rows of the frames are kept during the build (default
+            :class:`~fourdface.model.pca.MemoryRows`; :class:`fourdface.io.rows.RowFiles`
+            keeps them on disk, a block in memory at a time).
 
         Returns
         -------
@@ -197,38 +195,36 @@ class AAM:
         if not valid_mask.any():
             raise FourDFaceError("texture coverage mask has no valid texel")
         n = len(frames)
-        with tempfile.TemporaryDirectory(prefix="fourdface-aam-", dir=cache_dir) as tmp:
-            # one pass over the files; the PCAs' passes then read flat float32 rows from
-            # disk a block at a time, never the whole data set into memory
-            log.info("AAM: caching %d frames as float32 rows in %s", n, tmp)
-            raw = cache_rows(
-                Path(tmp) / "shapes.f4", n, (s.reshape(len(s), -1) for s in frames.shapes(block))
-            )
-            stats: list[np.ndarray] = []
+        cache = MemoryRows() if cache is None else cache
+        # one pass over the frames; the PCAs' passes then read flat float32 rows from
+        # the cache a block at a time (on disk: never the whole data set in memory)
+        log.info("AAM: caching %d frames as float32 rows", n)
+        raw = cache.store("shapes", n, (s.reshape(len(s), -1) for s in frames.shapes(block)))
+        stats: list[np.ndarray] = []
 
-            def normalised() -> Iterator[np.ndarray]:
-                for maps in frames.textures(block):
-                    g, a, b = _normalise(maps, valid_mask)
-                    stats.append(np.stack([a, b], axis=1))
-                    yield g
+        def normalised() -> Iterator[np.ndarray]:
+            for maps in frames.textures(block):
+                g, a, b = _normalise(maps, valid_mask)
+                stats.append(np.stack([a, b], axis=1))
+                yield g
 
-            textures = cache_rows(Path(tmp) / "textures.f4", n, normalised())
-            log.info("AAM: Procrustes alignment")
-            alignment = generalised_procrustes(
-                lambda: (b.reshape(len(b), -1, 3) for b in row_blocks(raw, block))
-            )
-            aligned = cache_rows(
-                Path(tmp) / "aligned.f4",
-                n,
-                (
-                    alignment.transforms[i].apply(row.reshape(-1, 3)).reshape(1, -1)
-                    for i, row in enumerate(r for b in row_blocks(raw, block) for r in b)
-                ),
-            )
-            log.info("AAM: shape PCA")
-            shape_pca, bs = streamed_pca(aligned, energy, seed=seed)
-            log.info("AAM: %d shape modes; texture PCA", len(shape_pca.variances))
-            texture_pca, bg = streamed_pca(textures, energy, seed=seed + 1)
+        textures = cache.store("textures", n, normalised())
+        log.info("AAM: Procrustes alignment")
+        alignment = generalised_procrustes(
+            lambda: (b.reshape(len(b), -1, 3) for b in row_blocks(raw, block))
+        )
+        aligned = cache.store(
+            "aligned",
+            n,
+            (
+                alignment.transforms[i].apply(row.reshape(-1, 3)).reshape(1, -1)
+                for i, row in enumerate(r for b in row_blocks(raw, block) for r in b)
+            ),
+        )
+        log.info("AAM: shape PCA")
+        shape_pca, bs = streamed_pca(aligned, energy, seed=seed)
+        log.info("AAM: %d shape modes; texture PCA", len(shape_pca.variances))
+        texture_pca, bg = streamed_pca(textures, energy, seed=seed + 1)
         log.info("AAM: %d texture modes; combined PCA", len(texture_pca.variances))
         weight = math.sqrt(texture_pca.total_variance / max(shape_pca.total_variance, 1e-30))
         c = np.hstack([weight * bs, bg]).astype(np.float32)
@@ -390,69 +386,6 @@ class AAM:
     def standard_deviations(self) -> npt.NDArray[np.float64]:
         """``(k,)`` standard deviation of each b-vector component (sqrt of eigenvalues)."""
         return np.sqrt(self.combined.variances)
-
-    # -------------------------------------------------------------- save/load
-    def save(self, path: str | Path) -> Path:
-        """Write the model to an ``.npz`` file (uncompressed float32 arrays)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        arrays = {}
-        for name in ("shape", "texture", "combined"):
-            pca = getattr(self, name)
-            arrays.update(
-                {
-                    f"{name}_mean": pca.mean,
-                    f"{name}_modes": pca.modes,
-                    f"{name}_variances": pca.variances,
-                    f"{name}_total_variance": np.float64(pca.total_variance),
-                }
-            )
-        with path.open("wb") as handle:
-            np.savez(
-                handle,
-                format=np.array("fourdface-aam-1"),
-                weight=np.float64(self.weight),
-                valid=self.valid,
-                alpha=np.float64(self.alpha),
-                beta=np.float64(self.beta),
-                faces=self.faces,
-                uv=self.uv,
-                energy=np.float64(self.energy),
-                reference=self.reference,
-                **arrays,
-            )
-        return path
-
-    @classmethod
-    def load(cls, path: str | Path) -> AAM:
-        """Read a model written by :meth:`save`."""
-        path = Path(path)
-        try:
-            with np.load(path) as d:
-                if str(d["format"]) != "fourdface-aam-1":
-                    raise CaptureFormatError(path, f"unknown AAM format {d['format']}")
-                pcas = {
-                    name: PCA(
-                        d[f"{name}_mean"],
-                        d[f"{name}_modes"],
-                        d[f"{name}_variances"],
-                        float(d[f"{name}_total_variance"]),
-                    )
-                    for name in ("shape", "texture", "combined")
-                }
-                return cls(
-                    **pcas,
-                    weight=float(d["weight"]),
-                    valid=d["valid"].astype(bool),
-                    alpha=float(d["alpha"]),
-                    beta=float(d["beta"]),
-                    faces=d["faces"].astype(np.int64),
-                    uv=d["uv"].astype(np.float64),
-                    energy=float(d["energy"]),
-                    reference=d["reference"].astype(np.float64),
-                )
-        except (OSError, ValueError, KeyError) as exc:
-            raise CaptureFormatError(path, f"not an AAM file written by AAM.save ({exc})") from exc
 
 
 def _normalise(

@@ -5,8 +5,8 @@ block, the modes and an ``N x N`` matrix at most. It is a randomized SVD when fe
 carry the energy, else the exact eigen-decomposition of the ``N x N`` Gram matrix (the Gram
 trick) or, where ``p <= N``, of the ``p x p`` covariance; never a ``p x p`` matrix for
 ``p > N``. Each PCA keeps the fewest modes whose eigenvalues reach ``energy`` of the total
-variance (:func:`n_modes`, thesis 6.3: 95 %). The rows come from an array or a
-:class:`RowFile` (raw float32 rows on disk, written by :func:`cache_rows`).
+variance (:func:`n_modes`, thesis 6.3: 95 %). The rows come from an array or any
+:class:`Rows` (such as :class:`fourdface.io.rows.RowFile`, raw float32 rows on disk).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import logging
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
-from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -88,7 +88,7 @@ def streamed_pca(
     Parameters
     ----------
     rows
-        ``(N, p)`` data: an array or a :class:`RowFile` (anything with ``shape`` and row
+        ``(N, p)`` data: an array or :class:`Rows` (anything with ``shape`` and row
         slicing); read ``block`` rows at a time.
     energy
         Share of the total variance to keep, in ``(0, 1]``.
@@ -249,48 +249,38 @@ def _transpose_times(blocks, mean, q) -> np.ndarray:
     return out
 
 
-class RowFile:
-    """``(n, p)`` float32 rows in a raw file, read back by slices (plain reads, no memory
-    map, so only the block being read is in memory).
+class RowCache(Protocol):
+    """Where a build keeps rows it reads more than once: :meth:`store` takes ``n`` rows in
+    blocks and returns them as ``(n, p)`` float32 rows (anything with ``shape``, ``len``
+    and row slicing). :class:`MemoryRows` keeps them in memory;
+    :class:`fourdface.io.rows.RowFiles` on disk, a block in memory at a time."""
 
-    Parameters
-    ----------
-    path
-        The file (``n * p`` little-endian float32 values, row-major).
-    shape
-        ``(n, p)``.
-    """
-
-    def __init__(self, path: Path, shape: tuple[int, int]) -> None:
-        self.path, self.shape = Path(path), shape
-
-    def __len__(self) -> int:
-        return self.shape[0]
-
-    def __getitem__(self, rows: slice) -> np.ndarray:
-        start, stop, _ = rows.indices(self.shape[0])
-        count = max(stop - start, 0) * self.shape[1]
-        offset = start * self.shape[1] * 4
-        values = np.fromfile(self.path, dtype="<f4", count=count, offset=offset)
-        return values.reshape(-1, self.shape[1])
+    def store(self, name: str, n: int, blocks: Iterator[np.ndarray]) -> Rows: ...
 
 
-def cache_rows(path: Path, n: int, blocks: Iterator[np.ndarray]) -> RowFile:
-    """Write ``n`` rows, given in blocks, to a raw float32 file."""
-    width = None
-    start = 0
-    with path.open("wb") as handle:
-        for block in blocks:
-            block = np.ascontiguousarray(block, dtype="<f4")
-            width = block.shape[1] if width is None else width
-            block.tofile(handle)
-            start += len(block)
-    if width is None or start != n:
-        raise FourDFaceError(f"expected {n} frames, the frame source gave {start}")
-    return RowFile(path, (n, width))
+class Rows(Protocol):
+    """``(n, p)`` rows read by slices."""
+
+    shape: tuple[int, ...]
+
+    def __len__(self) -> int: ...
+
+    def __getitem__(self, rows: slice) -> np.ndarray: ...
 
 
-def row_blocks(rows: RowFile, block: int) -> Iterator[np.ndarray]:
+class MemoryRows:
+    """A :class:`RowCache` in memory: the rows stacked as one ``(n, p) float32`` array."""
+
+    def store(self, name: str, n: int, blocks: Iterator[np.ndarray]) -> np.ndarray:
+        """Stack ``n`` rows given in blocks (``name`` is not used)."""
+        parts = [np.ascontiguousarray(b, dtype="<f4") for b in blocks]
+        got = sum(len(p) for p in parts)
+        if not parts or got != n:
+            raise FourDFaceError(f"expected {n} frames, the frame source gave {got}")
+        return np.concatenate(parts)
+
+
+def row_blocks(rows: Rows, block: int) -> Iterator[np.ndarray]:
     """Yield the ``rows`` ``block`` at a time, in order."""
     for i in range(0, len(rows), block):
         yield np.asarray(rows[i : i + block])

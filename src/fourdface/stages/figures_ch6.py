@@ -31,10 +31,10 @@ from fourdface.figures.ch6 import (
     render_meshes,
     smile_sign,
 )
+from fourdface.io.aam import read_aam
 from fourdface.io.bvectors import read_bvectors
 from fourdface.io.registered import read_map, read_shape, registered_frame_paths
 from fourdface.io.smiles import read_interactions, read_smile_table
-from fourdface.model.aam import AAM
 from fourdface.model.curves import bspline_fit, compare_fits
 from fourdface.model.manipulate import amplitude_levels
 from fourdface.model.procrustes import similarity_to
@@ -75,7 +75,7 @@ def fig6_1_unprojection(
         One row: ``dataset, sequence, frame, modes, vertex_mm, vertex_max_mm,
         texture_rms`` (:meth:`~fourdface.model.aam.AAM.reconstruction_errors`).
     """
-    aam = AAM.load(model)
+    aam = read_aam(model)
     key, frames, B = one_sequence(bvectors)
     peak = peak_frame(B[:, 0])
     frame = int(frames[peak])
@@ -113,7 +113,7 @@ def fig6_2_mode(model: PathLike, png: PathLike, csv: PathLike, *, mode: int = 1)
         Per step: ``mode, sd, b`` (the b-vector value), ``vertex_mm`` and
         ``vertex_max_mm`` (mean and largest distance from the mean shape).
     """
-    aam = AAM.load(model)
+    aam = read_aam(model)
     steps = list(range(-3, 4))
     b = mode_b_vectors(aam.standard_deviations, mode, steps)
     vertices, maps = aam.unproject(b)
@@ -145,7 +145,7 @@ def fig6_3_mean(model: PathLike, png: PathLike, csv: PathLike) -> pd.DataFrame:
         Per combined mode: ``mode, variance, share`` (of the total variance kept and
         discarded), ``cumulative``.
     """
-    aam = AAM.load(model)
+    aam = read_aam(model)
     vertices, maps = aam.unproject(np.zeros((1, 1)))
     images = [
         render_meshes(aam.faces, aam.uv, aam.valid, vertices, maps, yaw_deg=yaw)[0]
@@ -324,7 +324,7 @@ def fig6_12_peak_frames(
         Per level: ``level, frame`` (the peak), ``b1 .. b<n_pcs>`` at the peak,
         ``vertex_mm`` (mean distance from the original level's peak mesh).
     """
-    aam = AAM.load(model)
+    aam = read_aam(model)
     key, frames, B = one_sequence(bvectors)
     levels = sorted({100.0, *map(float, levels)})
     synthesised = amplitude_levels(B, degree, n_pcs, levels)

@@ -6,6 +6,7 @@ of a registered chunk folder), the b-vectors of the frames of some smiles, and e
 from __future__ import annotations
 
 import logging
+import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -17,10 +18,12 @@ import pandas as pd
 from fourdface.config import AamSettings
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.experiments.params import Exp2Params
+from fourdface.io.aam import read_aam, write_aam
 from fourdface.io.bvectors import read_bvectors, write_bvectors
 from fourdface.io.mask import read_coverage
 from fourdface.io.obj import read_obj
 from fourdface.io.registered import RegisteredFrames, read_map, registered_frame_paths
+from fourdface.io.rows import RowFiles
 from fourdface.io.smiles import read_smile_table
 from fourdface.io.texture import write_texture
 from fourdface.model.aam import AAM
@@ -139,14 +142,16 @@ def build_smile_aam(
         raise FourDFaceError(f"only {len(paths)} registered smile frames to build an AAM from")
     size = read_map(paths[0][1]).shape[0]
     mesh = read_obj(mask_obj, load_texture=False)
-    model, b_train = AAM.build(
-        RegisteredFrames(paths),
-        energy=energy,
-        valid=mask_texture_coverage(mask_obj, size),
-        faces=mesh.faces,
-        uv=mesh.vertex_uv(),
-        seed=seed,
-    )
+    with tempfile.TemporaryDirectory(prefix="fourdface-aam-") as tmp:
+        model, b_train = AAM.build(
+            RegisteredFrames(paths),
+            energy=energy,
+            valid=mask_texture_coverage(mask_obj, size),
+            faces=mesh.faces,
+            uv=mesh.vertex_uv(),
+            seed=seed,
+            cache=RowFiles(tmp),
+        )
     trained = {npz: b for (npz, _), b in zip(paths, b_train, strict=True)}
     chosen = smiles if project is None else smiles[project(smiles)]
     table = {}
@@ -236,7 +241,7 @@ def aam(
         energy=settings.energy,
         seed=seed,
     )
-    model.save(model_out)
+    write_aam(model_out, model)
     write_bvectors(bvectors_out, table)
     log.info("AAM of %d frames: %d b-vector values", n_train, model.n_params)
     return model
@@ -326,7 +331,7 @@ def amplitude_videos(
     levels, degree, n_pcs = list(exp2.amplitudes), exp2.degree, exp2.n_pcs
     if len(level_videos) != len(levels):
         raise FourDFaceError(f"{len(levels)} amplitude levels but {len(level_videos)} videos")
-    model = AAM.load(model_path)
+    model = read_aam(model_path)
     table = read_bvectors(bvectors_path)
     if len(table) != 1:
         raise FourDFaceError(f"{bvectors_path}: expected one sequence, got {len(table)}")

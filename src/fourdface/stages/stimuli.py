@@ -33,6 +33,7 @@ from fourdface.experiments.exp3 import build_coupled_model, build_one_sided_mode
 from fourdface.experiments.exp4 import predicted_vs_original
 from fourdface.experiments.features import smile_curves
 from fourdface.experiments.smiles import interaction_smiles
+from fourdface.io.aam import read_aam
 from fourdface.io.bvectors import read_bvectors
 from fourdface.io.registered import RegisteredFrames, registered_frame_paths
 from fourdface.io.smiles import read_interactions, read_smile_table
@@ -123,7 +124,7 @@ def _sequence_aam(
 ) -> tuple[AAM, dict]:
     if sequence not in models or sequence not in bvectors:
         raise FourDFaceError(f"no per-sequence AAM of sequence {sequence} among the inputs")
-    return AAM.load(models[sequence]), read_bvectors(bvectors[sequence])
+    return read_aam(models[sequence]), read_bvectors(bvectors[sequence])
 
 
 def interaction_videos(
@@ -224,7 +225,7 @@ def predicted_videos(
     smiles = read_smile_table(smiles_csv)
     smiles = smiles[smiles["dataset"] == dataset]
     table = read_bvectors(bvectors_path)
-    model = AAM.load(model_path)
+    model = read_aam(model_path)
     n_pcs, k = int(exp4["n_pcs"]), int(exp4["k"])
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
