@@ -25,6 +25,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
 from scipy import stats
 
 MIDPOINT = 2.5
@@ -579,27 +580,21 @@ def analyse_similarity(ratings: pd.DataFrame, min_seconds: float) -> pd.DataFram
     return pd.DataFrame(rows).reindex(columns=columns)
 
 
-def plot_levels(levels: pd.DataFrame, groups: pd.DataFrame, path, title: str = "") -> None:
+def plot_levels(levels: pd.DataFrame, groups: pd.DataFrame, title: str = "") -> Figure:
     """Figures 7.3/7.9 (left: mean rating +- sd per modification level, the scale midpoint
-    in red) and 7.4-7.7 (right: each group's mean per level) as one PNG.
+    in red) and 7.4-7.7 (right: each group's mean per level) as one figure.
 
     Parameters
     ----------
     levels, groups
         The two tables of :func:`analyse_levels`.
-    path
-        PNG to write.
     title
         The rating question, for the titles.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     per = levels[levels["level"] != "anova"]
     x = per["level"].astype(float).to_numpy()
-    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    fig = Figure(figsize=(11, 4))
+    left, right = fig.subplots(1, 2, sharey=True)
     left.errorbar(x, per["mean"], yerr=per["sd"], fmt="o-", capsize=4, label="mean +- sd")
     left.set_title(f"{title} per modification level".strip())
     for g, part in groups.groupby("group"):
@@ -614,8 +609,7 @@ def plot_levels(levels: pd.DataFrame, groups: pd.DataFrame, path, title: str = "
         ax.legend(loc="lower left")
     left.set_ylabel("rating (1-4)")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    return fig
 
 
 def shortest_videos(ratings: pd.DataFrame) -> dict[tuple[str, int], float]:
@@ -736,7 +730,7 @@ def analyse_study(
     return tables, counts
 
 
-def plot_questions(levels: Mapping[str, pd.DataFrame], path, title: str = "") -> None:
+def plot_questions(levels: Mapping[str, pd.DataFrame], title: str = "") -> Figure:
     """Figures 7.3 and 7.9: mean rating +- sd per modification level, one panel per
     question (expression realism, image quality), the scale midpoint in red.
 
@@ -744,18 +738,12 @@ def plot_questions(levels: Mapping[str, pd.DataFrame], path, title: str = "") ->
     ----------
     levels
         ``question -> `` the levels table of :func:`analyse_levels`.
-    path
-        PNG to write.
     title
         The data set, for the titles.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     names = {"expression": "expression realism", "image": "image quality"}
-    fig, axes = plt.subplots(1, len(levels), figsize=(5.5 * len(levels), 4), sharey=True)
+    fig = Figure(figsize=(5.5 * len(levels), 4))
+    axes = fig.subplots(1, len(levels), sharey=True)
     for ax, (question, table) in zip(np.atleast_1d(axes), levels.items(), strict=True):
         per = table[table["level"] != "anova"]
         x = per["level"].astype(float).to_numpy()
@@ -768,5 +756,4 @@ def plot_questions(levels: Mapping[str, pd.DataFrame], path, title: str = "") ->
         ax.legend(loc="lower left")
     np.atleast_1d(axes)[0].set_ylabel("rating (1-4)")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    return fig

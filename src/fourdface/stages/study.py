@@ -295,17 +295,14 @@ def write_ratings_analysis(
             if name.startswith("table") and name.endswith(f"_{dataset}_{q}")
         }
         if levels:
-            plot_questions(
-                levels, out / f"{prefix}{figure}_{dataset}_levels.png", f"{prefix}{dataset}"
+            plot_questions(levels, f"{prefix}{dataset}").savefig(
+                out / f"{prefix}{figure}_{dataset}_levels.png", dpi=100
             )
     for question, figure in (("expression", "fig7_4"), ("image", "fig7_6")):
         level_name = next((n for n in tables if n.endswith(f"_psych_{question}")), None)
         details = next((n for n in tables if n.endswith(f"_psych_{question}_details")), None)
         if level_name and details:
-            plot_levels(
-                tables[level_name],
-                tables[details],
-                out / f"{prefix}{figure}_psych_{question}_groups.png",
-                f"{prefix}{question}",
+            plot_levels(tables[level_name], tables[details], f"{prefix}{question}").savefig(
+                out / f"{prefix}{figure}_psych_{question}_groups.png", dpi=100
             )
     return tables, counts
