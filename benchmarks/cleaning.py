@@ -59,6 +59,7 @@ from scipy.spatial import cKDTree  # noqa: E402
 from fourdface.config import load_config  # noqa: E402
 from fourdface.io.obj import CaptureMesh, read_obj  # noqa: E402
 from fourdface.mesh import clean_frame, count_topology  # noqa: E402
+from fourdface.stages.synth import synth_frame  # noqa: E402
 from fourdface.synth import chart, face, generate  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
 from fourdface.utm import count_bad_triangles, make_utm, texel_density  # noqa: E402
@@ -103,7 +104,7 @@ def make_frames(root: Path, n: int, seed: int) -> list[Path]:
     paths = []
     for i in range(n):
         k = (i * step) % seq.n_frames
-        generate.generate_frame(config, seq, identity, track.at(k), k, root, root)
+        synth_frame(config, seq, identity, track.at(k), k, root, root)
         paths.append(root / f"frame_{k:05d}.obj")
     return paths
 

@@ -48,13 +48,9 @@ def synthetic_frame(
     """
     from fourdface.preprocess import CleanParams, UtmParams
     from fourdface.stages.clean import preprocess_frame
+    from fourdface.stages.synth import synth_frame
     from fourdface.synth import face
-    from fourdface.synth.generate import (
-        expression_track,
-        generate_frame,
-        planned_sequence,
-        sequence_scenario,
-    )
+    from fourdface.synth.generate import expression_track, planned_sequence, sequence_scenario
 
     seq = planned_sequence(config, dataset, sequence)
     identity = face.identity_for(seq.subject, config["seed"])
@@ -65,7 +61,7 @@ def synthetic_frame(
     if not cleaned.is_file():
         raw_dir.mkdir(parents=True, exist_ok=True)
         clean_dir.mkdir(parents=True, exist_ok=True)
-        generate_frame(config, seq, identity, expression, k, raw_dir, raw_dir)
+        synth_frame(config, seq, identity, expression, k, raw_dir, raw_dir)
         preprocess_frame(
             raw_dir / f"frame_{k:05d}.obj",
             cleaned,

@@ -61,12 +61,9 @@ from fourdface.preprocess import CleanParams, UtmParams  # noqa: E402
 from fourdface.register import auto_mask, register_frame  # noqa: E402
 from fourdface.register.evaluate import canonical_of, frame_errors  # noqa: E402
 from fourdface.stages.clean import preprocess_frame  # noqa: E402
+from fourdface.stages.synth import synth_frame  # noqa: E402
 from fourdface.synth import face  # noqa: E402
-from fourdface.synth.generate import (  # noqa: E402
-    expression_track,
-    generate_frame,
-    sequence_scenario,
-)
+from fourdface.synth.generate import expression_track, sequence_scenario  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
 
 
@@ -90,7 +87,7 @@ def make_frames(config: dict[str, Any], n_frames: int, out: Path) -> list[dict[s
             folder = out / seq.sequence
             folder.mkdir(parents=True, exist_ok=True)
             expression = track.at(k)
-            generate_frame(config, seq, identity, expression, k, folder, folder)
+            synth_frame(config, seq, identity, expression, k, folder, folder)
             raw = folder / f"frame_{k:05d}.obj"
             cleaned = folder / f"clean_{k:05d}.obj"
             preprocess_frame(

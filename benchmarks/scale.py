@@ -78,6 +78,7 @@ _SYNTH_SEQUENCE: dict[str, tuple[Sequence, Any, Any]] = {}
 
 def synth_frame(config: Mapping[str, Any], work: Path, k: int) -> None:
     """Generate raw frame ``k`` (OBJ, MTL, atlas, truth) of the first psych sequence."""
+    from fourdface.stages.synth import synth_frame
     from fourdface.synth import face, generate
 
     if "seq" not in _SYNTH_SEQUENCE:
@@ -89,7 +90,7 @@ def synth_frame(config: Mapping[str, Any], work: Path, k: int) -> None:
         )
     seq, identity, track = _SYNTH_SEQUENCE["seq"]
     (work / "raw").mkdir(exist_ok=True)
-    generate.generate_frame(config, seq, identity, track.at(k), k, work / "raw", work / "raw")
+    synth_frame(config, seq, identity, track.at(k), k, work / "raw", work / "raw")
 
 
 def clean_frame(config: Mapping[str, Any], work: Path, k: int) -> None:

@@ -55,7 +55,8 @@ def worker(out: Path, preset: str, dataset: str, sequence: str) -> None:
     """Generate, clean, track and register one sequence with the ``fourdface`` on ``sys.path``;
     print the CPU and wall seconds of each stage as JSON."""
     from fourdface.config import load_config
-    from fourdface.synth.generate import generate_sequence, planned_sequence
+    from fourdface.stages.synth import synth_sequence
+    from fourdface.synth.generate import planned_sequence
 
     config = load_config(preset=preset)
     try:  # the stage layer (fourdface.stages) and typed configuration
@@ -84,7 +85,7 @@ def worker(out: Path, preset: str, dataset: str, sequence: str) -> None:
 
     timed(
         "synthesis",
-        lambda: generate_sequence(config, dataset, sequence, raw, annotation, out / "truth"),
+        lambda: synth_sequence(config, dataset, sequence, raw, annotation, out / "truth"),
     )
     frames = sorted(raw.glob("frame_*.obj"))
     timed(

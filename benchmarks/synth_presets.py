@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 from fourdface.config import load_config
+from fourdface.stages.synth import synth_frame
 from fourdface.synth import face, generate
 from fourdface.synth.plan import plan_manifest
 
@@ -33,7 +34,7 @@ def measure(preset: str, frames: int) -> dict[str, float]:
             root = Path(tmp)
             start = time.process_time()
             for k in range(min(frames, seq.n_frames)):
-                generate.generate_frame(config, seq, identity, track.at(k), k, root, root)
+                synth_frame(config, seq, identity, track.at(k), k, root, root)
                 count += 1
             seconds += time.process_time() - start
             size += sum(p.stat().st_size for p in root.iterdir())

@@ -44,8 +44,9 @@ from fourdface.io.cleaned import CleanedFrames, read_frame_surface  # noqa: E402
 from fourdface.io.landmarks import inter_ocular_distance  # noqa: E402
 from fourdface.preprocess import CleanParams, UtmParams  # noqa: E402
 from fourdface.stages.clean import preprocess_frame  # noqa: E402
+from fourdface.stages.synth import synth_frame  # noqa: E402
 from fourdface.synth import face  # noqa: E402
-from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario  # noqa: E402
+from fourdface.synth.generate import expression_track, sequence_scenario  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
 from fourdface.track.evaluate import drift_per_s, summarise, tracking_errors  # noqa: E402
 from fourdface.track.flow import track_sequence_flow  # noqa: E402
@@ -65,7 +66,7 @@ def make_sequence(
     clean.mkdir()
     paths, truth, failed = [], [], 0
     for k in range(n):
-        generate_frame(config, seq, identity, expression.at(start + k), k, raw, raw)
+        synth_frame(config, seq, identity, expression.at(start + k), k, raw, raw)
         out = clean / f"frame_{k:05d}.obj"
         try:
             preprocess_frame(

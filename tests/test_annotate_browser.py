@@ -29,7 +29,8 @@ from fourdface.io.manifest import Manifest, annotation_path, frame_files, write_
 from fourdface.io.obj import read_obj
 from fourdface.landmarks.server import AnnotationSession, ViewParams
 from fourdface.mesh.surface import closest_surface_points
-from fourdface.synth.generate import generate_sequence, planned_sequence
+from fourdface.stages.synth import synth_sequence
+from fourdface.synth.generate import planned_sequence
 
 ANNOTATED, NEW = "A_D_closed_01", "C_D_open_01"
 SCREENSHOT = Path("/tmp/annotate_screenshot.png")
@@ -43,7 +44,7 @@ def data_root(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("root")
     sequences = [planned_sequence(config, "psych", name) for name in (ANNOTATED, NEW)]
     for seq in sequences:
-        generate_sequence(
+        synth_sequence(
             config,
             seq.dataset,
             seq.sequence,

@@ -20,8 +20,9 @@ from fourdface.io.registered import read_registered_frame, registered_frame_path
 from fourdface.landmarks.server import remote_hint
 from fourdface.mesh import count_topology
 from fourdface.mesh.surface import closest_surface_points
+from fourdface.stages.synth import synth_frame
 from fourdface.synth import face
-from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.generate import expression_track, sequence_scenario
 from fourdface.synth.plan import plan_manifest
 
 N_FRAMES = 4
@@ -48,7 +49,7 @@ def capture(tmp_path_factory) -> dict[str, Path | np.ndarray]:
     frames.mkdir()
     truth.mkdir()
     for k in range(N_FRAMES):
-        generate_frame(config, seq, identity, expressions.at(k), k, frames, truth)
+        synth_frame(config, seq, identity, expressions.at(k), k, frames, truth)
     points = np.stack([face.landmarks(identity, expressions.at(k)) for k in range(N_FRAMES)])
     write_landmark_track(root / "annotation.csv", [0], points[:1])
     return {"root": root, "raw": frames, "truth": points, "configfile": configfile}

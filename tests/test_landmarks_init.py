@@ -16,13 +16,9 @@ from fourdface.io.obj import read_obj
 from fourdface.landmarks import LandmarkInitError, initialise_landmarks, landmark_errors_pct_iod
 from fourdface.landmarks.init import Similarity, similarity_fit, template_reference
 from fourdface.mesh.surface import closest_surface_points
+from fourdface.stages.synth import synth_frame
 from fourdface.synth import face
-from fourdface.synth.generate import (
-    expression_track,
-    generate_frame,
-    planned_sequence,
-    sequence_scenario,
-)
+from fourdface.synth.generate import expression_track, planned_sequence, sequence_scenario
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +35,7 @@ def _frame(config: dict, sequence: str, k: int, out: Path):
     identity = face.identity_for(seq.subject, config["seed"])
     expression = expression_track(config, sequence_scenario(config, seq)).at(k)
     out.mkdir(parents=True, exist_ok=True)
-    generate_frame(config, seq, identity, expression, k, out, out)
+    synth_frame(config, seq, identity, expression, k, out, out)
     mesh = read_obj(out / f"frame_{k:05d}.obj", load_texture=False)
     return mesh, face.landmarks(identity, expression)
 

@@ -29,7 +29,8 @@ from fourdface.config import resolve_config
 from fourdface.io.landmarks import read_landmark_track
 from fourdface.io.manifest import Manifest, Sequence, annotation_path, write_manifest
 from fourdface.landmarks.server import TOKEN_HEADER, AnnotationSession, RefusedError
-from fourdface.synth.generate import generate_sequence, planned_sequence
+from fourdface.stages.synth import synth_sequence
+from fourdface.synth.generate import planned_sequence
 
 SEQUENCE = "A_D_closed_01"
 
@@ -47,7 +48,7 @@ def data_root(area) -> Path:
     config["synth"]["vertices"] = 600
     root = area / "data"
     seq = planned_sequence(config, "psych", SEQUENCE)
-    generate_sequence(
+    synth_sequence(
         config,
         seq.dataset,
         seq.sequence,

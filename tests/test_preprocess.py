@@ -20,8 +20,9 @@ from fourdface.io.obj import read_obj
 from fourdface.layout import cleaned_frame_paths, cleaned_frame_sources
 from fourdface.mesh import count_topology
 from fourdface.stages.clean import clean_chunk, clean_qc, preprocess_chunk, sequence_qc
+from fourdface.stages.synth import synth_frame
 from fourdface.synth import face
-from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.generate import expression_track, sequence_scenario
 from fourdface.synth.plan import plan_manifest
 
 
@@ -43,7 +44,7 @@ def raw_frames(config, tmp_path_factory) -> list[Path]:
     identity = face.identity_for(seq.subject, config["seed"])
     track = expression_track(config, sequence_scenario(config, seq))
     for k in range(4):
-        generate_frame(config, seq, identity, track.at(k), k, out, out)
+        synth_frame(config, seq, identity, track.at(k), k, out, out)
     return sorted(out.glob("*.obj"))
 
 

@@ -13,8 +13,9 @@ from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track, w
 from fourdface.register.consensus import subject_consensus, trimmed_mean
 from fourdface.stages.clean import preprocess_chunk, sequence_qc
 from fourdface.stages.register import subject_annotations
+from fourdface.stages.synth import synth_frame
 from fourdface.synth import face
-from fourdface.synth.generate import annotate, expression_track, generate_frame, sequence_scenario
+from fourdface.synth.generate import annotate, expression_track, sequence_scenario
 from fourdface.synth.plan import plan_manifest, stream
 
 pytestmark = pytest.mark.slow  # five annotated frames of subject A, cleaned: ~15 s
@@ -36,7 +37,7 @@ def captures(tmp_path_factory) -> dict:
         )
         raw_dir, clean_dir = out / seq.sequence / "raw", out / seq.sequence / "clean"
         raw_dir.mkdir(parents=True)
-        generate_frame(config, seq, identity, expression, seq.annotated_frame, raw_dir, raw_dir)
+        synth_frame(config, seq, identity, expression, seq.annotated_frame, raw_dir, raw_dir)
         raw = raw_dir / f"frame_{seq.annotated_frame:05d}.obj"
         chunk = clean_dir / f"{seq.annotated_frame // 10:04d}"
         preprocess_chunk([raw], seq.annotated_frame, chunk, clean=settings.clean, utm=settings.utm)

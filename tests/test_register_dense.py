@@ -21,8 +21,9 @@ from fourdface.register.dense import DenseParams, DenseReference, rigid_icp
 from fourdface.register.evaluate import ChartPositions, canonical_of
 from fourdface.stages.clean import preprocess_chunk, sequence_qc
 from fourdface.stages.register import register_frames
+from fourdface.stages.synth import synth_frame
 from fourdface.synth import face
-from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.generate import expression_track, sequence_scenario
 from fourdface.synth.plan import plan_manifest
 from fourdface.track.sequence import track_sequence_dense
 
@@ -44,7 +45,7 @@ def smile(tmp_path_factory) -> dict:
     raw_dir.mkdir()
     truth_dir.mkdir()
     for k in frames:
-        generate_frame(config, seq, identity, track.at(k), k, raw_dir, truth_dir)
+        synth_frame(config, seq, identity, track.at(k), k, raw_dir, truth_dir)
     chunk = clean_dir / "0000"
     raw = [raw_dir / f"frame_{k:05d}.obj" for k in frames]
     # cleaned as consecutive frames 0..4 of a sequence

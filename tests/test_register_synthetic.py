@@ -15,8 +15,9 @@ from fourdface.mesh import count_topology
 from fourdface.register import auto_mask, register_frame
 from fourdface.register.evaluate import canonical_of, frame_errors
 from fourdface.stages.clean import preprocess_frame
+from fourdface.stages.synth import synth_frame
 from fourdface.synth import chart, face
-from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.generate import expression_track, sequence_scenario
 from fourdface.synth.plan import plan_manifest
 
 pytestmark = pytest.mark.slow  # three synthetic captures, cleaned: ~30 s
@@ -42,7 +43,7 @@ def captures(tmp_path_factory) -> dict:
         expression = expression_track(config, sequence_scenario(config, seq)).at(k)
         folder = out / name
         folder.mkdir(exist_ok=True)
-        generate_frame(config, seq, identity, expression, k, folder, folder)
+        synth_frame(config, seq, identity, expression, k, folder, folder)
         raw = folder / f"frame_{k:05d}.obj"
         cleaned = folder / f"clean_{k:05d}.obj"
         preprocess_frame(raw, cleaned, clean=settings.clean, utm=settings.utm)

@@ -20,11 +20,11 @@ from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track
 from fourdface.io.manifest import read_manifest
 from fourdface.io.obj import read_obj
 from fourdface.runs import run_paths
+from fourdface.stages.synth import synth_sequence
 from fourdface.synth import chart, face
 from fourdface.synth.generate import (
     annotate,
     expression_track,
-    generate_sequence,
     planned_sequence,
     sequence_scenario,
     shared_annotator_error,
@@ -42,14 +42,14 @@ def micro() -> dict:
 def psych_a(micro, tmp_path_factory) -> Path:
     """One generated psych sequence (subject A's Duchenne smile), with truth."""
     out = tmp_path_factory.mktemp("psych")
-    generate_sequence(
+    synth_sequence(
         micro, "psych", "A_D_closed_01", out / "frames", out / "annotation.csv", out / "truth"
     )
     return out
 
 
 def test_same_seed_gives_byte_identical_files(micro, psych_a, tmp_path) -> None:
-    generate_sequence(
+    synth_sequence(
         micro,
         "psych",
         "A_D_closed_01",

@@ -24,8 +24,9 @@ from fourdface.io.tracks import write_tracks
 from fourdface.layout import cleaned_frame_paths
 from fourdface.mesh.frame import FrameSurface
 from fourdface.stages.clean import preprocess_frame
+from fourdface.stages.synth import synth_frame
 from fourdface.synth import face
-from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.generate import expression_track, sequence_scenario
 from fourdface.synth.plan import plan_manifest
 from fourdface.track import DescriptorParams, LandmarkTracker, SearchParams
 from fourdface.track.descriptor import rasterize_many, ring_faces
@@ -60,7 +61,7 @@ def smile(tmp_path_factory):
     start = seq.n_frames // 6  # the onset, where the landmarks move most
     truth = []
     for k in range(N_FRAMES):
-        generate_frame(config, seq, identity, expression.at(start + k), k, raw, raw)
+        synth_frame(config, seq, identity, expression.at(start + k), k, raw, raw)
         preprocess_frame(
             raw / f"frame_{k:05d}.obj",
             clean / f"frame_{k:05d}.obj",

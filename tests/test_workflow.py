@@ -16,8 +16,9 @@ from fourdface.io.check import check_data_root, format_report
 from fourdface.io.landmarks import read_landmark_track, write_landmark_track
 from fourdface.io.manifest import chunks
 from fourdface.io.obj import read_obj, write_obj
+from fourdface.stages.synth import synth_frame
 from fourdface.synth import face, plan_manifest
-from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.generate import expression_track, sequence_scenario
 
 
 def snakemake(repo, *args: str) -> subprocess.CompletedProcess:
@@ -121,7 +122,7 @@ def _root_in_metres(root: Path) -> np.ndarray:
     track = expression_track(config, sequence_scenario(config, seq))
     folder = root / "psych" / "A_01"
     folder.mkdir(parents=True)
-    generate_frame(config, seq, identity, track.at(0), 0, folder, folder)
+    synth_frame(config, seq, identity, track.at(0), 0, folder, folder)
     mesh = read_obj(folder / "frame_00000.obj")
     mm = mesh.vertices.copy()
     mesh.vertices = mm / 1000.0

@@ -15,14 +15,19 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from fourdface import layout
 from fourdface.io.elan import write_eaf
 from fourdface.io.labels import write_labels
+from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.manifest import Manifest, Sequence, write_manifest
+from fourdface.io.obj import write_obj
+from fourdface.io.truth import write_canonical
+from fourdface.synth import face
 from fourdface.synth.annotate import ANNOTATION_DATE, conversation_tiers, psych_labels
-from fourdface.synth.generate import generate_sequence
+from fourdface.synth.generate import SyntheticFrame, generate_frame, synthetic_sequence
 from fourdface.synth.plan import plan_manifest
 
 log = logging.getLogger(__name__)
@@ -49,6 +54,36 @@ def synth_conversation(
     return paths[0], paths[1]
 
 
+def write_synthetic_frame(
+    config: Mapping[str, Any], frame: SyntheticFrame, k: int, frames_dir: Path, truth_dir: Path
+) -> None:
+    """Write frame ``k``'s raw OBJ (+ MTL and atlas, ``synth.texture_format``) into
+    ``frames_dir`` and its canonical truth into ``truth_dir``."""
+    write_obj(
+        frame.mesh,
+        layout.frame_file(frames_dir, k, ".obj"),
+        texture_format=config["synth"]["texture_format"],
+    )
+    write_canonical(layout.frame_file(truth_dir, k, ".npz"), frame.canonical)
+
+
+def synth_frame(
+    config: Mapping[str, Any],
+    seq: Sequence,
+    identity: face.Identity,
+    expression: face.Expression,
+    k: int,
+    frames_dir: str | Path,
+    truth_dir: str | Path,
+) -> dict[str, Any]:
+    """Generate and write one frame of a sequence
+    (:func:`fourdface.synth.generate.generate_frame`, :func:`write_synthetic_frame`);
+    returns its row of ``frames.csv``."""
+    frame = generate_frame(config, seq, identity, expression, k)
+    write_synthetic_frame(config, frame, k, Path(frames_dir), Path(truth_dir))
+    return frame.record
+
+
 def synth_sequence(
     config: Mapping[str, Any],
     dataset: str,
@@ -58,8 +93,31 @@ def synth_sequence(
     truth: str | Path,
 ) -> pd.DataFrame:
     """Rules ``synth_psych_sequence`` and ``synth_convo_side``: one sequence's raw frames,
-    annotated frame and ground truth (:func:`fourdface.synth.generate.generate_sequence`)."""
-    return generate_sequence(config, dataset, sequence, frames, annotation, truth)
+    annotated frame and ground truth (:func:`fourdface.synth.generate.synthetic_sequence`;
+    the files: :mod:`fourdface.synth.generate`'s module notes).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The per-frame record written to ``truth/frames.csv``.
+    """
+    generated = synthetic_sequence(config, dataset, sequence)
+    seq = generated.seq
+    frames_dir, truth_dir = Path(frames), Path(truth)
+    frames_dir.mkdir(parents=True, exist_ok=True)
+    truth_dir.mkdir(parents=True, exist_ok=True)
+    truth_points = np.empty((seq.n_frames, len(LANDMARK_NAMES), 3))
+    records = []
+    for k, frame in enumerate(generated.frames()):
+        write_synthetic_frame(config, frame, k, frames_dir, truth_dir)
+        records.append(frame.record)
+        truth_points[k] = frame.landmarks
+    write_landmark_track(layout.truth_landmarks(truth_dir), np.arange(seq.n_frames), truth_points)
+    Path(annotation).parent.mkdir(parents=True, exist_ok=True)
+    write_landmark_track(annotation, [seq.annotated_frame], generated.annotation()[None])
+    table = pd.DataFrame.from_records(records)
+    table.to_csv(layout.truth_frames(truth_dir), index=False)
+    return table
 
 
 def _sequence_files(root: Path, seq: Sequence) -> tuple[Path, Path, Path]:
@@ -74,7 +132,7 @@ def _sequence_files(root: Path, seq: Sequence) -> tuple[Path, Path, Path]:
 
 def _generate_one(args: tuple[Mapping[str, Any], Path, Sequence]) -> str:
     config, root, seq = args
-    generate_sequence(config, seq.dataset, seq.sequence, *_sequence_files(root, seq))
+    synth_sequence(config, seq.dataset, seq.sequence, *_sequence_files(root, seq))
     return seq.key
 
 

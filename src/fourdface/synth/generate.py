@@ -1,6 +1,7 @@
 """Generating the synthetic data set: raw frames, annotated frames and ground truth.
 
-One sequence at a time (one workflow job each; the whole data root:
+One sequence at a time (:func:`synthetic_sequence`; one workflow job each, written by
+:func:`fourdface.stages.synth.synth_sequence`; the whole data root:
 :func:`fourdface.stages.synth.generate_dataset`), deterministically: every random draw
 comes from :func:`fourdface.synth.plan.stream` with the sequence's name (and the frame
 index for per-frame draws), so the same seed gives byte-identical files whatever the order
@@ -26,18 +27,15 @@ Per sequence ``<dataset>/<sequence>`` of the data root:
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping
-from pathlib import Path
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import pandas as pd
 
-from fourdface import layout
-from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.manifest import Sequence
-from fourdface.io.obj import write_obj
+from fourdface.io.obj import CaptureMesh
 from fourdface.synth import chart, face, texture
 from fourdface.synth.capture import capture_frame
 from fourdface.synth.defects import DEFECT_KINDS, DefectRates
@@ -240,22 +238,38 @@ def _frame_record(k: int, raw: Any, expression: face.Expression) -> dict[str, An
     return record
 
 
+@dataclass(frozen=True)
+class SyntheticFrame:
+    """One generated frame of a sequence.
+
+    Attributes
+    ----------
+    mesh
+        The raw 3dMD-style frame (:func:`fourdface.synth.capture.capture_frame`), mm.
+    canonical
+        ``(n_v_lines, 2)`` canonical chart coordinate of every ``v`` line (NaN for
+        clothing fragments).
+    record
+        The frame's row of ``frames.csv``.
+    landmarks
+        ``(28, 3)`` true landmarks, mm.
+    """
+
+    mesh: CaptureMesh
+    canonical: npt.NDArray[np.float64]
+    record: dict[str, Any]
+    landmarks: npt.NDArray[np.float64]
+
+
 def generate_frame(
     config: Mapping[str, Any],
     seq: Sequence,
     identity: face.Identity,
     expression: face.Expression,
     k: int,
-    frames_dir: Path,
-    truth_dir: Path,
-) -> dict[str, Any]:
-    """Capture frame ``k`` of a sequence: write its OBJ, MTL, atlas and canonical truth.
-
-    Returns
-    -------
-    dict
-        The frame's row of ``frames.csv``.
-    """
+) -> SyntheticFrame:
+    """Capture frame ``k`` of a sequence: its raw mesh, canonical truth, record and true
+    landmarks."""
     synth = config["synth"]
     raw = capture_frame(
         lambda st: face.surface(identity, st, expression),
@@ -268,65 +282,61 @@ def generate_frame(
         noise_mm=synth["noise_mm"],
         defect_rates=DefectRates(**synth["defects"]),
     )
-    write_obj(
-        raw.mesh, layout.frame_file(frames_dir, k, ".obj"), texture_format=synth["texture_format"]
+    return SyntheticFrame(
+        raw.mesh,
+        raw.canonical,
+        _frame_record(k, raw, expression),
+        face.landmarks(identity, expression),
     )
-    np.savez_compressed(layout.frame_file(truth_dir, k, ".npz"), canonical=raw.canonical)
-    return _frame_record(k, raw, expression)
 
 
-def generate_sequence(
-    config: Mapping[str, Any],
-    dataset: str,
-    sequence: str,
-    frames_dir: str | Path,
-    annotation_file: str | Path,
-    truth_dir: str | Path,
-) -> pd.DataFrame:
-    """Write the raw frames, the annotated frame and the ground truth of one sequence.
+@dataclass(frozen=True)
+class SyntheticSequence:
+    """One sequence of the synthetic data set, generated frame by frame.
 
-    Parameters
+    Attributes
     ----------
     config
         A resolved configuration (only ``seed`` and ``synth`` are used).
-    dataset, sequence
-        A sequence of :func:`fourdface.synth.plan.plan_manifest`.
-    frames_dir, annotation_file, truth_dir
-        Where its frames, its annotated frame and its ground truth go (see the module
-        docstring for the files).
-
-    Returns
-    -------
-    pandas.DataFrame
-        The per-frame record written to ``truth_dir/frames.csv``.
+    seq
+        The sequence (:func:`planned_sequence`).
+    identity
+        Its subject's face.
+    track
+        Its expression over time (:func:`expression_track`).
     """
-    synth, seed = config["synth"], config["seed"]
+
+    config: Mapping[str, Any]
+    seq: Sequence
+    identity: face.Identity
+    track: ExpressionTrack
+
+    def frames(self) -> Iterator[SyntheticFrame]:
+        """Every frame, in order (progress logged every 10 %)."""
+        seq = self.seq
+        step = max(1, seq.n_frames // 10)
+        for k in range(seq.n_frames):
+            yield generate_frame(self.config, seq, self.identity, self.track.at(k), k)
+            if (k + 1) % step == 0 or k + 1 == seq.n_frames:
+                log.info("%s/%s: %d/%d frames", seq.dataset, seq.sequence, k + 1, seq.n_frames)
+
+    def annotation(self) -> npt.NDArray[np.float64]:
+        """``(28, 3)`` landmarks of the annotated frame as the annotator placed them, mm."""
+        seq, config = self.seq, self.config
+        return annotate(
+            self.identity,
+            self.track.at(seq.annotated_frame),
+            stream(config["seed"], seq.dataset, seq.sequence, "annotator"),
+            config["synth"]["annotator"]["sequence_pct_iod"],
+            shared_annotator_error(config, seq.subject, self.identity),
+        )
+
+
+def synthetic_sequence(config: Mapping[str, Any], dataset: str, sequence: str) -> SyntheticSequence:
+    """The synthetic sequence ``dataset/sequence`` of :func:`fourdface.synth.plan.plan_manifest`
+    (written by :func:`fourdface.stages.synth.synth_sequence`)."""
     seq = planned_sequence(config, dataset, sequence)
-    identity = face.identity_for(seq.subject, seed)
-    track = expression_track(config, sequence_scenario(config, seq))
-    frames_dir, truth_dir = Path(frames_dir), Path(truth_dir)
-    frames_dir.mkdir(parents=True, exist_ok=True)
-    truth_dir.mkdir(parents=True, exist_ok=True)
-    truth_points = np.empty((seq.n_frames, len(LANDMARK_NAMES), 3))
-    records = []
-    step = max(1, seq.n_frames // 10)
-    for k in range(seq.n_frames):
-        expression = track.at(k)
-        records.append(generate_frame(config, seq, identity, expression, k, frames_dir, truth_dir))
-        truth_points[k] = face.landmarks(identity, expression)
-        if (k + 1) % step == 0 or k + 1 == seq.n_frames:
-            log.info("%s/%s: %d/%d frames", dataset, sequence, k + 1, seq.n_frames)
-    write_landmark_track(layout.truth_landmarks(truth_dir), np.arange(seq.n_frames), truth_points)
-    rng = stream(seed, dataset, sequence, "annotator")
-    annotated = annotate(
-        identity,
-        track.at(seq.annotated_frame),
-        rng,
-        synth["annotator"]["sequence_pct_iod"],
-        shared_annotator_error(config, seq.subject, identity),
+    identity = face.identity_for(seq.subject, config["seed"])
+    return SyntheticSequence(
+        config, seq, identity, expression_track(config, sequence_scenario(config, seq))
     )
-    Path(annotation_file).parent.mkdir(parents=True, exist_ok=True)
-    write_landmark_track(annotation_file, [seq.annotated_frame], annotated[None])
-    table = pd.DataFrame.from_records(records)
-    table.to_csv(layout.truth_frames(truth_dir), index=False)
-    return table
