@@ -53,8 +53,7 @@ from exp1_psych import psych_permutations, psych_subjects, read_model
 from exp1_signal import aam_bvectors, exact_frames, material_points
 from job_times import job_table
 
-from fourdface.config import default_values, load_config, resolve_config
-from fourdface.runs import run_paths
+from fourdface.config import default_values, load_config, resolve_config, run_paths
 
 REPO = Path(__file__).resolve().parents[1]
 CONDITIONS = ("pipeline", "truth", "ceiling")

@@ -14,8 +14,8 @@ from check_roots import make_root
 from tiny_run import REPO, SNAKEMAKE, run_folder, workdir
 
 from fourdface.cli import main
-from fourdface.config import default_values, load_config
-from fourdface.runs import changed_values, run_paths, write_run_record
+from fourdface.config import default_values, load_config, run_paths
+from fourdface.runs import changed_values, write_run_record
 
 
 def test_the_default_run_keeps_the_top_level_folders() -> None:

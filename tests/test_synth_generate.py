@@ -14,12 +14,11 @@ import yaml
 from synthetic_config import MICRO, micro_raw
 
 from fourdface.cli import main
-from fourdface.config import default_values, resolve_config
+from fourdface.config import default_values, resolve_config, run_paths
 from fourdface.io.elan import read_eaf
 from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track
 from fourdface.io.manifest import read_manifest
 from fourdface.io.obj import read_obj
-from fourdface.runs import run_paths
 from fourdface.stages.synth import synth_sequence
 from fourdface.synth import chart, face
 from fourdface.synth.generate import (

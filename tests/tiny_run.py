@@ -7,8 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from fourdface.config import default_values, load_config
-from fourdface.runs import RunPaths, run_paths
+from fourdface.config import default_values, load_config, run_paths
+from fourdface.runs import RunPaths
 
 REPO = Path(__file__).resolve().parents[1]
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]

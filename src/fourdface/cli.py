@@ -57,8 +57,7 @@ def cmd_config(args: argparse.Namespace) -> int:
 def cmd_runs(args: argparse.Namespace) -> int:
     """List the runs of a working directory: the default run's folders, then each
     ``runs/<name>/`` with what its configuration changed (its ``run.yaml``)."""
-    from fourdface.config import default_values, load_config
-    from fourdface.runs import run_paths
+    from fourdface.config import default_values, load_config, run_paths
 
     default = run_paths(load_config(args.configfile), default_values(args.configfile))
     present = "" if (args.directory / default.results).is_dir() else " (not run yet)"

@@ -38,7 +38,7 @@ from fourdface.experiments.params import (
 )
 from fourdface.preprocess import CleanParams, UtmParams
 from fourdface.register.dense import DenseParams
-from fourdface.runs import RunPaths, run_paths
+from fourdface.runs import NAMED_KEYS, RunPaths, changed_values, data_name, digest
 from fourdface.track.descriptor import DescriptorParams
 from fourdface.track.search import SearchParams
 
@@ -198,7 +198,7 @@ def _default_file(path: Path) -> dict[str, Any]:
 def default_values(path: str | Path | None = None) -> dict[str, Any]:
     """A configuration file as read (before presets; the repository's
     ``config/config.yaml`` by default): the defaults runs are named against
-    (:func:`fourdface.runs.run_paths`)."""
+    (:func:`run_paths`)."""
     return copy.deepcopy(_default_file(Path(path) if path is not None else DEFAULT_CONFIG))
 
 
@@ -390,3 +390,50 @@ def load_settings(
 ) -> Settings:
     """:func:`load_config`, typed: the :class:`Settings` of a configuration file."""
     return Settings.from_mapping(load_config(path, preset, overrides))
+
+
+def run_paths(config: Mapping[str, Any], defaults: Mapping[str, Any]) -> RunPaths:
+    """The folders of the run of ``config``.
+
+    Parameters
+    ----------
+    config
+        The resolved configuration of the run.
+    defaults
+        The configuration file as read (YAML, before presets are merged and without
+        overrides): the run is compared with the file's values at the run's preset, and
+        is the default run at the file's own preset.
+    """
+    preset, seed = str(config["preset"]), int(config["seed"])
+    # a preset that only the run's configuration defines is taken as it defines it
+    presets = {**config.get("presets", {}), **defaults["presets"]}
+    same_preset = resolve_config({**defaults, "presets": presets}, preset, source="defaults")
+    changed = changed_values(config, same_preset)
+    synthetic = config["data_root"] is None
+    default_run = synthetic and not changed and preset == defaults["preset"]
+
+    synth_changed = {k: v for k, v in changed.items() if k.startswith("synth.")}
+    data = Path("data") / "synthetic" / preset
+    if synthetic and (synth_changed or "seed" in changed):
+        data = data.with_name(f"{preset}-seed{seed}")
+        if synth_changed:
+            data = data.with_name(f"{data.name}-{digest(synth_changed)}")
+    if not synthetic:
+        data = Path(config["data_root"])
+    if default_run:
+        return RunPaths(
+            None,
+            data,
+            Path(config["work_dir"]) / preset,
+            Path(config["results_dir"]),
+            Path("logs") / preset,
+        )
+
+    named = f"{'synthetic' if synthetic else data_name(data)}-{preset}-seed{seed}"
+    hashed = {k: v for k, v in changed.items() if k not in NAMED_KEYS}
+    if not synthetic:
+        hashed["data_root"] = str(data.resolve())
+    if hashed:
+        named += f"-{digest(hashed)}"
+    root = Path(config.get("runs_dir") or "runs") / named
+    return RunPaths(named, data, root / "work", root / "results", root / "logs", changed)

@@ -20,7 +20,9 @@ values for the same preset (the *defaults*, ``config/config.yaml``):
   ``data/synthetic/<preset>-seed<seed>``, with ``-<hash>`` where the ``synth`` section
   differs too. Runs that differ only downstream of the generator share its data.
 
-Keys that do not change any output (:data:`NEUTRAL_KEYS`) take no part.
+Keys that do not change any output (:data:`NEUTRAL_KEYS`) take no part. The folders of a
+configuration are :func:`fourdface.config.run_paths`'s (it resolves the defaults at the
+run's preset); this module holds what it compares with and where runs are recorded.
 """
 
 from __future__ import annotations
@@ -114,55 +116,6 @@ def data_name(data_root: str | Path) -> str:
     except (OSError, yaml.YAMLError, AttributeError):
         name = None
     return slug(str(name or root.resolve().name))
-
-
-def run_paths(config: Mapping[str, Any], defaults: Mapping[str, Any]) -> RunPaths:
-    """The folders of the run of ``config``.
-
-    Parameters
-    ----------
-    config
-        The resolved configuration of the run.
-    defaults
-        The configuration file as read (YAML, before presets are merged and without
-        overrides): the run is compared with the file's values at the run's preset, and
-        is the default run at the file's own preset.
-    """
-    from fourdface.config import resolve_config
-
-    preset, seed = str(config["preset"]), int(config["seed"])
-    # a preset that only the run's configuration defines is taken as it defines it
-    presets = {**config.get("presets", {}), **defaults["presets"]}
-    same_preset = resolve_config({**defaults, "presets": presets}, preset, source="defaults")
-    changed = changed_values(config, same_preset)
-    synthetic = config["data_root"] is None
-    default_run = synthetic and not changed and preset == defaults["preset"]
-
-    synth_changed = {k: v for k, v in changed.items() if k.startswith("synth.")}
-    data = Path("data") / "synthetic" / preset
-    if synthetic and (synth_changed or "seed" in changed):
-        data = data.with_name(f"{preset}-seed{seed}")
-        if synth_changed:
-            data = data.with_name(f"{data.name}-{digest(synth_changed)}")
-    if not synthetic:
-        data = Path(config["data_root"])
-    if default_run:
-        return RunPaths(
-            None,
-            data,
-            Path(config["work_dir"]) / preset,
-            Path(config["results_dir"]),
-            Path("logs") / preset,
-        )
-
-    named = f"{'synthetic' if synthetic else data_name(data)}-{preset}-seed{seed}"
-    hashed = {k: v for k, v in changed.items() if k not in NAMED_KEYS}
-    if not synthetic:
-        hashed["data_root"] = str(data.resolve())
-    if hashed:
-        named += f"-{digest(hashed)}"
-    root = Path(config.get("runs_dir") or "runs") / named
-    return RunPaths(named, data, root / "work", root / "results", root / "logs", changed)
 
 
 def write_run_record(paths: RunPaths, config: Mapping[str, Any]) -> Path | None:
