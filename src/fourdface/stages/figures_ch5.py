@@ -21,7 +21,6 @@ from scipy.spatial import cKDTree
 from fourdface import layout
 from fourdface.config import TrackSettings
 from fourdface.errors import CaptureFormatError
-from fourdface.figures import save_figure
 from fourdface.figures.ch5 import (
     Panel,
     SnapExample,
@@ -36,6 +35,7 @@ from fourdface.figures.ch5 import (
     tracked_smile_figure,
     uv_pixels,
 )
+from fourdface.io.figures import save_figure
 from fourdface.io.landmarks import (
     LANDMARK_NAMES,
     read_annotation,
