@@ -273,6 +273,20 @@ def interactions(smiles: pd.DataFrame, manifest: Manifest, *, window_s: float) -
     return table.astype({"offset": np.int64})
 
 
+def smile_frames(smiles: pd.DataFrame) -> set[int]:
+    """The frames inside some smiles of one sequence (``start <= frame < stop`` of any
+    row), each once where smiles overlap."""
+    frames: set[int] = set()
+    for start, stop in zip(smiles["start"].astype(int), smiles["stop"].astype(int), strict=True):
+        frames.update(range(start, stop))
+    return frames
+
+
+def sequence_smiles(smiles: pd.DataFrame, dataset: str, sequence: str) -> pd.DataFrame:
+    """The rows of a smile table of one sequence."""
+    return smiles[(smiles["dataset"] == dataset) & (smiles["sequence"] == sequence)]
+
+
 def interaction_smiles(smiles: pd.DataFrame, pairs: pd.DataFrame) -> pd.DataFrame:
     """The FC and BC smiles that take part in an interaction (the thesis's 22 + 22, 7.1)."""
     used = set(pairs["fc_smile"]) | set(pairs["bc_smile"])

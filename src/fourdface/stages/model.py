@@ -18,6 +18,7 @@ import pandas as pd
 from fourdface.config import AamSettings
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.experiments.params import Exp2Params
+from fourdface.experiments.smiles import smile_frames
 from fourdface.io.aam import read_aam, write_aam
 from fourdface.io.bvectors import read_bvectors, write_bvectors
 from fourdface.io.mask import read_coverage
@@ -67,9 +68,7 @@ def smile_frame_paths(
     out = {}
     for (dataset, sequence), rows in smiles.groupby(["dataset", "sequence"], sort=False):
         key = (str(dataset), str(sequence))
-        wanted = set()
-        for start, stop in zip(rows["start"].astype(int), rows["stop"].astype(int), strict=False):
-            wanted.update(range(start, stop))
+        wanted = smile_frames(rows)
         if key not in folders:
             raise FourDFaceError(f"smiles of {dataset}/{sequence} but no registered chunk of it")
         frames = [p for p in registered_frame_paths(folders[key]) if p[0] in wanted]

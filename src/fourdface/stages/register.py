@@ -27,6 +27,7 @@ import pandas as pd
 from fourdface import layout
 from fourdface.config import RegisterSettings
 from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.experiments.smiles import sequence_smiles, smile_frames
 from fourdface.io.cleaned import read_frame_surface
 from fourdface.io.landmarks import (
     check_landmark_array,
@@ -289,14 +290,9 @@ def register_chunk(
         track = layout.subject_annotation(subject_annotations, sequence.dataset, sequence.sequence)
     frames = chunk_frames_range(chunk, chunk_frames, sequence.n_frames)
     if smiles is not None:
-        table = read_smile_table(smiles)
-        rows = table[
-            (table["dataset"] == sequence.dataset) & (table["sequence"] == sequence.sequence)
-        ]
+        rows = sequence_smiles(read_smile_table(smiles), sequence.dataset, sequence.sequence)
         if len(rows):  # a sequence the table does not list is registered whole
-            wanted = {
-                k for a, b in zip(rows["start"], rows["stop"], strict=True) for k in range(a, b)
-            }
+            wanted = smile_frames(rows)
             frames = [k for k in frames if k in wanted]
             log.info("%d of the chunk's frames lie in the sequence's smiles", len(frames))
     qc = register_frames(
