@@ -13,7 +13,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from fourdface.figures import save_figure
 from fourdface.figures.ch3 import (
     RENDER_SIZE,
     YAWS_DEG,
@@ -29,6 +28,7 @@ from fourdface.figures.sheet import (
     thesis_order,
     thumbnail,
 )
+from fourdface.io.figures import save_figure
 from fourdface.io.landmarks import read_landmark_track
 from fourdface.io.manifest import frame_name, read_manifest
 from fourdface.io.obj import read_obj

@@ -22,7 +22,8 @@ import numpy as np
 import pandas as pd
 
 from fourdface.errors import CaptureFormatError
-from fourdface.figures import ch4, save_figure
+from fourdface.figures import ch4
+from fourdface.io.figures import save_figure
 from fourdface.io.manifest import frame_name, obj_files
 from fourdface.io.obj import CaptureMesh, read_obj
 from fourdface.mesh import clean_frame, count_topology

@@ -14,7 +14,6 @@ import numpy as np
 import pandas as pd
 
 from fourdface.errors import FourDFaceError
-from fourdface.figures import save_figure
 from fourdface.figures.ch6 import (
     bspline_curves,
     bspline_figure,
@@ -33,6 +32,7 @@ from fourdface.figures.ch6 import (
 )
 from fourdface.io.aam import read_aam
 from fourdface.io.bvectors import read_bvectors
+from fourdface.io.figures import save_figure
 from fourdface.io.registered import read_map, read_shape, registered_frame_paths
 from fourdface.io.smiles import read_interactions, read_smile_table
 from fourdface.model.curves import bspline_fit, compare_fits

@@ -22,7 +22,6 @@ from fourdface.experiments.study import (
     study_trials,
     valid_trials,
 )
-from fourdface.figures import save_figure
 from fourdface.figures.ch7 import (
     coupled_row_labels,
     coupled_vectors_figure,
@@ -34,6 +33,7 @@ from fourdface.figures.ch7 import (
     trial_questions,
 )
 from fourdface.io.bvectors import read_bvectors
+from fourdface.io.figures import save_figure
 from fourdface.io.landmarks import LANDMARK_NAMES, inter_ocular_distance, read_landmark_track
 from fourdface.io.mask import read_mask
 from fourdface.io.obj import read_obj
