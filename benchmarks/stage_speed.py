@@ -55,8 +55,12 @@ def worker(out: Path, preset: str, dataset: str, sequence: str) -> None:
     """Generate, clean, track and register one sequence with the ``fourdface`` on ``sys.path``;
     print the CPU and wall seconds of each stage as JSON."""
     from fourdface.config import load_config
-    from fourdface.stages.synth import synth_sequence
     from fourdface.synth.generate import planned_sequence
+
+    try:  # the generator writes through the stage layer (issue #37)
+        from fourdface.stages.synth import synth_sequence
+    except ImportError:  # f5b95b2 and earlier
+        from fourdface.synth.generate import generate_sequence as synth_sequence
 
     config = load_config(preset=preset)
     try:  # the stage layer (fourdface.stages) and typed configuration
@@ -110,12 +114,19 @@ def _registration(config: dict, seq: Any, out: Path) -> Callable[[], object]:
     annotated frame first."""
     from fourdface.register.dense import DenseParams
 
-    try:  # the stage layer
+    try:  # the stage layer, the mask's files in fourdface.io (issue #37)
         from fourdface.io.mask import read_mask
         from fourdface.stages.register import make_registration_mask, register_chunk
-    except ImportError:  # f5b95b2 and earlier
-        from fourdface.register import read_mask, register_chunk
-        from fourdface.register.mask import make_registration_mask
+    except ImportError:
+        try:  # the stage layer before issue #37
+            from fourdface.stages.register import (
+                make_registration_mask,
+                read_mask,
+                register_chunk,
+            )
+        except ImportError:  # f5b95b2 and earlier
+            from fourdface.register import read_mask, register_chunk
+            from fourdface.register.mask import make_registration_mask
 
     cfg, qc, annotation = config["register"], out / "clean" / "qc.csv", out / "annotation.csv"
     mask, landmarks = (
