@@ -203,7 +203,7 @@ def rule_inputs(
 
 def _mask(mask_obj: PathLike) -> RegistrationMask:
     mask_obj = Path(mask_obj)
-    return read_mask(mask_obj, mask_obj.with_name(f"{mask_obj.stem}_landmarks.csv"))
+    return read_mask(mask_obj)
 
 
 def _cleaned(clean_qc: PathLike, frame: int) -> CaptureMesh:

@@ -79,7 +79,7 @@ def fig7_1_registration_mask(
         height (mm), inter-ocular distance (mm) and the reference frame.
     """
     mask_obj = Path(mask_obj)
-    mask = read_mask(mask_obj, mask_obj.with_name(f"{mask_obj.stem}_landmarks.csv"))
+    mask = read_mask(mask_obj)
     frames, _, _ = read_landmark_track(annotation)
     frame = int(frames[0])
     if mask.source_vertices is not None:
