@@ -90,6 +90,11 @@ class FrameSurface:
         """
         return cls(mesh.vertices, mesh.faces, *cleaned_frame_maps(mesh))
 
+    def moved(self, vertices: npt.ArrayLike) -> FrameSurface:
+        """The same surface with its vertices at ``vertices (V, 3)`` (mm): faces, uv and
+        UTM kept, everything derived computed again."""
+        return FrameSurface(vertices, self.faces, self.uv, self.utm)
+
     # ------------------------------------------------------------------ geometry
     @cached_property
     def triangles(self) -> FloatArray:

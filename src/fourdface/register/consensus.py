@@ -20,7 +20,7 @@ gross mis-click), and a capture whose map's ICP residual exceeds
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
@@ -89,7 +89,7 @@ def _carry(
     target's (the map's ICP starts from the identity); surface points are carried as
     faces and barycentric coordinates, which the motion leaves unchanged."""
     rotation, translation = _rigid(landmarks, target_landmarks)
-    posed = replace(source, vertices=source.vertices @ rotation.T + translation)
+    posed = source.moved(source.vertices @ rotation.T + translation)
     moved = landmarks @ rotation.T + translation
     found, _ = posed.closest(moved)
     mapped = DenseReference(posed, moved, params).map_to(target)
