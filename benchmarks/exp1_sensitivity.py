@@ -62,8 +62,7 @@ from exp1_signal import (
 )
 from job_times import job_table
 
-from fourdface.config import default_values, load_config, resolve_config
-from fourdface.runs import run_paths
+from fourdface.config import default_values, load_config, resolve_config, run_paths
 
 REPO = Path(__file__).resolve().parents[1]
 CONDITIONS = ("pipeline", "truth", "ceiling")

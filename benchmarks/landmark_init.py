@@ -49,13 +49,9 @@ def synthetic_frame(
     from fourdface.config import synth_config
     from fourdface.preprocess import CleanParams, UtmParams
     from fourdface.stages.clean import preprocess_frame
+    from fourdface.stages.synth import synth_frame
     from fourdface.synth import face
-    from fourdface.synth.generate import (
-        expression_track,
-        generate_frame,
-        planned_sequence,
-        sequence_scenario,
-    )
+    from fourdface.synth.generate import expression_track, planned_sequence, sequence_scenario
     from fourdface.synth.identity import identity_for
 
     seq = planned_sequence(synth_config(config), dataset, sequence)
@@ -69,7 +65,7 @@ def synthetic_frame(
     if not cleaned.is_file():
         raw_dir.mkdir(parents=True, exist_ok=True)
         clean_dir.mkdir(parents=True, exist_ok=True)
-        generate_frame(synth_config(config), seq, identity, expression, k, raw_dir, raw_dir)
+        synth_frame(synth_config(config), seq, identity, expression, k, raw_dir, raw_dir)
         preprocess_frame(
             raw_dir / f"frame_{k:05d}.obj",
             cleaned,

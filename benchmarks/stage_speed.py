@@ -55,9 +55,20 @@ def worker(out: Path, preset: str, dataset: str, sequence: str) -> None:
     """Generate, clean, track and register one sequence with the ``fourdface`` on ``sys.path``;
     print the CPU and wall seconds of each stage as JSON."""
     from fourdface.config import load_config
-    from fourdface.synth.generate import generate_sequence, planned_sequence
+    from fourdface.synth.generate import planned_sequence
+
+    try:  # the generator writes through the stage layer (issue #37)
+        from fourdface.stages.synth import synth_sequence
+    except ImportError:  # f5b95b2 and earlier
+        from fourdface.synth.generate import generate_sequence as synth_sequence
 
     config = load_config(preset=preset)
+    try:  # the generator's typed section (issue #37)
+        from fourdface.config import synth_config
+
+        synth = synth_config(config)
+    except ImportError:  # the whole configuration before it
+        synth = config
     try:  # the stage layer (fourdface.stages) and typed configuration
         from fourdface.config import Settings
         from fourdface.stages.clean import preprocess_chunk, sequence_qc
@@ -73,7 +84,7 @@ def worker(out: Path, preset: str, dataset: str, sequence: str) -> None:
 
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-    seq = planned_sequence(config, dataset, sequence)
+    seq = planned_sequence(synth, dataset, sequence)
     raw, annotation, clean = out / "raw", out / "annotation.csv", out / "clean"
     times: dict[str, tuple[float, float]] = {}
 
@@ -84,7 +95,7 @@ def worker(out: Path, preset: str, dataset: str, sequence: str) -> None:
 
     timed(
         "synthesis",
-        lambda: generate_sequence(config, dataset, sequence, raw, annotation, out / "truth"),
+        lambda: synth_sequence(synth, dataset, sequence, raw, annotation, out / "truth"),
     )
     frames = sorted(raw.glob("frame_*.obj"))
     timed(
@@ -109,11 +120,19 @@ def _registration(config: dict, seq: Any, out: Path) -> Callable[[], object]:
     annotated frame first."""
     from fourdface.register.dense import DenseParams
 
-    try:  # the stage layer
-        from fourdface.stages.register import make_registration_mask, read_mask, register_chunk
-    except ImportError:  # f5b95b2 and earlier
-        from fourdface.register import read_mask, register_chunk
-        from fourdface.register.mask import make_registration_mask
+    try:  # the stage layer, the mask's files in fourdface.io (issue #37)
+        from fourdface.io.mask import read_mask
+        from fourdface.stages.register import make_registration_mask, register_chunk
+    except ImportError:
+        try:  # the stage layer before issue #37
+            from fourdface.stages.register import (
+                make_registration_mask,
+                read_mask,
+                register_chunk,
+            )
+        except ImportError:  # f5b95b2 and earlier
+            from fourdface.register import read_mask, register_chunk
+            from fourdface.register.mask import make_registration_mask
 
     cfg, qc, annotation = config["register"], out / "clean" / "qc.csv", out / "annotation.csv"
     mask, landmarks = (

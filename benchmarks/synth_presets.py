@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 from fourdface.config import load_config, synth_config
+from fourdface.stages.synth import synth_frame
 from fourdface.synth import generate
 from fourdface.synth.identity import identity_for
 from fourdface.synth.plan import plan_manifest
@@ -36,9 +37,7 @@ def measure(preset: str, frames: int) -> dict[str, float]:
             root = Path(tmp)
             start = time.process_time()
             for k in range(min(frames, seq.n_frames)):
-                generate.generate_frame(
-                    synth_config(config), seq, identity, track.at(k), k, root, root
-                )
+                synth_frame(synth_config(config), seq, identity, track.at(k), k, root, root)
                 count += 1
             seconds += time.process_time() - start
             size += sum(p.stat().st_size for p in root.iterdir())

@@ -31,7 +31,8 @@ from fourdface.io.manifest import Manifest, Sequence, annotation_path, write_man
 from fourdface.landmarks.errors import RefusedError
 from fourdface.landmarks.server import TOKEN_HEADER
 from fourdface.landmarks.session import AnnotationSession
-from fourdface.synth.generate import generate_sequence, planned_sequence
+from fourdface.stages.synth import synth_sequence
+from fourdface.synth.generate import planned_sequence
 
 SEQUENCE = "A_D_closed_01"
 
@@ -49,7 +50,7 @@ def data_root(area) -> Path:
     config["synth"]["vertices"] = 600
     root = area / "data"
     seq = planned_sequence(synth_config(config), "psych", SEQUENCE)
-    generate_sequence(
+    synth_sequence(
         synth_config(config),
         seq.dataset,
         seq.sequence,

@@ -13,8 +13,8 @@ import dataclasses
 import numpy as np
 from mesh_cases import capture, grid, vid
 
-from fourdface.io.obj import CaptureMesh
 from fourdface.mesh import clean_frame, count_topology
+from fourdface.mesh.capture import CaptureMesh
 from fourdface.synth.defects import DefectRates, inject_defects
 
 PAIRS_PER_NEW_FACE = 250

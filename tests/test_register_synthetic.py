@@ -10,14 +10,15 @@ from synthetic_config import micro_raw
 
 from fourdface.config import Settings, resolve_config, synth_config
 from fourdface.io.obj import read_obj
+from fourdface.io.truth import read_canonical
 from fourdface.mesh import count_topology
 from fourdface.mesh.capture import CaptureMesh
 from fourdface.register import auto_mask, register_frame
 from fourdface.register.evaluate import canonical_of, frame_errors
 from fourdface.stages.clean import preprocess_frame
-from fourdface.stages.register import read_canonical
+from fourdface.stages.synth import synth_frame
 from fourdface.synth import chart, face
-from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.synth.generate import expression_track, sequence_scenario
 from fourdface.synth.identity import identity_for
 from fourdface.synth.plan import plan_manifest
 
@@ -46,7 +47,7 @@ def captures(tmp_path_factory) -> dict:
         ).at(k)
         folder = out / name
         folder.mkdir(exist_ok=True)
-        generate_frame(synth_config(config), seq, identity, expression, k, folder, folder)
+        synth_frame(synth_config(config), seq, identity, expression, k, folder, folder)
         raw = folder / f"frame_{k:05d}.obj"
         cleaned = folder / f"clean_{k:05d}.obj"
         preprocess_frame(raw, cleaned, clean=settings.clean, utm=settings.utm)

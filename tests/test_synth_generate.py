@@ -14,17 +14,16 @@ import yaml
 from synthetic_config import MICRO, micro_raw
 
 from fourdface.cli import main
-from fourdface.config import default_values, resolve_config, synth_config
+from fourdface.config import default_values, resolve_config, run_paths, synth_config
 from fourdface.io.elan import read_eaf
 from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track
 from fourdface.io.manifest import read_manifest
 from fourdface.io.obj import read_obj
-from fourdface.runs import run_paths
+from fourdface.stages.synth import synth_sequence
 from fourdface.synth import chart, face
 from fourdface.synth.generate import (
     annotate,
     expression_track,
-    generate_sequence,
     planned_sequence,
     sequence_scenario,
     shared_annotator_error,
@@ -43,7 +42,7 @@ def micro() -> dict:
 def psych_a(micro, tmp_path_factory) -> Path:
     """One generated psych sequence (subject A's Duchenne smile), with truth."""
     out = tmp_path_factory.mktemp("psych")
-    generate_sequence(
+    synth_sequence(
         synth_config(micro),
         "psych",
         "A_D_closed_01",
@@ -55,7 +54,7 @@ def psych_a(micro, tmp_path_factory) -> Path:
 
 
 def test_same_seed_gives_byte_identical_files(micro, psych_a, tmp_path) -> None:
-    generate_sequence(
+    synth_sequence(
         synth_config(micro),
         "psych",
         "A_D_closed_01",

@@ -57,8 +57,7 @@ def cmd_config(args: argparse.Namespace) -> int:
 def cmd_runs(args: argparse.Namespace) -> int:
     """List the runs of a working directory: the default run's folders, then each
     ``runs/<name>/`` with what its configuration changed (its ``run.yaml``)."""
-    from fourdface.config import default_values, load_config
-    from fourdface.runs import run_paths
+    from fourdface.config import default_values, load_config, run_paths
 
     default = run_paths(load_config(args.configfile), default_values(args.configfile))
     present = "" if (args.directory / default.results).is_dir() else " (not run yet)"
@@ -307,14 +306,9 @@ def cmd_register(args: argparse.Namespace) -> int:
     from fourdface import layout
     from fourdface.config import load_settings
     from fourdface.errors import CaptureFormatError
-    from fourdface.stages.register import (
-        make_registration_mask,
-        mask_landmarks_path,
-        read_mask,
-        register_folder,
-        register_frames,
-    )
-    from fourdface.track.sequence import read_annotation
+    from fourdface.io.landmarks import read_annotation
+    from fourdface.io.mask import mask_landmarks_path, read_mask
+    from fourdface.stages.register import make_registration_mask, register_folder, register_frames
 
     settings = load_settings(args.configfile, args.preset)
     size = args.texture_size or settings.register.texture_size
@@ -382,12 +376,13 @@ def cmd_register(args: argparse.Namespace) -> int:
 def cmd_aam(args: argparse.Namespace) -> int:
     """Build a 3D AAM of registered frames and write their b-vectors (thesis 6.3)."""
     from fourdface.config import load_settings
-    from fourdface.model.bvectors import write_bvectors
+    from fourdface.io.aam import write_aam
+    from fourdface.io.bvectors import write_bvectors
     from fourdface.stages.model import build_registered_aam
 
     energy = args.energy or load_settings(args.configfile, args.preset).aam.energy
     model, table = build_registered_aam(args.chunk_dirs, args.mask, energy=energy)
-    model.save(args.output)
+    write_aam(args.output, model)
     if args.bvectors:
         write_bvectors(args.bvectors, table)
     print(

@@ -22,7 +22,8 @@ import numpy as np
 import pandas as pd
 
 from fourdface.errors import CaptureFormatError
-from fourdface.figures import ch4, ch4_analysis, save_figure
+from fourdface.figures import ch4, ch4_analysis
+from fourdface.io.figures import save_figure
 from fourdface.io.manifest import frame_name, obj_files
 from fourdface.io.obj import read_obj
 from fourdface.mesh import clean_frame, count_topology
