@@ -40,11 +40,11 @@ import pandas as pd  # noqa: E402
 from scipy.spatial import cKDTree  # noqa: E402
 
 from fourdface.config import load_config  # noqa: E402
+from fourdface.io.cleaned import cleaned_frame_sources  # noqa: E402
 from fourdface.io.landmarks import LANDMARK_NAMES, read_landmark_track  # noqa: E402
 from fourdface.io.manifest import frame_name  # noqa: E402
 from fourdface.io.obj import read_obj  # noqa: E402
 from fourdface.io.truth import read_canonical  # noqa: E402
-from fourdface.layout import cleaned_frame_sources  # noqa: E402
 from fourdface.mesh.frame import FrameSurface  # noqa: E402
 from fourdface.register.dense import DenseParams, DenseReference  # noqa: E402
 from fourdface.register.evaluate import ChartPositions, canonical_of  # noqa: E402

@@ -23,7 +23,7 @@ import pandas as pd
 
 from fourdface import layout
 from fourdface.config import load_settings
-from fourdface.io.cleaned import CleanedFrames
+from fourdface.io.cleaned import CleanedFrames, cleaned_frame_paths
 from fourdface.io.landmarks import read_landmark_track
 from fourdface.io.manifest import read_manifest
 from fourdface.stages.track import initialise_sequence
@@ -53,7 +53,7 @@ def main() -> None:
             points = initialise_sequence(clean, frame, Path(tmp) / "a.csv", Path(tmp) / "r.csv")
             init_errors.append(tracking_errors(points[None], truth[frame][None]))
             tracks = track_sequence(
-                CleanedFrames(layout.cleaned_frame_paths(clean)),
+                CleanedFrames(cleaned_frame_paths(clean)),
                 frame,
                 points,
                 settings.track.search,

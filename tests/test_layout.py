@@ -9,6 +9,7 @@ import pytest
 
 from fourdface import layout
 from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.cleaned import cleaned_frame_paths
 
 
 def test_a_template_fills_the_given_wildcards_and_keeps_the_others() -> None:
@@ -56,34 +57,34 @@ def _clean_folder(root: Path, replaced: bool) -> Path:
 
 def test_the_qc_table_names_the_file_standing_for_each_frame(tmp_path: Path) -> None:
     qc = _clean_folder(tmp_path, replaced=True)
-    paths = layout.cleaned_frame_paths(qc)
+    paths = cleaned_frame_paths(qc)
     assert paths == [
         tmp_path / "0000" / "frame_00000.obj",
         tmp_path / "0000" / "frame_00000.obj",
         tmp_path / "0001" / "frame_00002.obj",
     ]
-    assert layout.cleaned_frame_paths(tmp_path) == paths  # the folder holding the table
+    assert cleaned_frame_paths(tmp_path) == paths  # the folder holding the table
 
 
 def test_a_sequence_without_any_cleaned_frame_is_refused(tmp_path: Path) -> None:
     qc = _clean_folder(tmp_path, replaced=False)
     with pytest.raises(FourDFaceError, match="no frame of the sequence could be cleaned"):
-        layout.cleaned_frame_paths(qc)
+        cleaned_frame_paths(qc)
     with pytest.raises(CaptureFormatError, match="does not exist"):
-        layout.cleaned_frame_paths(tmp_path / "other" / "qc.csv")
+        cleaned_frame_paths(tmp_path / "other" / "qc.csv")
 
 
 def test_a_folder_without_a_qc_table_is_its_frames_in_order(tmp_path: Path) -> None:
     for k in (1, 0):
         layout.frame_file(tmp_path / "0000", k, ".obj").parent.mkdir(exist_ok=True)
         layout.frame_file(tmp_path / "0000", k, ".obj").write_text("v 0 0 0\n")
-    assert [p.name for p in layout.cleaned_frame_paths(tmp_path)] == [
+    assert [p.name for p in cleaned_frame_paths(tmp_path)] == [
         "frame_00000.obj",
         "frame_00001.obj",
     ]
     layout.frame_file(tmp_path / "0000", 3, ".obj").write_text("v 0 0 0\n")
     with pytest.raises(FourDFaceError, match="without gaps"):
-        layout.cleaned_frame_paths(tmp_path)
+        cleaned_frame_paths(tmp_path)
 
 
 def test_the_layout_document_lists_every_file() -> None:

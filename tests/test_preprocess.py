@@ -15,9 +15,9 @@ from synthetic_config import micro_raw
 from fourdface.cli import main
 from fourdface.config import Settings, resolve_config, synth_config
 from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.cleaned import cleaned_frame_paths, cleaned_frame_sources
 from fourdface.io.manifest import Sequence
 from fourdface.io.obj import read_obj
-from fourdface.layout import cleaned_frame_paths, cleaned_frame_sources
 from fourdface.mesh import count_topology
 from fourdface.stages.clean import clean_chunk, clean_qc, preprocess_chunk, sequence_qc
 from fourdface.stages.synth import synth_frame

@@ -8,7 +8,7 @@ from synthetic_config import default_size_micro
 
 from fourdface import layout
 from fourdface.config import Settings, synth_config
-from fourdface.io.cleaned import read_frame_surface
+from fourdface.io.cleaned import cleaned_frame_sources, read_frame_surface
 from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track, write_landmark_track
 from fourdface.register.consensus import subject_consensus, trimmed_mean
 from fourdface.stages.clean import preprocess_chunk, sequence_qc
@@ -68,7 +68,7 @@ def test_the_subject_consensus_halves_the_annotation_error(captures) -> None:
         captures["qc"], captures["annotations"], captures["sequences"], strict=True
     ):
         frames.append(
-            read_frame_surface(layout.cleaned_frame_sources(qc).loc[seq.annotated_frame, "path"])
+            read_frame_surface(cleaned_frame_sources(qc).loc[seq.annotated_frame, "path"])
         )
         own.append(read_landmark_track(annotation)[1][0])
     found = subject_consensus(frames, own)

@@ -13,7 +13,7 @@ from synthetic_config import micro_raw
 from fourdface.cli import main
 from fourdface.config import Settings, TrackSettings, resolve_config, synth_config
 from fourdface.errors import CaptureFormatError, FourDFaceError
-from fourdface.io.cleaned import CleanedFrames, read_frame_surface
+from fourdface.io.cleaned import CleanedFrames, cleaned_frame_paths, read_frame_surface
 from fourdface.io.landmarks import (
     LANDMARK_NAMES,
     read_annotation,
@@ -21,7 +21,6 @@ from fourdface.io.landmarks import (
     write_landmarks,
 )
 from fourdface.io.tracks import write_tracks
-from fourdface.layout import cleaned_frame_paths
 from fourdface.mesh.frame import FrameSurface
 from fourdface.stages.clean import preprocess_frame
 from fourdface.stages.synth import synth_frame

@@ -1,7 +1,8 @@
 """Cleaned frames as the surfaces tracking and registration query: a cleaned OBJ (one uv
 per vertex, its UTM as texture; :func:`fourdface.stages.clean.preprocess_frame` writes
 them) read into a :class:`~fourdface.mesh.frame.FrameSurface`, and a sequence's cleaned
-frames read one at a time as they are used."""
+frames read one at a time as they are used; the sequence's cleaning ``qc.csv``
+(:data:`fourdface.layout.CLEAN_QC`) read for the file standing for each frame (4.7)."""
 
 from __future__ import annotations
 
@@ -11,8 +12,11 @@ from typing import overload
 
 import numpy as np
 import numpy.typing as npt
+import pandas as pd
 
+from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.obj import read_obj
+from fourdface.layout import frame_file, qc_file
 from fourdface.mesh.frame import FrameSurface
 
 
@@ -28,6 +32,82 @@ def read_frame_surface(path: str | Path) -> FrameSurface:
     return FrameSurface.from_mesh(read_obj(path))
 
 
+def cleaned_frame_sources(clean_qc: str | Path) -> pd.DataFrame:
+    """Per frame, the cleaned file that stands for it (4.7 replacement): the reader of
+    :data:`~fourdface.layout.CLEAN_QC`, for every stage after cleaning.
+
+    Parameters
+    ----------
+    clean_qc
+        The sequence's cleaning ``qc.csv`` (columns ``frame, source_frame, source_chunk``)
+        in the sequence's clean folder.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by ``frame`` (0..n-1): ``source_frame``, ``source_chunk`` (``"NNNN"``),
+        ``path`` (the cleaned OBJ).
+
+    Raises
+    ------
+    CaptureFormatError
+        If the table is absent, lacks a column, or its frames do not run 0..n-1.
+    FourDFaceError
+        If a frame has no replacement: no frame of the sequence could be cleaned.
+    """
+    clean_qc = Path(clean_qc)
+    if not clean_qc.is_file():
+        raise CaptureFormatError(clean_qc, "the cleaning QC table does not exist")
+    qc = pd.read_csv(clean_qc, dtype={"source_chunk": str})
+    missing = {"frame", "source_frame", "source_chunk"} - set(qc.columns)
+    if missing:
+        raise CaptureFormatError(clean_qc, f"lacks column(s) {sorted(missing)}")
+    qc = qc.sort_values("frame")
+    if not np.array_equal(qc["frame"].to_numpy(), np.arange(len(qc))):
+        raise CaptureFormatError(clean_qc, "frames must run 0..n-1 without gaps")
+    if qc["source_frame"].isna().any():
+        raise FourDFaceError(f"{clean_qc}: no frame of the sequence could be cleaned")
+    table = pd.DataFrame(
+        {
+            "frame": qc["frame"].astype(int).to_numpy(),
+            "source_frame": qc["source_frame"].astype(int).to_numpy(),
+            "source_chunk": [str(c).zfill(4) for c in qc["source_chunk"]],
+        }
+    ).set_index("frame")
+    table["path"] = [
+        frame_file(clean_qc.parent / c, f, ".obj")
+        for f, c in zip(table["source_frame"], table["source_chunk"], strict=True)
+    ]
+    return table
+
+
+def cleaned_frame_paths(clean: str | Path) -> list[Path]:
+    """The cleaned OBJ to track on for every frame of a sequence, index = frame.
+
+    ``clean`` is a sequence's cleaning ``qc.csv`` (:data:`~fourdface.layout.CLEAN_QC`, read by
+    :func:`cleaned_frame_sources`) or a folder: a clean folder holding that ``qc.csv``,
+    or any folder of ``frame_NNNNN.obj`` files (in it or below), whose indices must run
+    0..n-1 without gaps.
+    """
+    clean = Path(clean)
+    qc_path = clean if clean.suffix == ".csv" else qc_file(clean)
+    if qc_path.is_file() or clean.suffix == ".csv":
+        paths = list(cleaned_frame_sources(qc_path)["path"])
+    else:
+        found = sorted(clean.rglob("frame_*.obj"))
+        index = [int(p.stem.split("_")[-1]) for p in found]
+        if not found or sorted(index) != list(range(len(found))):
+            raise FourDFaceError(
+                f"{clean}: expected cleaned frames frame_00000.obj .. without gaps "
+                f"(found {len(found)})"
+            )
+        paths = [p for _, p in sorted(zip(index, found, strict=True))]
+    absent = [p for p in paths if not p.is_file()]
+    if absent:
+        raise FourDFaceError(f"{clean}: cleaned frame missing: {absent[0]}")
+    return paths
+
+
 def frame_index(path: str | Path) -> int:
     """The frame index in a ``frame_NNNNN.obj`` name."""
     return int(Path(path).stem.split("_")[-1])
@@ -41,7 +121,7 @@ class CleanedFrames(Sequence[FrameSurface]):
     ----------
     paths
         The cleaned OBJ of every frame, index = frame
-        (:func:`fourdface.layout.cleaned_frame_paths`: a failed frame's entry is its 4.7
+        (:func:`cleaned_frame_paths`: a failed frame's entry is its 4.7
         replacement's file).
     """
 

@@ -21,6 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.cleaned import cleaned_frame_sources
 from fourdface.io.landmarks import (
     LANDMARK_NAMES,
     N_LANDMARKS,
@@ -39,7 +40,6 @@ from fourdface.io.manifest import (
 from fourdface.io.obj import read_obj
 from fourdface.landmarks.errors import AnnotateError, RefusedError
 from fourdface.landmarks.view import FrameView
-from fourdface.layout import cleaned_frame_sources
 
 log = logging.getLogger(__name__)
 

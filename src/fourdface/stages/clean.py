@@ -24,6 +24,7 @@ from fourdface.errors import CaptureFormatError, FourDFaceError, MissingTextureE
 from fourdface.io.manifest import Sequence as ManifestSequence
 from fourdface.io.manifest import chunk_frames_range, chunks, frame_files, obj_files
 from fourdface.io.obj import read_obj, write_obj
+from fourdface.io.tables import write_table
 from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.replacement import apply_replacements
 from fourdface.preprocess import (
@@ -62,7 +63,7 @@ def clean_chunk(
 def clean_qc(chunk_dirs: Sequence[str | Path], output: str | Path) -> pd.DataFrame:
     """Rule ``clean_qc``: write a sequence's QC table (:func:`sequence_qc`) to ``output``."""
     qc = sequence_qc(chunk_dirs)
-    qc.to_csv(output, index=False)
+    write_table(output, qc)
     log.info("%d frames, %d failed and replaced", len(qc), int(qc["replaced"].sum()))
     return qc
 
@@ -273,7 +274,7 @@ def preprocess_chunk(
     table = pd.DataFrame(rows)
     counts = table.columns.difference(["frame", "raw", "ok", "reason"])
     table[counts] = table[counts].fillna(0)  # a kind of repair a frame did not need
-    table.to_csv(layout.qc_file(out_dir), index=False)
+    write_table(layout.qc_file(out_dir), table)
     return table
 
 

@@ -32,6 +32,7 @@ from fourdface.figures.ch5 import (
     snapping_cases_figure,
     tracked_smile_figure,
 )
+from fourdface.io.cleaned import cleaned_frame_paths, cleaned_frame_sources
 from fourdface.io.figures import save_figure
 from fourdface.io.landmarks import (
     LANDMARK_NAMES,
@@ -42,7 +43,6 @@ from fourdface.io.landmarks import (
 from fourdface.io.mask import read_mask
 from fourdface.io.obj import read_obj
 from fourdface.io.registered import read_registered_frame, registered_frame_paths
-from fourdface.layout import cleaned_frame_paths, cleaned_frame_sources
 from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.frame import FrameSurface
 from fourdface.mesh.geometry import uv_to_pixel

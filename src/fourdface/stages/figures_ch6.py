@@ -35,6 +35,7 @@ from fourdface.io.bvectors import read_bvectors
 from fourdface.io.figures import save_figure
 from fourdface.io.registered import read_map, read_shape, registered_frame_paths
 from fourdface.io.smiles import read_interactions, read_smile_table
+from fourdface.io.tables import write_table
 from fourdface.model.curves import bspline_fit, compare_fits
 from fourdface.model.manipulate import amplitude_levels
 from fourdface.model.procrustes import similarity_to
@@ -206,7 +207,7 @@ def fig6_5_polynomial_fit(
         curves[curves["pc"] == 1], degree=degree, control_points=n_cp, title=_label(key)
     )
     save_figure(fig, png, curves, csv)
-    table.to_csv(errors, index=False)
+    write_table(errors, table)
     return table
 
 

@@ -34,13 +34,14 @@ from fourdface.figures.ch7 import (
     trial_questions,
 )
 from fourdface.io.bvectors import read_bvectors
+from fourdface.io.cleaned import cleaned_frame_sources
 from fourdface.io.figures import save_figure
 from fourdface.io.landmarks import LANDMARK_NAMES, inter_ocular_distance, read_landmark_track
 from fourdface.io.mask import read_mask
 from fourdface.io.obj import read_obj
 from fourdface.io.smiles import read_interactions, read_smile_table
 from fourdface.io.study import stimulus_sources
-from fourdface.layout import cleaned_frame_sources
+from fourdface.io.tables import write_table
 from fourdface.mesh.geometry import doubled_areas
 from fourdface.mesh.surface import closest_surface_points
 from fourdface.model.coupled import knn_impute
@@ -211,8 +212,7 @@ def simulated_ratings(design: PathLike, seed: int, output: PathLike) -> pd.DataF
     :func:`fourdface.experiments.study.simulate_ratings`): what the ratings figures are
     drawn from until a study is run. Never a result."""
     table = simulate_ratings(pd.read_csv(design), seed)
-    Path(output).parent.mkdir(parents=True, exist_ok=True)
-    table.to_csv(output, index=False)
+    write_table(output, table)
     return table
 
 

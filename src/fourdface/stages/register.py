@@ -28,7 +28,7 @@ from fourdface import layout
 from fourdface.config import RegisterSettings
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.experiments.smiles import sequence_smiles, smile_frames
-from fourdface.io.cleaned import read_frame_surface
+from fourdface.io.cleaned import cleaned_frame_sources, read_frame_surface
 from fourdface.io.landmarks import (
     check_landmark_array,
     inter_ocular_distance,
@@ -48,6 +48,7 @@ from fourdface.io.mask import (
 from fourdface.io.obj import read_obj
 from fourdface.io.registered import write_register_qc, write_registered_frame
 from fourdface.io.smiles import read_smile_table
+from fourdface.io.tables import write_table
 from fourdface.mesh.frame import FrameSurface
 from fourdface.register.consensus import subject_consensus
 from fourdface.register.dense import DenseParams, DenseReference
@@ -137,7 +138,7 @@ def make_registration_mask(
         truth = Path(truth)
         annotation = truth / layout.TRUTH_LANDMARKS_NAME if truth.is_dir() else truth
     if mask == "auto":
-        source = layout.cleaned_frame_sources(clean_qc).loc[int(frames[0]), "path"]
+        source = cleaned_frame_sources(clean_qc).loc[int(frames[0]), "path"]
         result = mask_from_reference(source, annotation, margin_iod, frame=int(frames[0]))
     else:
         own = mask_landmarks_path(mask)
@@ -228,7 +229,7 @@ def subject_annotations(
                 annotation, f"must hold the one annotated frame {seq.annotated_frame}"
             )
         own.append(check_landmark_array(points[0], f"{annotation}"))
-        sources = layout.cleaned_frame_sources(qc)
+        sources = cleaned_frame_sources(qc)
         if seq.annotated_frame not in sources.index:
             raise CaptureFormatError(qc, f"has no frame {seq.annotated_frame}")
         frames.append(read_frame_surface(sources.loc[seq.annotated_frame, "path"]))
@@ -251,7 +252,7 @@ def subject_annotations(
             }
         )
     table = pd.DataFrame(rows)
-    table.to_csv(layout.qc_file(out_dir), index=False)
+    write_table(layout.qc_file(out_dir), table)
     log.info(
         "%d of %d annotations averaged; landmarks moved %.2f %% IOD on average",
         int(found.used.sum()),
@@ -342,7 +343,7 @@ def register_folder(
         ``out_dir`` holds chunk folders of an earlier, longer run
         (:func:`fourdface.layout.check_chunk_folders`); see also :func:`register_frames`.
     """
-    n_frames = len(layout.cleaned_frame_sources(clean_qc))
+    n_frames = len(cleaned_frame_sources(clean_qc))
     names = chunks(n_frames, chunk_frames)
     layout.check_chunk_folders(out_dir, names)
     tables = []
@@ -418,7 +419,7 @@ def register_frames(
     out_dir.mkdir(parents=True, exist_ok=True)
     if method not in ("tps", "dense"):
         raise ValueError(f"register method must be 'tps' or 'dense', got {method!r}")
-    sources = layout.cleaned_frame_sources(clean_qc)
+    sources = cleaned_frame_sources(clean_qc)
     track = Path(track)
     track_frames, track_points, _ = read_landmark_track(
         track / layout.TRUTH_LANDMARKS_NAME if track.is_dir() else track

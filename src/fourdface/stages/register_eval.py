@@ -15,6 +15,7 @@ import pandas as pd
 
 from fourdface import layout
 from fourdface.errors import CaptureFormatError
+from fourdface.io.cleaned import cleaned_frame_sources
 from fourdface.io.landmarks import read_landmark_track
 from fourdface.io.manifest import Sequence as ManifestSequence
 from fourdface.io.manifest import frame_files
@@ -82,7 +83,7 @@ def evaluate_sequence(
         One row per registered frame: ``frame, source_frame``, the errors, ``seconds``.
     """
     truth_dir = Path(truth_dir)
-    sources = layout.cleaned_frame_sources(clean_qc)
+    sources = cleaned_frame_sources(clean_qc)
     true_frames, true_points, _ = read_landmark_track(truth_dir / layout.TRUTH_LANDMARKS_NAME)
     landmarks_of = dict(zip(true_frames.tolist(), true_points, strict=True))
     seconds = pd.concat([read_register_qc(d) for d in chunk_dirs]).set_index("frame")["seconds"]
@@ -137,7 +138,7 @@ def evaluate_dataset(
     if mask.source_vertices is None:
         raise CaptureFormatError(mask_obj, "a hand-made mask has no ground-truth correspondence")
     ref_qc, ref_frame, ref_raw, ref_truth = reference
-    ref_source = layout.cleaned_frame_sources(ref_qc).loc[ref_frame]
+    ref_source = cleaned_frame_sources(ref_qc).loc[ref_frame]
     source = int(ref_source["source_frame"])
     st = mask_canonical(
         mask.source_vertices,

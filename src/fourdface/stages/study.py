@@ -43,6 +43,7 @@ from fourdface.io.jspsych import (
     template_dir,
 )
 from fourdface.io.study import read_ratings, stimulus_sources
+from fourdface.io.tables import write_table
 
 log = logging.getLogger(__name__)
 
@@ -255,7 +256,7 @@ def study_folder(
         source=trials["video"].map(lambda v: str(sources[v])),
         video_seconds=trials["video"].map(durations),
     )
-    table.to_csv(out / "trials.csv", index=False)
+    write_table(out / "trials.csv", table)
     log.info(
         "%s study: %d groups, %d trials, %d videos, jsPsych from %s",
         dataset,
@@ -285,8 +286,8 @@ def write_ratings_analysis(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     for name, table in tables.items():
-        table.to_csv(out / f"{prefix}{name}.csv", index=False)
-    pd.DataFrame([counts]).to_csv(out / f"{prefix}discarded.csv", index=False)
+        write_table(out / f"{prefix}{name}.csv", table)
+    write_table(out / f"{prefix}discarded.csv", pd.DataFrame([counts]))
     for dataset, figure in (("psych", "fig7_3"), ("convo", "fig7_9")):
         levels = {
             q: tables[name]

@@ -6,7 +6,7 @@ issue #10), a real data root's annotation imported into the work tree in mm
 against the ground truth.
 
 A sequence's cleaned frames are found through its cleaning QC table
-(:func:`fourdface.layout.cleaned_frame_paths`: a failed frame is tracked on its 4.7
+(:func:`fourdface.io.cleaned.cleaned_frame_paths`: a failed frame is tracked on its 4.7
 replacement).
 """
 
@@ -22,7 +22,7 @@ import pandas as pd
 from fourdface import layout
 from fourdface.config import TrackSettings
 from fourdface.errors import CaptureFormatError, FourDFaceError
-from fourdface.io.cleaned import CleanedFrames
+from fourdface.io.cleaned import CleanedFrames, cleaned_frame_paths
 from fourdface.io.landmarks import (
     LANDMARK_NAMES,
     inter_ocular_distance,
@@ -32,6 +32,7 @@ from fourdface.io.landmarks import (
     write_landmark_track,
 )
 from fourdface.io.obj import read_obj
+from fourdface.io.tables import write_table
 from fourdface.io.tracks import write_tracks
 from fourdface.landmarks.init import initialise_landmarks, template_reference
 from fourdface.register.dense import DenseParams
@@ -123,7 +124,7 @@ def track_cleaned_sequence(
     ----------
     clean
         The sequence's cleaning ``qc.csv`` (or a folder of cleaned frames,
-        :func:`fourdface.layout.cleaned_frame_paths`).
+        :func:`fourdface.io.cleaned.cleaned_frame_paths`).
     annotation
         The annotated frame's landmark file.
     output
@@ -137,7 +138,7 @@ def track_cleaned_sequence(
 
     Progress is logged every 10 %.
     """
-    frames = CleanedFrames(layout.cleaned_frame_paths(clean))
+    frames = CleanedFrames(cleaned_frame_paths(clean))
     annotated, landmarks = read_annotation(annotation, frame)
     step = max(1, len(frames) // 10)
 
@@ -253,13 +254,13 @@ def initialise_sequence(
     numpy.ndarray
         ``(28, 3)`` landmarks on the frame's surface, mm.
     """
-    target = read_obj(layout.cleaned_frame_paths(clean)[frame], load_texture=False)
+    target = read_obj(cleaned_frame_paths(clean)[frame], load_texture=False)
     if reference_annotation is None:
         ref_v, ref_f, ref_lm = template_reference()
         source = "template face"
     else:
         ref_frame, ref_lm = read_annotation(reference_annotation)
-        ref_path = layout.cleaned_frame_paths(reference_clean)[ref_frame]
+        ref_path = cleaned_frame_paths(reference_clean)[ref_frame]
         ref = read_obj(ref_path, load_texture=False)
         ref_v, ref_f = ref.vertices, ref.faces
         source = f"{reference_annotation} (frame {ref_frame})"
@@ -267,9 +268,9 @@ def initialise_sequence(
     table = pd.DataFrame(points, columns=["x", "y", "z"])
     table.insert(0, "landmark", LANDMARK_NAMES)
     table.insert(0, "frame", frame)
-    table.to_csv(output, index=False)
+    write_table(output, table)
     qc = {"frame": frame, **diagnostics.to_record(), "init_reference": source}
-    pd.DataFrame([qc]).to_csv(record, index=False)
+    write_table(record, pd.DataFrame([qc]))
     log.info("%s: frame %d landmarks placed automatically from %s", clean, frame, source)
     return points
 
@@ -301,9 +302,9 @@ def track_eval(
         except FourDFaceError as error:  # name the files
             raise FourDFaceError(f"{track} against {truth_dir}: {error}") from error
     errors = pd.concat(parts, ignore_index=True)
-    errors.to_csv(errors_out, index=False)
+    write_table(errors_out, errors)
     summary = tracking_summary(errors, list(psych), fps)
-    summary.to_csv(summary_out, index=False)
+    write_table(summary_out, summary)
     return summary
 
 
@@ -314,7 +315,7 @@ def track_flow(clean: str | Path, annotation: str | Path, output: str | Path) ->
 
     Parameters are those of :func:`track_cleaned_sequence`.
     """
-    frames = CleanedFrames(layout.cleaned_frame_paths(clean))
+    frames = CleanedFrames(cleaned_frame_paths(clean))
     tracks = track_sequence_flow(
         frames, *read_annotation(annotation), source_frame=frames.source_frames
     )

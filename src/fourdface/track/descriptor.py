@@ -31,6 +31,7 @@ import numpy.typing as npt
 from scipy.sparse import csgraph
 
 from fourdface.mesh.frame import FrameSurface, SurfacePoint
+from fourdface.mesh.geometry import uv_to_pixel
 from fourdface.mesh.surface import scan_triangles
 
 FloatArray = npt.NDArray[np.float64]
@@ -147,8 +148,9 @@ def rasterize_many(
 def sample_texture(texture: npt.NDArray[np.float32], uv: FloatArray) -> FloatArray:
     """Bilinear samples of an ``(H, W, 3)`` image at OBJ-convention uv (v up), (..., 3)."""
     h, w = texture.shape[:2]
-    x = np.clip(uv[..., 0] * w - 0.5, 0.0, w - 1.0)
-    y = np.clip((1.0 - uv[..., 1]) * h - 0.5, 0.0, h - 1.0)
+    pixel = uv_to_pixel(uv, texture.shape)
+    x = np.clip(pixel[..., 0], 0.0, w - 1.0)
+    y = np.clip(pixel[..., 1], 0.0, h - 1.0)
     x0 = np.minimum(np.floor(x).astype(np.int64), w - 2)
     y0 = np.minimum(np.floor(y).astype(np.int64), h - 2)
     fx = (x - x0)[..., None]
