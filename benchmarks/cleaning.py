@@ -60,6 +60,7 @@ from fourdface.config import load_config, synth_config  # noqa: E402
 from fourdface.io.obj import read_obj  # noqa: E402
 from fourdface.mesh import clean_frame, count_topology  # noqa: E402
 from fourdface.mesh.capture import CaptureMesh  # noqa: E402
+from fourdface.stages.synth import synth_frame  # noqa: E402
 from fourdface.synth import chart, generate  # noqa: E402
 from fourdface.synth.identity import identity_for  # noqa: E402
 from fourdface.synth.plan import plan_manifest  # noqa: E402
@@ -107,7 +108,7 @@ def make_frames(root: Path, n: int, seed: int) -> list[Path]:
     paths = []
     for i in range(n):
         k = (i * step) % seq.n_frames
-        generate.generate_frame(synth_config(config), seq, identity, track.at(k), k, root, root)
+        synth_frame(synth_config(config), seq, identity, track.at(k), k, root, root)
         paths.append(root / f"frame_{k:05d}.obj")
     return paths
 

@@ -30,7 +30,8 @@ from fourdface.io.obj import read_obj
 from fourdface.landmarks.session import AnnotationSession
 from fourdface.landmarks.view import ViewParams
 from fourdface.mesh.surface import closest_surface_points
-from fourdface.synth.generate import generate_sequence, planned_sequence
+from fourdface.stages.synth import synth_sequence
+from fourdface.synth.generate import planned_sequence
 
 ANNOTATED, NEW = "A_D_closed_01", "C_D_open_01"
 SCREENSHOT = Path("/tmp/annotate_screenshot.png")
@@ -44,7 +45,7 @@ def data_root(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("root")
     sequences = [planned_sequence(synth_config(config), "psych", name) for name in (ANNOTATED, NEW)]
     for seq in sequences:
-        generate_sequence(
+        synth_sequence(
             synth_config(config),
             seq.dataset,
             seq.sequence,

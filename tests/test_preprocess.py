@@ -15,12 +15,13 @@ from synthetic_config import micro_raw
 from fourdface.cli import main
 from fourdface.config import Settings, resolve_config, synth_config
 from fourdface.errors import CaptureFormatError, FourDFaceError
+from fourdface.io.cleaned import cleaned_frame_paths, cleaned_frame_sources
 from fourdface.io.manifest import Sequence
 from fourdface.io.obj import read_obj
-from fourdface.layout import cleaned_frame_paths, cleaned_frame_sources
 from fourdface.mesh import count_topology
 from fourdface.stages.clean import clean_chunk, clean_qc, preprocess_chunk, sequence_qc
-from fourdface.synth.generate import expression_track, generate_frame, sequence_scenario
+from fourdface.stages.synth import synth_frame
+from fourdface.synth.generate import expression_track, sequence_scenario
 from fourdface.synth.identity import identity_for
 from fourdface.synth.plan import plan_manifest
 
@@ -43,7 +44,7 @@ def raw_frames(config, tmp_path_factory) -> list[Path]:
     identity = identity_for(seq.subject, config["seed"])
     track = expression_track(synth_config(config), sequence_scenario(synth_config(config), seq))
     for k in range(4):
-        generate_frame(synth_config(config), seq, identity, track.at(k), k, out, out)
+        synth_frame(synth_config(config), seq, identity, track.at(k), k, out, out)
     return sorted(out.glob("*.obj"))
 
 

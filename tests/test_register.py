@@ -10,7 +10,9 @@ from scipy.interpolate import LinearNDInterpolator
 
 from fourdface.errors import CaptureFormatError
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track, write_landmarks
+from fourdface.io.mask import mask_from_obj, read_mask, write_mask
 from fourdface.io.obj import write_obj
+from fourdface.io.registered import read_registered_frame, registered_frame_paths
 from fourdface.mesh import count_topology
 from fourdface.mesh.capture import CaptureMesh
 from fourdface.register import (
@@ -23,14 +25,7 @@ from fourdface.register import (
 )
 from fourdface.register.snap import CASE_EDGE, CASE_FACE, CASE_VERTEX, vertex_face_table
 from fourdface.register.texture import psnr
-from fourdface.stages.register import (
-    mask_from_obj,
-    read_mask,
-    read_registered_frame,
-    register_frames,
-    registered_frame_paths,
-    write_mask,
-)
+from fourdface.stages.register import register_frames
 from fourdface.utm.flatten import count_bad_triangles
 
 
@@ -336,8 +331,8 @@ def test_register_chunk_writes_frames_and_records_failures(grid_mask, tmp_path) 
 
 def test_register_chunk_registers_only_the_smiles_frames(grid_mask, tmp_path) -> None:
     from fourdface.config import RegisterSettings
-    from fourdface.experiments.smiles import write_smile_table
     from fourdface.io.manifest import Sequence
+    from fourdface.io.smiles import write_smile_table
     from fourdface.register.dense import DenseParams
     from fourdface.stages.register import register_chunk
 

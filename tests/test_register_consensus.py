@@ -8,13 +8,14 @@ from synthetic_config import default_size_micro
 
 from fourdface import layout
 from fourdface.config import Settings, synth_config
+from fourdface.io.cleaned import cleaned_frame_sources, read_frame_surface
 from fourdface.io.landmarks import inter_ocular_distance, read_landmark_track, write_landmark_track
 from fourdface.register.consensus import subject_consensus, trimmed_mean
-from fourdface.register.dense import dense_frame
 from fourdface.stages.clean import preprocess_chunk, sequence_qc
 from fourdface.stages.register import subject_annotations
+from fourdface.stages.synth import synth_frame
 from fourdface.synth import face
-from fourdface.synth.generate import annotate, expression_track, generate_frame, sequence_scenario
+from fourdface.synth.generate import annotate, expression_track, sequence_scenario
 from fourdface.synth.identity import identity_for
 from fourdface.synth.plan import plan_manifest, stream
 
@@ -37,7 +38,7 @@ def captures(tmp_path_factory) -> dict:
         ).at(seq.annotated_frame)
         raw_dir, clean_dir = out / seq.sequence / "raw", out / seq.sequence / "clean"
         raw_dir.mkdir(parents=True)
-        generate_frame(
+        synth_frame(
             synth_config(config), seq, identity, expression, seq.annotated_frame, raw_dir, raw_dir
         )
         raw = raw_dir / f"frame_{seq.annotated_frame:05d}.obj"
@@ -67,7 +68,7 @@ def test_the_subject_consensus_halves_the_annotation_error(captures) -> None:
         captures["qc"], captures["annotations"], captures["sequences"], strict=True
     ):
         frames.append(
-            dense_frame(layout.cleaned_frame_sources(qc).loc[seq.annotated_frame, "path"])
+            read_frame_surface(cleaned_frame_sources(qc).loc[seq.annotated_frame, "path"])
         )
         own.append(read_landmark_track(annotation)[1][0])
     found = subject_consensus(frames, own)

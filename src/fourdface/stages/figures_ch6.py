@@ -14,8 +14,6 @@ import numpy as np
 import pandas as pd
 
 from fourdface.errors import FourDFaceError
-from fourdface.experiments.smiles import read_smile_table
-from fourdface.figures import save_figure
 from fourdface.figures.ch6 import (
     bspline_curves,
     bspline_figure,
@@ -32,13 +30,15 @@ from fourdface.figures.ch6 import (
     render_meshes,
     smile_sign,
 )
-from fourdface.model.aam import AAM
-from fourdface.model.bvectors import read_bvectors
+from fourdface.io.aam import read_aam
+from fourdface.io.bvectors import read_bvectors
+from fourdface.io.figures import save_figure
+from fourdface.io.registered import read_map, read_shape, registered_frame_paths
+from fourdface.io.smiles import read_interactions, read_smile_table
+from fourdface.io.tables import write_table
 from fourdface.model.curves import bspline_fit, compare_fits
 from fourdface.model.manipulate import amplitude_levels
 from fourdface.model.procrustes import similarity_to
-from fourdface.stages.model import read_map, read_shape
-from fourdface.stages.register import registered_frame_paths
 
 PathLike = str | Path
 
@@ -76,7 +76,7 @@ def fig6_1_unprojection(
         One row: ``dataset, sequence, frame, modes, vertex_mm, vertex_max_mm,
         texture_rms`` (:meth:`~fourdface.model.aam.AAM.reconstruction_errors`).
     """
-    aam = AAM.load(model)
+    aam = read_aam(model)
     key, frames, B = one_sequence(bvectors)
     peak = peak_frame(B[:, 0])
     frame = int(frames[peak])
@@ -114,7 +114,7 @@ def fig6_2_mode(model: PathLike, png: PathLike, csv: PathLike, *, mode: int = 1)
         Per step: ``mode, sd, b`` (the b-vector value), ``vertex_mm`` and
         ``vertex_max_mm`` (mean and largest distance from the mean shape).
     """
-    aam = AAM.load(model)
+    aam = read_aam(model)
     steps = list(range(-3, 4))
     b = mode_b_vectors(aam.standard_deviations, mode, steps)
     vertices, maps = aam.unproject(b)
@@ -146,7 +146,7 @@ def fig6_3_mean(model: PathLike, png: PathLike, csv: PathLike) -> pd.DataFrame:
         Per combined mode: ``mode, variance, share`` (of the total variance kept and
         discarded), ``cumulative``.
     """
-    aam = AAM.load(model)
+    aam = read_aam(model)
     vertices, maps = aam.unproject(np.zeros((1, 1)))
     images = [
         render_meshes(aam.faces, aam.uv, aam.valid, vertices, maps, yaw_deg=yaw)[0]
@@ -207,7 +207,7 @@ def fig6_5_polynomial_fit(
         curves[curves["pc"] == 1], degree=degree, control_points=n_cp, title=_label(key)
     )
     save_figure(fig, png, curves, csv)
-    table.to_csv(errors, index=False)
+    write_table(errors, table)
     return table
 
 
@@ -296,7 +296,6 @@ def fig6_8_interactions(
 ) -> pd.DataFrame:
     """Fig. 6.8: PC 1's b-vectors of the frontchannel and the backchannel smile of the
     first ``n`` smile interactions (:func:`~fourdface.figures.ch6.interaction_curves`)."""
-    from fourdface.stages.experiments import read_interactions  # scikit-learn: only here
 
     pairs = read_interactions(interactions)
     if pairs.empty:
@@ -326,7 +325,7 @@ def fig6_12_peak_frames(
         Per level: ``level, frame`` (the peak), ``b1 .. b<n_pcs>`` at the peak,
         ``vertex_mm`` (mean distance from the original level's peak mesh).
     """
-    aam = AAM.load(model)
+    aam = read_aam(model)
     key, frames, B = one_sequence(bvectors)
     levels = sorted({100.0, *map(float, levels)})
     synthesised = amplitude_levels(B, degree, n_pcs, levels)

@@ -14,9 +14,8 @@ import pandas as pd
 
 from fourdface.errors import FourDFaceError
 from fourdface.experiments.exp3 import build_coupled_model
-from fourdface.experiments.features import read_bvector_table
 from fourdface.experiments.params import Exp3Params
-from fourdface.experiments.smiles import interaction_smiles, read_smile_table
+from fourdface.experiments.smiles import interaction_smiles
 from fourdface.experiments.study import (
     analyse_levels,
     complete_participants,
@@ -24,7 +23,6 @@ from fourdface.experiments.study import (
     study_trials,
     valid_trials,
 )
-from fourdface.figures import save_figure
 from fourdface.figures.ch7 import (
     coupled_row_labels,
     coupled_vectors_figure,
@@ -35,16 +33,19 @@ from fourdface.figures.ch7 import (
     trial_page_figure,
     trial_questions,
 )
+from fourdface.io.bvectors import read_bvectors
+from fourdface.io.cleaned import cleaned_frame_sources
+from fourdface.io.figures import save_figure
 from fourdface.io.landmarks import LANDMARK_NAMES, inter_ocular_distance, read_landmark_track
+from fourdface.io.mask import read_mask
 from fourdface.io.obj import read_obj
-from fourdface.layout import cleaned_frame_sources
+from fourdface.io.smiles import read_interactions, read_smile_table
+from fourdface.io.study import stimulus_sources
+from fourdface.io.tables import write_table
 from fourdface.mesh.geometry import doubled_areas
 from fourdface.mesh.surface import closest_surface_points
 from fourdface.model.coupled import knn_impute
 from fourdface.render.offscreen import OrthoCamera, render_view
-from fourdface.stages.experiments import read_interactions
-from fourdface.stages.register import read_mask
-from fourdface.stages.study import stimulus_sources
 
 PathLike = str | Path
 MASK_VIEW_PX = (420, 520)
@@ -80,7 +81,7 @@ def fig7_1_registration_mask(
         height (mm), inter-ocular distance (mm) and the reference frame.
     """
     mask_obj = Path(mask_obj)
-    mask = read_mask(mask_obj, mask_obj.with_name(f"{mask_obj.stem}_landmarks.csv"))
+    mask = read_mask(mask_obj)
     frames, _, _ = read_landmark_track(annotation)
     frame = int(frames[0])
     if mask.source_vertices is not None:
@@ -140,7 +141,7 @@ def fig7_10_coupled_vectors(
     model = build_coupled_model(
         interaction_smiles(smiles, pairs),
         pairs,
-        read_bvector_table(convo_bvectors),
+        read_bvectors(convo_bvectors),
         degree=exp3.degree,
         n_pcs=exp3.n_pcs,
         source=str(convo_bvectors),
@@ -211,8 +212,7 @@ def simulated_ratings(design: PathLike, seed: int, output: PathLike) -> pd.DataF
     :func:`fourdface.experiments.study.simulate_ratings`): what the ratings figures are
     drawn from until a study is run. Never a result."""
     table = simulate_ratings(pd.read_csv(design), seed)
-    Path(output).parent.mkdir(parents=True, exist_ok=True)
-    table.to_csv(output, index=False)
+    write_table(output, table)
     return table
 
 
@@ -346,7 +346,7 @@ def fig7_study_trial(
 ) -> pd.DataFrame:
     """Figs. 7.2, 7.8, 7.15, 7.16: a trial page as a rater sees it: the trial's video
     (:func:`study_trial`; under ``videos``, ``results/videos``, where
-    :func:`fourdface.stages.study.stimulus_sources` says) still at the frame farthest
+    :func:`fourdface.io.study.stimulus_sources` says) still at the frame farthest
     from its first (the smile's peak), above the experiment's questions.
 
     Returns

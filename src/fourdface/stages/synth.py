@@ -12,13 +12,23 @@ import logging
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
+from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from fourdface import layout
+from fourdface.io.elan import write_eaf
+from fourdface.io.labels import write_labels
+from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.manifest import Manifest, Sequence, write_manifest
-from fourdface.synth.annotate import write_conversation_eafs, write_labels
-from fourdface.synth.generate import generate_sequence
+from fourdface.io.obj import write_obj
+from fourdface.io.tables import write_table
+from fourdface.io.truth import write_canonical
+from fourdface.synth.annotate import ANNOTATION_DATE, conversation_tiers, psych_labels
+from fourdface.synth.face import Expression
+from fourdface.synth.generate import SyntheticFrame, generate_frame, synthetic_sequence
+from fourdface.synth.identity import Identity
 from fourdface.synth.params import SynthParams
 from fourdface.synth.plan import plan_manifest
 
@@ -28,14 +38,52 @@ log = logging.getLogger(__name__)
 def synth_manifest(config: SynthParams, manifest: str | Path, labels: str | Path) -> None:
     """Rule ``synth_manifest``: the data root's manifest and psych labels."""
     write_manifest(plan_manifest(config), manifest)
-    write_labels(config, labels)
+    write_labels(labels, psych_labels(config))
     log.info("wrote %s and %s", manifest, labels)
 
 
-def synth_conversation(config: SynthParams, conv: str, c1: str | Path, c2: str | Path) -> None:
-    """Rule ``synth_conversation``: the two ELAN files of conversation ``conv``."""
-    write_conversation_eafs(config, conv, c1, c2)
+def synth_conversation(
+    config: SynthParams, conv: str, c1: str | Path, c2: str | Path
+) -> tuple[Path, Path]:
+    """Rule ``synth_conversation``: the two ELAN files of conversation ``conv``
+    (:func:`fourdface.synth.annotate.conversation_tiers`); returns ``c1, c2``."""
+    paths = []
+    for (sequence, tiers), out in zip(conversation_tiers(config, conv), (c1, c2), strict=True):
+        out = Path(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        paths.append(write_eaf(out, tiers, media_url=f"./{sequence}/", date=ANNOTATION_DATE))
     log.info("wrote %s and %s", c1, c2)
+    return paths[0], paths[1]
+
+
+def write_synthetic_frame(
+    config: SynthParams, frame: SyntheticFrame, k: int, frames_dir: Path, truth_dir: Path
+) -> None:
+    """Write frame ``k``'s raw OBJ (+ MTL and atlas, ``synth.texture_format``) into
+    ``frames_dir`` and its canonical truth into ``truth_dir``."""
+    write_obj(
+        frame.mesh,
+        layout.frame_file(frames_dir, k, ".obj"),
+        texture_format=config.texture_format,
+    )
+    write_canonical(layout.frame_file(truth_dir, k, ".npz"), frame.canonical)
+
+
+def synth_frame(
+    config: SynthParams,
+    seq: Sequence,
+    identity: Identity,
+    expression: Expression,
+    k: int,
+    frames_dir: str | Path,
+    truth_dir: str | Path,
+) -> dict[str, Any]:
+    """Generate and write one frame of a sequence
+    (:func:`fourdface.synth.generate.generate_frame`, :func:`write_synthetic_frame`);
+    returns its row of ``frames.csv``."""
+    frame = generate_frame(config, seq, identity, expression, k)
+    write_synthetic_frame(config, frame, k, Path(frames_dir), Path(truth_dir))
+    return frame.record
 
 
 def synth_sequence(
@@ -47,8 +95,31 @@ def synth_sequence(
     truth: str | Path,
 ) -> pd.DataFrame:
     """Rules ``synth_psych_sequence`` and ``synth_convo_side``: one sequence's raw frames,
-    annotated frame and ground truth (:func:`fourdface.synth.generate.generate_sequence`)."""
-    return generate_sequence(config, dataset, sequence, frames, annotation, truth)
+    annotated frame and ground truth (:func:`fourdface.synth.generate.synthetic_sequence`;
+    the files: :mod:`fourdface.synth.generate`'s module notes).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The per-frame record written to ``truth/frames.csv``.
+    """
+    generated = synthetic_sequence(config, dataset, sequence)
+    seq = generated.seq
+    frames_dir, truth_dir = Path(frames), Path(truth)
+    frames_dir.mkdir(parents=True, exist_ok=True)
+    truth_dir.mkdir(parents=True, exist_ok=True)
+    truth_points = np.empty((seq.n_frames, len(LANDMARK_NAMES), 3))
+    records = []
+    for k, frame in enumerate(generated.frames()):
+        write_synthetic_frame(config, frame, k, frames_dir, truth_dir)
+        records.append(frame.record)
+        truth_points[k] = frame.landmarks
+    write_landmark_track(layout.truth_landmarks(truth_dir), np.arange(seq.n_frames), truth_points)
+    Path(annotation).parent.mkdir(parents=True, exist_ok=True)
+    write_landmark_track(annotation, [seq.annotated_frame], generated.annotation()[None])
+    table = pd.DataFrame.from_records(records)
+    write_table(layout.truth_frames(truth_dir), table)
+    return table
 
 
 def _sequence_files(root: Path, seq: Sequence) -> tuple[Path, Path, Path]:
@@ -63,7 +134,7 @@ def _sequence_files(root: Path, seq: Sequence) -> tuple[Path, Path, Path]:
 
 def _generate_one(args: tuple[SynthParams, Path, Sequence]) -> str:
     config, root, seq = args
-    generate_sequence(config, seq.dataset, seq.sequence, *_sequence_files(root, seq))
+    synth_sequence(config, seq.dataset, seq.sequence, *_sequence_files(root, seq))
     return seq.key
 
 
@@ -88,9 +159,9 @@ def generate_dataset(config: SynthParams, root: str | Path, *, jobs: int = 1) ->
     root = Path(root)
     manifest = plan_manifest(config)
     write_manifest(manifest, layout.MANIFEST.path(root))
-    write_labels(config, layout.PSYCH_LABELS.path(root))
+    write_labels(layout.PSYCH_LABELS.path(root), psych_labels(config))
     for conv in sorted({s.conversation for s in manifest.select("convo")}):
-        write_conversation_eafs(
+        synth_conversation(
             config,
             conv,
             layout.CONVERSATION_EAF.path(root, conv=conv, side="C1"),
