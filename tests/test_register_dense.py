@@ -93,16 +93,18 @@ def test_dense_map_follows_the_skin(smile) -> None:
         prior, _ = prior_only.map_to(target).surface_points(annotated.uv[chosen])
         prior_error = np.linalg.norm(prior.xyz(target.vertices, target.faces) - truth, axis=1)
         still = np.linalg.norm(annotated.vertices[chosen] - truth, axis=1)[ok]
-        # against 1.5-4.0 mm of not moving; the residual flow may add a little where the
-        # prior is already within a few tenths (0.31 against 0.25 mm at frame 4 of the
-        # generator of issue #34), and takes more off where it is not
+        # against 1.5-4.0 mm of not moving; the flows may add a little where the prior is
+        # already within a few tenths (0.38 against 0.22 mm at frame 4: the lip-corner
+        # flow's weaker smoothness adds 0.5 mm at the corners where nothing is left to
+        # find), and take more off where it is not (measured 0.47 / 1.40 / 1.24 / 0.38
+        # against the prior's 0.51 / 1.87 / 1.71 / 0.22 mm)
         assert error.mean() < 2.0, i
         assert error.mean() < 0.5 * still.mean(), i
-        assert error.mean() <= prior_error[ok].mean() + 0.1, i
+        assert error.mean() <= prior_error[ok].mean() + 0.2, i
         assert distance.max() < 1e-6 or np.median(distance) < 0.5
         dense_means.append(error.mean())
         prior_means.append(prior_error[ok].mean())
-    assert np.mean(dense_means) < np.mean(prior_means)
+    assert np.mean(dense_means) < 0.9 * np.mean(prior_means)
 
 
 def test_each_frame_is_mapped_on_its_own(smile) -> None:
