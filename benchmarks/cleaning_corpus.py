@@ -507,6 +507,26 @@ def run_case(case: Case, *, utm: str = "render", utm_file: Path | None = None) -
     return row
 
 
+_warmed = False
+
+
+def warm_up(case: Case) -> None:
+    """Clean ``case`` once, untimed, before the process's first timed case: the first clean
+    compiles the cleaning's numba kernels (about 7 CPU s on a new machine) or loads them
+    from their cache beside the package (about 0.3 s); the tables measure the steady
+    state, and the warm-up's time is printed apart."""
+    global _warmed
+    if _warmed:
+        return
+    _warmed = True
+    row = run_case(case, utm="render")
+    print(
+        f"warm-up ({case.host}/{case.kind}): {row['total_s']:.2f} s, the first clean of this "
+        "process (numba kernels compiled or loaded; not in the tables)",
+        flush=True,
+    )
+
+
 def run_pymeshlab(mesh: CaptureMesh, fraction: float = 0.05) -> float | None:
     """CPU seconds of PyMeshLab's repair-only chain on the mesh, or None without it."""
     times = run_pymeshlab_parametrized(mesh, fraction, parametrize=False)
@@ -677,6 +697,7 @@ def run_thesis_frames(
         table = []
         for i, (name, mesh) in enumerate(thesis_frames(seed, n)):
             case = Case("thesis-frame", "generator", "generator", seed, mesh, {})
+            warm_up(case)
             row = run_case(case, utm="render", utm_file=utm_file(utm_dir, name))
             row.update(frame=i, name=name, ok=not row["failed"])
             row["pymeshlab_s"] = run_pymeshlab(mesh) if pymeshlab else None
@@ -826,6 +847,7 @@ def main() -> None:
             kinds = SCAN_KINDS if name == "scan30k" else args.kinds
             for case in cases([host], host_seeds, kinds):
                 key = f"{case.host}/{case.kind}/{case.placement}/{case.seed}"
+                warm_up(case)
                 if args.repeats:
                     row = run_repeated(case, args.repeats, pymeshlab=not args.no_pymeshlab)
                 else:
