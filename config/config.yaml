@@ -221,6 +221,12 @@ register:
   # first sequence's annotated frame, averaged, and carried back; one annotation's error,
   # 3.52 / sqrt(2) % IOD in 5.7.1, is the whole sequence's registration offset) or "own".
   annotation: subject
+  # The kernel of the landmark spline that carries the mask to a frame's landmarks
+  # (every frame with method tps; the annotated frame with dense, i.e. the registration
+  # between subjects): "thin_plate" (the thesis's r^2 log r) or "biharmonic" (r, the 3D
+  # minimiser of bending energy). Between subjects "biharmonic" has a quarter less mean
+  # error and a third less p95 (issue #35, benchmarks/README.md).
+  spline: thin_plate
 
 dense:
   # Dense within-sequence correspondence (beyond the thesis; fourdface.register.dense): the

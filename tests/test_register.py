@@ -88,15 +88,16 @@ def _uv_texture(size: int = 128) -> np.ndarray:
 # --------------------------------------------------------------------------------------
 
 
-def test_tps_interpolates_the_landmarks_exactly() -> None:
+@pytest.mark.parametrize("spline", ["thin_plate", "biharmonic"])
+def test_tps_interpolates_the_landmarks_exactly(spline) -> None:
     rng = np.random.default_rng(1)
     source = rng.normal(0, 40, size=(28, 3))
     target = source * 1.1 + 5.0 * np.sin(source / 20.0) + [3, -2, 7]
-    warp = fit_tps(source, target)
+    warp = fit_tps(source, target, spline)
     np.testing.assert_allclose(warp(source), target, atol=1e-6)
     # an affine map is reproduced everywhere, not only at the landmarks
     matrix = np.array([[1.1, 0.1, 0], [0, 0.9, 0.05], [0.02, 0, 1.0]])
-    affine = fit_tps(source, source @ matrix.T + [1, 2, 3])
+    affine = fit_tps(source, source @ matrix.T + [1, 2, 3], spline)
     points = rng.normal(0, 50, size=(100, 3))
     np.testing.assert_allclose(affine(points), points @ matrix.T + [1, 2, 3], atol=1e-6)
 
@@ -109,6 +110,18 @@ def test_tps_merges_coincident_mask_landmarks() -> None:
     warp = fit_tps(source, target)
     np.testing.assert_allclose(warp(source[[0, 1, 2]]), target[[0, 1, 2]], atol=1e-6)
     np.testing.assert_allclose(warp(source[4:5]), (target[4:5] + target[5:6]) / 2, atol=1e-6)
+
+
+def test_tps_default_is_the_thesis_kernel() -> None:
+    rng = np.random.default_rng(3)
+    source = rng.normal(0, 40, size=(28, 3))
+    target = source + rng.normal(0, 3, size=(28, 3))
+    points = rng.normal(0, 50, size=(50, 3))
+    default = fit_tps(source, target)(points)
+    np.testing.assert_array_equal(default, fit_tps(source, target, "thin_plate")(points))
+    assert np.abs(default - fit_tps(source, target, "biharmonic")(points)).max() > 0.1
+    with pytest.raises(ValueError, match="spline"):
+        fit_tps(source, target, "cubic")
 
 
 @pytest.mark.parametrize("shape", [(27, 3), (28, 2)])

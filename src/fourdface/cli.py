@@ -353,6 +353,7 @@ def cmd_register(args: argparse.Namespace) -> int:
                 method=method,
                 annotated_frame=annotated,
                 dense=settings.dense,
+                spline=settings.register.spline,
             )
         else:  # every frame, in the sequence's chunk folders as the workflow writes them
             qc = register_folder(
@@ -365,6 +366,7 @@ def cmd_register(args: argparse.Namespace) -> int:
                 method=method,
                 annotated_frame=annotated,
                 dense=settings.dense,
+                spline=settings.register.spline,
             )
     print(
         f"{args.output}: {int(qc['ok'].sum())} of {len(qc)} frames registered to a mask of "

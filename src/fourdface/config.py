@@ -253,7 +253,8 @@ class RegisterSettings:
     ``texture_size`` the registered texture maps' side (texels); ``landmarks`` ``track``
     or (synthetic data) ``truth``; ``frames`` ``smiles`` (only the smile table's frames)
     or ``all``; ``annotation`` ``subject`` (each annotated frame's landmarks averaged over
-    its subject's captures through the dense maps) or ``own``."""
+    its subject's captures through the dense maps) or ``own``; ``spline`` the landmark
+    spline of the TPS registrations (:data:`fourdface.register.tps.SPLINES`)."""
 
     method: str = "dense"
     mask: str = "auto"
@@ -263,6 +264,7 @@ class RegisterSettings:
     landmarks: str = "track"
     frames: str = "smiles"
     annotation: str = "subject"
+    spline: str = "thin_plate"
 
     @classmethod
     def from_mapping(cls, section: Mapping[str, Any]) -> RegisterSettings:
@@ -278,6 +280,7 @@ class RegisterSettings:
             landmarks=str(section["landmarks"]),
             frames=str(section["frames"]),
             annotation=str(section["annotation"]),
+            spline=str(section["spline"]),
         )
 
 

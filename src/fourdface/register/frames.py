@@ -73,6 +73,7 @@ def register_frame(
     uv: npt.ArrayLike | None = None,
     utm: npt.ArrayLike | None = None,
     texture_size: int = 512,
+    spline: str = "thin_plate",
 ) -> RegisteredFrame:
     """Register one cleaned frame to the mask (TPS, snapping, texture warp).
 
@@ -90,12 +91,15 @@ def register_frame(
         ``(H, W, 3) uint8`` its Unified Texture Map, or None.
     texture_size
         Side of the registered texture map, texels.
+    spline
+        The landmark spline, one of :data:`fourdface.register.tps.SPLINES`
+        (``register.spline``).
 
     Returns
     -------
     RegisteredFrame
     """
-    warp = fit_tps(mask.landmarks, landmarks)
+    warp = fit_tps(mask.landmarks, landmarks, spline)
     warped = warp(mask.vertices)
     v = np.asarray(vertices, dtype=np.float64)
     f = np.asarray(faces, dtype=np.int64)

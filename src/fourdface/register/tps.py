@@ -8,6 +8,16 @@ spline, used in 3D as face-registration work usually does (the 3D minimiser of b
 energy would be the biharmonic ``r``). The warped
 vertices ``M_new`` keep the mask's triangulation; snapping (:mod:`.snap`) then removes the
 remaining distance to the frame's surface.
+
+``register.spline`` picks the kernel (:data:`SPLINES`): ``thin_plate`` (the default, the
+thesis's) is ``r^2 log r``; ``biharmonic`` is ``r``, the 3D minimiser of bending energy.
+Both interpolate the landmarks exactly and reproduce any affine map; ``r^2 log r`` grows
+faster away from the landmarks and bends the warp more between and beyond them. Between
+subjects (the mask cut from one subject's frame, registered to another subject's
+annotated frame) it carries each landmark's annotation error and the faces' differences
+far out onto the cheeks and the jaw: with ``biharmonic`` the error there is a quarter to
+a third lower, its p95 a third lower (issue #35, ``benchmarks/README.md``). Either is
+equivariant: a rotated and shifted frame gets the rotated and shifted warp.
 """
 
 from __future__ import annotations
@@ -22,11 +32,15 @@ from scipy.spatial import cKDTree
 from fourdface.io.landmarks import check_landmark_array
 
 FloatArray = npt.NDArray[np.float64]
+SPLINES = {"thin_plate": "thin_plate_spline", "biharmonic": "linear"}
+"""``register.spline`` values and their :class:`~scipy.interpolate.RBFInterpolator` kernels."""
 COINCIDENT_MM = 0.05
 """Mask landmarks closer than this (mm) are one control point (see :func:`merge_coincident`)."""
 
 
-def fit_tps(source: npt.ArrayLike, target: npt.ArrayLike) -> ThinPlateSpline:
+def fit_tps(
+    source: npt.ArrayLike, target: npt.ArrayLike, spline: str = "thin_plate"
+) -> ThinPlateSpline:
     """The 3D thin-plate spline taking ``source (28, 3)`` landmarks onto ``target (28, 3)``.
 
     Parameters
@@ -35,6 +49,8 @@ def fit_tps(source: npt.ArrayLike, target: npt.ArrayLike) -> ThinPlateSpline:
         The mask's landmarks, mm, scheme order.
     target
         The frame's (tracked) landmarks, mm, scheme order.
+    spline
+        The kernel, a key of :data:`SPLINES` (module notes).
 
     Returns
     -------
@@ -45,12 +61,16 @@ def fit_tps(source: npt.ArrayLike, target: npt.ArrayLike) -> ThinPlateSpline:
     ------
     CaptureFormatError
         A landmark array is not ``(28, 3)`` or holds NaN/infinite values.
+    ValueError
+        ``spline`` is not a key of :data:`SPLINES`.
     """
+    if spline not in SPLINES:
+        raise ValueError(f"spline: one of {sorted(SPLINES)}, not {spline!r}")
     src = check_landmark_array(source, "mask landmarks")
     dst = check_landmark_array(target, "frame landmarks")
     src, dst = merge_coincident(src, dst)
     # interpolate the displacement: the affine part then starts from the identity
-    return ThinPlateSpline(RBFInterpolator(src, dst - src, kernel="thin_plate_spline", degree=1))
+    return ThinPlateSpline(RBFInterpolator(src, dst - src, kernel=SPLINES[spline], degree=1))
 
 
 def merge_coincident(

@@ -180,7 +180,15 @@ properties:
     type: object
     additionalProperties: false
     required:
-      [method, mask, mask_subject, mask_margin_iod, texture_size, landmarks, frames, annotation]
+      - method
+      - mask
+      - mask_subject
+      - mask_margin_iod
+      - texture_size
+      - landmarks
+      - frames
+      - annotation
+      - spline
     properties:
       method:
         enum: [tps, dense]
@@ -206,6 +214,11 @@ properties:
       annotation:
         enum: [subject, own]
         description: Landmarks of each annotated frame averaged over its subject's captures, or its own.
+      spline:
+        enum: [thin_plate, biharmonic]
+        description: >-
+          The kernel of the TPS registrations' landmark spline: r^2 log r (the thesis's)
+          or r (the 3D biharmonic).
   dense:
     type: object
     additionalProperties: false

@@ -306,6 +306,7 @@ def register_chunk(
         method=register.method,
         annotated_frame=sequence.annotated_frame,
         dense=dense,
+        spline=register.spline,
     )
     log.info("registered %d of %d frames", int(qc["ok"].sum()), len(qc))
     return qc
@@ -322,6 +323,7 @@ def register_folder(
     method: str = "tps",
     annotated_frame: int | None = None,
     dense: DenseParams | None = None,
+    spline: str = "thin_plate",
 ) -> pd.DataFrame:
     """What ``fourdface register`` runs on a whole sequence: every frame of a clean folder
     registered into the workflow's layout of one sequence.
@@ -360,6 +362,7 @@ def register_folder(
                 method=method,
                 annotated_frame=annotated_frame,
                 dense=dense,
+                spline=spline,
             )
         )
         log.info("chunk %s: %d of %d frames registered", chunk, tables[-1]["ok"].sum(), len(frames))
@@ -377,6 +380,7 @@ def register_frames(
     method: str = "tps",
     annotated_frame: int | None = None,
     dense: DenseParams | None = None,
+    spline: str = "thin_plate",
 ) -> pd.DataFrame:
     """Register frames of a sequence; a failing frame is recorded, not dropped.
 
@@ -404,6 +408,10 @@ def register_frames(
         The sequence's annotated frame (``method="dense"``).
     dense
         Parameters of the dense map (default :class:`DenseParams`).
+    spline
+        The landmark spline of every TPS registration (``register.spline``,
+        :data:`fourdface.register.tps.SPLINES`): each frame's (``tps``) or the annotated
+        frame's (``dense``: the registration between subjects).
 
     Returns
     -------
@@ -425,13 +433,19 @@ def register_frames(
         track / layout.TRUTH_LANDMARKS_NAME if track.is_dir() else track
     )
     landmark_of = {int(k): p for k, p in zip(track_frames, track_points, strict=True)}
-    register_one = partial(_register_one, mask, sources, landmark_of)
+    register_one = partial(_register_one, mask, sources, landmark_of, spline=spline)
     frames = list(frames)
     if method == "dense" and frames:
         if annotated_frame is None:
             raise ValueError("method 'dense' needs the sequence's annotated frame")
         annotated = _annotated(
-            mask, sources, landmark_of, int(annotated_frame), dense or DenseParams(), texture_size
+            mask,
+            sources,
+            landmark_of,
+            int(annotated_frame),
+            dense or DenseParams(),
+            texture_size,
+            spline,
         )
         register_one = partial(_register_dense, mask, sources, annotated)
     rows = []
@@ -457,6 +471,8 @@ def _register_one(
     k: int,
     out_dir: Path,
     texture_size: int,
+    *,
+    spline: str = "thin_plate",
 ) -> dict[str, Any]:
     if k not in sources.index:
         raise RegistrationError(f"frame {k} is not in the cleaning QC table")
@@ -467,7 +483,7 @@ def _register_one(
     # the landmarks of the surface registered to: a failed frame is its replacement (4.7)
     on = int(source["source_frame"]) if int(source["source_frame"]) in landmark_of else k
     landmarks = check_landmark_array(landmark_of[on], f"track, frame {on}")
-    return _write(out_dir, k, source, _register_tps(mask, frame, landmarks, texture_size))
+    return _write(out_dir, k, source, _register_tps(mask, frame, landmarks, texture_size, spline))
 
 
 def _register_dense(
@@ -502,6 +518,7 @@ def _annotated(
     a: int,
     params: DenseParams,
     texture_size: int,
+    spline: str = "thin_plate",
 ) -> tuple[Path, DenseReference, RegisteredFrame]:
     """The annotated frame's cleaned file, dense reference and own registration."""
     if a not in sources.index:
@@ -511,12 +528,16 @@ def _annotated(
     path = Path(sources.loc[a, "path"])
     frame = read_frame_surface(path)
     landmarks = check_landmark_array(landmark_of[a], f"annotated frame {a}")
-    registered = _register_tps(mask, frame, landmarks, texture_size)
+    registered = _register_tps(mask, frame, landmarks, texture_size, spline)
     return path, DenseReference(frame, landmarks, params), registered
 
 
 def _register_tps(
-    mask: RegistrationMask, frame: FrameSurface, landmarks: FloatArray, texture_size: int
+    mask: RegistrationMask,
+    frame: FrameSurface,
+    landmarks: FloatArray,
+    texture_size: int,
+    spline: str = "thin_plate",
 ) -> RegisteredFrame:
     """:func:`register_frame` of a cleaned frame read for the dense map."""
     return register_frame(
@@ -527,6 +548,7 @@ def _register_tps(
         uv=frame.uv,
         utm=frame.utm,
         texture_size=texture_size,
+        spline=spline,
     )
 
 
