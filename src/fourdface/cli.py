@@ -58,12 +58,13 @@ def cmd_runs(args: argparse.Namespace) -> int:
     """List the runs of a working directory: the default run's folders, then each
     ``runs/<name>/`` with what its configuration changed (its ``run.yaml``)."""
     from fourdface.config import default_values, load_config, run_paths
+    from fourdface.runs import read_run_record
 
     default = run_paths(load_config(args.configfile), default_values(args.configfile))
     present = "" if (args.directory / default.results).is_dir() else " (not run yet)"
     print(f"default: {default.results}/, {default.work}/{present}")
     for record in sorted((args.directory / "runs").glob("*/run.yaml")):
-        data = yaml.safe_load(record.read_text()) or {}
+        data = read_run_record(record)
         config = data.get("config") or {}
         named = {k: config[k] for k in ("data_root", "preset", "seed") if config.get(k) is not None}
         changed = {**named, **(data.get("changed") or {})}

@@ -37,6 +37,8 @@ from typing import Any
 
 import yaml
 
+from fourdface.errors import FourDFaceError
+
 #: Configuration keys that name folders or hold other presets: they change no output.
 NEUTRAL_KEYS = frozenset({"presets", "work_dir", "results_dir", "runs_dir"})
 #: Keys named in a run's folder name rather than in its hash.
@@ -116,6 +118,25 @@ def data_name(data_root: str | Path) -> str:
     except (OSError, yaml.YAMLError, AttributeError):
         name = None
     return slug(str(name or root.resolve().name))
+
+
+def read_run_record(record: str | Path) -> dict[str, Any]:
+    """A run's ``run.yaml`` (:func:`write_run_record`): ``run``, ``changed`` and
+    ``config``; an empty file reads as ``{}``.
+
+    Raises
+    ------
+    FourDFaceError
+        The file cannot be read or is not a YAML mapping.
+    """
+    record = Path(record)
+    try:
+        data = yaml.safe_load(record.read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise FourDFaceError(f"{record}: cannot read the run record ({exc})") from exc
+    if not isinstance(data, dict):
+        raise FourDFaceError(f"{record}: the run record is not a mapping")
+    return data
 
 
 def write_run_record(paths: RunPaths, config: Mapping[str, Any]) -> Path | None:

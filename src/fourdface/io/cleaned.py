@@ -1,8 +1,10 @@
 """Cleaned frames as the surfaces tracking and registration query: a cleaned OBJ (one uv
 per vertex, its UTM as texture; :func:`fourdface.stages.clean.preprocess_frame` writes
 them) read into a :class:`~fourdface.mesh.frame.FrameSurface`, and a sequence's cleaned
-frames read one at a time as they are used; the sequence's cleaning ``qc.csv``
-(:data:`fourdface.layout.CLEAN_QC`) read for the file standing for each frame (4.7)."""
+frames read one at a time as they are used; the cleaning QC tables: a chunk's
+``qc.csv`` (one row per frame, :data:`CHUNK_QC_COLUMNS` and the QC record) and the
+sequence's (:data:`fourdface.layout.CLEAN_QC`: every chunk's rows with the failed-frame
+replacements), read for the file standing for each frame (4.7)."""
 
 from __future__ import annotations
 
@@ -16,8 +18,64 @@ import pandas as pd
 
 from fourdface.errors import CaptureFormatError, FourDFaceError
 from fourdface.io.obj import read_obj
+from fourdface.io.tables import require_columns, write_table
 from fourdface.layout import frame_file, qc_file
 from fourdface.mesh.frame import FrameSurface
+
+CHUNK_QC_COLUMNS: tuple[str, ...] = ("frame", "raw", "ok", "reason")
+"""The first columns of a cleaned chunk's ``qc.csv``: the frame, its raw OBJ's name,
+whether it was cleaned and why not; the cleaning's QC record follows (repair counts,
+mesh sizes, per-phase CPU seconds ``*_s``)."""
+SOURCE_COLUMNS: tuple[str, ...] = ("frame", "source_frame", "source_chunk")
+"""The columns of a sequence's cleaning ``qc.csv`` that say which cleaned frame stands
+for each frame (4.7)."""
+
+
+def write_chunk_qc(chunk_dir: str | Path, table: pd.DataFrame) -> Path:
+    """Write a cleaned chunk's ``qc.csv`` (:data:`CHUNK_QC_COLUMNS` first); returns it."""
+    return write_table(qc_file(chunk_dir), table)
+
+
+def read_chunk_qc(chunk_dir: str | Path) -> pd.DataFrame:
+    """A cleaned chunk's ``qc.csv`` (empty cells as ``""``).
+
+    Raises
+    ------
+    CaptureFormatError
+        The chunk folder has no ``qc.csv``, or it lacks one of :data:`CHUNK_QC_COLUMNS`.
+    """
+    path = qc_file(chunk_dir)
+    if not path.is_file():
+        raise CaptureFormatError(path, "the cleaned chunk has no qc.csv")
+    table = pd.read_csv(path, keep_default_na=False)
+    require_columns(path, table, CHUNK_QC_COLUMNS)
+    return table
+
+
+def write_clean_qc(clean_qc: str | Path, table: pd.DataFrame) -> Path:
+    """Write a sequence's cleaning ``qc.csv`` (:data:`~fourdface.layout.CLEAN_QC`:
+    :data:`CHUNK_QC_COLUMNS`, ``chunk``, the QC record, :data:`SOURCE_COLUMNS` and
+    ``replaced``); returns it."""
+    return write_table(clean_qc, table)
+
+
+def read_clean_qc(clean_qc: str | Path, columns: Sequence[str] = SOURCE_COLUMNS) -> pd.DataFrame:
+    """A sequence's cleaning ``qc.csv`` (:data:`~fourdface.layout.CLEAN_QC`), one row per
+    frame, ``source_chunk`` as text.
+
+    Raises
+    ------
+    CaptureFormatError
+        If the table is absent or lacks one of ``columns``.
+    """
+    clean_qc = Path(clean_qc)
+    if not clean_qc.is_file():
+        raise CaptureFormatError(clean_qc, "the cleaning QC table does not exist")
+    qc = pd.read_csv(clean_qc, dtype={"source_chunk": str})
+    missing = set(columns) - set(qc.columns)
+    if missing:
+        raise CaptureFormatError(clean_qc, f"lacks column(s) {sorted(missing)}")
+    return qc
 
 
 def read_frame_surface(path: str | Path) -> FrameSurface:
@@ -56,13 +114,7 @@ def cleaned_frame_sources(clean_qc: str | Path) -> pd.DataFrame:
         If a frame has no replacement: no frame of the sequence could be cleaned.
     """
     clean_qc = Path(clean_qc)
-    if not clean_qc.is_file():
-        raise CaptureFormatError(clean_qc, "the cleaning QC table does not exist")
-    qc = pd.read_csv(clean_qc, dtype={"source_chunk": str})
-    missing = {"frame", "source_frame", "source_chunk"} - set(qc.columns)
-    if missing:
-        raise CaptureFormatError(clean_qc, f"lacks column(s) {sorted(missing)}")
-    qc = qc.sort_values("frame")
+    qc = read_clean_qc(clean_qc).sort_values("frame")
     if not np.array_equal(qc["frame"].to_numpy(), np.arange(len(qc))):
         raise CaptureFormatError(clean_qc, "frames must run 0..n-1 without gaps")
     if qc["source_frame"].isna().any():

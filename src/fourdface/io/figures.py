@@ -1,4 +1,5 @@
-"""A thesis figure's files: the PNG and, beside it, the data it shows as a CSV table."""
+"""A thesis figure's files: the PNG and, beside it, the data it shows as a CSV table (or
+the PNG alone, where its tables are written apart)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,15 @@ from pathlib import Path
 
 import pandas as pd
 from matplotlib.figure import Figure
+
+from fourdface.io.tables import write_table
+
+
+def save_png(fig: Figure, png: str | Path, *, dpi: int = 110) -> Path:
+    """Write a figure as PNG (its folder made); returns ``png``."""
+    Path(png).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png, dpi=dpi)
+    return Path(png)
 
 
 def save_figure(
@@ -18,8 +28,6 @@ def save_figure(
     pandas.DataFrame
         ``table``, as written.
     """
-    for path in (png, csv):
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(png, dpi=dpi)
-    table.to_csv(csv, index=False)
+    save_png(fig, png, dpi=dpi)
+    write_table(csv, table)
     return table

@@ -1,6 +1,8 @@
-"""jsPsych and its plugins for a study folder (issue #25): installed from the npm registry
-at the versions the study template's ``package.json`` pins, copied with their licences
-into the folder's ``lib/``, or, without ``npm``, loaded from the unpkg CDN."""
+"""A study folder's files (issue #25): the package's study template (``index.html`` with
+the library tags, ``experiment.js``, ``study.css``, ``package.json``), ``study.js`` (the
+trials, :func:`write_study_script`), and jsPsych and its plugins: installed from the npm
+registry at the versions the template's ``package.json`` pins, copied with their
+licences into the folder's ``lib/``, or, without ``npm``, loaded from the unpkg CDN."""
 
 from __future__ import annotations
 
@@ -17,10 +19,37 @@ log = logging.getLogger(__name__)
 
 PathLike = str | Path
 
+TEMPLATE_FILES = ("index.html", "experiment.js", "study.css", "package.json")
+"""The template's files a study folder gets."""
+LIBRARIES_MARK = "<!-- fourdface:libraries -->"
+"""Where ``index.html`` gets the tags that load jsPsych and its plugins."""
+
 
 def template_dir() -> Path:
     """The package's study template (``fourdface/study_template``)."""
     return Path(str(resources.files("fourdface") / "study_template"))
+
+
+def write_template(out_dir: PathLike, tags: list[str]) -> None:
+    """Copy :data:`TEMPLATE_FILES` into ``out_dir``, ``tags`` (:func:`copy_libraries` or
+    :func:`cdn_tags`) in ``index.html`` at :data:`LIBRARIES_MARK`."""
+    template = template_dir()
+    for name in TEMPLATE_FILES:
+        text = (template / name).read_text()
+        if name == "index.html":
+            text = text.replace(LIBRARIES_MARK, "\n    ".join(tags))
+        (Path(out_dir) / name).write_text(text)
+
+
+def write_study_script(out_dir: PathLike, dataset: str, definition: dict) -> Path:
+    """Write ``study.js``: ``window.FOURDFACE_STUDY``, the trials of every group of the
+    ``dataset`` study (:func:`fourdface.stages.study.study_definition`); returns it."""
+    path = Path(out_dir) / "study.js"
+    path.write_text(
+        "// Written by fourdface (stages/study.py): the trials of every group of the "
+        f"{dataset} study.\nwindow.FOURDFACE_STUDY = {json.dumps(definition, indent=1)};\n"
+    )
+    return path
 
 
 def pinned_packages() -> dict[str, str]:

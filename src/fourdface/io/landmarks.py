@@ -198,6 +198,19 @@ def read_landmark_track(
     return _parse_track(path, _read_table(path, TRACK_COLUMNS), has_frames=True)
 
 
+def is_landmark_track(path: str | Path) -> bool:
+    """Whether a landmark file is a track (it has a ``frame`` column: read it with
+    :func:`read_landmark_track`) rather than one frame's table (:func:`read_landmarks`);
+    ``False`` for a file that does not exist (its reader says so)."""
+    path = Path(path)
+    if not path.is_file():
+        return False
+    try:
+        return "frame" in pd.read_csv(path, nrows=0).columns
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError):
+        return False
+
+
 def read_annotation(path: str | Path, frame: int | None = None) -> tuple[int, np.ndarray]:
     """The annotated frame index and its ``(28, 3)`` landmarks from a landmark file.
 
@@ -211,8 +224,7 @@ def read_annotation(path: str | Path, frame: int | None = None) -> tuple[int, np
         coordinates), holds several frames and none is chosen, or has no frame index.
     """
     path = Path(path)
-    header = pd.read_csv(path, nrows=0).columns if path.is_file() else []
-    if "frame" not in header:
+    if not is_landmark_track(path):
         if frame is None:
             raise CaptureFormatError(path, "has no frame column; say which frame it annotates")
         return int(frame), read_landmarks(path)

@@ -166,6 +166,27 @@ def read_shape(path: Path) -> npt.NDArray[np.float32]:
     return vertices
 
 
+def read_registered_uv(path: Path) -> npt.NDArray[np.float64]:
+    """``(n_mask, 2)`` where each mask vertex lies in the UTM of the cleaned frame it was
+    registered on, from a registered frame's NPZ file.
+
+    Raises
+    ------
+    CaptureFormatError
+        The file cannot be read or has no ``uv`` (it was registered without a texture).
+    """
+    try:
+        with np.load(path) as data:
+            uv = data["uv"].astype(np.float64) if "uv" in data else None
+    except (OSError, ValueError) as exc:
+        raise CaptureFormatError(path, f"not a registered frame NPZ ({exc})") from exc
+    if uv is None:
+        raise CaptureFormatError(
+            path, "has no 'uv' array (registered without a texture)", element="uv"
+        )
+    return uv
+
+
 def read_map(path: Path) -> npt.NDArray[np.uint8]:
     """The ``(s, s, 3) uint8`` RGB registered texture map of a PNG file."""
     image = cv2.imread(str(path), cv2.IMREAD_COLOR)

@@ -1,7 +1,8 @@
-"""The rating studies' files: where the workflow renders each trial's stimulus video
-(under ``results/videos``), and the participants' data files (CSV downloads or JATOS's
-``data.txt`` results, columns :data:`~fourdface.experiments.study.RATING_COLUMNS` at
-least)."""
+"""The rating studies' files: the stimulus design (``results/stimuli/study_design.csv``,
+columns :data:`~fourdface.experiments.study.DESIGN_COLUMNS`), where the workflow renders
+each trial's stimulus video (under ``results/videos``), and the participants' data files
+(CSV downloads or JATOS's ``data.txt`` results, or the simulated ratings; columns
+:data:`~fourdface.experiments.study.RATING_COLUMNS` at least)."""
 
 from __future__ import annotations
 
@@ -12,9 +13,35 @@ from pathlib import Path
 import pandas as pd
 
 from fourdface.errors import CaptureFormatError, FourDFaceError
-from fourdface.experiments.study import RATING_COLUMNS
+from fourdface.experiments.study import DESIGN_COLUMNS, RATING_COLUMNS
+from fourdface.io.tables import require_columns, write_table
 
 PathLike = str | Path
+
+
+def write_study_design(path: PathLike, design: pd.DataFrame) -> Path:
+    """Write the stimulus design (:data:`~fourdface.experiments.study.DESIGN_COLUMNS`);
+    returns ``path``."""
+    return write_table(path, design)
+
+
+def read_study_design(path: PathLike) -> pd.DataFrame:
+    """The stimulus design: one row per trial of every group, ``level`` as text (an
+    amplitude such as ``"130"`` or ``"original"``).
+
+    Raises
+    ------
+    CaptureFormatError
+        The file cannot be read or lacks one of
+        :data:`~fourdface.experiments.study.DESIGN_COLUMNS`.
+    """
+    path = Path(path)
+    try:
+        design = pd.read_csv(path, dtype={"level": str})
+    except (OSError, ValueError) as exc:
+        raise CaptureFormatError(path, f"cannot read the study design ({exc})") from exc
+    require_columns(path, design, DESIGN_COLUMNS)
+    return design
 
 
 def stimulus_sources(trials: pd.DataFrame, videos: PathLike) -> dict[str, Path]:
@@ -68,6 +95,32 @@ def ratings_files(sources: Sequence[PathLike]) -> list[Path]:
     return list(dict.fromkeys(found))
 
 
+def write_ratings_file(path: PathLike, ratings: pd.DataFrame) -> Path:
+    """Write a study data file (:data:`~fourdface.experiments.study.STUDY_COLUMNS`, as
+    :func:`~fourdface.experiments.study.simulate_ratings` makes one); returns ``path``."""
+    return write_table(path, ratings)
+
+
+def read_ratings_file(path: PathLike) -> pd.DataFrame:
+    """One study data file, ``participant``, ``level`` and ``stimulus`` as text.
+
+    Raises
+    ------
+    CaptureFormatError
+        Naming the file, where it cannot be read or lacks one of
+        :data:`~fourdface.experiments.study.RATING_COLUMNS`.
+    """
+    path = Path(path)
+    try:
+        table = pd.read_csv(path, dtype={"participant": str, "level": str, "stimulus": str})
+    except (OSError, ValueError) as exc:
+        raise CaptureFormatError(path, f"cannot read the ratings ({exc})") from exc
+    missing = [c for c in RATING_COLUMNS if c not in table.columns]
+    if missing:
+        raise CaptureFormatError(path, f"not a study data file: no column {', '.join(missing)}")
+    return table
+
+
 def read_ratings(sources: Sequence[PathLike]) -> pd.DataFrame:
     """Read and stack the study's data files (:func:`ratings_files`).
 
@@ -84,16 +137,7 @@ def read_ratings(sources: Sequence[PathLike]) -> pd.DataFrame:
     CaptureFormatError
         Naming the file that cannot be read or lacks a column.
     """
-    frames = []
-    for path in ratings_files(sources):
-        try:
-            table = pd.read_csv(path, dtype={"participant": str, "level": str, "stimulus": str})
-        except (OSError, ValueError) as exc:
-            raise CaptureFormatError(path, f"cannot read the ratings ({exc})") from exc
-        missing = [c for c in RATING_COLUMNS if c not in table.columns]
-        if missing:
-            raise CaptureFormatError(path, f"not a study data file: no column {', '.join(missing)}")
-        frames.append(table.assign(file=path.name))
+    frames = [read_ratings_file(path).assign(file=path.name) for path in ratings_files(sources)]
     ratings = pd.concat(frames, ignore_index=True)
     keys = [
         c for c in ("participant", "dataset", "position", "stimulus", "question") if c in ratings

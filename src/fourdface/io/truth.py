@@ -1,7 +1,8 @@
 """The synthetic data set's ground truth per sequence, ``truth/<dataset>/<sequence>/``:
 ``frame_NNNNN.npz`` (array ``canonical (n_v_lines, 2)``, the canonical chart coordinate of
 every ``v`` line of the raw frame, NaN for clothing fragments), ``landmarks.csv`` (the true
-landmark track, :mod:`fourdface.io.landmarks`) and ``frames.csv`` (one record per frame)."""
+landmark track, :mod:`fourdface.io.landmarks`) and ``frames.csv`` (one record per frame:
+:func:`write_truth_frames`, :func:`read_truth_frames`)."""
 
 from __future__ import annotations
 
@@ -9,10 +10,17 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
+import pandas as pd
 
+from fourdface import layout
 from fourdface.errors import CaptureFormatError
+from fourdface.io.tables import require_columns, write_table
 
 FloatArray = npt.NDArray[np.float64]
+
+TRUTH_FRAME_COLUMNS: tuple[str, ...] = ("frame", "v_lines", "faces", "layout", "au6", "au12")
+"""Columns of ``frames.csv`` its readers need (the record has more: ``view_order``, the
+defects planted, every action unit's intensity, the head pose)."""
 
 
 def write_canonical(truth_npz: str | Path, canonical: npt.ArrayLike) -> Path:
@@ -31,3 +39,24 @@ def read_canonical(truth_npz: str | Path) -> FloatArray:
         if "canonical" not in data:
             raise CaptureFormatError(path, "has no 'canonical' array", element="canonical")
         return np.asarray(data["canonical"], dtype=np.float64)
+
+
+def write_truth_frames(truth_dir: str | Path, table: pd.DataFrame) -> Path:
+    """Write a synthetic sequence's ``frames.csv`` (one record per frame); returns it."""
+    return write_table(layout.truth_frames(truth_dir), table)
+
+
+def read_truth_frames(truth_dir: str | Path) -> pd.DataFrame:
+    """A synthetic sequence's ``frames.csv``: one record per frame.
+
+    Raises
+    ------
+    CaptureFormatError
+        The file does not exist or lacks one of :data:`TRUTH_FRAME_COLUMNS`.
+    """
+    path = layout.truth_frames(truth_dir)
+    if not path.is_file():
+        raise CaptureFormatError(path, "the ground-truth frame records do not exist")
+    table = pd.read_csv(path)
+    require_columns(path, table, TRUTH_FRAME_COLUMNS)
+    return table

@@ -21,10 +21,10 @@ import pandas as pd
 
 from fourdface import layout
 from fourdface.errors import CaptureFormatError, FourDFaceError, MissingTextureError
+from fourdface.io.cleaned import read_chunk_qc, write_chunk_qc, write_clean_qc
 from fourdface.io.manifest import Sequence as ManifestSequence
 from fourdface.io.manifest import chunk_frames_range, chunks, frame_files, obj_files
 from fourdface.io.obj import read_obj, write_obj
-from fourdface.io.tables import write_table
 from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.replacement import apply_replacements
 from fourdface.preprocess import (
@@ -63,7 +63,7 @@ def clean_chunk(
 def clean_qc(chunk_dirs: Sequence[str | Path], output: str | Path) -> pd.DataFrame:
     """Rule ``clean_qc``: write a sequence's QC table (:func:`sequence_qc`) to ``output``."""
     qc = sequence_qc(chunk_dirs)
-    write_table(output, qc)
+    write_clean_qc(output, qc)
     log.info("%d frames, %d failed and replaced", len(qc), int(qc["replaced"].sum()))
     return qc
 
@@ -274,7 +274,7 @@ def preprocess_chunk(
     table = pd.DataFrame(rows)
     counts = table.columns.difference(["frame", "raw", "ok", "reason"])
     table[counts] = table[counts].fillna(0)  # a kind of repair a frame did not need
-    write_table(layout.qc_file(out_dir), table)
+    write_chunk_qc(out_dir, table)
     return table
 
 
@@ -289,7 +289,7 @@ def sequence_qc(chunk_dirs: Sequence[str | Path]) -> pd.DataFrame:
     """
     tables = []
     for folder in chunk_dirs:
-        table = pd.read_csv(layout.qc_file(folder), keep_default_na=False)
+        table = read_chunk_qc(folder)
         table.insert(1, "chunk", Path(folder).name)
         tables.append(table)
     qc = apply_replacements(pd.concat(tables, ignore_index=True))

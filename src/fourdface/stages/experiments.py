@@ -31,7 +31,9 @@ from fourdface.experiments.smiles import smile_table as build_smile_table
 from fourdface.experiments.study import stimulus_design
 from fourdface.experiments.tables import table7_1 as sequence_details
 from fourdface.io.bvectors import read_bvectors
+from fourdface.io.confusion import read_confusion, write_confusion
 from fourdface.io.elan import read_eaf
+from fourdface.io.figures import save_figure
 from fourdface.io.labels import read_labels
 from fourdface.io.manifest import read_manifest
 from fourdface.io.smiles import (
@@ -40,6 +42,7 @@ from fourdface.io.smiles import (
     write_interactions,
     write_smile_table,
 )
+from fourdface.io.study import write_study_design
 from fourdface.io.tables import write_table
 from fourdface.model.coupled import IMPUTATIONS
 
@@ -143,7 +146,7 @@ def experiment1(
         by_dataset, bvector_tables, grid, selection=grid.selection, n_jobs=n_jobs
     )
     write_table(classification, table)
-    write_table(confusion, counts)
+    write_confusion(confusion, counts)
     return table, counts
 
 
@@ -172,7 +175,7 @@ def experiment3(
     )
     order = [exp3.imputation, *(i for i in IMPUTATIONS if i != exp3.imputation)]
     predicted = classify_predictions(model, svm_params(grid), k=exp3.k, imputations=order)
-    original = exp1_combined_confusion(pd.read_csv(exp1_confusion))
+    original = exp1_combined_confusion(read_confusion(exp1_confusion))
     table = pd.concat([predicted, original], ignore_index=True)
     write_table(output, table)
     return table
@@ -227,9 +230,8 @@ def experiment4(
     out = pd.concat(tables, ignore_index=True)
     write_table(similarity, out)
     data = pd.concat(curves, ignore_index=True)
-    write_table(curves_csv, data)
     pcs = tuple(p for p in (1, 3) if p <= exp4.n_pcs) or (1,)
-    plot_curves(data, pcs=pcs).savefig(curves_png, dpi=100)
+    save_figure(plot_curves(data, pcs=pcs), curves_png, data, curves_csv, dpi=100)
     return out
 
 
@@ -307,5 +309,5 @@ def study_design(
         ],
         ignore_index=True,
     )
-    write_table(output, design)
+    write_study_design(output, design)
     return design

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from fourdface import layout
 from fourdface.figures.ch3 import (
     RENDER_SIZE,
     YAWS_DEG,
@@ -29,10 +30,12 @@ from fourdface.figures.sheet import (
     thumbnail,
 )
 from fourdface.io.figures import save_figure
+from fourdface.io.labels import read_labels
 from fourdface.io.landmarks import read_landmark_track
 from fourdface.io.manifest import frame_name, read_manifest
 from fourdface.io.obj import read_obj
 from fourdface.io.texture import read_texture
+from fourdface.io.truth import read_truth_frames
 from fourdface.render import render_textured_mesh
 
 PathLike = str | Path
@@ -53,13 +56,13 @@ def fig3_12_synthetic_smiles(
         units, mesh size and atlas layout.
     """
     root = Path(data_root)
-    labels = pd.read_csv(root / "psych" / "labels.csv")
+    labels = read_labels(layout.PSYCH_LABELS.path(root))
     manifest = read_manifest(root)
     rows, renders, atlas = [], [], None
     for sequence in smile_pair(labels, subject):
         seq = manifest.get("psych", sequence)
         truth = root / "truth" / "psych" / sequence
-        frames_table = pd.read_csv(truth / "frames.csv")
+        frames_table = read_truth_frames(truth)
         k = apex_frame(frames_table)
         mesh = read_obj(root / seq.path / f"{frame_name(k)}.obj")
         frame = frames_table.set_index("frame").loc[k]

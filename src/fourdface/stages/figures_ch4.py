@@ -23,6 +23,7 @@ import pandas as pd
 
 from fourdface.errors import CaptureFormatError
 from fourdface.figures import ch4, ch4_analysis
+from fourdface.io.cleaned import read_clean_qc
 from fourdface.io.figures import save_figure
 from fourdface.io.manifest import frame_name, obj_files
 from fourdface.io.obj import read_obj
@@ -54,7 +55,7 @@ def usable_frames(qc: PathLike, chunk: PathLike) -> list[tuple[str, Path]]:
     CaptureFormatError
         If no frame of the chunk qualifies.
     """
-    table = pd.read_csv(qc)
+    table = read_clean_qc(qc, ("frame", "raw", "ok"))
     chunk = Path(chunk)
     ok = table["ok"].astype(str).str.lower().eq("true")
     if "replaced" in table:

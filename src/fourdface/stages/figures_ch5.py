@@ -17,6 +17,7 @@ import numpy.typing as npt
 import pandas as pd
 from scipy.spatial import cKDTree
 
+from fourdface import layout
 from fourdface.config import TrackSettings
 from fourdface.errors import CaptureFormatError
 from fourdface.figures.ch5 import (
@@ -42,7 +43,11 @@ from fourdface.io.landmarks import (
 )
 from fourdface.io.mask import read_mask
 from fourdface.io.obj import read_obj
-from fourdface.io.registered import read_registered_frame, registered_frame_paths
+from fourdface.io.registered import (
+    read_registered_frame,
+    read_registered_uv,
+    registered_frame_paths,
+)
 from fourdface.mesh.capture import CaptureMesh
 from fourdface.mesh.frame import FrameSurface
 from fourdface.mesh.geometry import uv_to_pixel
@@ -102,11 +107,7 @@ def _registered(chunk_dirs: Sequence[PathLike], near: int | None = None) -> tupl
 
 def _registered_uv(chunk_dir: Path, frame: int) -> FloatArray:
     """``(n_mask, 2)`` where each mask vertex lies in the UTM of the frame it was registered on."""
-    npz = chunk_dir / f"frame_{frame:05d}.npz"
-    with np.load(npz) as data:
-        if "uv" not in data:
-            raise CaptureFormatError(npz, "has no 'uv' array (registered without a texture)")
-        return data["uv"].astype(np.float64)
+    return read_registered_uv(layout.frame_file(chunk_dir, frame, ".npz"))
 
 
 def _sequence_of(chunk_dir: PathLike) -> str:

@@ -40,8 +40,12 @@ from fourdface.io.landmarks import LANDMARK_NAMES, inter_ocular_distance, read_l
 from fourdface.io.mask import read_mask
 from fourdface.io.obj import read_obj
 from fourdface.io.smiles import read_interactions, read_smile_table
-from fourdface.io.study import stimulus_sources
-from fourdface.io.tables import write_table
+from fourdface.io.study import (
+    read_ratings_file,
+    read_study_design,
+    stimulus_sources,
+    write_ratings_file,
+)
 from fourdface.mesh.geometry import doubled_areas
 from fourdface.mesh.surface import closest_surface_points
 from fourdface.model.coupled import knn_impute
@@ -211,8 +215,8 @@ def simulated_ratings(design: PathLike, seed: int, output: PathLike) -> pd.DataF
     """Write a SIMULATED ratings file of the studies of ``design`` (``study_design.csv``;
     :func:`fourdface.experiments.study.simulate_ratings`): what the ratings figures are
     drawn from until a study is run. Never a result."""
-    table = simulate_ratings(pd.read_csv(design), seed)
-    write_table(output, table)
+    table = simulate_ratings(read_study_design(design), seed)
+    write_ratings_file(output, table)
     return table
 
 
@@ -271,7 +275,7 @@ def fig7_ratings(
     dict
         The table written beside each figure, by key.
     """
-    ratings = pd.read_csv(ratings_csv, dtype={"level": str})
+    ratings = read_ratings_file(ratings_csv)
     simulated = bool(ratings.get("simulated", pd.Series([False])).any())
     analysed = {q: experiment2_ratings(ratings, dataset, q) for q in ("expression", "image")}
     written = {}
@@ -356,7 +360,7 @@ def fig7_study_trial(
         height``.
     """
     trial = study_trial(
-        pd.read_csv(design_csv, dtype={"level": str}),
+        read_study_design(design_csv),
         dataset,
         experiment,
         stimulus=stimulus,

@@ -21,7 +21,7 @@ from fourdface.io.manifest import Sequence as ManifestSequence
 from fourdface.io.manifest import frame_files
 from fourdface.io.mask import read_mask
 from fourdface.io.obj import read_obj
-from fourdface.io.registered import read_register_qc, registered_frame_paths
+from fourdface.io.registered import read_register_qc, read_shape, registered_frame_paths
 from fourdface.io.tables import write_table
 from fourdface.io.truth import read_canonical
 from fourdface.register.evaluate import canonical_of, frame_errors, summarise
@@ -92,8 +92,7 @@ def evaluate_sequence(
         source = int(sources.loc[k, "source_frame"])
         cleaned = read_obj(sources.loc[k, "path"], load_texture=False)
         raw = read_obj(raw_frames[source], load_texture=False)
-        with np.load(npz) as data:
-            registered = data["vertices"].astype(np.float64)
+        registered = read_shape(npz).astype(np.float64)
         errors = frame_errors(
             registered,
             mask_faces,

@@ -14,7 +14,6 @@ Study folder (``results/study/<dataset>/``)
 
 from __future__ import annotations
 
-import json
 import logging
 import shutil
 from collections.abc import Mapping, Sequence
@@ -36,21 +35,21 @@ from fourdface.experiments.study import (
     questions_of,
     study_trials,
 )
+from fourdface.io.figures import save_png
 from fourdface.io.jspsych import (
     cdn_tags,
     copy_libraries,
     install_libraries,
-    template_dir,
+    write_study_script,
+    write_template,
 )
-from fourdface.io.study import read_ratings, stimulus_sources
+from fourdface.io.study import read_ratings, read_study_design, stimulus_sources
 from fourdface.io.tables import write_table
 
 log = logging.getLogger(__name__)
 
 PathLike = str | Path
 
-TEMPLATE_FILES = ("index.html", "experiment.js", "study.css", "package.json")
-LIBRARIES_MARK = "<!-- fourdface:libraries -->"
 OPT_OUT = "Prefer not to say"
 LAYOUTS = {
     ("psych", 2): "single",
@@ -213,7 +212,7 @@ def study_folder(
     FourDFaceError
         If a video the design needs is missing, or npm fails.
     """
-    design = pd.read_csv(design_csv, dtype={"level": str})
+    design = read_study_design(design_csv)
     trials = study_trials(design[design["dataset"] == dataset])
     sources = stimulus_sources(trials, videos)
     missing = sorted({str(p) for p in sources.values() if not p.is_file()})
@@ -240,18 +239,10 @@ def study_folder(
         shutil.copy2(examples[label], out / "examples" / f"{label}.mp4")
         shown.append({"video": f"examples/{label}.mp4", "label": label, "caption": captions[label]})
     definition = study_definition(design, dataset, durations, shown)
-    (out / "study.js").write_text(
-        "// Written by fourdface (stages/study.py): the trials of every group of the "
-        f"{dataset} study.\nwindow.FOURDFACE_STUDY = {json.dumps(definition, indent=1)};\n"
-    )
+    write_study_script(out, dataset, definition)
     modules = install_libraries(npm_cache, npm) if npm_cache is not None else None
     tags = copy_libraries(modules, out / "lib") if modules is not None else cdn_tags()
-    template = template_dir()
-    for name in TEMPLATE_FILES:
-        text = (template / name).read_text()
-        if name == "index.html":
-            text = text.replace(LIBRARIES_MARK, "\n    ".join(tags))
-        (out / name).write_text(text)
+    write_template(out, tags)
     table = trials.assign(
         source=trials["video"].map(lambda v: str(sources[v])),
         video_seconds=trials["video"].map(durations),
@@ -296,14 +287,18 @@ def write_ratings_analysis(
             if name.startswith("table") and name.endswith(f"_{dataset}_{q}")
         }
         if levels:
-            plot_questions(levels, f"{prefix}{dataset}").savefig(
-                out / f"{prefix}{figure}_{dataset}_levels.png", dpi=100
+            save_png(
+                plot_questions(levels, f"{prefix}{dataset}"),
+                out / f"{prefix}{figure}_{dataset}_levels.png",
+                dpi=100,
             )
     for question, figure in (("expression", "fig7_4"), ("image", "fig7_6")):
         level_name = next((n for n in tables if n.endswith(f"_psych_{question}")), None)
         details = next((n for n in tables if n.endswith(f"_psych_{question}_details")), None)
         if level_name and details:
-            plot_levels(tables[level_name], tables[details], f"{prefix}{question}").savefig(
-                out / f"{prefix}{figure}_psych_{question}_groups.png", dpi=100
+            save_png(
+                plot_levels(tables[level_name], tables[details], f"{prefix}{question}"),
+                out / f"{prefix}{figure}_psych_{question}_groups.png",
+                dpi=100,
             )
     return tables, counts

@@ -23,8 +23,7 @@ from fourdface.io.labels import write_labels
 from fourdface.io.landmarks import LANDMARK_NAMES, write_landmark_track
 from fourdface.io.manifest import Manifest, Sequence, write_manifest
 from fourdface.io.obj import write_obj
-from fourdface.io.tables import write_table
-from fourdface.io.truth import write_canonical
+from fourdface.io.truth import write_canonical, write_truth_frames
 from fourdface.synth.annotate import ANNOTATION_DATE, conversation_tiers, psych_labels
 from fourdface.synth.face import Expression
 from fourdface.synth.generate import SyntheticFrame, generate_frame, synthetic_sequence
@@ -118,7 +117,7 @@ def synth_sequence(
     Path(annotation).parent.mkdir(parents=True, exist_ok=True)
     write_landmark_track(annotation, [seq.annotated_frame], generated.annotation()[None])
     table = pd.DataFrame.from_records(records)
-    write_table(layout.truth_frames(truth_dir), table)
+    write_truth_frames(truth_dir, table)
     return table
 
 

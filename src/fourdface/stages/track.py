@@ -26,6 +26,7 @@ from fourdface.io.cleaned import CleanedFrames, cleaned_frame_paths
 from fourdface.io.landmarks import (
     LANDMARK_NAMES,
     inter_ocular_distance,
+    is_landmark_track,
     read_annotation,
     read_landmark_track,
     read_landmarks,
@@ -79,8 +80,7 @@ def import_annotation(
         or it does not annotate the manifest's annotated frame.
     """
     source = Path(source)
-    header = pd.read_csv(source, nrows=0).columns if source.is_file() else []
-    if "frame" in header:
+    if is_landmark_track(source):
         frames, points, _ = read_landmark_track(source)
         hit = np.flatnonzero(frames == frame)
         if hit.size == 0:
