@@ -5,8 +5,10 @@
 ``BASE`` and ``NEW`` are run folders (for example ``runs/synthetic-tiny-seed0`` of two
 checkouts that ran the same targets). Every file under one is looked for under the other
 at the same relative path; files that are byte-identical pass. A CSV or TSV table that
-differs passes as *timing only* when it is equal after dropping its timing columns (those
-in :data:`TIMING` or ``--timing``: the seconds a step took, memory peaks); anything else
+differs passes as *timing only* when it is equal after dropping its timing columns
+(:func:`is_timing`: those in :data:`TIMING` or ``--timing``, and every other name ending in
+``_s`` or ``seconds`` outside :data:`DURATIONS`: the seconds a step took, the cleaning's
+per-phase CPU seconds, memory peaks); anything else
 that differs is listed. The folders in ``--ignore`` (Snakemake's logs and benchmark
 tables, which hold times and paths) are not compared. Exits 1 when a file differs or is
 missing from one side, so a refactor that claims unchanged behaviour can be checked.
@@ -26,8 +28,24 @@ TIMING = frozenset(
     | {"max_vms", "max_uss", "max_pss", "io_in", "io_out", "mean_load"}
 )
 """Column names of the workflow's tables that hold how long a step took (the QC tables'
-seconds, Snakemake's benchmark columns); ``--timing`` adds more. Durations of the data
-(``video_seconds``, ``fc_duration_s``) are results, not timing."""
+seconds, Snakemake's benchmark columns); ``--timing`` adds more."""
+DURATIONS = frozenset(
+    {"video_seconds", "mean_s", "sd_s", "min_s", "max_s"}
+    | {"psych_duration_s", "fc_duration_s", "bc_duration_s"}
+)
+"""Column names ending in ``_s`` or ``seconds`` that hold durations of the data (a
+stimulus video's length, Table 7.1's sequence lengths, the synthetic set's planned
+durations): results, not timing."""
+
+
+def is_timing(column: object, timing: frozenset[str] = TIMING) -> bool:
+    """Whether a table column holds how long a step took: a name in ``timing``, or any
+    name ending in ``_s`` or ``seconds`` (the cleaning QC's ``clean_s``, ``hole_fill_s``,
+    ``repairs_s``, ...) that is not one of :data:`DURATIONS`."""
+    name = str(column)
+    if name in timing:
+        return True
+    return name.endswith(("_s", "seconds")) and name not in DURATIONS
 
 
 def files_under(root: Path, ignore: set[str]) -> set[Path]:
@@ -48,7 +66,7 @@ def timing_only(first: Path, second: Path, timing: frozenset[str]) -> bool:
         return False
     if list(a.columns) != list(b.columns):
         return False
-    kept = [c for c in a.columns if str(c) not in timing]
+    kept = [c for c in a.columns if not is_timing(c, timing)]
     if len(kept) == len(a.columns):
         return False
     return a[kept].equals(b[kept])
