@@ -16,6 +16,7 @@ from fourdface.io.landmarks import (
     TRACK_COLUMNS,
     check_landmark_array,
     inter_ocular_distance,
+    is_landmark_track,
     landmark_groups,
     landmark_scheme,
     read_landmark_track,
@@ -142,6 +143,14 @@ def test_one_frame_of_a_track(tmp_path: Path) -> None:
     assert info.value.element == "frame 5"
     single = write_landmark_track(tmp_path / "single.csv", [12], TRACK[:1])
     np.testing.assert_array_equal(read_landmarks(single), TRACK[0])
+
+
+def test_a_track_is_told_from_one_frames_table_by_its_frame_column(tmp_path: Path) -> None:
+    assert is_landmark_track(write_landmark_track(tmp_path / "track.csv", FRAMES, TRACK))
+    assert not is_landmark_track(write_landmarks(tmp_path / "lm.csv", POINTS))
+    assert not is_landmark_track(tmp_path / "absent.csv")
+    (tmp_path / "empty.csv").write_text("")
+    assert not is_landmark_track(tmp_path / "empty.csv")
 
 
 def test_frame_is_required_to_pick_from_a_table_without_frames(tmp_path: Path) -> None:

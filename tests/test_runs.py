@@ -15,7 +15,8 @@ from tiny_run import REPO, SNAKEMAKE, run_folder, workdir
 
 from fourdface.cli import main
 from fourdface.config import default_values, load_config, run_paths
-from fourdface.runs import changed_values, write_run_record
+from fourdface.errors import FourDFaceError
+from fourdface.runs import changed_values, read_run_record, write_run_record
 
 
 def test_the_default_run_keeps_the_top_level_folders() -> None:
@@ -86,6 +87,17 @@ def test_fourdface_runs_lists_each_run_and_what_it_changed(tmp_path, capsys) -> 
         "default: results/, work/default/ (not run yet)",
         f"{run.root}/: preset=tiny, seed=3, aam.energy=0.9",
     ]
+
+
+def test_a_run_record_reads_back_and_one_that_is_no_mapping_is_refused(tmp_path) -> None:
+    record = tmp_path / "run.yaml"
+    record.write_text(yaml.safe_dump({"run": "x", "changed": {"seed": 3}, "config": {}}))
+    assert read_run_record(record) == {"run": "x", "changed": {"seed": 3}, "config": {}}
+    record.write_text("")
+    assert read_run_record(record) == {}
+    record.write_text("- a list\n")
+    with pytest.raises(FourDFaceError, match=r"run\.yaml: the run record is not a mapping"):
+        read_run_record(record)
 
 
 def _snapshot(root: Path) -> dict[str, tuple[str, int]]:
