@@ -22,11 +22,11 @@ def test_truth_frames_round_trip_and_a_missing_column_is_named(tmp_path: Path) -
     table = pd.DataFrame(
         {
             "frame": [0, 1],
-            "v_lines": [1117, 1095],
-            "faces": [1833, 1815],
             "layout": ["stacked", "side_by_side"],
             "au6": [0.0, 0.4],
             "au12": [0.0, 0.9],
+            "au25": [0.0, 0.2],
+            "au26": [0.0, 0.1],
         }
     )
     assert tuple(table.columns) == TRUTH_FRAME_COLUMNS

@@ -18,9 +18,10 @@ from fourdface.io.tables import require_columns, write_table
 
 FloatArray = npt.NDArray[np.float64]
 
-TRUTH_FRAME_COLUMNS: tuple[str, ...] = ("frame", "v_lines", "faces", "layout", "au6", "au12")
-"""Columns of ``frames.csv`` its readers need (the record has more: ``view_order``, the
-defects planted, every action unit's intensity, the head pose)."""
+TRUTH_FRAME_COLUMNS: tuple[str, ...] = ("frame", "layout", "au6", "au12", "au25", "au26")
+"""Columns of ``frames.csv`` its reader checks (what Fig. 3.12 reads: the atlas layout and
+the action units of the apex); the record has more: the mesh sizes, ``view_order``, the
+defects planted, the other action units, the head pose."""
 
 
 def write_canonical(truth_npz: str | Path, canonical: npt.ArrayLike) -> Path:
