@@ -42,12 +42,15 @@ def read_model(model: Path, dataset: str = "psych") -> tuple[pd.DataFrame, dict]
     return smiles, {s: read_bvectors(model / f"bvectors_without_{s}.csv") for s in subjects}
 
 
-def psych_subjects(smiles: pd.DataFrame, bvectors: dict, config: dict, cores: int) -> pd.DataFrame:
+def psych_subjects(
+    smiles: pd.DataFrame, bvectors: dict, config: dict, cores: int, dataset: str = "psych"
+) -> pd.DataFrame:
     """Experiment 1's rows of the psych test subjects (the ``mean`` row left out), with
     ``config``'s grid and selection; ``bvectors`` as
-    :func:`~fourdface.experiments.exp1.classify_dataset` takes them."""
+    :func:`~fourdface.experiments.exp1.classify_dataset` takes them (``dataset``
+    ``"convo"``: the FC/BC classification of convo smiles, those of :func:`read_model`)."""
     table, _ = classify_dataset(
-        "psych",
+        dataset,
         smiles,
         bvectors,
         Exp1Params.from_mapping(config["exp1"]),

@@ -134,12 +134,20 @@ def exact_frames(
     k = 0
     for seq, _, identity, track in validated_smiles(config):
         for i in range(seq.n_frames):
-            expression = track.at(i)
-            shade = texture.shade(_normals(identity, grid, expression), _FRONT)
-            rgb = (texture.albedo(identity, grid, expression) * shade[:, None]) ** (1.0 / 2.2)
-            maps[k] = np.round(255.0 * np.clip(rgb, 0.0, 1.0)).reshape(size, size, 3)
+            maps[k] = shaded_map(identity, grid, track.at(i), size)
             k += 1
     return smiles, shapes, maps, owners
+
+
+def shaded_map(
+    identity: Identity, grid: np.ndarray, expression: face.Expression, size: int
+) -> np.ndarray:
+    """One frame's ``(size, size, 3)`` uint8 map of :func:`exact_frames`: the generator's
+    albedo at the ``grid`` points (:func:`texture_grid`) shaded by the frontal light,
+    sRGB-encoded."""
+    shade = texture.shade(_normals(identity, grid, expression), _FRONT)
+    rgb = (texture.albedo(identity, grid, expression) * shade[:, None]) ** (1.0 / 2.2)
+    return np.round(255.0 * np.clip(rgb, 0.0, 1.0)).reshape(size, size, 3).astype(np.uint8)
 
 
 _FRONT = np.array([0.0, 0.0, 1.0])
@@ -156,7 +164,13 @@ def _normals(identity: Identity, st: np.ndarray, expression: face.Expression) ->
     return normals / np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
 
 
-def aam_bvectors(shapes: np.ndarray, maps: np.ndarray, owners: pd.DataFrame, energy: float) -> dict:
+def aam_bvectors(
+    shapes: np.ndarray,
+    maps: np.ndarray,
+    owners: pd.DataFrame,
+    energy: float,
+    dataset: str = "psych",
+) -> dict:
     """Per target subject, the b-vectors of every frame in an AAM (shape, texture and
     combined PCA, :class:`fourdface.model.aam.AAM`, as the workflow builds) of the other
     subjects' frames; as :func:`shape_bvectors` returns them."""
@@ -167,7 +181,7 @@ def aam_bvectors(shapes: np.ndarray, maps: np.ndarray, owners: pd.DataFrame, ene
         model, _ = AAM.build(ArrayFrames(shapes[train], maps[train]), energy=energy, valid=valid)
         return model.project_frames(everything)
 
-    return _without_each(owners, projected)
+    return _without_each(owners, projected, dataset)
 
 
 def registered_shapes(work: Path) -> tuple[pd.DataFrame, np.ndarray, pd.DataFrame]:
@@ -185,29 +199,35 @@ def registered_shapes(work: Path) -> tuple[pd.DataFrame, np.ndarray, pd.DataFram
     return smiles, np.asarray(shapes, dtype=np.float64), owners
 
 
-def shape_bvectors(shapes: np.ndarray, owners: pd.DataFrame, energy: float) -> dict:
+def shape_bvectors(
+    shapes: np.ndarray, owners: pd.DataFrame, energy: float, dataset: str = "psych"
+) -> dict:
     """Per target subject, the b-vectors of every frame in a shape PCA without it.
 
     ``shapes`` ``(n_frames, n_points, 3)`` are aligned by generalised Procrustes; the PCA
-    keeps ``energy`` of the variance. Returns ``subject -> {("psych", sequence): (frames
+    keeps ``energy`` of the variance. Returns ``subject -> {(dataset, sequence): (frames
     (n,), B (n, k))}`` for :func:`~fourdface.experiments.exp1.classify_dataset`.
     """
     alignment = generalised_procrustes(lambda: iter([shapes]))
     X = np.stack([t.apply(s).ravel() for t, s in zip(alignment.transforms, shapes, strict=True)])
     return _without_each(
-        owners, lambda train: PCA(energy, svd_solver="full").fit(X[train]).transform(X)
+        owners, lambda train: PCA(energy, svd_solver="full").fit(X[train]).transform(X), dataset
     )
 
 
-def _without_each(owners: pd.DataFrame, bvectors_of: Callable[[np.ndarray], np.ndarray]) -> dict:
-    """``subject -> {("psych", sequence): (frames (n,), B (n, k))}``: every frame's
+def _without_each(
+    owners: pd.DataFrame,
+    bvectors_of: Callable[[np.ndarray], np.ndarray],
+    dataset: str = "psych",
+) -> dict:
+    """``subject -> {(dataset, sequence): (frames (n,), B (n, k))}``: every frame's
     b-vectors ``bvectors_of(train)`` of a model trained on the frames ``train`` (a
     boolean mask: every subject but the target)."""
     out = {}
     for subject in sorted(owners["subject"].unique()):
         B = bvectors_of((owners["subject"] != subject).to_numpy())
         out[subject] = {
-            ("psych", name): (group["frame"].to_numpy(), B[group.index.to_numpy()])
+            (dataset, name): (group["frame"].to_numpy(), B[group.index.to_numpy()])
             for name, group in owners.groupby("sequence")
         }
     return out
