@@ -8,10 +8,18 @@ set is the same byte for byte whichever way a value was written.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, fields
+from typing import Any, TypeVar
 
 from fourdface.synth.defects import DefectRates
+
+_Entry = TypeVar("_Entry")
+
+
+def _entry(cls: type[_Entry], section: Mapping[str, Any]) -> _Entry:
+    """The dataclass ``cls`` from the configuration entry holding each of its fields by
+    name (values as given)."""
+    return cls(**{f.name: section[f.name] for f in fields(cls)})
 
 
 @dataclass(frozen=True)
@@ -24,11 +32,6 @@ class Duration:
     min: float
     max: float
 
-    @classmethod
-    def from_mapping(cls, section: Mapping[str, Any]) -> Duration:
-        """From a ``{mean, sd, min, max}`` entry."""
-        return cls(section["mean"], section["sd"], section["min"], section["max"])
-
 
 @dataclass(frozen=True)
 class Offset:
@@ -37,11 +40,6 @@ class Offset:
 
     mean: float
     sd: float
-
-    @classmethod
-    def from_mapping(cls, section: Mapping[str, Any]) -> Offset:
-        """From a ``{mean, sd}`` entry."""
-        return cls(section["mean"], section["sd"])
 
 
 @dataclass(frozen=True)
@@ -52,13 +50,6 @@ class AnnotatorParams:
     sequence_pct_iod: float
     subject_pct_iod: float
     landmark_pct_iod: float
-
-    @classmethod
-    def from_mapping(cls, section: Mapping[str, Any]) -> AnnotatorParams:
-        """From the ``synth.annotator`` entry."""
-        return cls(
-            section["sequence_pct_iod"], section["subject_pct_iod"], section["landmark_pct_iod"]
-        )
 
 
 @dataclass(frozen=True)
@@ -78,21 +69,6 @@ class DuchenneParams:
     lag_sd_s: float
     smile_cv: float
     subject_cv: float
-
-    @classmethod
-    def from_mapping(cls, section: Mapping[str, Any]) -> DuchenneParams:
-        """From the ``synth.duchenne`` entry."""
-        return cls(
-            scale=section["scale"],
-            cheek_up_mm=section["cheek_up_mm"],
-            cheek_forward_mm=section["cheek_forward_mm"],
-            lower_lid_up_mm=section["lower_lid_up_mm"],
-            non_duchenne_share=section["non_duchenne_share"],
-            lag_s=section["lag_s"],
-            lag_sd_s=section["lag_sd_s"],
-            smile_cv=section["smile_cv"],
-            subject_cv=section["subject_cv"],
-        )
 
 
 @dataclass(frozen=True)
@@ -146,12 +122,12 @@ class SynthParams:
             defects=DefectRates(**section["defects"]),
             psych_validated={s: tuple(n) for s, n in section["psych_validated"].items()},
             psych_unvalidated={s: tuple(n) for s, n in section["psych_unvalidated"].items()},
-            psych_duration_s=Duration.from_mapping(section["psych_duration_s"]),
+            psych_duration_s=_entry(Duration, section["psych_duration_s"]),
             conversations=section["conversations"],
             conversation_s=section["conversation_s"],
-            fc_duration_s=Duration.from_mapping(section["fc_duration_s"]),
-            bc_duration_s=Duration.from_mapping(section["bc_duration_s"]),
-            bc_offset_frames_60fps=Offset.from_mapping(section["bc_offset_frames_60fps"]),
-            annotator=AnnotatorParams.from_mapping(section["annotator"]),
-            duchenne=DuchenneParams.from_mapping(section["duchenne"]),
+            fc_duration_s=_entry(Duration, section["fc_duration_s"]),
+            bc_duration_s=_entry(Duration, section["bc_duration_s"]),
+            bc_offset_frames_60fps=_entry(Offset, section["bc_offset_frames_60fps"]),
+            annotator=_entry(AnnotatorParams, section["annotator"]),
+            duchenne=_entry(DuchenneParams, section["duchenne"]),
         )
