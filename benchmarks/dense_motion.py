@@ -33,7 +33,12 @@ from dataclasses import fields, replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
-from expression_motion import PAIRS, expression_displacement  # noqa: E402
+from expression_motion import (  # noqa: E402
+    PAIRS,
+    expression_displacement,
+    motion_stats,
+    motion_table,
+)
 
 from fourdface.config import DenseParams, load_config, synth_config  # noqa: E402
 from fourdface.io.cleaned import cleaned_frame_sources, read_frame_surface  # noqa: E402
@@ -114,28 +119,9 @@ def main() -> None:
             kind = "D" if "_D_" in name else "ND"
             for group, names in GROUPS.items():
                 idx = [LANDMARK_NAMES.index(n) for n in names]
-                t, g = true[:, idx], got[:, idx]
-                energy = max(float((t * t).sum()), 1e-12)
-                rows.setdefault((group, kind), []).append(
-                    (
-                        float(np.linalg.norm(t, axis=2).max()),
-                        float((g * t).sum()) / energy,
-                        float(np.linalg.norm(g - t, axis=2).mean()),
-                        1.0 - float(((g - t) ** 2).sum()) / energy,
-                    )
-                )
+                rows.setdefault((group, kind), []).append(motion_stats(true[:, idx], got[:, idx]))
         print(f"\n{label} ({spec or 'the preset'}): {cpu / max(maps, 1):.3f} CPU s per frame")
-        print(
-            "| landmarks | smiles | sequences | largest true displacement, mm | gain "
-            "| error, mm | r^2 |"
-        )
-        print("|---|---|---|---|---|---|---|")
-        for (group, kind), values in sorted(rows.items()):
-            peak, gain, error, r2 = np.mean(values, axis=0)
-            print(
-                f"| {group} | {kind} | {len(values)} | {peak:.2f} | {gain:.2f} | {error:.2f} "
-                f"| {r2:.2f} |"
-            )
+        print(motion_table(rows))
 
 
 if __name__ == "__main__":

@@ -48,6 +48,36 @@ def expression_displacement(points: np.ndarray, annotated: int) -> np.ndarray:
     return np.stack([similarity_to(p, reference).apply(p) for p in points]) - reference
 
 
+def motion_stats(true: np.ndarray, got: np.ndarray) -> tuple[float, float, float, float]:
+    """Of ``(F, k, 3)`` true and tracked expression displacements (mm): the largest true
+    displacement, the gain (least-squares slope of the tracked on the true), the mean
+    error and r^2 = 1 - SSE / SS(true)."""
+    energy = max(float((true * true).sum()), 1e-12)
+    return (
+        float(np.linalg.norm(true, axis=2).max()),
+        float((got * true).sum()) / energy,
+        float(np.linalg.norm(got - true, axis=2).mean()),
+        1.0 - float(((got - true) ** 2).sum()) / energy,
+    )
+
+
+def motion_table(rows: dict[tuple[str, str], list[tuple[float, float, float, float]]]) -> str:
+    """The Markdown table of :func:`motion_stats` rows per (landmarks, smiles), averaged
+    over the sequences."""
+    lines = [
+        "| landmarks | smiles | sequences | largest true displacement, mm | gain | error, mm "
+        "| r^2 |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for (group, kind), values in sorted(rows.items()):
+        peak, gain, error, r2 = np.mean(values, axis=0)
+        lines.append(
+            f"| {group} | {kind} | {len(values)} | {peak:.2f} | {gain:.2f} | {error:.2f} "
+            f"| {r2:.2f} |"
+        )
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("run", type=Path)
@@ -71,7 +101,7 @@ def main() -> None:
         )
     else:
         kind_of = {}
-    rows: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
+    rows: dict[tuple[str, str], list[tuple[float, float, float, float]]] = {}
     for seq in manifest.select(args.dataset):
         if args.sequences and seq.sequence not in args.sequences:
             continue
@@ -86,24 +116,10 @@ def main() -> None:
         followed = expression_displacement(tracked, annotated)
         for pair, names in PAIRS.items():
             idx = [LANDMARK_NAMES.index(n) for n in names]
-            true, got = moved[:, idx], followed[:, idx]
-            gain = float((got * true).sum() / max((true * true).sum(), 1e-12))
-            peak = float(np.linalg.norm(true, axis=2).max())
-            error = float(np.linalg.norm(got - true, axis=2).mean())
-            r2 = 1.0 - float(((got - true) ** 2).sum() / max((true * true).sum(), 1e-12))
-            rows.setdefault((pair, kind), []).append((peak, gain, error, r2))
+            rows.setdefault((pair, kind), []).append(motion_stats(moved[:, idx], followed[:, idx]))
     print(f"{args.run} ({data.name}, {args.dataset}): expression motion from the annotated frame")
-    print(
-        "\n| landmarks | smiles | sequences | largest true displacement, mm | gain | error, mm "
-        "| r^2 |"
-    )
-    print("|---|---|---|---|---|---|---|")
-    for (pair, kind), values in sorted(rows.items()):
-        peak, gain, error, r2 = np.mean(values, axis=0)
-        print(
-            f"| {pair} | {kind} | {len(values)} | {peak:.2f} | {gain:.2f} | {error:.2f} "
-            f"| {r2:.2f} |"
-        )
+    print()
+    print(motion_table(rows))
 
 
 if __name__ == "__main__":
